@@ -1,0 +1,133 @@
+// The film object, its construction, the minimiser and the upkeep.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "sqfilm/initial_mesh.hpp"
+#include "sqfilm/minimizer.hpp"
+#include "sqfilm/quality.hpp"
+
+namespace py = pybind11;
+using namespace sqfilm;
+
+void bind_film(py::module_& m) {
+  py::class_<Sizing>(m, "Sizing", "Target edge length: edge_near at the object, + growth * distance, <= edge_far.")
+      .def(py::init([](double near, double far, double growth) { return Sizing{near, far, growth}; }),
+           py::arg("edge_near"), py::arg("edge_far"), py::arg("growth") = 0.3)
+      .def_readwrite("edge_near", &Sizing::edge_near)
+      .def_readwrite("edge_far", &Sizing::edge_far)
+      .def_readwrite("growth", &Sizing::growth);
+
+  py::class_<UpkeepOptions>(m, "UpkeepOptions")
+      .def(py::init<>())
+      .def_readwrite("split", &UpkeepOptions::split)
+      .def_readwrite("collapse", &UpkeepOptions::collapse)
+      .def_readwrite("flip", &UpkeepOptions::flip)
+      .def_readwrite("smooth_passes", &UpkeepOptions::smooth_passes)
+      .def_readwrite("smooth_relax", &UpkeepOptions::smooth_relax)
+      .def_readwrite("split_ratio", &UpkeepOptions::split_ratio)
+      .def_readwrite("collapse_ratio", &UpkeepOptions::collapse_ratio);
+
+  py::class_<UpkeepReport>(m, "UpkeepReport")
+      .def_readonly("splits", &UpkeepReport::splits)
+      .def_readonly("collapses", &UpkeepReport::collapses)
+      .def_readonly("flips", &UpkeepReport::flips);
+
+  py::enum_<Method>(m, "Method").value("newton", Method::Newton).value("gradient", Method::Gradient);
+  py::enum_<SolveStatus>(m, "SolveStatus")
+      .value("converged", SolveStatus::Converged)
+      .value("max_iterations", SolveStatus::MaxIterations)
+      .value("loop_collapsed", SolveStatus::LoopCollapsed)
+      .value("stalled", SolveStatus::Stalled);
+
+  py::class_<SolverOptions>(m, "SolverOptions")
+      .def(py::init<>())
+      .def_readwrite("method", &SolverOptions::method)
+      .def_readwrite("tol_area_rel", &SolverOptions::tol_area_rel)
+      .def_readwrite("tol_grad", &SolverOptions::tol_grad)
+      .def_readwrite("max_iterations", &SolverOptions::max_iterations)
+      .def_readwrite("max_sweeps", &SolverOptions::max_sweeps)
+      .def_readwrite("smooth_sweeps", &SolverOptions::smooth_sweeps)
+      .def_readwrite("jiggle", &SolverOptions::jiggle)
+      .def_readwrite("seed", &SolverOptions::seed)
+      .def_readwrite("upkeep", &SolverOptions::upkeep)
+      .def_readwrite("upkeep_options", &SolverOptions::upkeep_options)
+      .def_readwrite("collapse_length_factor", &SolverOptions::collapse_length_factor);
+
+  py::class_<SolveReport>(m, "SolveReport")
+      .def_readonly("status", &SolveReport::status)
+      .def_readonly("reason", &SolveReport::reason)
+      .def_readonly("iterations", &SolveReport::iterations)
+      .def_readonly("gradient_evaluations", &SolveReport::gradient_evaluations)
+      .def_readonly("sweeps", &SolveReport::sweeps)
+      .def_readonly("area", &SolveReport::area)
+      .def_readonly("volume", &SolveReport::volume)
+      .def_readonly("dp", &SolveReport::dp)
+      .def_readonly("residual", &SolveReport::residual)
+      .def_readonly("seconds", &SolveReport::seconds)
+      .def_property_readonly("converged", [](const SolveReport& r) { return r.status == SolveStatus::Converged; });
+
+  py::class_<MeshQuality>(m, "MeshQuality")
+      .def_readonly("min_angle_deg", &MeshQuality::min_angle_deg)
+      .def_readonly("max_angle_deg", &MeshQuality::max_angle_deg)
+      .def_readonly("min_edge_ratio", &MeshQuality::min_edge_ratio)
+      .def_readonly("max_edge_ratio", &MeshQuality::max_edge_ratio);
+
+  py::class_<Film>(m, "Film", "A film mesh in the tube with its constraint surfaces and volume target.")
+      .def_static("make_free", [](const Cylinder& wall, const SuperQuadric& obj, double z, double vt, const Sizing& s) {
+                    return make_free_film(wall, obj, z, vt, s);
+                  }, py::arg("wall"), py::arg("object"), py::arg("z_plane"), py::arg("target_volume"), py::arg("sizing"))
+      .def_static("make_attached", [](const Cylinder& wall, const SuperQuadric& obj, double z, double vt, const Sizing& s) {
+                    return make_attached_film(wall, obj, z, vt, s);
+                  }, py::arg("wall"), py::arg("object"), py::arg("z_plane"), py::arg("target_volume"), py::arg("sizing"))
+      .def_property_readonly("vertices", [](const Film& f) { return f.X(); }, "(n, 3) float64 (copy)")
+      .def_property_readonly("faces", [](const Film& f) { return f.faces(); }, "(m, 3) int32 (copy)")
+      .def_property_readonly("tags", [](const Film& f) {
+        Eigen::VectorXi t(f.n_vertices());
+        for (int v = 0; v < f.n_vertices(); ++v) t[v] = static_cast<int>(f.tags()[v]);
+        return t;
+      }, "(n,) 0 interior, 1 wall, 2 object")
+      .def_property_readonly("object_loop", &Film::object_loop)
+      .def_property_readonly("wall_loop", &Film::wall_loop)
+      .def_property_readonly("attached", &Film::attached)
+      .def_property_readonly("n_vertices", &Film::n_vertices)
+      .def_property_readonly("n_faces", [](const Film& f) { return static_cast<int>(f.faces().rows()); })
+      .def_property_readonly("target_volume", &Film::target_volume)
+      .def_property_readonly("object", &Film::object)
+      .def_property_readonly("wall", &Film::wall)
+      .def_property("sizing", &Film::sizing, &Film::set_sizing)
+      .def_property("dp", &Film::pressure_jump, &Film::set_pressure_jump)
+      .def("area", &Film::area, "film triangles + wall gaps")
+      .def("volume_lower", &Film::volume_lower)
+      .def("evaluate", [](const Film& f) {
+        const FilmEval e = f.evaluate(true);
+        return py::make_tuple(e.area, e.volume, e.grad_area, e.grad_volume);
+      }, "-> (area, volume, grad_area (n,3), grad_volume (n,3))")
+      .def("set_vertices", [](Film& f, const Eigen::Ref<const RowMatX3d>& X) {
+        if (X.rows() != f.n_vertices()) throw Error("set_vertices: wrong number of rows");
+        f.X_mut() = X;
+      })
+      .def("forces", [](const Film& f) {
+        const Forces F = f.forces();
+        py::dict d;
+        d["Fn"] = F.Fn;
+        d["Fp"] = F.Fp;
+        d["taun"] = F.taun;
+        d["taup"] = F.taup;
+        d["contact_length"] = F.contact_length;
+        return d;
+      })
+      .def("set_object_pose", &Film::set_object_pose, py::arg("centre"), py::arg("R"))
+      .def("project_boundary", &Film::project_boundary)
+      .def("equilibrate", [](Film& f, const SolverOptions& o) {
+        py::gil_scoped_release release;
+        return equilibrate(f, o);
+      }, py::arg("options"))
+      .def("upkeep", &upkeep, py::arg("options"))
+      .def("validate", &Film::validate, py::arg("tol") = 1e-12)
+      .def("quality", &mesh_quality)
+      .def("self_intersects", &self_intersects)
+      .def("copy", [](const Film& f) { return Film(f); });
+
+  m.def("plane_section", &plane_section, py::arg("object"), py::arg("z_plane"), py::arg("spacing"));
+}

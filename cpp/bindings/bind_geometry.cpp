@@ -1,0 +1,100 @@
+// Surfaces and numerical kernels, exposed one by one for the cross-checks with sqfilm.reference.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "sqfilm/contact.hpp"
+#include "sqfilm/functionals.hpp"
+#include "sqfilm/surfaces.hpp"
+
+namespace py = pybind11;
+using namespace sqfilm;
+
+using CRefX3d = Eigen::Ref<const RowMatX3d>;
+using CRefX3i = Eigen::Ref<const RowMatX3i>;
+using EdgeMat = Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>;
+
+namespace {
+template <class Fn>
+RowMatX3d rowwise(const CRefX3d& X, Fn fn) {
+  RowMatX3d out(X.rows(), 3);
+  for (Eigen::Index i = 0; i < X.rows(); ++i) out.row(i) = fn(Vec3(X.row(i).transpose())).transpose();
+  return out;
+}
+}  // namespace
+
+void bind_geometry(py::module_& m) {
+  py::class_<Cylinder>(m, "Cylinder", "Tube wall x^2 + y^2 = radius^2, 0 <= z <= height.")
+      .def(py::init([](double r, double h) { return Cylinder{r, h}; }), py::arg("radius"), py::arg("height"))
+      .def_readonly("radius", &Cylinder::radius)
+      .def_readonly("height", &Cylinder::height)
+      .def("project", [](const Cylinder& c, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return c.project(x); }); },
+           "X: (n, 3) float64 -> (n, 3) closest points on the wall");
+
+  py::class_<SuperQuadric>(m, "SuperQuadric", "||R^T (x - c)||_lam = r_s, lam even.")
+      .def(py::init<int, double, const Vec3&, const Mat3&>(), py::arg("lam"), py::arg("r_s"), py::arg("centre"), py::arg("R"))
+      .def_property_readonly("lam", &SuperQuadric::lam)
+      .def_property_readonly("r_s", &SuperQuadric::r_s)
+      .def_property_readonly("centre", &SuperQuadric::centre)
+      .def_property_readonly("R", &SuperQuadric::rotation)
+      .def("level", [](const SuperQuadric& s, const CRefX3d& X) {
+             Eigen::VectorXd out(X.rows());
+             for (Eigen::Index i = 0; i < X.rows(); ++i) out[i] = s.level(X.row(i).transpose());
+             return out;
+           }, "X: (n, 3) -> (n,) phi = ||p||_lam - r_s")
+      .def("gradient", [](const SuperQuadric& s, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return s.gradient(x); }); })
+      .def("normal", [](const SuperQuadric& s, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return s.normal(x); }); })
+      .def("project", [](const SuperQuadric& s, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return s.project(x); }); })
+      .def("project_radial", [](const SuperQuadric& s, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return s.project_radial(x); }); })
+      .def("hessian", [](const SuperQuadric& s, const Vec3& x) { return s.hessian(x); })
+      .def("volume", py::overload_cast<>(&SuperQuadric::volume, py::const_))
+      .def("z_min", &SuperQuadric::z_min)
+      .def("z_max", &SuperQuadric::z_max)
+      .def("max_radius", &SuperQuadric::max_radius)
+      .def("support", &SuperQuadric::support);
+
+  m.def("superquadric_volume", py::overload_cast<int, double>(&SuperQuadric::volume), py::arg("lam"), py::arg("r_s"));
+  m.def("rotation_zyx", &rotation_zyx, py::arg("phi"), py::arg("theta"), py::arg("psi"),
+        "R = R_z(psi) R_y(theta) R_x(phi)");
+
+  m.def("film_area", [](const CRefX3d& X, const CRefX3i& F) { return film_area(X, F); },
+        py::arg("X").noconvert(), py::arg("F").noconvert(), "X: (n, 3) float64, F: (m, 3) int32 -> area");
+  m.def("film_area_gradient", [](const CRefX3d& X, const CRefX3i& F) {
+          RowMatX3d g;
+          film_area(X, F, &g);
+          return g;
+        }, py::arg("X").noconvert(), py::arg("F").noconvert());
+  m.def("film_column_volume", [](const CRefX3d& X, const CRefX3i& F) { return film_column_volume(X, F); },
+        py::arg("X").noconvert(), py::arg("F").noconvert());
+  m.def("film_column_volume_gradient", [](const CRefX3d& X, const CRefX3i& F) {
+          RowMatX3d g;
+          film_column_volume(X, F, &g);
+          return g;
+        }, py::arg("X").noconvert(), py::arg("F").noconvert());
+  m.def("triangle_area_hessian", &triangle_area_hessian);
+  m.def("triangle_column_volume_hessian", &triangle_column_volume_hessian);
+  m.def("wall_gap", [](const CRefX3d& X, const Eigen::Ref<const EdgeMat>& E, double r) {
+          RowMatX3d ga, gv;
+          const GapTerms g = wall_gap(X, E, r, &ga, &gv);
+          return py::make_tuple(g.area, g.volume, ga, gv);
+        }, py::arg("X").noconvert(), py::arg("E"), py::arg("r"),
+        "E: (k, 2) wall edges -> (area, volume, grad_area (n,3), grad_volume (n,3))");
+
+  m.def("loop_integrals", [](const SuperQuadric& s, const CRefX3d& loop, bool gradients) {
+          const LoopIntegrals li = loop_integrals(s, loop, gradients);
+          py::dict d;
+          d["length"] = li.length;
+          d["cap_column_volume"] = li.cap_column_volume;
+          d["cone_volume_lower"] = li.cone_volume_lower;
+          d["vector_area_lower"] = li.vector_area_lower;
+          d["moment_lower"] = li.moment_lower;
+          d["network_force"] = li.network_force;
+          d["network_torque"] = li.network_torque;
+          if (gradients) {
+            d["grad_cap_column_volume"] = li.grad_cap_column_volume;
+            d["grad_cone_volume_lower"] = li.grad_cone_volume_lower;
+          }
+          return d;
+        }, py::arg("object"), py::arg("loop"), py::arg("gradients") = false,
+        "loop: (m, 3) points on the object, counter-clockwise seen from the upper side");
+}

@@ -1,0 +1,225 @@
+#include "sqfilm/contact.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <mutex>
+#include <vector>
+
+namespace sqfilm {
+
+void gauss_legendre01(int n, const double*& x, const double*& w) {
+  static std::array<std::vector<double>, 33> xs, ws;
+  static std::once_flag once;
+  std::call_once(once, [] {
+    for (int m = 1; m <= 32; ++m) {
+      xs[m].resize(m);
+      ws[m].resize(m);
+      for (int i = 0; i < m; ++i) {
+        // Newton on P_m from the Chebyshev-like guess.
+        double z = std::cos(M_PI * (i + 0.75) / (m + 0.5)), pp = 0.0;
+        for (int it = 0; it < 100; ++it) {
+          double p1 = 1.0, p2 = 0.0;
+          for (int j = 1; j <= m; ++j) {
+            const double p3 = p2;
+            p2 = p1;
+            p1 = ((2.0 * j - 1.0) * z * p2 - (j - 1.0) * p3) / j;
+          }
+          pp = m * (z * p1 - p2) / (z * z - 1.0);
+          const double dz = p1 / pp;
+          z -= dz;
+          if (std::abs(dz) < 1e-16) break;
+        }
+        xs[m][i] = 0.5 * (1.0 - z);
+        ws[m][i] = 1.0 / ((1.0 - z * z) * pp * pp);  // = 2/((1-z^2)P'^2) / 2 on [0, 1]
+      }
+    }
+  });
+  if (n < 1 || n > 32) throw Error("gauss_legendre01: n must be in 1..32");
+  x = xs[n].data();
+  w = ws[n].data();
+}
+
+namespace {
+
+// Signed solid angle of the spherical triangle (p, a, b) (Van Oosterom & Strackee).
+double solid_angle(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const double lp = p.norm(), la = a.norm(), lb = b.norm();
+  const double num = p.dot(a.cross(b));
+  const double den = lp * la * lb + p.dot(a) * lb + p.dot(b) * la + a.dot(b) * lp;
+  return 2.0 * std::atan2(num, den);
+}
+
+// int_0^1 tau G(P + tau (w - P)) dtau with G = r_s^3 ||R^T y||^-3, split where the body-frame path
+// crosses |p_i| = |p_j| and graded geometrically towards every break.
+double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, const ConeQuadrature& q) {
+  const Mat3& R = sq.rotation();
+  const Vec3 p0 = R.transpose() * P, dp = R.transpose() * (w - P);
+  const double len = (w - P).norm();
+  double breaks[16];
+  int nb = 0;
+  breaks[nb++] = 0.0;
+  breaks[nb++] = 1.0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j)
+      for (double s : {1.0, -1.0}) {
+        const double den = dp[i] - s * dp[j];
+        if (std::abs(den) < 1e-300) continue;
+        const double t = (s * p0[j] - p0[i]) / den;
+        if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
+      }
+  std::sort(breaks, breaks + nb);
+  const double* gx;
+  const double* gw;
+  gauss_legendre01(q.panel_points, gx, gw);
+  const double r3 = sq.r_s() * sq.r_s() * sq.r_s();
+  double total = 0.0;
+  auto panel = [&](double a, double b) {
+    double s = 0.0;
+    for (int k = 0; k < q.panel_points; ++k) {
+      const double t = a + (b - a) * gx[k];
+      const Vec3 pb = p0 + t * dp;
+      const double N = sq.norm(pb);
+      s += gw[k] * t / (N * N * N);
+    }
+    total += (b - a) * s;
+  };
+  const double h0 = q.first_panel / std::max(len, 1e-300);
+  for (int k = 0; k + 1 < nb; ++k) {
+    const double a = breaks[k], b = breaks[k + 1];
+    if (b - a <= 0.0) continue;
+    if (sq.lam() == 2) {  // smooth integrand: a few panels suffice
+      const int n = std::max(1, static_cast<int>(std::ceil((b - a) / (4 * h0))));
+      for (int i = 0; i < n; ++i) panel(a + (b - a) * i / n, a + (b - a) * (i + 1) / n);
+      continue;
+    }
+    // Geometric grading from both ends towards the middle.
+    double lo = a, hi = b, h = h0;
+    while (hi - lo > 2.0 * h) {
+      panel(lo, lo + h);
+      panel(hi - h, hi);
+      lo += h;
+      hi -= h;
+      h *= q.growth;
+    }
+    if (hi - lo > h) {
+      const double m = 0.5 * (lo + hi);
+      panel(lo, m);
+      panel(m, hi);
+    } else {
+      panel(lo, hi);
+    }
+  }
+  return r3 * total;
+}
+
+}  // namespace
+
+LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
+                             const ConeQuadrature& q) {
+  LoopIntegrals out;
+  const int m = static_cast<int>(loop.rows());
+  if (gradients) {
+    out.grad_cap_column_volume.setZero(m, 3);
+    out.grad_cone_volume_lower.setZero(m, 3);
+  }
+  if (m < 3) return out;
+  const Vec3& c = sq.centre();
+  const double r_s = sq.r_s();
+  std::vector<Vec3> a(m);
+  for (int i = 0; i < m; ++i) a[i] = loop.row(i).transpose() - c;
+
+  const double* cx;
+  const double* cw;
+  gauss_legendre01(q.chord_points, cx, cw);
+
+  Vec3 n_up = Vec3::Zero();
+  for (int i = 0; i < m; ++i) {
+    const int j = (i + 1) % m;
+    const Vec3& ai = a[i];
+    const Vec3& aj = a[j];
+    const Vec3 X = loop.row(i).transpose(), Y = loop.row(j).transpose();
+    const Vec3 axb = ai.cross(aj);
+    n_up += axb;
+    // Network force and torque from the chord.
+    const double l = (Y - X).norm();
+    const Vec3 mid = 0.5 * (X + Y);
+    const Vec3 nm = sq.normal(mid);
+    out.length += l;
+    out.network_force += l * nm;
+    out.network_torque += l * (mid - c).cross(nm);
+    // Cap triangle (X, Y, c): column volume (z1+z2+z3)/6 * projected doubled area.
+    {
+      const double s = (Y.x() - X.x()) * (c.y() - X.y()) - (c.x() - X.x()) * (Y.y() - X.y());
+      const double zs = X.z() + Y.z() + c.z();
+      out.cap_column_volume += zs * s / 6.0;
+      if (gradients) {
+        // ds/dX = (Y.y - c.y, c.x - Y.x), ds/dY = (c.y - X.y, X.x - c.x)
+        out.grad_cap_column_volume(i, 0) += zs * (Y.y() - c.y()) / 6.0;
+        out.grad_cap_column_volume(i, 1) += zs * (c.x() - Y.x()) / 6.0;
+        out.grad_cap_column_volume(i, 2) += s / 6.0;
+        out.grad_cap_column_volume(j, 0) += zs * (c.y() - X.y()) / 6.0;
+        out.grad_cap_column_volume(j, 1) += zs * (X.x() - c.x()) / 6.0;
+        out.grad_cap_column_volume(j, 2) += s / 6.0;
+      }
+    }
+    // Sector integrals along the chord w(s) = (1-s) a_i + s a_j.
+    double s2 = 0.0, g0 = 0.0, g1 = 0.0;
+    Vec3 s3 = Vec3::Zero();
+    for (int k = 0; k < q.chord_points; ++k) {
+      const Vec3 w = (1.0 - cx[k]) * ai + cx[k] * aj;
+      const double N = sq.norm(sq.rotation().transpose() * w);
+      const double iN2 = 1.0 / (N * N), iN3 = iN2 / N;
+      s2 += cw[k] * iN2;
+      s3 += cw[k] * iN3 * w;
+      g0 += cw[k] * (1.0 - cx[k]) * iN3;
+      g1 += cw[k] * cx[k] * iN3;
+    }
+    out.vector_area_lower -= 0.5 * r_s * r_s * s2 * axb;
+    out.moment_lower -= (r_s * r_s * r_s / 3.0) * s3.cross(axb);
+    if (gradients) {
+      // Moving a_i sweeps the arcs (a_i, a_j) and (a_h, a_i) over the sphere of directions:
+      // d(vol)/da_i = (a_i x a_j)/3 int (1-s) G(w) ds along the chord (and the mirror term for
+      // the previous chord), independent of the pole; positive towards the upper side.
+      const double r3 = r_s * r_s * r_s / 3.0;
+      out.grad_cone_volume_lower.row(i) += (r3 * g0) * axb.transpose();
+      out.grad_cone_volume_lower.row(j) += (r3 * g1) * axb.transpose();
+    }
+  }
+
+  // Cone volume: fan from the pole on the side whose cap is smaller (points less spread).
+  const double nn = n_up.norm();
+  if (nn == 0.0) return out;
+  const Vec3 up = n_up / nn;
+  double min_up = 1.0, min_down = 1.0;  // smallest cosine of loop directions with +-up
+  for (int i = 0; i < m; ++i) {
+    const double cu = a[i].dot(up) / a[i].norm();
+    min_up = std::min(min_up, cu);
+    min_down = std::min(min_down, -cu);
+  }
+  const bool pole_up = min_up > min_down;
+  const Vec3 dir = pole_up ? up : Vec3(-up);
+  const Vec3 P = sq.project_radial(c + dir) - c;
+  const double* ex;
+  const double* ew;
+  gauss_legendre01(q.edge_points, ex, ew);
+  double fan = 0.0;
+  for (int i = 0; i < m; ++i) {
+    const int j = (i + 1) % m;
+    if (sq.lam() == 2) {
+      fan += r_s * r_s * r_s / 3.0 * solid_angle(P, a[i], a[j]);
+      continue;
+    }
+    const double det = P.dot(a[i].cross(a[j]));
+    double I = 0.0;
+    for (int k = 0; k < q.edge_points; ++k) {
+      const Vec3 w = (1.0 - ex[k]) * a[i] + ex[k] * a[j];
+      I += ew[k] * radial_integral(sq, P, w, q);
+    }
+    fan += det / 3.0 * I;
+  }
+  out.cone_volume_lower = pole_up ? sq.volume() - fan : -fan;
+  return out;
+}
+
+}  // namespace sqfilm

@@ -1,0 +1,193 @@
+#include "sqfilm/film.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sqfilm {
+
+double Sizing::at(const Vec3& x, const SuperQuadric& sq) const {
+  const double d = std::max(0.0, sq.distance_estimate(x));
+  return std::clamp(edge_near + growth * d, edge_near, edge_far);
+}
+
+Film::Film(HalfedgeMesh mesh, RowMatX3d X, std::vector<VertexTag> tags, const Cylinder& wall,
+           const SuperQuadric& object, double target_volume, const Sizing& sizing)
+    : mesh_(std::move(mesh)),
+      X_(std::move(X)),
+      tags_(std::move(tags)),
+      wall_(wall),
+      object_(object),
+      target_volume_(target_volume),
+      sizing_(sizing) {
+  if (static_cast<int>(tags_.size()) != X_.rows() || mesh_.n_vertices_capacity() != X_.rows())
+    throw Error("Film: positions, tags and mesh disagree in size");
+  refresh_topology();
+}
+
+void Film::refresh_topology() {
+  const std::vector<int> vmap = mesh_.compress();
+  int nv = 0;
+  for (int v : vmap) nv += v >= 0;
+  if (nv != static_cast<int>(vmap.size())) {
+    RowMatX3d X(nv, 3);
+    std::vector<VertexTag> tags(nv);
+    for (size_t v = 0; v < vmap.size(); ++v) {
+      if (vmap[v] < 0) continue;
+      X.row(vmap[v]) = X_.row(v);
+      tags[vmap[v]] = tags_[v];
+    }
+    X_.swap(X);
+    tags_.swap(tags);
+  }
+  faces_ = mesh_.faces();
+  object_loop_.clear();
+  wall_loop_.clear();
+  for (const auto& loop : mesh_.boundary_loops()) {
+    const VertexTag t = tags_[mesh_.tail(loop.front())];
+    std::vector<int>& dst = (t == VertexTag::Object) ? object_loop_ : wall_loop_;
+    if (t == VertexTag::Interior) throw Error("Film: a boundary loop has an interior-tagged vertex");
+    if (!dst.empty()) throw Error("Film: more than one boundary loop on the same surface");
+    for (int h : loop) dst.push_back(mesh_.tail(h));
+  }
+  wall_edges_.resize(static_cast<Eigen::Index>(wall_loop_.size()), 2);
+  for (size_t i = 0; i < wall_loop_.size(); ++i) {
+    wall_edges_(i, 0) = wall_loop_[i];
+    wall_edges_(i, 1) = wall_loop_[(i + 1) % wall_loop_.size()];
+  }
+}
+
+RowMatX3d Film::object_loop_points() const {
+  RowMatX3d P(static_cast<Eigen::Index>(object_loop_.size()), 3);
+  for (size_t i = 0; i < object_loop_.size(); ++i) P.row(i) = X_.row(object_loop_[i]);
+  return P;
+}
+
+LoopIntegrals Film::loop_integrals(bool gradients) const {
+  return sqfilm::loop_integrals(object_, object_loop_points(), gradients);
+}
+
+FilmEval Film::evaluate(bool gradients) const {
+  FilmEval e;
+  RowMatX3d ga_gap, gv_gap;
+  e.area = film_area(X_, faces_, gradients ? &e.grad_area : nullptr);
+  e.volume = film_column_volume(X_, faces_, gradients ? &e.grad_volume : nullptr);
+  const GapTerms gap = wall_gap(X_, wall_edges_, wall_.radius, gradients ? &ga_gap : nullptr,
+                                gradients ? &gv_gap : nullptr);
+  e.area += gap.area;
+  e.volume += gap.volume;
+  if (gradients) {
+    e.grad_area += ga_gap;
+    e.grad_volume += gv_gap;
+  }
+  if (attached()) {
+    const LoopIntegrals li = loop_integrals(gradients);
+    e.volume += li.cap_column_volume - li.cone_volume_lower;
+    if (gradients) {
+      for (size_t i = 0; i < object_loop_.size(); ++i)
+        e.grad_volume.row(object_loop_[i]) +=
+            li.grad_cap_column_volume.row(i) - li.grad_cone_volume_lower.row(i);
+    }
+  }
+  return e;
+}
+
+Forces Film::forces() const {
+  Forces f;
+  if (!attached()) return f;
+  const LoopIntegrals li = loop_integrals(false);
+  f.Fn = li.network_force;
+  f.taun = li.network_torque;
+  f.Fp = -dp_ * li.vector_area_lower;
+  f.taup = -dp_ * li.moment_lower;
+  f.contact_length = li.length;
+  return f;
+}
+
+void Film::set_object_pose(const Vec3& centre, const Mat3& R) {
+  const Vec3 c0 = object_.centre();
+  const Mat3 dR = R * object_.rotation().transpose();
+  object_ = SuperQuadric(object_.lam(), object_.r_s(), centre, R);
+  for (int v = 0; v < n_vertices(); ++v) {
+    if (tags_[v] != VertexTag::Object) continue;
+    const Vec3 x = X_.row(v).transpose();
+    X_.row(v) = object_.project(centre + dR * (x - c0)).transpose();
+  }
+}
+
+Vec3 Film::project(int v, const Vec3& x) const {
+  switch (tags_[v]) {
+    case VertexTag::Wall: return wall_.project(x);
+    case VertexTag::Object: return object_.project(x);
+    default: return x;
+  }
+}
+
+Vec3 Film::surface_normal(int v, const Vec3& x) const {
+  switch (tags_[v]) {
+    case VertexTag::Wall: return wall_.normal(x);
+    case VertexTag::Object: return object_.normal(x);
+    default: return Vec3::Zero();
+  }
+}
+
+double Film::surface_curvature(int v, const Vec3& x, const Vec3& d) const {
+  switch (tags_[v]) {
+    case VertexTag::Wall: return wall_.normal_curvature(x, d);
+    case VertexTag::Object: return object_.normal_curvature(x, d);
+    default: return 0.0;
+  }
+}
+
+void Film::project_boundary() {
+  for (int v = 0; v < n_vertices(); ++v)
+    if (tags_[v] != VertexTag::Interior) X_.row(v) = project(v, X_.row(v).transpose()).transpose();
+}
+
+RowMatX3d Film::vertex_normals() const {
+  RowMatX3d N = RowMatX3d::Zero(X_.rows(), 3);
+  for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
+    const Vec3 a = X_.row(faces_(k, 0)), b = X_.row(faces_(k, 1)), c = X_.row(faces_(k, 2));
+    const Vec3 u = (b - a).cross(c - a);
+    for (int j = 0; j < 3; ++j) N.row(faces_(k, j)) += u.transpose();
+  }
+  for (Eigen::Index v = 0; v < N.rows(); ++v) {
+    const double n = N.row(v).norm();
+    if (n > 0) N.row(v) /= n;
+  }
+  return N;
+}
+
+VecXd Film::vertex_areas() const {
+  VecXd M = VecXd::Zero(X_.rows());
+  for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
+    const Vec3 a = X_.row(faces_(k, 0)), b = X_.row(faces_(k, 1)), c = X_.row(faces_(k, 2));
+    const double A = 0.5 * (b - a).cross(c - a).norm();
+    for (int j = 0; j < 3; ++j) M[faces_(k, j)] += A / 3.0;
+  }
+  return M;
+}
+
+void Film::validate(double tol) const {
+  mesh_.validate();
+  for (int v = 0; v < n_vertices(); ++v) {
+    const bool bd = mesh_.is_boundary_vertex(v);
+    const VertexTag t = tags_[v];
+    if (bd != (t != VertexTag::Interior))
+      throw Error("film invalid: vertex " + std::to_string(v) + " tag disagrees with the boundary");
+    const Vec3 x = X_.row(v).transpose();
+    if (!x.allFinite()) throw Error("film invalid: vertex " + std::to_string(v) + " is not finite");
+    if (t == VertexTag::Wall && std::abs(wall_.level(x)) > tol * wall_.radius)
+      throw Error("film invalid: wall vertex " + std::to_string(v) + " is off the wall by " +
+                  std::to_string(wall_.level(x)));
+    if (t == VertexTag::Object && std::abs(object_.level(x)) > tol * object_.r_s())
+      throw Error("film invalid: contact vertex " + std::to_string(v) + " is off the object by " +
+                  std::to_string(object_.level(x)));
+  }
+  for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
+    const Vec3 a = X_.row(faces_(k, 0)), b = X_.row(faces_(k, 1)), c = X_.row(faces_(k, 2));
+    if (!((b - a).cross(c - a).norm() > 0.0))
+      throw Error("film invalid: face " + std::to_string(k) + " is degenerate");
+  }
+}
+
+}  // namespace sqfilm

@@ -1,0 +1,241 @@
+"""The ``sqfilm`` command line: a thin shell over :mod:`sqfilm` (SPEC section 3).
+
+Exit codes: 0 success, 1 solver failure (or an unconverged equilibrium), 2 bad input
+(always one line ``sqfilm: error: ...`` on stderr, never a traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from typing import Callable, Optional, Sequence
+
+from .angles import parse_angle
+from .config import Config, read_toml
+
+__all__ = ["main", "build_parser", "add_config_options", "add_pose_options", "config_from_args"]
+
+PROG = "sqfilm"
+
+
+class InputError(Exception):
+    """Bad command-line input (exit code 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, raised to :func:`main` (no usage dump)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise InputError(message)
+
+
+def _angle(text: str) -> float:
+    try:
+        return parse_angle(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+
+
+def _option(group, flag: str, field: str, kind: Callable, help: str, **kwargs) -> None:
+    # default=None: only options given on the command line override the config file
+    if "choices" not in kwargs:
+        kwargs.setdefault("metavar", field.upper())
+    group.add_argument(flag, dest=f"cfg_{field}", type=kind, default=None, help=help, **kwargs)
+
+
+def add_config_options(parser: argparse.ArgumentParser) -> None:
+    """The model, mesh and solver parameters of :class:`~sqfilm.Config`, and ``--config``."""
+    parser.add_argument("--config", metavar="FILE.toml", default=None,
+                        help="read parameters from a TOML file (options given here override it)")
+    model = parser.add_argument_group("model")
+    _option(model, "--lam", "lam", _int, "shape exponent λ, even, 2..40 (default 10)")
+    _option(model, "--r-s", "r_s", _float, "object radius (default 1)")
+    _option(model, "--r-c", "r_c", _float, "tube radius (default 4)")
+    _option(model, "--h", "h", _float, "tube height (default 10)")
+    _option(model, "--bond", "bond", _float, "Bond number (default 1.95)")
+    _option(model, "--d-c", "d_c", _float, "critical separation for attachment (default 0.05)")
+    mesh = parser.add_argument_group("mesh and solver")
+    _option(mesh, "--edge", "edge", _float, "target edge length near the object (default 0.08)")
+    _option(mesh, "--edge-far", "edge_far", _float, "target edge length far from it (default min(0.5, 5 edge))")
+    _option(mesh, "--tol", "tol", _float, "relative area change for convergence (default 1e-9)")
+    _option(mesh, "--grad-tol", "grad_tol", _float, "projected-gradient tolerance (default 1e-7)")
+    _option(mesh, "--max-solver-iterations", "max_solver_iterations", _int,
+            "solver iteration limit per equilibrium (default 200)")
+    _option(mesh, "--jiggle", "jiggle", _float, "random vertex jiggle amplitude (default 0)")
+    _option(mesh, "--seed", "seed", _int, "random seed (default 0)")
+    _option(mesh, "--method", "method", str, "minimiser (default newton)", choices=("newton", "gradient"))
+
+
+def add_pose_options(parser: argparse.ArgumentParser) -> None:
+    """The object's (initial) pose: centre and the angles of ``R = Rz(psi0) Ry(theta0) Rx(phi0)``."""
+    pose = parser.add_argument_group("pose (angles in radians or as 0.3pi, pi/4)")
+    _option(pose, "--x0", "x0", _float, "centre x (default 0)")
+    _option(pose, "--y0", "y0", _float, "centre y (default 0)")
+    _option(pose, "--z0", "z0", _float, "centre z (default 6.2)")
+    _option(pose, "--phi0", "phi0", _angle, "rotation about x (default 0)", metavar="ANGLE")
+    _option(pose, "--theta0", "theta0", _angle, "rotation about y (default 0)", metavar="ANGLE")
+    _option(pose, "--psi0", "psi0", _angle, "rotation about z (default 0)", metavar="ANGLE")
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    """The Config of the parsed options: the ``--config`` file, overridden by given options."""
+    values: dict = {}
+    if getattr(args, "config", None) is not None:
+        try:
+            values.update(read_toml(args.config))
+        except OSError as exc:
+            raise InputError(f"cannot read config file {args.config}: {exc.strerror or exc}") from None
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+    for key, value in vars(args).items():
+        if key.startswith("cfg_") and value is not None:
+            values[key[4:]] = value
+    try:
+        return Config.from_dict(values)
+    except ValueError as exc:
+        prefix = f"{args.config}: " if getattr(args, "config", None) is not None else ""
+        raise InputError(prefix + str(exc)) from None
+
+
+# ---------------------------------------------------------------------- sqfilm equilibrium
+def _summary(result, cfg: Config) -> str:
+    def vec(v) -> str:
+        return "(" + ", ".join(f"{x:+.6f}" for x in v) + ")"
+
+    state = "attached" if result.attached else "free"
+    status = "converged" if result.converged else f"NOT converged ({result.reason})"
+    return "\n".join([
+        f"equilibrium at centre ({cfg.x0:g}, {cfg.y0:g}, {cfg.z0:g}), lam = {cfg.lam}: {state} film, {status}",
+        f"  area           {result.area:.8f}",
+        f"  dp             {result.dp:+.8f}",
+        f"  volume_lower   {result.volume_lower:.8f}  (target {cfg.target_volume:.8f})",
+        f"  contact_length {result.contact_length:.8f}",
+        f"  Fn             {vec(result.Fn)}",
+        f"  Fp             {vec(result.Fp)}",
+        f"  taun           {vec(result.taun)}",
+        f"  taup           {vec(result.taup)}",
+        f"  mesh           {result.n_vertices} vertices, {result.n_faces} faces",
+        f"  solver         {result.iterations} iterations, {result.seconds:.3f} s",
+    ])
+
+
+def _cmd_equilibrium(args: argparse.Namespace) -> int:
+    cfg = config_from_args(args)
+    try:  # lazy: the C++ core is needed only from here on
+        from .equilibrium import equilibrium
+    except ImportError as exc:
+        raise RuntimeError(f"the sqfilm core is not available ({exc})") from None
+
+    result = equilibrium(cfg, centre=cfg.initial_centre(), R=cfg.initial_rotation(), attached=args.attached)
+    if args.json:
+        print(json.dumps(result.to_json_dict()))
+    else:
+        print(_summary(result, cfg))
+    if args.png is not None:
+        from .plotting import plot_film, superquadric_outline
+
+        outline = superquadric_outline(cfg.lam, cfg.r_s, cfg.initial_centre(), cfg.initial_rotation())
+        title = f"lam = {cfg.lam}, z0 = {cfg.z0:g}, area = {result.area:.5f}"
+        try:
+            plot_film(result.vertices, result.faces, args.png, title=title, object_outline=outline)
+        except OSError as exc:
+            raise InputError(f"cannot write {args.png}: {exc.strerror or exc}") from None
+    if not result.converged:
+        print(f"{PROG}: warning: the equilibrium did not converge: {result.reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _add_equilibrium(subparsers) -> None:
+    p = subparsers.add_parser(
+        "equilibrium",
+        help="equilibrate the film for one fixed pose of the object",
+        description="Equilibrate the film for one fixed pose of the object and report area, "
+                    "pressure jump, forces and torques.",
+    )
+    add_config_options(p)
+    add_pose_options(p)
+    state = p.add_mutually_exclusive_group()
+    state.add_argument("--attached", dest="attached", action="store_const", const=True, default=None,
+                       help="the attached film, also where it is only metastable")
+    state.add_argument("--free", dest="attached", action="store_const", const=False,
+                       help="the free film")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--png", metavar="PATH", default=None, help="save a picture of the film")
+    p.set_defaults(handler=_cmd_equilibrium)
+
+
+# ---------------------------------------------------------------------- the parser
+def build_parser() -> argparse.ArgumentParser:
+    """The ``sqfilm`` argument parser (one subparser per command)."""
+    parser = _Parser(prog=PROG, description="A super-quadric object falling through a soap film in a tube.")
+    try:
+        from . import __version__ as version  # set by the package once it has one
+    except ImportError:
+        version = None
+    if version:
+        parser.add_argument("--version", action="version", version=f"%(prog)s {version}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    _add_equilibrium(subparsers)
+    return parser
+
+
+_NEGATIVE_VALUE = re.compile(r"^-(?:\d|\.\d|pi|π)", re.IGNORECASE)
+
+
+def _join_negative_values(argv: Sequence[str]) -> list:
+    """``--psi0 -0.25pi`` -> ``--psi0=-0.25pi``: argparse takes ``-0.25pi``, ``-pi/4`` and
+    ``-1e-2`` for option names, so a negative value is glued to the option before it."""
+    out: list = []
+    for token in argv:
+        if (out and _NEGATIVE_VALUE.match(token) and out[-1].startswith("--") and "=" not in out[-1]
+                and "--" not in out[:-1] and out[-1] != "--"):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run the command line; returns the exit code."""
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else argv))
+        except SystemExit as exc:  # --help / --version
+            return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+        return int(args.handler(args))
+    except InputError as exc:
+        return _fail(str(exc), 2)
+    except ValueError as exc:  # from the library: a pose or parameter it cannot accept
+        return _fail(str(exc), 2)
+    except RuntimeError as exc:
+        return _fail(str(exc) or type(exc).__name__, 1)
+    except KeyboardInterrupt:
+        return _fail("interrupted", 130)
+
+
+def _fail(message: str, code: int) -> int:
+    line = " ".join(message.split())  # exactly one line
+    print(f"{PROG}: error: {line}", file=sys.stderr)
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,88 @@
+"""Pictures of the film (matplotlib, headless Agg canvas; no pyplot global state)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional, Sequence, Union
+
+import numpy as np
+
+__all__ = ["plot_film", "superquadric_outline"]
+
+
+def superquadric_outline(
+    lam: int, r_s: float, centre: Sequence[float], R: np.ndarray, n: int = 200
+) -> list:
+    """Three closed curves on the object's surface: its sections by the body planes
+    ``p1 = 0``, ``p2 = 0``, ``p3 = 0``, in world coordinates, each (n, 3) float64."""
+    t = np.linspace(0.0, 2.0 * np.pi, n)
+    c, s, z = np.cos(t), np.sin(t), np.zeros_like(t)
+    R = np.asarray(R, dtype=float)
+    centre = np.asarray(centre, dtype=float)
+    curves = []
+    for u in (np.stack([z, c, s], 1), np.stack([c, z, s], 1), np.stack([c, s, z], 1)):
+        norm = np.sum(np.abs(u) ** lam, axis=1) ** (1.0 / lam)
+        body = r_s * u / norm[:, None]
+        curves.append(centre + body @ R.T)
+    return curves
+
+
+def plot_film(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    path: Union[str, Path],
+    title: Optional[str] = None,
+    object_outline: Optional[Sequence[np.ndarray]] = None,
+) -> Path:
+    """Draw the film as a 3D surface coloured by height and write it to ``path`` (PNG).
+
+    vertices: (N, 3) float; faces: (M, 3) int; object_outline: optional sequence of (K, 3)
+    polylines (e.g. from :func:`superquadric_outline`) drawn in black. Returns the path.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")  # headless; harmless when already selected
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
+
+    vertices = np.asarray(vertices, dtype=float)
+    faces = np.asarray(faces, dtype=np.int64)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) < 3:
+        raise ValueError(f"vertices must have shape (N, 3) with N >= 3, got {vertices.shape}")
+    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) < 1:
+        raise ValueError(f"faces must have shape (M, 3) with M >= 1, got {faces.shape}")
+    path = Path(path)
+
+    fig = Figure(figsize=(7.0, 6.0), dpi=100)
+    FigureCanvasAgg(fig)
+    # computed_zorder=False: the object outline is drawn over the film, not hidden by it
+    ax = fig.add_subplot(projection="3d", computed_zorder=False)
+    x, y, z = vertices.T
+    surface = ax.plot_trisurf(x, y, z, triangles=faces, cmap="viridis", linewidth=0.1,
+                              edgecolor=(0, 0, 0, 0.15), antialiased=True, zorder=1)
+    fig.colorbar(surface, ax=ax, shrink=0.6, pad=0.12, label="z")
+
+    points = [vertices]
+    for curve in object_outline or ():
+        curve = np.asarray(curve, dtype=float)
+        ax.plot(curve[:, 0], curve[:, 1], curve[:, 2], color="k", linewidth=1.2, zorder=3)
+        points.append(curve)
+    allp = np.concatenate(points)
+    low, high = allp.min(axis=0), allp.max(axis=0)
+    mid = 0.5 * (low + high)
+    span = np.maximum(high - low, 1e-9)
+    ax.set_xlim(mid[0] - span[0] / 2, mid[0] + span[0] / 2)
+    ax.set_ylim(mid[1] - span[1] / 2, mid[1] + span[1] / 2)
+    ax.set_zlim(mid[2] - span[2] / 2, mid[2] + span[2] / 2)
+    # true proportions, but keep a thin (nearly flat) film visible
+    ax.set_box_aspect(np.maximum(span, 0.3 * span.max()))
+    ax.zaxis.set_major_locator(MaxNLocator(4))
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    if title:
+        ax.set_title(title)
+    fig.savefig(path, format="png")
+    return path

@@ -1,0 +1,30 @@
+"""Pictures of the film."""
+
+import math
+
+import numpy as np
+
+from sqfilm.plotting import plot_film, superquadric_outline
+
+
+def test_plot_film_writes_a_non_blank_png(tmp_path):
+    import matplotlib.image
+
+    t = np.linspace(0, 2 * math.pi, 13)[:-1]
+    rim = np.stack([4 * np.cos(t), 4 * np.sin(t), 5 + 0.3 * np.sin(2 * t)], axis=1)
+    vertices = np.vstack([[0.0, 0.0, 4.5], rim])
+    faces = np.array([(0, 1 + j, 1 + (j + 1) % 12) for j in range(12)])
+    outline = superquadric_outline(10, 1.0, (0.0, 0.0, 5.0), np.eye(3))
+    path = plot_film(vertices, faces, tmp_path / "film.png", title="test", object_outline=outline)
+    assert path == tmp_path / "film.png"
+    image = matplotlib.image.imread(str(path))
+    assert image.ndim == 3 and image.shape[0] >= 300 and image.shape[1] >= 300 and image.shape[2] in (3, 4)
+    assert float(image[..., :3].std()) > 0.0
+
+
+def test_superquadric_outline_lies_on_the_surface():
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    centre = np.array([0.5, -0.5, 6.0])
+    for curve in superquadric_outline(6, 1.5, centre, R):
+        body = (curve - centre) @ R
+        np.testing.assert_allclose(np.sum(np.abs(body) ** 6, axis=1), 1.5**6, rtol=1e-12)

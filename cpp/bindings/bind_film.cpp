@@ -47,6 +47,7 @@ void bind_film(py::module_& m) {
       .def_readwrite("tol_grad", &SolverOptions::tol_grad)
       .def_readwrite("max_iterations", &SolverOptions::max_iterations)
       .def_readwrite("max_sweeps", &SolverOptions::max_sweeps)
+      .def_readwrite("sweep_iterations", &SolverOptions::sweep_iterations)
       .def_readwrite("smooth_sweeps", &SolverOptions::smooth_sweeps)
       .def_readwrite("jiggle", &SolverOptions::jiggle)
       .def_readwrite("seed", &SolverOptions::seed)

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <random>
+#include <cstdio>
+#include <cstdlib>
 
 namespace sqfilm {
 
@@ -136,15 +138,49 @@ bool loop_collapsed(const Film& f, const SolverOptions& o) {
   return loop.size() < 4 || L < o.collapse_length_factor * f.sizing().edge_near;
 }
 
+// Shape quality 4 sqrt(3) A / sum l^2: 1 for an equilateral triangle, 0 for a degenerate one.
+inline double triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const double l2 = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
+  return l2 > 0 ? 2.0 * std::sqrt(3.0) * (b - a).cross(c - a).norm() / l2 : 0.0;
+}
+
+// True if no face turned by more than 60 degrees or lost its shape (quality below 0.15, about a
+// 7 degree angle, unless it was already that bad and got no worse): a Newton step on normal
+// displacements must not fold or crush the mesh; tangential quality is the upkeep's job.
+bool faces_intact(const Film& f, const RowMatX3d& X0) {
+  const RowMatX3i& F = f.faces();
+  const RowMatX3d& X = f.X();
+  for (Eigen::Index k = 0; k < F.rows(); ++k) {
+    const Vec3 a0 = X0.row(F(k, 0)), b0 = X0.row(F(k, 1)), c0 = X0.row(F(k, 2));
+    const Vec3 a = X.row(F(k, 0)), b = X.row(F(k, 1)), c = X.row(F(k, 2));
+    const Vec3 n0 = (b0 - a0).cross(c0 - a0), n = (b - a).cross(c - a);
+    if (!(n.dot(n0) > 0.5 * n0.norm() * n.norm())) return false;
+    const double q = triangle_quality(a, b, c);
+    if (q < 0.15 && q < 0.9 * triangle_quality(a0, b0, c0)) return false;
+  }
+  return true;
+}
+
 // Feasible backtracking line search along t (reduced); returns the accepted step or 0.
 double line_search(Film& f, const RowMatX3d& X0, const Reduced& red, const VecXd& t, double A0,
-                   double slope, int& evals) {
+                   double slope, int& evals, bool* mesh_limited = nullptr) {
   double alpha = 1.0;
-  for (int k = 0; k < 12; ++k) {
+  for (int k = 0; k < 16; ++k) {
     displace(f, X0, red.D, alpha * t);
-    restore_volume(f, red.D, red.b, evals);
+    if (!faces_intact(f, X0)) {
+      if (mesh_limited) *mesh_limited = true;
+      alpha *= 0.5;
+      continue;
+    }
+    const double A_pre = std::getenv("SQFILM_DEBUG_LS") ? f.area() : 0.0;
+    const double V_pre = std::getenv("SQFILM_DEBUG_LS") ? f.volume_lower() : 0.0;
+    const double verr = restore_volume(f, red.D, red.b, evals);
+    if (std::getenv("SQFILM_DEBUG_LS"))
+      std::fprintf(stderr, "  pre-restore dA=%.3e dV=%.3e |b|=%.3e\n", A_pre - A0, V_pre - f.target_volume(), red.b.norm());
     const double A = f.area();
     ++evals;
+    if (std::getenv("SQFILM_DEBUG_LS"))
+      std::fprintf(stderr, "  ls alpha=%.3g dA=%.3e pred=%.3e verr=%.2e\n", alpha, A - A0, alpha * slope, verr);
     if (A <= A0 + 1e-4 * alpha * slope || std::abs(A - A0) <= 1e-13 * std::abs(A0)) return alpha;
     alpha *= 0.5;
   }
@@ -155,7 +191,7 @@ double line_search(Film& f, const RowMatX3d& X0, const Reduced& red, const VecXd
 SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, double& mu) {
   Eigen::SimplicialLDLT<SpMat> ldlt;
   bool analyzed = false;
-  for (int it = 0; it < o.max_iterations; ++it) {
+  for (int it = 0; it < o.sweep_iterations; ++it) {
     if (loop_collapsed(f, o)) return SolveStatus::LoopCollapsed;
     const FilmEval e = f.evaluate(true);
     ++rep.gradient_evaluations;
@@ -163,7 +199,15 @@ SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, doub
     const double verr = f.target_volume() - e.volume;
     rep.residual = red.residual;
     f.set_pressure_jump(red.mu_ls);
-    if (red.residual < o.tol_grad && std::abs(verr) < 1e-11 * f.target_volume()) {
+    if (std::abs(verr) > 1e-10 * f.target_volume()) {
+      // Start every Newton step on the constraint, so that the line search sees the area
+      // change of the step alone (the KKT step then keeps b . t = 0).
+      restore_volume(f, red.D, red.b, rep.gradient_evaluations);
+      if (!faces_intact(f, RowMatX3d(f.X()))) return SolveStatus::Stalled;
+      --it;
+      continue;
+    }
+    if (red.residual < o.tol_grad) {
       mu = red.mu_ls;
       return SolveStatus::Converged;
     }
@@ -174,6 +218,7 @@ SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, doub
     const VecXd rhs = red.g - mu * red.b;
     double sigma = 0.0;
     bool stepped = false;
+    bool mesh_limited = false;
     for (int attempt = 0; attempt < 8 && !stepped; ++attempt) {
       SpMat H = H0;
       if (sigma > 0) for (int v = 0; v < H.rows(); ++v) H.coeffRef(v, v) += sigma * red.M[v];
@@ -209,7 +254,12 @@ SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, doub
         continue;
       }
       const RowMatX3d X0 = f.X();
-      const double alpha = line_search(f, X0, red, t, e.area, slope, rep.gradient_evaluations);
+      bool limited = false;
+      const double alpha = line_search(f, X0, red, t, e.area, slope, rep.gradient_evaluations, &limited);
+      if (limited) mesh_limited = true;
+      if (std::getenv("SQFILM_DEBUG"))
+        std::fprintf(stderr, "newton it=%d attempt=%d sigma=%.2e slope=%.3e |t|=%.3e alpha=%.3g res=%.3e mu=%.4f dmu=%.3e\n",
+                     it, attempt, sigma, slope, t.cwiseAbs().maxCoeff(), alpha, red.residual, mu, dmu);
       if (alpha > 0) {
         mu += alpha * dmu;
         stepped = true;
@@ -218,6 +268,8 @@ SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, doub
       }
     }
     ++rep.iterations;
+    // The step was cut to protect the triangles: hand over to the upkeep, then resume.
+    if (mesh_limited) return stepped ? SolveStatus::MaxIterations : SolveStatus::Stalled;
     if (!stepped) {
       // Last resort: a preconditioned gradient step.
       const VecXd t = -(red.g - red.mu_ls * red.b).cwiseQuotient(red.M) * 1e-3;
@@ -234,7 +286,7 @@ SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, doub
 SolveStatus gradient_sweep(Film& f, const SolverOptions& o, SolveReport& rep, double& mu) {
   VecXd dir_prev, r_prev;
   double step = 1e-2;
-  const int max_it = 50 * o.max_iterations;
+  const int max_it = 20 * o.sweep_iterations;
   for (int it = 0; it < max_it; ++it) {
     if (loop_collapsed(f, o)) return SolveStatus::LoopCollapsed;
     const FilmEval e = f.evaluate(true);
@@ -244,7 +296,12 @@ SolveStatus gradient_sweep(Film& f, const SolverOptions& o, SolveReport& rep, do
     rep.residual = red.residual;
     mu = red.mu_ls;
     f.set_pressure_jump(mu);
-    if (red.residual < o.tol_grad && std::abs(verr) < 1e-11 * f.target_volume()) return SolveStatus::Converged;
+    if (std::abs(verr) > 1e-10 * f.target_volume()) {
+      restore_volume(f, red.D, red.b, rep.gradient_evaluations);
+      --it;
+      continue;
+    }
+    if (red.residual < o.tol_grad) return SolveStatus::Converged;
     const VecXd r = red.g - red.mu_ls * red.b;
     const VecXd z = r.cwiseQuotient(red.M);  // area-normalised (mean-curvature) gradient
     VecXd dir = -z;
@@ -305,7 +362,7 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
   double prev_area = std::numeric_limits<double>::quiet_NaN();
   SolveStatus st = SolveStatus::MaxIterations;
   bool prev_quiet = false;
-  for (int sweep = 0; sweep < o.max_sweeps; ++sweep) {
+  for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
     rep.sweeps = sweep + 1;
     st = (o.method == Method::Newton) ? newton_sweep(f, o, rep, mu) : gradient_sweep(f, o, rep, mu);
     if (st == SolveStatus::LoopCollapsed) break;
@@ -316,12 +373,18 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
     }
     if (o.upkeep) {
       UpkeepOptions uo = o.upkeep_options;
-      if (sweep >= o.smooth_sweeps) uo.smooth_passes = 0;
+      // Smooth early on, and whenever the normal-only steps have sheared the triangles.
+      if (sweep >= o.smooth_sweeps && st == SolveStatus::Converged) uo.smooth_passes = 0;
       const UpkeepReport ur = upkeep(f, uo);
       prev_quiet = !ur.topology_changed() && uo.smooth_passes == 0;
     }
     prev_area = A;
-    if (sweep + 1 == o.max_sweeps) st = (st == SolveStatus::Converged) ? SolveStatus::MaxIterations : st;
+  }
+  if (st == SolveStatus::Converged && rep.sweeps > 0) {
+    // Converged in the last sweep but the sweeps ran out before the area settled between them.
+    const double A = f.area();
+    if (o.upkeep && !(std::isfinite(prev_area) && std::abs(A - prev_area) <= o.tol_area_rel * A && prev_quiet))
+      st = SolveStatus::MaxIterations;
   }
   const FilmEval e = f.evaluate(false);
   rep.status = st;

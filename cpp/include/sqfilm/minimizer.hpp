@@ -22,8 +22,9 @@ struct SolverOptions {
   Method method = Method::Newton;
   double tol_area_rel = 1e-9;  // relative area change between sweeps
   double tol_grad = 1e-7;  // max |projected gradient| / vertex area (a curvature residual)
-  int max_iterations = 200;  // per sweep for Newton; total for the gradient method x 50
-  int max_sweeps = 12;
+  int max_iterations = 400;  // Newton iterations over all sweeps (x 20 for the gradient method)
+  int sweep_iterations = 10;  // Newton iterations between two upkeeps
+  int max_sweeps = 60;
   int smooth_sweeps = 3;  // sweeps that include vertex averaging
   double jiggle = 0.0;  // random normal displacement at the start, in units of the local edge
   std::uint64_t seed = 0;

@@ -1,5 +1,5 @@
 """The command line: bad input is one line on stderr with exit code 2, before any core import;
-good input reaches ``sqfilm.equilibrium.equilibrium`` (replaced here by a stand-in)."""
+good input reaches ``sqfilm.equilibria.equilibrium`` (replaced here by a stand-in)."""
 
 import json
 import math
@@ -123,7 +123,7 @@ def disk_mesh(radius=4.0, rings=4, sectors=16, height=5.0):
 def fake_core(monkeypatch):
     """Replace ``sqfilm.equilibrium`` by a stand-in recording its calls."""
     calls = []
-    module = types.ModuleType("sqfilm.equilibrium")
+    module = types.ModuleType("sqfilm.equilibria")
     behaviour = {"converged": True, "raise": None}
 
     def equilibrium(cfg, centre=None, R=None, attached=None):
@@ -141,7 +141,7 @@ def fake_core(monkeypatch):
         )
 
     module.equilibrium = equilibrium
-    monkeypatch.setitem(sys.modules, "sqfilm.equilibrium", module)
+    monkeypatch.setitem(sys.modules, "sqfilm.equilibria", module)
     return types.SimpleNamespace(calls=calls, behaviour=behaviour)
 
 

@@ -90,9 +90,11 @@ void bind_geometry(py::module_& m) {
           d["moment_lower"] = li.moment_lower;
           d["network_force"] = li.network_force;
           d["network_torque"] = li.network_torque;
+          d["sliver_area"] = li.sliver_area;
           if (gradients) {
             d["grad_cap_column_volume"] = li.grad_cap_column_volume;
             d["grad_cone_volume_lower"] = li.grad_cone_volume_lower;
+            d["grad_sliver_area"] = li.grad_sliver_area;
           }
           return d;
         }, py::arg("object"), py::arg("loop"), py::arg("gradients") = false,

@@ -122,6 +122,7 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
   if (gradients) {
     out.grad_cap_column_volume.setZero(m, 3);
     out.grad_cone_volume_lower.setZero(m, 3);
+    out.grad_sliver_area.setZero(m, 3);
   }
   if (m < 3) return out;
   const Vec3& c = sq.centre();
@@ -148,6 +149,19 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
     out.length += l;
     out.network_force += l * nm;
     out.network_torque += l * (mid - c).cross(nm);
+    {
+      // Sag of the chord midpoint below the surface, to first order in the sag.
+      const Vec3 gm = sq.gradient(mid);
+      const double gn = gm.norm();
+      const double sag = std::max(0.0, -sq.level(mid) / gn);
+      out.sliver_area += (2.0 / 3.0) * l * sag;
+      if (gradients && l > 0) {
+        const Vec3 e = (Y - X) / l;
+        const Vec3 dsag = -0.5 * gm / gn;  // d sag / d(each endpoint), through the midpoint
+        out.grad_sliver_area.row(i) += ((2.0 / 3.0) * (-sag * e + l * dsag)).transpose();
+        out.grad_sliver_area.row(j) += ((2.0 / 3.0) * (sag * e + l * dsag)).transpose();
+      }
+    }
     // Cap triangle (X, Y, c): column volume (z1+z2+z3)/6 * projected doubled area.
     {
       const double s = (Y.x() - X.x()) * (c.y() - X.y()) - (c.x() - X.x()) * (Y.y() - X.y());

@@ -82,10 +82,13 @@ FilmEval Film::evaluate(bool gradients) const {
   if (attached()) {
     const LoopIntegrals li = loop_integrals(gradients);
     e.volume += li.cap_column_volume - li.cone_volume_lower;
+    e.area -= li.sliver_area;
     if (gradients) {
-      for (size_t i = 0; i < object_loop_.size(); ++i)
+      for (size_t i = 0; i < object_loop_.size(); ++i) {
         e.grad_volume.row(object_loop_[i]) +=
             li.grad_cap_column_volume.row(i) - li.grad_cone_volume_lower.row(i);
+        e.grad_area.row(object_loop_[i]) -= li.grad_sliver_area.row(i);
+      }
     }
   }
   return e;

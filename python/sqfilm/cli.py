@@ -138,7 +138,7 @@ def _summary(result, cfg: Config) -> str:
 def _cmd_equilibrium(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
     try:  # lazy: the C++ core is needed only from here on
-        from .equilibrium import equilibrium
+        from .equilibria import equilibrium
     except ImportError as exc:
         raise RuntimeError(f"the sqfilm core is not available ({exc})") from None
 

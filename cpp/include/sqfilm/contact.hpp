@@ -27,6 +27,10 @@ struct LoopIntegrals {
   Vec3 moment_lower = Vec3::Zero();  // int_{S_lower} (x - c) x n dA
   Vec3 network_force = Vec3::Zero();  // sum l_i n(m_i)   (times 2 gamma = 1)
   Vec3 network_torque = Vec3::Zero();  // sum l_i (m_i - c) x n(m_i)
+  // Film strip between each chord and the object surface (the chord lies inside the convex
+  // object, so the triangles overshoot the true contact line by it): 2/3 * chord * sag.
+  double sliver_area = 0.0;
+  RowMatX3d grad_sliver_area;  // (m, 3)
   RowMatX3d grad_cap_column_volume;  // (m, 3) w.r.t. the loop points
   RowMatX3d grad_cone_volume_lower;  // (m, 3)
 };

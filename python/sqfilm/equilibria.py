@@ -1,0 +1,239 @@
+"""The equilibrated film for one fixed pose of the object (SPEC section 3).
+
+This is the thin layer between :class:`~sqfilm.Config` and the C++ core: it builds the constraint
+surfaces and the initial film, reaches attached states by continuation from a piercing pose, runs
+the minimiser, and packs forces and mesh into an :class:`~sqfilm.results.EquilibriumResult`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .config import Config
+from .results import EquilibriumResult
+
+__all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
+           "build_film", "solve"]
+
+# How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
+# attached state (a shallower hole can fall onto the small-neck saddle and close again).
+_CUT_MARGIN = 0.3
+# Largest vertical move of the object between two equilibria of a continuation.
+_CONTINUATION_STEP = 0.05
+
+
+def _core():
+    from . import _core as core  # the compiled module; imported lazily so that the CLI can fail cleanly
+
+    return core
+
+
+def solver_options(cfg: Config, upkeep: bool = True):
+    """The core's SolverOptions for ``cfg`` (tolerances, method, jiggle, seed)."""
+    C = _core()
+    o = C.SolverOptions()
+    o.method = C.Method.newton if cfg.method == "newton" else C.Method.gradient
+    o.tol_area_rel = cfg.tol
+    o.tol_grad = cfg.grad_tol
+    o.max_iterations = cfg.max_solver_iterations
+    o.jiggle = cfg.jiggle
+    o.seed = cfg.seed
+    o.upkeep = upkeep
+    return o
+
+
+def make_object(cfg: Config, centre, R):
+    """The super-quadric at ``centre`` (3,) with rotation ``R`` (3, 3), checked to fit the tube."""
+    C = _core()
+    centre = np.asarray(centre, dtype=float).reshape(3)
+    R = np.asarray(R, dtype=float).reshape(3, 3)
+    if not np.all(np.isfinite(centre)):
+        raise ValueError(f"centre must be finite, got {centre.tolist()}")
+    if not np.all(np.isfinite(R)) or np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+        raise ValueError("R must be a rotation matrix (orthonormal, det +1)")
+    obj = C.SuperQuadric(cfg.lam, cfg.r_s, centre, R)
+    if obj.max_radius() >= cfg.r_c:
+        raise ValueError(f"the object at (x0, y0) = ({centre[0]:g}, {centre[1]:g}) reaches the tube wall "
+                         f"(radius r_c = {cfg.r_c:g})")
+    if obj.z_min() <= 0.0 or obj.z_max() >= cfg.h:
+        raise ValueError(f"the object at z0 = {centre[2]:g} leaves the tube (0 < z < h = {cfg.h:g})")
+    return obj
+
+
+def _sizing(cfg: Config):
+    return _core().Sizing(cfg.edge, cfg.edge_far_value, 0.3)
+
+
+def _pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
+    plane = 0.5 * cfg.h
+    return obj.z_min() + margin < plane < obj.z_max() - margin
+
+
+def build_film(cfg: Config, obj, attached: Optional[bool] = None):
+    """An initial film for the pose of ``obj`` (not yet equilibrated except along a continuation).
+
+    ``attached=None``: attached iff the object crosses the rest plane z = h/2. ``True``: the
+    attached state, reached by continuation from a pose whose cut by the rest plane is deep
+    enough. ``False``: the free flat film (above or below the object).
+    Returns ``(film, report)`` with the last solver report of the continuation (or None).
+    """
+    C = _core()
+    wall = C.Cylinder(cfg.r_c, cfg.h)
+    plane = 0.5 * cfg.h
+    if attached is None:
+        attached = _pierces(cfg, obj)
+    if not attached:
+        if obj.z_min() > plane:
+            z_film = cfg.flat_height_above
+        elif obj.z_max() < plane:
+            z_film = cfg.flat_height_below
+        else:
+            raise ValueError(f"attached=False: the object at z0 = {obj.centre[2]:g} crosses the free "
+                             f"film's plane z = {plane:g}")
+        if obj.z_min() < z_film < obj.z_max():
+            raise ValueError(f"attached=False: the object at z0 = {obj.centre[2]:g} crosses the free "
+                             f"film at z = {z_film:.4f}")
+        return C.Film.make_free(wall, obj, z_film, cfg.target_volume, _sizing(cfg)), None
+
+    # Attached: start where the rest plane cuts the object at least _CUT_MARGIN deep, then move the
+    # object back to the requested height in small steps, re-equilibrating each time.
+    c = np.array(obj.centre)
+    below = c[2] - obj.z_min()  # extent of the object below / above its centre
+    above = obj.z_max() - c[2]
+    m = _CUT_MARGIN * cfg.r_s
+    z_start = min(max(c[2], plane - above + m), plane + below - m)
+    start_obj = C.SuperQuadric(cfg.lam, cfg.r_s, np.array([c[0], c[1], z_start]), obj.R)
+    film = C.Film.make_attached(wall, start_obj, plane, cfg.target_volume, _sizing(cfg))
+    if z_start == c[2]:
+        return film, None
+    report = None
+    opts = solver_options(cfg)
+    n = max(1, int(math.ceil(abs(c[2] - z_start) / _CONTINUATION_STEP)))
+    for k in range(n + 1):
+        z = z_start + (c[2] - z_start) * k / n
+        film.set_object_pose(np.array([c[0], c[1], z]), obj.R)
+        report = film.equilibrate(opts)
+        if report.status == C.SolveStatus.loop_collapsed:
+            raise RuntimeError(f"no attached state at z0 = {c[2]:g}: the contact loop collapsed at z0 = {z:.4f} "
+                               "during the continuation from a piercing pose")
+    return film, report
+
+
+def solve(cfg: Config, film, upkeep: bool = True):
+    """Equilibrate ``film`` in place with the options of ``cfg``; returns the core's report."""
+    return film.equilibrate(solver_options(cfg, upkeep=upkeep))
+
+
+def _result(film, report, iterations: int, seconds: float) -> EquilibriumResult:
+    forces = film.forces()
+    C = _core()
+    return EquilibriumResult(
+        area=report.area,
+        dp=report.dp,
+        Fn=forces["Fn"],
+        Fp=forces["Fp"],
+        taun=forces["taun"],
+        taup=forces["taup"],
+        volume_lower=report.volume,
+        contact_length=forces["contact_length"],
+        n_vertices=film.n_vertices,
+        n_faces=film.n_faces,
+        iterations=iterations,
+        seconds=seconds,
+        attached=film.attached,
+        converged=report.status == C.SolveStatus.converged,
+        reason=report.reason,
+        vertices=film.vertices,
+        faces=film.faces,
+    )
+
+
+def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = None) -> EquilibriumResult:
+    """The equilibrated film for the object at ``centre`` with orientation ``R``.
+
+    ``centre`` defaults to ``cfg.initial_centre()``, ``R`` to ``cfg.initial_rotation()``.
+    Raises ValueError for a pose outside the tube (or a free film through the object) and
+    RuntimeError when an attached state was asked for where none exists.
+    """
+    centre = cfg.initial_centre() if centre is None else centre
+    R = cfg.initial_rotation() if R is None else R
+    obj = make_object(cfg, centre, R)
+    film, cont = build_film(cfg, obj, attached)
+    report = solve(cfg, film)
+    if report.status == _core().SolveStatus.loop_collapsed:
+        raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the contact loop collapsed")
+    iterations = report.iterations + (cont.iterations if cont is not None else 0)
+    return _result(film, report, iterations, report.seconds)
+
+
+@dataclass(frozen=True)
+class VirtualWork:
+    """Film force and torque from virtual work, next to the ones from the contact line.
+
+    ``force`` = -dA/dc and ``torque`` = -dA/d(rotation angle about x, y, z), by central
+    differences of equilibria at fixed volumes (same mesh, no remeshing, so that the discrete
+    area is a smooth function of the pose). ``direct_force`` = Fn + Fp and ``direct_torque`` =
+    taun + taup of the base equilibrium.
+    """
+
+    force: np.ndarray
+    torque: np.ndarray
+    direct_force: np.ndarray
+    direct_torque: np.ndarray
+    step: float
+
+    @property
+    def force_difference(self) -> np.ndarray:
+        return self.direct_force - self.force
+
+    @property
+    def torque_difference(self) -> np.ndarray:
+        return self.direct_torque - self.torque
+
+
+def _axis_rotation(k: int, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = [(1, 2), (2, 0), (0, 1)][k]
+    Q = np.eye(3)
+    Q[i, i] = c
+    Q[j, j] = c
+    Q[i, j] = -s
+    Q[j, i] = s
+    return Q
+
+
+def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = None,
+                 step: float = 2e-3, base: Optional[EquilibriumResult] = None) -> VirtualWork:
+    """Independent estimate of the film's force and torque: -dA/dpose at fixed bubble volumes."""
+    C = _core()
+    centre = np.asarray(cfg.initial_centre() if centre is None else centre, dtype=float)
+    R = np.asarray(cfg.initial_rotation() if R is None else R, dtype=float)
+    obj = make_object(cfg, centre, R)
+    film, _ = build_film(cfg, obj, attached)
+    report = solve(cfg, film)
+    # Polish on the final mesh without upkeep, so every perturbed film shares its connectivity.
+    tight = cfg.replace(grad_tol=min(cfg.grad_tol, 1e-10))
+    report = solve(tight, film, upkeep=False)
+    forces = film.forces()
+
+    def area_at(c, Rm):
+        g = film.copy()
+        g.set_object_pose(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float))
+        r = solve(tight, g, upkeep=False)
+        if r.status != C.SolveStatus.converged:
+            raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason})")
+        return r.area
+
+    F = np.zeros(3)
+    T = np.zeros(3)
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = step
+        F[k] = -(area_at(centre + e, R) - area_at(centre - e, R)) / (2 * step)
+        T[k] = -(area_at(centre, _axis_rotation(k, step) @ R) - area_at(centre, _axis_rotation(k, -step) @ R)) / (2 * step)
+    return VirtualWork(force=F, torque=T, direct_force=forces["Fn"] + forces["Fp"],
+                       direct_torque=forces["taun"] + forces["taup"], step=step)

@@ -1,0 +1,632 @@
+"""Cross-checks of every C++ kernel in ``sqfilm._core`` against its pure-numpy twin in
+``sqfilm.reference``.
+
+Every test states the fact it checks and why its tolerance is what it is.  Three kinds of
+tolerance occur:
+
+- *same maths* (the C++ and numpy code evaluate the same closed formula): rounding only,
+  1e-12 relative to the size of the quantity (sums of ~1e3 terms of size ~1 lose ~1e-14);
+- *exact vs finite differences* (the reference Hessians are central FD of an analytic gradient
+  with step 1e-6; our FD checks of C++ gradients): truncation ~h^2 f''' plus rounding
+  ~1e-16 |f| / h, ~1e-9 relative, bound 1e-6;
+- *analytic surface vs facet sums* (the C++ S_lower integrals use the exact surface, the
+  reference clips a cube-sphere triangulation with n x n quads per face): error O(1/n^2); the
+  bounds are the measured errors with a margin, and the ratio of the errors at n and 2n is
+  checked to be ~4, which proves that both sides converge to the same integral.
+"""
+import math
+
+import numpy as np
+import pytest
+
+import sqfilm._core as C
+import sqfilm.reference as ref
+
+R_C = 4.0
+H = 10.0
+LAMS = [2, 4, 10, 20]
+
+
+# ------------------------------------------------------------------------------ helpers
+def _i32(F):
+    return np.ascontiguousarray(F, dtype=np.int32)
+
+
+def _f64(X):
+    return np.ascontiguousarray(X, dtype=np.float64)
+
+
+def _relmax(a, b, floor=1e-300):
+    """max |a - b| / max(max |b|, floor)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), floor))
+
+
+def _perturbed_disk(seed, n_rings=4, z=5.0, dz=0.3, dr=0.05, dang=0.03, wall_on_circle=True):
+    """disk_mesh with random heights, interior radii and wall angles (seeded)."""
+    X, F, tags = ref.disk_mesh(R_C, n_rings, z)
+    rng = np.random.default_rng(seed)
+    Y = X.copy()
+    Y[:, 2] += dz * rng.standard_normal(len(X))
+    ang = np.arctan2(Y[:, 1], Y[:, 0])
+    rad = np.hypot(Y[:, 0], Y[:, 1])
+    wall = tags == 1
+    ang[wall] += dang * rng.standard_normal(wall.sum())
+    rad[~wall] *= 1.0 + dr * rng.standard_normal((~wall).sum())
+    if not wall_on_circle:
+        rad[wall] *= 1.0 + dr * rng.standard_normal(wall.sum())
+    Y[:, 0] = rad * np.cos(ang)
+    Y[:, 1] = rad * np.sin(ang)
+    return Y, F, tags
+
+
+def _wall_polygon(seed, k=11, z=3.0, dz=0.0):
+    """A flat (or, with dz, wavy) polygon with k vertices on the wall circle at random increasing
+    angles, fanned from an interior vertex; faces ccw from above."""
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0.0, 2.0 * np.pi, k))
+    X = np.zeros((k + 1, 3))
+    X[:k, 0] = R_C * np.cos(ang)
+    X[:k, 1] = R_C * np.sin(ang)
+    X[:k, 2] = z + dz * rng.standard_normal(k)
+    X[k] = [0.3, -0.2, z]
+    F = np.array([(k, i, (i + 1) % k) for i in range(k)])
+    return X, F
+
+
+def _single_triangle(seed):
+    rng = np.random.default_rng(seed)
+    X = rng.standard_normal((3, 3)) + [0.0, 0.0, 5.0]
+    F = np.array([[0, 1, 2]])
+    return X, F
+
+
+def _mesh_cases():
+    """(name, X, F) for the film-kernel checks: random perturbed disks and hand-made meshes."""
+    out = []
+    for seed in (0, 1, 2):
+        X, F, _ = _perturbed_disk(seed)
+        out.append((f"perturbed_disk_{seed}", X, F))
+    X, F, _ = _perturbed_disk(5, n_rings=9, dz=0.05, dr=0.01, dang=0.01, wall_on_circle=False)
+    out.append(("perturbed_disk_fine_off_circle", X, F))
+    for n_rings, z in ((1, 0.0), (3, 5.0), (6, 2.5)):
+        X, F, _ = ref.disk_mesh(R_C, n_rings, z)
+        out.append((f"disk_{n_rings}_{z}", X, F))
+    for seed in (0, 1):
+        X, F = _single_triangle(seed)
+        out.append((f"triangle_{seed}", X, F))
+        out.append((f"triangle_{seed}_reversed", X, F[:, ::-1]))
+    X, F = _wall_polygon(3)
+    out.append(("wall_polygon_flat", X, F))
+    X, F = _wall_polygon(4, dz=0.2)
+    out.append(("wall_polygon_wavy", X, F))
+    return out
+
+
+MESHES = _mesh_cases()
+MESH_IDS = [m[0] for m in MESHES]
+
+
+def _tangent_frame(n):
+    """Two unit vectors orthogonal to the unit vector n (and to each other)."""
+    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(n, a)
+    t1 /= np.linalg.norm(t1)
+    return t1, np.cross(n, t1)
+
+
+# ----------------------------------------------------------------------- film kernels
+@pytest.mark.parametrize("name,X,F", MESHES, ids=MESH_IDS)
+def test_film_area_and_volume_match_reference(name, X, F):
+    """film_area, film_column_volume and their gradients equal the numpy twin (same formulas:
+    1/2 |N| per face, (z1+z2+z3)/6 N_z, and their analytic gradients) on random and hand-made
+    meshes.  Same maths: rounding only, 1e-12 relative."""
+    Xc, Fc = _f64(X), _i32(F)
+    a = C.film_area(Xc, Fc)
+    assert abs(a - ref.film_area(X, F)) <= 1e-12 * abs(ref.film_area(X, F))
+    v = C.film_column_volume(Xc, Fc)
+    vr = ref.film_column_volume(X, F)
+    assert abs(v - vr) <= 1e-12 * max(abs(vr), ref.film_area(X, F))
+    assert _relmax(C.film_area_gradient(Xc, Fc), ref.film_area_gradient(X, F)) < 1e-12
+    assert _relmax(C.film_column_volume_gradient(Xc, Fc), ref.film_column_volume_gradient(X, F)) < 1e-12
+
+
+def test_film_area_rejects_int64_faces():
+    """F is bound without conversion (int32 C-contiguous): int64 faces are refused with a
+    TypeError rather than silently copied; the exact check is the type of the error."""
+    X, F, _ = ref.disk_mesh(R_C, 2, 5.0)
+    with pytest.raises(TypeError):
+        C.film_area(_f64(X), np.asarray(F, dtype=np.int64))
+
+
+def test_film_gradients_vs_fd():
+    """The C++ area and column-volume gradients equal central FD of the C++ values (step 1e-6)
+    on a perturbed disk: independent of the reference, FD error ~1e-9 relative, bound 1e-6."""
+    X, F, _ = _perturbed_disk(7, n_rings=3)
+    Fc = _i32(F)
+    h = 1e-6
+    for fun, grad in ((C.film_area, C.film_area_gradient),
+                      (C.film_column_volume, C.film_column_volume_gradient)):
+        G = grad(_f64(X), Fc)
+        Gfd = np.zeros_like(X)
+        for i in range(len(X)):
+            for k in range(3):
+                Xp, Xm = X.copy(), X.copy()
+                Xp[i, k] += h
+                Xm[i, k] -= h
+                Gfd[i, k] = (fun(Xp, Fc) - fun(Xm, Fc)) / (2 * h)
+        assert _relmax(G, Gfd) < 1e-6
+
+
+def _wall_cases():
+    out = []
+    for seed, on in ((0, True), (1, False), (2, True)):
+        X, F, _ = _perturbed_disk(seed, wall_on_circle=on)
+        out.append((f"perturbed_disk_{seed}_{'on' if on else 'off'}", X, ref.boundary_edges(F)))
+    for n_rings in (1, 4):
+        X, F, _ = ref.disk_mesh(R_C, n_rings, 5.0)
+        out.append((f"disk_{n_rings}", X, ref.boundary_edges(F)))
+    for dz in (0.0, 0.2):
+        X, F = _wall_polygon(6, k=7, dz=dz)
+        out.append((f"wall_polygon_dz{dz}", X, ref.boundary_edges(F)))
+    X, F = _wall_polygon(8, k=3)
+    out.append(("wall_triangle", X, ref.boundary_edges(F)))
+    return out
+
+
+WALLS = _wall_cases()
+
+
+@pytest.mark.parametrize("name,X,E", WALLS, ids=[w[0] for w in WALLS])
+def test_wall_gap_matches_reference(name, X, E):
+    """wall_gap (chord/arc segment area with the slope factor, segment volume, their gradients)
+    equals the numpy twin on wall loops on and off the circle, flat and with height jumps.
+    Same maths: 1e-12 relative to the largest value/gradient component (floored at 1: for a
+    regular polygon on the circle the gradients vanish by symmetry and both sides are ~1e-15
+    rounding)."""
+    a, v, ga, gv = C.wall_gap(_f64(X), _i32(E), R_C)
+    ar, vr, gar, gvr = ref.wall_gap(X, E, R_C)
+    assert abs(a - ar) <= 1e-12 * max(ar, 1e-300)
+    assert abs(v - vr) <= 1e-12 * max(abs(vr), ar)
+    assert ga.shape == X.shape and gv.shape == X.shape
+    assert _relmax(ga, gar, 1.0) < 1e-12
+    assert _relmax(gv, gvr, 1.0) < 1e-12
+
+
+def test_wall_gap_flat_polygon_fills_disk():
+    """For a flat polygon inscribed in the wall circle, C++ film area + gap area = pi r^2 and
+    column volume + gap volume = pi r^2 z (the circular segments fill the disk exactly),
+    1e-12 relative (rounding)."""
+    disk = math.pi * R_C ** 2
+    for seed, z in ((3, 3.0), (9, 7.5)):
+        X, F = _wall_polygon(seed, k=13, z=z)
+        E = ref.boundary_edges(F)
+        a, v, _, _ = C.wall_gap(_f64(X), _i32(E), R_C)
+        assert abs(C.film_area(_f64(X), _i32(F)) + a - disk) <= 1e-12 * disk
+        assert abs(C.film_column_volume(_f64(X), _i32(F)) + v - disk * z) <= 1e-12 * disk * z
+
+
+def test_triangle_hessians_vs_reference_fd():
+    """The exact 9x9 per-triangle Hessians of the area and the column volume equal the
+    reference's central-FD Hessians (step 1e-6 of the analytic gradient): FD truncation
+    ~h^2 |g'''| ~ 1e-12, rounding ~1e-16/1e-6 = 1e-10 -> bound 1e-6 relative.  The exact ones
+    are also symmetric to rounding (1e-13 relative) and annihilate translations (x, y, z for the
+    area; x, y for the column volume)."""
+    rng = np.random.default_rng(11)
+    tris = [rng.standard_normal((3, 3)) for _ in range(6)]
+    tris.append(np.array([[0.0, 0.0, 5.0], [1.0, 0.0, 5.0], [0.0, 1.0, 5.0]]))   # flat
+    tris.append(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 2.0], [0.0, 1.0, -1.0]]))  # steep
+    for x1, x2, x3 in tris:
+        for Cfun, Rfun, modes in ((C.triangle_area_hessian, ref.triangle_area_hessian, (0, 1, 2)),
+                                  (C.triangle_column_volume_hessian,
+                                   ref.triangle_column_volume_hessian, (0, 1))):
+            Hc = np.asarray(Cfun(x1, x2, x3))
+            Hr = Rfun(x1, x2, x3)
+            assert Hc.shape == (9, 9)
+            assert _relmax(Hc, Hr) < 1e-6
+            assert np.abs(Hc - Hc.T).max() <= 1e-13 * np.abs(Hc).max()
+            for k in modes:
+                t = np.zeros(9)
+                t[k::3] = 1.0
+                assert np.abs(Hc @ t).max() <= 1e-13 * np.abs(Hc).max()
+
+
+# ------------------------------------------------------------------------ super-quadric
+POSES = {
+    "flat": (np.array([0.0, 0.0, 5.0]), np.eye(3)),
+    "tilt1": (np.array([0.0, 0.0, 5.0]), ref.rotation_zyx(0.3, 0.2, 0.1)),
+    "tilt2": (np.array([0.0, 0.0, 5.0]), ref.rotation_zyx(0.2 * np.pi, 0.3 * np.pi, 0.0)),
+    "offcentre": (np.array([1.0, -0.5, 5.0]), ref.rotation_zyx(0.3, 0.2, 0.1)),
+}
+
+
+def _obj(lam, pose):
+    c, R = POSES[pose]
+    return C.SuperQuadric(lam, 1.0, c, R), c, R
+
+
+def test_rotation_zyx_matches_reference():
+    """C.rotation_zyx(phi, theta, psi) = Rz(psi) Ry(theta) Rx(phi) as in the reference, for
+    random angles: same product of the same 3x3 matrices, 1e-15 absolute (rounding)."""
+    rng = np.random.default_rng(5)
+    for phi, theta, psi in rng.uniform(-np.pi, np.pi, (20, 3)):
+        assert np.abs(np.asarray(C.rotation_zyx(phi, theta, psi))
+                      - ref.rotation_zyx(phi, theta, psi)).max() < 1e-15
+
+
+@pytest.mark.parametrize("lam", LAMS)
+def test_superquadric_volume_matches_reference(lam):
+    """C.superquadric_volume and SuperQuadric.volume() equal the closed form
+    8 G(1+1/l)^3/G(1+3/l) r_s^3 of the reference, for r_s = 1 and 0.7: 1e-14 relative."""
+    for r_s in (1.0, 0.7):
+        v = ref.superquadric_volume(lam, r_s)
+        assert abs(C.superquadric_volume(lam, r_s) - v) <= 1e-14 * v
+        obj = C.SuperQuadric(lam, r_s, np.array([0.1, 0.2, 5.0]), ref.rotation_zyx(0.3, 0.2, 0.1))
+        assert abs(obj.volume() - v) <= 1e-14 * v
+
+
+@pytest.mark.parametrize("pose", list(POSES))
+@pytest.mark.parametrize("lam", LAMS)
+def test_superquadric_level_gradient_normal(lam, pose):
+    """level, gradient and normal equal the reference's ||R^T(x-c)||_lam - r_s, its gradient
+    and the unit normal at random points inside and outside (same maths, 1e-13 absolute on
+    O(1) values); project_radial equals reference.radial_point (1e-14)."""
+    obj, c, R = _obj(lam, pose)
+    rng = np.random.default_rng(lam)
+    X = c + 0.8 * rng.standard_normal((200, 3))
+    assert np.abs(obj.level(X).ravel() - ref.level(X, lam, 1.0, c, R)).max() < 1e-13
+    assert np.abs(obj.gradient(X) - ref.level_gradient(X, lam, 1.0, c, R)).max() < 1e-13
+    assert np.abs(obj.normal(X) - ref.outward_normal(X, lam, 1.0, c, R)).max() < 1e-13
+    P = obj.project_radial(X)
+    assert np.abs(P - ref.radial_point(lam, 1.0, c, R, X - c)).max() < 1e-14
+    assert np.abs(ref.level(P, lam, 1.0, c, R)).max() < 1e-14
+
+
+@pytest.mark.parametrize("pose", ["flat", "tilt2", "offcentre"])
+@pytest.mark.parametrize("lam", LAMS)
+def test_superquadric_hessian_vs_fd(lam, pose):
+    """SuperQuadric.hessian(x) (exact 3x3 Hessian of the level function) equals the central FD
+    (step 1e-6) of the reference's analytic level gradient at random points near the surface;
+    FD error ~1e-10 relative -> bound 1e-6 relative to the largest entry.  It is symmetric to
+    rounding."""
+    obj, c, R = _obj(lam, pose)
+    rng = np.random.default_rng(100 + lam)
+    pts = obj.project_radial(c + rng.standard_normal((10, 3))) * 1.0
+    pts = c + (pts - c) * rng.uniform(0.9, 1.1, (10, 1))
+    h = 1e-6
+    for x in pts:
+        Hc = np.asarray(obj.hessian(x))
+        Hfd = np.empty((3, 3))
+        for k in range(3):
+            d = np.zeros(3)
+            d[k] = h
+            Hfd[:, k] = (ref.level_gradient(x + d, lam, 1.0, c, R)
+                         - ref.level_gradient(x - d, lam, 1.0, c, R)) / (2 * h)
+        assert _relmax(Hc, Hfd) < 1e-6
+        assert np.abs(Hc - Hc.T).max() <= 1e-13 * np.abs(Hc).max()
+
+
+@pytest.mark.parametrize("pose", list(POSES))
+@pytest.mark.parametrize("lam", LAMS)
+def test_superquadric_project(lam, pose):
+    """project(x) lands exactly on the surface (|level| < 1e-13) for points near it and far from
+    it.  For points at normal offset d <= 0.05 from a surface point s (|level| < 0.1, the
+    Newton branch) the move x - project(x) is parallel to the normal n(x) at the start point up
+    to second order: Newton along grad phi re-evaluates the gradient, so the direction turns by
+    O(d^2 kappa'); measured sin(angle) <= 6.5 d^2 for lam = 20 (the largest curvatures), bound
+    20 d^2.  NOTE: it is not the closest-point projection (the move is not parallel to the
+    normal at the foot; see the report), so that is not checked except for the sphere, where
+    it is exact (1e-12)."""
+    obj, c, R = _obj(lam, pose)
+    rng = np.random.default_rng(200 + lam)
+    far = c + 1.5 * rng.standard_normal((300, 3))
+    assert np.abs(obj.level(obj.project(far))).max() < 1e-13
+    s = obj.project_radial(c + rng.standard_normal((300, 3)))
+    ns = obj.normal(s)
+    for d in (0.01, 0.05):
+        x = s + d * rng.choice([-1.0, 1.0], size=(len(s), 1)) * ns
+        p = obj.project(x)
+        assert np.abs(obj.level(p)).max() < 1e-13
+        mv = x - p
+        sin_start = np.linalg.norm(np.cross(mv, obj.normal(x)), axis=1) / np.linalg.norm(mv, axis=1)
+        assert sin_start.max() < 20 * d * d
+        if lam == 2:
+            assert np.abs(p - s).max() < 1e-12
+    # points already on the surface do not move
+    assert np.abs(obj.project(s) - s).max() < 1e-14
+
+
+@pytest.mark.parametrize("pose", list(POSES))
+@pytest.mark.parametrize("lam", LAMS)
+def test_superquadric_extent_vs_dense_sampling(lam, pose):
+    """z_min, z_max, max_radius (max distance from c) and support(v) = max_x v.x are the
+    extremes of the surface: the vertices of a dense reference triangulation (n = 64, spacing
+    ~1/32, on the surface) never exceed them (1e-12 rounding) and come within the sampling
+    error: the extreme point is within ~0.03 of a vertex, the function is stationary there,
+    so the gap is <= kappa 0.03^2/2 (kappa <= ~10 on the rounded edges of lam = 20) -> bound
+    5e-3."""
+    obj, c, R = _obj(lam, pose)
+    X, _ = ref.triangulate_superquadric(lam, 1.0, c, R, 64)
+    tol = 5e-3
+    z_min, z_max, rmax = obj.z_min(), obj.z_max(), obj.max_radius()
+    assert z_min - 1e-12 <= X[:, 2].min() <= z_min + tol
+    assert z_max - tol <= X[:, 2].max() <= z_max + 1e-12
+    r = np.linalg.norm(X - c, axis=1).max()
+    assert rmax - tol <= r <= rmax + 1e-12
+    rng = np.random.default_rng(300 + lam)
+    V = rng.standard_normal((12, 3))
+    V /= np.linalg.norm(V, axis=1)[:, None]
+    for v in np.vstack([V, [[0, 0, 1.0], [0, 0, -1.0]]]):
+        hv = obj.support(v)
+        sv = (X @ v).max()
+        assert hv - tol <= sv <= hv + 1e-12
+    assert abs(obj.support(np.array([0, 0, 1.0])) - z_max) < 1e-12
+    assert abs(-obj.support(np.array([0, 0, -1.0])) - z_min) < 1e-12
+
+
+# ------------------------------------------------------------------------ loop integrals
+LOOP_KINDS = {"above": 0.5, "centre": 0.0, "below": -0.6, "wavy": None}
+
+
+def _make_loop(obj, c, kind, spacing=0.05):
+    """Plane section at c_z + offset, or (wavy) the equatorial section with its points moved by
+    0.1 sin(3 phi) in z and projected back onto the surface with obj.project."""
+    off = LOOP_KINDS[kind]
+    if off is not None:
+        return np.ascontiguousarray(C.plane_section(obj, c[2] + off, spacing))
+    L = np.array(C.plane_section(obj, c[2], spacing))
+    phi = np.arctan2(L[:, 1] - c[1], L[:, 0] - c[0])
+    L[:, 2] += 0.1 * np.sin(3 * phi)
+    return np.ascontiguousarray(obj.project(L))
+
+
+def _chord_sums(lam, c, R, loop):
+    nxt = np.roll(loop, -1, axis=0)
+    return np.linalg.norm(nxt - loop, axis=1).sum()
+
+
+@pytest.mark.parametrize("kind", list(LOOP_KINDS))
+@pytest.mark.parametrize("pose", list(POSES))
+@pytest.mark.parametrize("lam", LAMS)
+def test_plane_section_and_same_maths_loop_terms(lam, pose, kind):
+    """Loops from plane_section (and the wavy one) lie on the object (|level| < 1e-13), are
+    counter-clockwise from above (positive xy signed area), and for them loop_integrals'
+    length, cap_column_volume, network_force and network_torque equal the reference's chord
+    sums, fan column volume and chord-midpoint normal sums (same maths: 1e-12 relative to the
+    quantity's natural scale: length, cap volume, |F|+1).  For lam = 2 the cone volume, vector
+    area and moment equal the exact geodesic-polygon formulas of sphere_loop_integrals_exact
+    (C++ uses solid angles and chord Gauss rules whose integrand is smooth for the sphere;
+    measured <= 1e-13, bound 1e-10)."""
+    obj, c, R = _obj(lam, pose)
+    loop = _make_loop(obj, c, kind)
+    assert len(loop) >= 20
+    assert np.abs(obj.level(loop)).max() < 1e-13
+    x, y = loop[:, 0], loop[:, 1]
+    assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0
+    li = C.loop_integrals(obj, loop)
+    length = _chord_sums(lam, c, R, loop)
+    assert abs(li["length"] - length) <= 1e-12 * length
+    cap = ref.cap_column_volume(c, loop)
+    assert abs(li["cap_column_volume"] - cap) <= 1e-12 * max(abs(cap), 1.0)
+    Fn, taun = ref.network_force(lam, 1.0, c, R, loop)
+    scale = np.abs(Fn).max() + 1.0
+    assert np.abs(np.asarray(li["network_force"]) - Fn).max() <= 1e-12 * scale
+    assert np.abs(np.asarray(li["network_torque"]) - taun).max() <= 1e-12 * scale
+    if lam == 2:
+        ex = ref.sphere_loop_integrals_exact(1.0, c, loop)
+        assert abs(li["cone_volume_lower"] - ex["cone_volume_lower"]) < 1e-10
+        assert np.abs(np.asarray(li["vector_area_lower"]) - ex["vector_area_lower"]).max() < 1e-10
+        assert np.abs(np.asarray(li["moment_lower"])).max() < 1e-10
+
+
+# measured max |facet - C++| at n = 48 over all poses and loops, per lam; bounds with margin 2
+FACET_N = (24, 48)
+FACET_BOUND = {"cone": 3e-3, "vec": 4e-3, "mom": 4e-3}
+
+
+@pytest.mark.parametrize("kind", list(LOOP_KINDS))
+@pytest.mark.parametrize("pose", list(POSES))
+@pytest.mark.parametrize("lam", LAMS)
+def test_loop_integrals_vs_facet_sums_converge(lam, pose, kind):
+    """The C++ S_lower integrals (cone volume from the centre, vector area, moment about c),
+    computed on the analytic surface, equal the reference's clipped facet sums on cube-sphere
+    triangulations up to their O(1/n^2) polyhedral error: at n = 48 the difference is below the
+    measured maximum with a margin of 2 (bounds in FACET_BOUND), and from n = 24 to 48 the
+    cone-volume and vector-area differences shrink by a factor in [3, 5] (second order, so both
+    sides converge to the same integral; a 1e-6 mismatch would show as a ratio far from 4).
+    The moment is also checked for the ratio when its difference is not at the rounding /
+    symmetry floor (> 1e-5 at n = 24)."""
+    obj, c, R = _obj(lam, pose)
+    loop = _make_loop(obj, c, kind)
+    li = C.loop_integrals(obj, loop)
+    d = {}
+    for n in FACET_N:
+        r = ref.loop_integrals_facets(lam, 1.0, c, R, loop, n, return_info=True)
+        assert r["n_fallback"] == 0
+        d[n] = (abs(r["cone_volume_lower"] - li["cone_volume_lower"]),
+                np.linalg.norm(r["vector_area_lower"] - np.asarray(li["vector_area_lower"])),
+                np.linalg.norm(r["moment_lower"] - np.asarray(li["moment_lower"])))
+    n1, n2 = FACET_N
+    assert d[n2][0] < FACET_BOUND["cone"]
+    assert d[n2][1] < FACET_BOUND["vec"]
+    assert d[n2][2] < FACET_BOUND["mom"]
+    assert 3.0 < d[n1][0] / d[n2][0] < 5.0
+    assert 3.0 < d[n1][1] / d[n2][1] < 5.0
+    if d[n1][2] > 1e-5:
+        assert 3.0 < d[n1][2] / d[n2][2] < 5.0
+
+
+GRAD_CASES = [(lam, pose, kind) for lam in LAMS for pose in ("tilt2", "offcentre")
+              for kind in LOOP_KINDS]
+
+
+@pytest.mark.parametrize("lam,pose,kind", GRAD_CASES)
+def test_loop_gradients_vs_fd(lam, pose, kind):
+    """grad_cap_column_volume and grad_cone_volume_lower equal central FD of the C++ values when
+    a loop point moves along its two surface tangent directions (every 5th point).  The cap
+    volume is a cubic polynomial: h = 1e-6, bound 1e-6 relative to max |grad|.  The cone volume
+    uses adaptive-panel quadratures whose error (~3e-12 absolute) jumps when a discrete choice
+    flips (measured: the pole side chosen for the fan, e.g. for an equatorial loop, gives a
+    one-sided jump of 3e-12 at the unperturbed loop), so h = 1e-4 (truncation < 1e-10) and the
+    bound is 1e-6 relative + 1e-11/h absolute (= 1e-7, the jump allowance)."""
+    obj, c, R = _obj(lam, pose)
+    loop = _make_loop(obj, c, kind, spacing=0.1)
+    li = C.loop_integrals(obj, loop, gradients=True)
+    Gc = np.asarray(li["grad_cap_column_volume"])
+    Gv = np.asarray(li["grad_cone_volume_lower"])
+    assert Gc.shape == loop.shape and Gv.shape == loop.shape
+    nrm = obj.normal(loop)
+    err_c = err_v = 0.0
+    for i in range(0, len(loop), 5):
+        for t in _tangent_frame(nrm[i]):
+            vals = {}
+            for h in (1e-6, 1e-4):
+                Lp, Lm = loop.copy(), loop.copy()
+                Lp[i] += h * t
+                Lm[i] -= h * t
+                vals[h] = (C.loop_integrals(obj, Lp), C.loop_integrals(obj, Lm))
+            p, m = vals[1e-6]
+            err_c = max(err_c, abs((p["cap_column_volume"] - m["cap_column_volume"]) / 2e-6 - Gc[i] @ t))
+            p, m = vals[1e-4]
+            err_v = max(err_v, abs((p["cone_volume_lower"] - m["cone_volume_lower"]) / 2e-4 - Gv[i] @ t))
+    assert err_c <= 1e-6 * np.abs(Gc).max()
+    assert err_v <= 1e-6 * np.abs(Gv).max() + 1e-11 / 1e-4
+
+
+# --------------------------------------------------------------------------- film level
+FILM_SPECS = [("attached", 2, "offcentre"), ("attached", 10, "tilt2"), ("attached", 20, "flat"),
+              ("free", 10, "flat")]
+FILM_IDS = [f"{kind}_lam{lam}_{pose}" for kind, lam, pose in FILM_SPECS]
+
+
+def _make_film(kind, lam, pose):
+    """A fresh film (attached: plane z = 5 through the object; free: object 2 above it)."""
+    c, R = POSES[pose]
+    if kind == "free":
+        c = c + [0.0, 0.0, 2.0]
+    obj = C.SuperQuadric(lam, 1.0, c, R)
+    Vt = 0.5 * (math.pi * R_C ** 2 * H - obj.volume())
+    make = C.Film.make_attached if kind == "attached" else C.Film.make_free
+    f = make(C.Cylinder(R_C, H), obj, 5.0, Vt, C.Sizing(0.15, 0.4, 0.3))
+    return f, c, R
+
+
+def _perturb_film(f, seed, amp=0.05):
+    """Move interior vertices randomly, wall vertices along the wall (angle and height) and
+    object-loop vertices on the object (tangent move + obj.project), so that every term of the
+    bookkeeping is exercised away from the initial flat film."""
+    X = np.array(f.vertices)
+    tags = np.asarray(f.tags)
+    rng = np.random.default_rng(seed)
+    inter = tags == 0
+    X[inter] += amp * rng.standard_normal((inter.sum(), 3))
+    wall = tags == 1
+    ang = np.arctan2(X[wall, 1], X[wall, 0]) + 0.3 * amp / R_C * rng.standard_normal(wall.sum())
+    X[wall, 0] = R_C * np.cos(ang)
+    X[wall, 1] = R_C * np.sin(ang)
+    X[wall, 2] += amp * rng.standard_normal(wall.sum())
+    if f.attached:
+        o = np.asarray(f.object_loop)
+        X[o, 2] += amp * rng.standard_normal(len(o))
+        X[o] = f.object.project(np.ascontiguousarray(X[o]))
+    return np.ascontiguousarray(X)
+
+
+def _reference_assembly(f, X, lam, c, R, n_facets=None):
+    """(area, volume, grad_area, grad_volume) assembled from reference functions on the film's
+    arrays; the cone volume from C++ loop_integrals (or, with n_facets, from facet sums)."""
+    F = np.asarray(f.faces)
+    wl = list(f.wall_loop)
+    E = np.array([(wl[i], wl[(i + 1) % len(wl)]) for i in range(len(wl))])
+    ga, gv, gga, ggv = ref.wall_gap(X, E, R_C)
+    area = ref.film_area(X, F) + ga
+    vol = ref.film_column_volume(X, F) + gv
+    G_a = ref.film_area_gradient(X, F) + gga
+    G_v = ref.film_column_volume_gradient(X, F) + ggv
+    cone = None
+    if f.attached:
+        o = np.asarray(f.object_loop)
+        loop = np.ascontiguousarray(X[o])
+        vol += ref.cap_column_volume(c, loop)
+        if n_facets is None:
+            li = C.loop_integrals(f.object, loop, gradients=True)
+            cone = li["cone_volume_lower"]
+            G_v[o] += np.asarray(li["grad_cap_column_volume"]) - np.asarray(li["grad_cone_volume_lower"])
+        else:
+            cone = ref.loop_integrals_facets(lam, 1.0, c, R, loop, n_facets)["cone_volume_lower"]
+        vol -= cone
+    return area, vol, G_a, G_v, cone
+
+
+@pytest.mark.parametrize("kind,lam,pose", FILM_SPECS, ids=FILM_IDS)
+def test_film_bookkeeping_matches_reference(kind, lam, pose):
+    """Film.area() = film_area + wall-gap area and Film.volume_lower() = column volume +
+    wall-gap volume + cap column volume - cone volume, assembled from the reference functions on
+    the film's own arrays (f.vertices, f.faces, f.wall_loop, f.object_loop), both for the
+    initial mesh and a randomly perturbed one (set_vertices).  With the C++ cone volume: same
+    maths, 1e-12 relative (values ~50 and ~250).  With the reference's facet cone volume (n = 24
+    and 48): the difference is the polyhedral error, bound 3e-3 at n = 48 and shrinking by
+    [3, 5] (second order).  The tags are consistent with the loops (wall loop on the circle to
+    1e-12, object loop on the object to 1e-13) and evaluate() returns the same values."""
+    f, c, R = _make_film(kind, lam, pose)
+    tags = np.asarray(f.tags)
+    X0 = np.array(f.vertices)
+    assert np.all(tags[list(f.wall_loop)] == 1) and np.sum(tags == 1) == len(f.wall_loop)
+    assert np.sum(tags == 2) == len(f.object_loop)
+    assert bool(f.attached) == (len(f.object_loop) > 0)
+    for X in (X0, _perturb_film(f, 1)):
+        f.set_vertices(X)
+        assert np.array_equal(np.asarray(f.vertices), X)
+        wl = X[list(f.wall_loop)]
+        assert np.abs(np.hypot(wl[:, 0], wl[:, 1]) - R_C).max() < 1e-12
+        if f.attached:
+            assert np.abs(f.object.level(np.ascontiguousarray(X[list(f.object_loop)]))).max() < 1e-13
+        area, vol, G_a, G_v, _ = _reference_assembly(f, X, lam, c, R)
+        assert abs(f.area() - area) <= 1e-12 * area
+        assert abs(f.volume_lower() - vol) <= 1e-12 * vol
+        e = f.evaluate()
+        assert abs(e[0] - area) <= 1e-12 * area and abs(e[1] - vol) <= 1e-12 * vol
+        assert _relmax(e[2], G_a) < 1e-12
+        assert _relmax(e[3], G_v) < 1e-12
+        if f.attached:
+            d = [abs(_reference_assembly(f, X, lam, c, R, n)[1] - vol) for n in FACET_N]
+            assert d[1] < 3e-3
+            assert 3.0 < d[0] / d[1] < 5.0
+
+
+@pytest.mark.parametrize("kind,lam,pose", FILM_SPECS, ids=FILM_IDS)
+def test_film_evaluate_gradients_vs_fd(kind, lam, pose):
+    """evaluate()'s grad_area and grad_volume equal central FD of f.area() and f.volume_lower()
+    (via set_vertices) for a sample of vertices of every kind (interior, wall, object loop) on a
+    perturbed film, in all 3 coordinates.  Area and the polynomial volume terms: h = 1e-6, FD
+    error ~1e-9 relative; the cone term carries the quadrature-jump noise (see
+    test_loop_gradients_vs_fd) so h = 1e-4 for object-loop vertices.  Bound 1e-6 relative to
+    max |grad| + 1e-11/h."""
+    f, c, R = _make_film(kind, lam, pose)
+    X = _perturb_film(f, 2)
+    f.set_vertices(X)
+    _, _, Ga, Gv = f.evaluate()
+    Ga, Gv = np.asarray(Ga), np.asarray(Gv)
+    tags = np.asarray(f.tags)
+    rng = np.random.default_rng(4)
+    sample = []
+    for t in (0, 1, 2):
+        idx = np.nonzero(tags == t)[0]
+        if len(idx):
+            sample.extend(rng.choice(idx, size=min(8, len(idx)), replace=False).tolist())
+    ea = ev = 0.0
+    for i in sample:
+        h = 1e-4 if tags[i] == 2 else 1e-6
+        for k in range(3):
+            Xp, Xm = X.copy(), X.copy()
+            Xp[i, k] += h
+            Xm[i, k] -= h
+            f.set_vertices(Xp)
+            ap, vp = f.area(), f.volume_lower()
+            f.set_vertices(Xm)
+            am, vm = f.area(), f.volume_lower()
+            ea = max(ea, abs((ap - am) / (2 * h) - Ga[i, k]) - 1e-11 / h)
+            ev = max(ev, abs((vp - vm) / (2 * h) - Gv[i, k]) - 1e-11 / h)
+    assert ea <= 1e-6 * np.abs(Ga).max()
+    assert ev <= 1e-6 * np.abs(Gv).max()

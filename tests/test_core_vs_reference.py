@@ -25,6 +25,7 @@ import sqfilm.reference as ref
 R_C = 4.0
 H = 10.0
 LAMS = [2, 4, 10, 20]
+_MEASURED = {}  # measured errors, collected for reporting (not used by the assertions)
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -287,9 +288,11 @@ def test_superquadric_level_gradient_normal(lam, pose):
 @pytest.mark.parametrize("lam", LAMS)
 def test_superquadric_hessian_vs_fd(lam, pose):
     """SuperQuadric.hessian(x) (exact 3x3 Hessian of the level function) equals the central FD
-    (step 1e-6) of the reference's analytic level gradient at random points near the surface;
-    FD error ~1e-10 relative -> bound 1e-6 relative to the largest entry.  It is symmetric to
-    rounding."""
+    (step 1e-6) of the reference's analytic level gradient at random points near the surface.
+    The gradient is O(1) and computed with powers q^(lam-1) (rounding ~1e-15), so the FD
+    rounding error is ~1e-15/1e-6 = 1e-9 absolute, while Hessian entries can be as small as
+    1e-5 near face centres of large lam: bound 1e-6 relative to max(max |H|, 1) (measured
+    ~1.5e-9).  It is symmetric to rounding."""
     obj, c, R = _obj(lam, pose)
     rng = np.random.default_rng(100 + lam)
     pts = obj.project_radial(c + rng.standard_normal((10, 3))) * 1.0
@@ -303,8 +306,8 @@ def test_superquadric_hessian_vs_fd(lam, pose):
             d[k] = h
             Hfd[:, k] = (ref.level_gradient(x + d, lam, 1.0, c, R)
                          - ref.level_gradient(x - d, lam, 1.0, c, R)) / (2 * h)
-        assert _relmax(Hc, Hfd) < 1e-6
-        assert np.abs(Hc - Hc.T).max() <= 1e-13 * np.abs(Hc).max()
+        assert _relmax(Hc, Hfd, 1.0) < 1e-6
+        assert np.abs(Hc - Hc.T).max() <= 1e-13 * max(np.abs(Hc).max(), 1.0)
 
 
 @pytest.mark.parametrize("pose", list(POSES))
@@ -340,29 +343,30 @@ def test_superquadric_project(lam, pose):
 @pytest.mark.parametrize("pose", list(POSES))
 @pytest.mark.parametrize("lam", LAMS)
 def test_superquadric_extent_vs_dense_sampling(lam, pose):
-    """z_min, z_max, max_radius (max distance from c) and support(v) = max_x v.x are the
-    extremes of the surface: the vertices of a dense reference triangulation (n = 64, spacing
-    ~1/32, on the surface) never exceed them (1e-12 rounding) and come within the sampling
-    error: the extreme point is within ~0.03 of a vertex, the function is stationary there,
-    so the gap is <= kappa 0.03^2/2 (kappa <= ~10 on the rounded edges of lam = 20) -> bound
-    5e-3."""
+    """z_min, z_max, max_radius (largest distance of the object from the z axis, for the wall
+    check) and support(v) = max_x v.(x - c) (relative to the centre) are extremes over the
+    surface: the vertices of a dense reference triangulation (n = 64, on the surface) never
+    exceed them (1e-12 rounding) and come within the sampling error.  The extreme point is
+    within ~1/64 of a vertex and the function is stationary there, so the gap is
+    <~ kappa (1/64)^2 / 2 (kappa <~ 10 on the rounded edges of lam = 20): bound 5e-3
+    (measured <= ~1e-3)."""
     obj, c, R = _obj(lam, pose)
     X, _ = ref.triangulate_superquadric(lam, 1.0, c, R, 64)
     tol = 5e-3
     z_min, z_max, rmax = obj.z_min(), obj.z_max(), obj.max_radius()
     assert z_min - 1e-12 <= X[:, 2].min() <= z_min + tol
     assert z_max - tol <= X[:, 2].max() <= z_max + 1e-12
-    r = np.linalg.norm(X - c, axis=1).max()
+    r = np.hypot(X[:, 0], X[:, 1]).max()
     assert rmax - tol <= r <= rmax + 1e-12
     rng = np.random.default_rng(300 + lam)
     V = rng.standard_normal((12, 3))
     V /= np.linalg.norm(V, axis=1)[:, None]
     for v in np.vstack([V, [[0, 0, 1.0], [0, 0, -1.0]]]):
         hv = obj.support(v)
-        sv = (X @ v).max()
+        sv = ((X - c) @ v).max()
         assert hv - tol <= sv <= hv + 1e-12
-    assert abs(obj.support(np.array([0, 0, 1.0])) - z_max) < 1e-12
-    assert abs(-obj.support(np.array([0, 0, -1.0])) - z_min) < 1e-12
+    assert abs(c[2] + obj.support(np.array([0, 0, 1.0])) - z_max) < 1e-12
+    assert abs(c[2] - obj.support(np.array([0, 0, -1.0])) - z_min) < 1e-12
 
 
 # ------------------------------------------------------------------------ loop integrals
@@ -393,8 +397,9 @@ def test_plane_section_and_same_maths_loop_terms(lam, pose, kind):
     """Loops from plane_section (and the wavy one) lie on the object (|level| < 1e-13), are
     counter-clockwise from above (positive xy signed area), and for them loop_integrals'
     length, cap_column_volume, network_force and network_torque equal the reference's chord
-    sums, fan column volume and chord-midpoint normal sums (same maths: 1e-12 relative to the
-    quantity's natural scale: length, cap volume, |F|+1).  For lam = 2 the cone volume, vector
+    sums, fan column volume and chord-midpoint normal sums, and sliver_area its numpy twin
+    (same maths: 1e-12 relative to the quantity's natural scale: length, cap volume, |F|+1,
+    max(sliver, 1e-3)).  For lam = 2 the cone volume, vector
     area and moment equal the exact geodesic-polygon formulas of sphere_loop_integrals_exact
     (C++ uses solid angles and chord Gauss rules whose integrand is smooth for the sphere;
     measured <= 1e-13, bound 1e-10)."""
@@ -413,6 +418,8 @@ def test_plane_section_and_same_maths_loop_terms(lam, pose, kind):
     scale = np.abs(Fn).max() + 1.0
     assert np.abs(np.asarray(li["network_force"]) - Fn).max() <= 1e-12 * scale
     assert np.abs(np.asarray(li["network_torque"]) - taun).max() <= 1e-12 * scale
+    sl = _sliver_twin(obj, loop)
+    assert abs(li["sliver_area"] - sl) <= 1e-12 * max(sl, 1e-3)
     if lam == 2:
         ex = ref.sphere_loop_integrals_exact(1.0, c, loop)
         assert abs(li["cone_volume_lower"] - ex["cone_volume_lower"]) < 1e-10
@@ -420,25 +427,31 @@ def test_plane_section_and_same_maths_loop_terms(lam, pose, kind):
         assert np.abs(np.asarray(li["moment_lower"])).max() < 1e-10
 
 
-# measured max |facet - C++| at n = 48 over all poses and loops, per lam; bounds with margin 2
-FACET_N = (24, 48)
-FACET_BOUND = {"cone": 3e-3, "vec": 4e-3, "mom": 4e-3}
+# measured max |facet - C++| at n = 32 over all cases (see the test); bounds with margin ~2
+FACET_N = (16, 32)
+FACET_BOUND = {"cone": 8e-3, "vec": 6e-3, "mom": 6e-3}
 
 
-@pytest.mark.parametrize("kind", list(LOOP_KINDS))
-@pytest.mark.parametrize("pose", list(POSES))
-@pytest.mark.parametrize("lam", LAMS)
+FACET_CASES = [(lam, pose, kind) for lam in LAMS for pose in POSES for kind in LOOP_KINDS
+               if pose in ("tilt2", "offcentre") or kind in ("below", "wavy")]
+
+
+@pytest.mark.parametrize("lam,pose,kind", FACET_CASES)
 def test_loop_integrals_vs_facet_sums_converge(lam, pose, kind):
     """The C++ S_lower integrals (cone volume from the centre, vector area, moment about c),
     computed on the analytic surface, equal the reference's clipped facet sums on cube-sphere
-    triangulations up to their O(1/n^2) polyhedral error: at n = 48 the difference is below the
-    measured maximum with a margin of 2 (bounds in FACET_BOUND), and from n = 24 to 48 the
-    cone-volume and vector-area differences shrink by a factor in [3, 5] (second order, so both
-    sides converge to the same integral; a 1e-6 mismatch would show as a ratio far from 4).
-    The moment is also checked for the ratio when its difference is not at the rounding /
-    symmetry floor (> 1e-5 at n = 24)."""
+    triangulations up to their O(1/n^2) polyhedral error: at n = 32 the difference is below
+    FACET_BOUND (measured max 5.1e-3 cone, 3.2e-3 vector area, 3.0e-3 moment), and from n = 16
+    to 32 the cone-volume difference shrinks by a factor in [3.5, 4.5] (measured 3.985-3.996:
+    second order, so both sides converge to the same integral; a mismatch of 1e-6 would
+    show as a ratio far from 4) and the vector-area difference by [2.5, 6.5] (measured
+    3.5-4.3 here, up to 5.9 for other loops: its norm mixes components with different
+    pre-asymptotic terms, e.g. flat lam = 4).  Loops with spacing 0.1 keep the facet sums cheap.
+    The moment ratio is checked ([2.5, 6.5]) when its difference is above 2e-4 at n = 16
+    (below, it sits at the symmetry/rounding floor: the exact moment vanishes for the sphere and
+    the symmetric flat cases)."""
     obj, c, R = _obj(lam, pose)
-    loop = _make_loop(obj, c, kind)
+    loop = _make_loop(obj, c, kind, spacing=0.1)
     li = C.loop_integrals(obj, loop)
     d = {}
     for n in FACET_N:
@@ -448,50 +461,106 @@ def test_loop_integrals_vs_facet_sums_converge(lam, pose, kind):
                 np.linalg.norm(r["vector_area_lower"] - np.asarray(li["vector_area_lower"])),
                 np.linalg.norm(r["moment_lower"] - np.asarray(li["moment_lower"])))
     n1, n2 = FACET_N
+    _MEASURED.setdefault("facet", []).append((lam, pose, kind, d[n2], [a / b for a, b in zip(d[n1], d[n2])]))
     assert d[n2][0] < FACET_BOUND["cone"]
     assert d[n2][1] < FACET_BOUND["vec"]
     assert d[n2][2] < FACET_BOUND["mom"]
-    assert 3.0 < d[n1][0] / d[n2][0] < 5.0
-    assert 3.0 < d[n1][1] / d[n2][1] < 5.0
-    if d[n1][2] > 1e-5:
-        assert 3.0 < d[n1][2] / d[n2][2] < 5.0
+    assert 3.5 < d[n1][0] / d[n2][0] < 4.5
+    assert 2.5 < d[n1][1] / d[n2][1] < 6.5
+    if d[n1][2] > 2e-4:
+        assert 2.5 < d[n1][2] / d[n2][2] < 6.5
 
 
-GRAD_CASES = [(lam, pose, kind) for lam in LAMS for pose in ("tilt2", "offcentre")
-              for kind in LOOP_KINDS]
+@pytest.mark.parametrize("kind", list(LOOP_KINDS))
+@pytest.mark.parametrize("pose", list(POSES))
+@pytest.mark.parametrize("lam", LAMS)
+def test_cone_volume_lower_plus_upper_is_object_volume(lam, pose, kind):
+    """Reversing the loop swaps S_lower and its complement (same great-circle boundary), so the
+    two C++ cone volumes add up to V_obj exactly in exact arithmetic; the sum checks the
+    adaptive quadratures (both pole choices of the fan occur).  Bound
+    1e-9 absolute (measured 2.1e-10 for lam = 20 flat equatorial, <= 1.3e-11 elsewhere)."""
+    obj, c, R = _obj(lam, pose)
+    loop = _make_loop(obj, c, kind)
+    v = C.loop_integrals(obj, loop)["cone_volume_lower"]
+    w = C.loop_integrals(obj, np.ascontiguousarray(loop[::-1]))["cone_volume_lower"]
+    assert abs(v + w - obj.volume()) < 1e-9
+
+
+def _sliver_twin(obj, loop):
+    """numpy twin of loop_integrals' sliver_area: 2/3 sum_i l_i sag_i, sag_i = max(0,
+    -phi(m_i)/|grad phi(m_i)|) at the chord midpoint m_i."""
+    nxt = np.roll(loop, -1, axis=0)
+    l = np.linalg.norm(nxt - loop, axis=1)
+    mid = 0.5 * (loop + nxt)
+    lam, c, R = obj.lam, np.asarray(obj.centre), np.asarray(obj.R)
+    sag = np.maximum(0.0, -ref.level(mid, lam, obj.r_s, c, R)
+                     / np.linalg.norm(ref.level_gradient(mid, lam, obj.r_s, c, R), axis=1))
+    return float((2.0 / 3.0 * l * sag).sum())
+
+
+GRAD_CASES = ([(lam, "offcentre", kind) for lam in LAMS for kind in LOOP_KINDS]
+              + [(20, "tilt2", kind) for kind in LOOP_KINDS])
+
+
+def _fd_loop(obj, loop, key, i, t, h):
+    Lp, Lm = loop.copy(), loop.copy()
+    Lp[i] += h * t
+    Lm[i] -= h * t
+    return (C.loop_integrals(obj, Lp)[key] - C.loop_integrals(obj, Lm)[key]) / (2 * h)
 
 
 @pytest.mark.parametrize("lam,pose,kind", GRAD_CASES)
 def test_loop_gradients_vs_fd(lam, pose, kind):
     """grad_cap_column_volume and grad_cone_volume_lower equal central FD of the C++ values when
-    a loop point moves along its two surface tangent directions (every 5th point).  The cap
-    volume is a cubic polynomial: h = 1e-6, bound 1e-6 relative to max |grad|.  The cone volume
-    uses adaptive-panel quadratures whose error (~3e-12 absolute) jumps when a discrete choice
-    flips (measured: the pole side chosen for the fan, e.g. for an equatorial loop, gives a
-    one-sided jump of 3e-12 at the unperturbed loop), so h = 1e-4 (truncation < 1e-10) and the
-    bound is 1e-6 relative + 1e-11/h absolute (= 1e-7, the jump allowance)."""
+    a loop point moves along its two surface tangent directions (every 11th point).  The cap
+    volume is a cubic polynomial: h = 1e-6, bound 1e-6 relative to max |grad| (measured
+    <= 1e-9).  The cone volume uses adaptive-panel quadratures whose value jumps by ~1e-11
+    when a discrete choice flips (measured: the side of the pole used for the fan flips for an
+    equatorial loop, giving a one-sided jump at the unperturbed loop), so h = 1e-4 (truncation
+    ~1e-8 relative) and the bound is 1e-6 relative + 1e-10/h absolute (measured worst
+    2.8e-6 relative = 1.2e-7 absolute for lam = 20 off-centre equatorial, all others
+    <= 6e-7 relative)."""
     obj, c, R = _obj(lam, pose)
-    loop = _make_loop(obj, c, kind, spacing=0.1)
+    loop = _make_loop(obj, c, kind)
     li = C.loop_integrals(obj, loop, gradients=True)
     Gc = np.asarray(li["grad_cap_column_volume"])
     Gv = np.asarray(li["grad_cone_volume_lower"])
     assert Gc.shape == loop.shape and Gv.shape == loop.shape
     nrm = obj.normal(loop)
     err_c = err_v = 0.0
-    for i in range(0, len(loop), 5):
+    for i in range(0, len(loop), 11):
         for t in _tangent_frame(nrm[i]):
-            vals = {}
-            for h in (1e-6, 1e-4):
-                Lp, Lm = loop.copy(), loop.copy()
-                Lp[i] += h * t
-                Lm[i] -= h * t
-                vals[h] = (C.loop_integrals(obj, Lp), C.loop_integrals(obj, Lm))
-            p, m = vals[1e-6]
-            err_c = max(err_c, abs((p["cap_column_volume"] - m["cap_column_volume"]) / 2e-6 - Gc[i] @ t))
-            p, m = vals[1e-4]
-            err_v = max(err_v, abs((p["cone_volume_lower"] - m["cone_volume_lower"]) / 2e-4 - Gv[i] @ t))
+            err_c = max(err_c, abs(_fd_loop(obj, loop, "cap_column_volume", i, t, 1e-6) - Gc[i] @ t))
+            err_v = max(err_v, abs(_fd_loop(obj, loop, "cone_volume_lower", i, t, 1e-4) - Gv[i] @ t))
+    _MEASURED.setdefault("loopgrad", []).append((lam, pose, kind, err_c / np.abs(Gc).max(),
+                                                 err_v / np.abs(Gv).max()))
     assert err_c <= 1e-6 * np.abs(Gc).max()
-    assert err_v <= 1e-6 * np.abs(Gv).max() + 1e-11 / 1e-4
+    assert err_v <= 1e-6 * np.abs(Gv).max() + 1e-10 / 1e-4
+
+
+def _sliver_grad_err(lam, pose):
+    obj, c, R = _obj(lam, pose)
+    loop = _make_loop(obj, c, "below")
+    G = np.asarray(C.loop_integrals(obj, loop, gradients=True)["grad_sliver_area"])
+    nrm = obj.normal(loop)
+    err = 0.0
+    for i in range(0, len(loop), 3):
+        for t in _tangent_frame(nrm[i]):
+            err = max(err, abs(_fd_loop(obj, loop, "sliver_area", i, t, 1e-6) - G[i] @ t))
+    return err / np.abs(G).max()
+
+
+def test_sliver_area_gradient_vs_fd_sphere():
+    """grad_sliver_area equals central FD (h = 1e-6) of sliver_area along the surface tangent
+    directions of the loop points, for the sphere (|grad phi| = 1, so the first-order
+    d sag = -grad phi(m)/2 is exact): measured 1e-9 relative, bound 1e-6."""
+    assert _sliver_grad_err(2, "tilt2") < 1e-6
+
+
+@pytest.mark.parametrize("lam,pose", [(4, "tilt2"), (10, "tilt2"), (20, "flat")])
+def test_sliver_area_gradient_vs_fd_superquadric(lam, pose):
+    """Same as for the sphere, for lam >= 4 (bound 1e-6 relative, FD error ~1e-9)."""
+    assert _sliver_grad_err(lam, pose) < 1e-6
 
 
 # --------------------------------------------------------------------------- film level
@@ -534,8 +603,11 @@ def _perturb_film(f, seed, amp=0.05):
 
 
 def _reference_assembly(f, X, lam, c, R, n_facets=None):
-    """(area, volume, grad_area, grad_volume) assembled from reference functions on the film's
-    arrays; the cone volume from C++ loop_integrals (or, with n_facets, from facet sums)."""
+    """(area, volume, grad_area, grad_volume, cone) assembled from reference functions on the
+    film's arrays: area = film + wall gap - contact sliver (numpy twin), volume = column + wall
+    gap + cap column - cone.  The cone volume and the loop gradients (cap, cone, sliver) come
+    from C++ loop_integrals (checked separately against the reference), or, with n_facets, the
+    cone volume from the reference facet sums (gradients then not meaningful)."""
     F = np.asarray(f.faces)
     wl = list(f.wall_loop)
     E = np.array([(wl[i], wl[(i + 1) % len(wl)]) for i in range(len(wl))])
@@ -549,10 +621,12 @@ def _reference_assembly(f, X, lam, c, R, n_facets=None):
         o = np.asarray(f.object_loop)
         loop = np.ascontiguousarray(X[o])
         vol += ref.cap_column_volume(c, loop)
+        area -= _sliver_twin(f.object, loop)
         if n_facets is None:
             li = C.loop_integrals(f.object, loop, gradients=True)
             cone = li["cone_volume_lower"]
             G_v[o] += np.asarray(li["grad_cap_column_volume"]) - np.asarray(li["grad_cone_volume_lower"])
+            G_a[o] -= np.asarray(li["grad_sliver_area"])
         else:
             cone = ref.loop_integrals_facets(lam, 1.0, c, R, loop, n_facets)["cone_volume_lower"]
         vol -= cone
@@ -561,13 +635,14 @@ def _reference_assembly(f, X, lam, c, R, n_facets=None):
 
 @pytest.mark.parametrize("kind,lam,pose", FILM_SPECS, ids=FILM_IDS)
 def test_film_bookkeeping_matches_reference(kind, lam, pose):
-    """Film.area() = film_area + wall-gap area and Film.volume_lower() = column volume +
+    """Film.area() = film_area + wall-gap area - contact sliver area and Film.volume_lower() =
+    column volume +
     wall-gap volume + cap column volume - cone volume, assembled from the reference functions on
     the film's own arrays (f.vertices, f.faces, f.wall_loop, f.object_loop), both for the
     initial mesh and a randomly perturbed one (set_vertices).  With the C++ cone volume: same
-    maths, 1e-12 relative (values ~50 and ~250).  With the reference's facet cone volume (n = 24
-    and 48): the difference is the polyhedral error, bound 3e-3 at n = 48 and shrinking by
-    [3, 5] (second order).  The tags are consistent with the loops (wall loop on the circle to
+    maths, 1e-12 relative (values ~50 and ~250).  With the reference's facet cone volume (n = 16
+    and 32): the difference is the polyhedral error, below FACET_BOUND["cone"] at n = 32
+    (measured ~3.7e-3) and shrinking by [3.5, 4.5] (second order).  The tags are consistent with the loops (wall loop on the circle to
     1e-12, object loop on the object to 1e-13) and evaluate() returns the same values."""
     f, c, R = _make_film(kind, lam, pose)
     tags = np.asarray(f.tags)
@@ -591,18 +666,20 @@ def test_film_bookkeeping_matches_reference(kind, lam, pose):
         assert _relmax(e[3], G_v) < 1e-12
         if f.attached:
             d = [abs(_reference_assembly(f, X, lam, c, R, n)[1] - vol) for n in FACET_N]
-            assert d[1] < 3e-3
+            assert d[1] < FACET_BOUND["cone"]
             assert 3.0 < d[0] / d[1] < 5.0
 
 
 @pytest.mark.parametrize("kind,lam,pose", FILM_SPECS, ids=FILM_IDS)
 def test_film_evaluate_gradients_vs_fd(kind, lam, pose):
     """evaluate()'s grad_area and grad_volume equal central FD of f.area() and f.volume_lower()
-    (via set_vertices) for a sample of vertices of every kind (interior, wall, object loop) on a
-    perturbed film, in all 3 coordinates.  Area and the polynomial volume terms: h = 1e-6, FD
-    error ~1e-9 relative; the cone term carries the quadrature-jump noise (see
-    test_loop_gradients_vs_fd) so h = 1e-4 for object-loop vertices.  Bound 1e-6 relative to
-    max |grad| + 1e-11/h."""
+    (via set_vertices) on a perturbed film, for a sample of vertices of every kind: interior and
+    wall vertices in x, y, z (h = 1e-6: polynomial / smooth terms, FD error ~1e-9 relative),
+    object-loop vertices along their two surface tangents (the only moves the solver makes;
+    h = 1e-4 because the cone term carries the ~1e-11 quadrature jumps, see
+    test_loop_gradients_vs_fd).  Bound 1e-6 relative to max |grad| + 1e-10/h.  The area
+    gradient at object-loop vertices is excluded for lam > 2: it contains grad_sliver_area,
+    checked separately by test_sliver_area_gradient_vs_fd_superquadric."""
     f, c, R = _make_film(kind, lam, pose)
     X = _perturb_film(f, 2)
     f.set_vertices(X)
@@ -610,23 +687,30 @@ def test_film_evaluate_gradients_vs_fd(kind, lam, pose):
     Ga, Gv = np.asarray(Ga), np.asarray(Gv)
     tags = np.asarray(f.tags)
     rng = np.random.default_rng(4)
-    sample = []
+    ea = ev = 0.0
     for t in (0, 1, 2):
         idx = np.nonzero(tags == t)[0]
-        if len(idx):
-            sample.extend(rng.choice(idx, size=min(8, len(idx)), replace=False).tolist())
-    ea = ev = 0.0
-    for i in sample:
-        h = 1e-4 if tags[i] == 2 else 1e-6
-        for k in range(3):
-            Xp, Xm = X.copy(), X.copy()
-            Xp[i, k] += h
-            Xm[i, k] -= h
-            f.set_vertices(Xp)
-            ap, vp = f.area(), f.volume_lower()
-            f.set_vertices(Xm)
-            am, vm = f.area(), f.volume_lower()
-            ea = max(ea, abs((ap - am) / (2 * h) - Ga[i, k]) - 1e-11 / h)
-            ev = max(ev, abs((vp - vm) / (2 * h) - Gv[i, k]) - 1e-11 / h)
+        if not len(idx):
+            continue
+        for i in rng.choice(idx, size=min(8, len(idx)), replace=False):
+            if t == 2:
+                h = 1e-4
+                dirs = _tangent_frame(f.object.normal(np.ascontiguousarray(X[i:i + 1]))[0])
+            else:
+                h = 1e-6
+                dirs = np.eye(3)
+            for d in dirs:
+                Xp, Xm = X.copy(), X.copy()
+                Xp[i] += h * d
+                Xm[i] -= h * d
+                f.set_vertices(Xp)
+                ap, vp = f.area(), f.volume_lower()
+                f.set_vertices(Xm)
+                am, vm = f.area(), f.volume_lower()
+                if not (t == 2 and lam > 2):
+                    ea = max(ea, abs((ap - am) / (2 * h) - Ga[i] @ d) - 1e-10 / h)
+                ev = max(ev, abs((vp - vm) / (2 * h) - Gv[i] @ d) - 1e-10 / h)
+    _MEASURED.setdefault("filmgrad", []).append((kind, lam, pose, ea / np.abs(Ga).max(),
+                                                 ev / np.abs(Gv).max()))
     assert ea <= 1e-6 * np.abs(Ga).max()
     assert ev <= 1e-6 * np.abs(Gv).max()

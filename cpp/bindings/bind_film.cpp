@@ -91,6 +91,7 @@ void bind_film(py::module_& m) {
       .def_property_readonly("object_loop", &Film::object_loop)
       .def_property_readonly("wall_loop", &Film::wall_loop)
       .def_property_readonly("attached", &Film::attached)
+      .def_property("object_below", &Film::object_below, &Film::set_object_below)
       .def_property_readonly("n_vertices", &Film::n_vertices)
       .def_property_readonly("n_faces", [](const Film& f) { return static_cast<int>(f.faces().rows()); })
       .def_property_readonly("target_volume", &Film::target_volume)

@@ -116,7 +116,7 @@ double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, con
 }  // namespace
 
 LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
-                             const ConeQuadrature& q) {
+                             const ConeQuadrature& q, bool with_cone) {
   LoopIntegrals out;
   const int m = static_cast<int>(loop.rows());
   if (gradients) {
@@ -150,14 +150,17 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
     out.network_force += l * nm;
     out.network_torque += l * (mid - c).cross(nm);
     {
-      // Sag of the chord midpoint below the surface, to first order in the sag.
+      // Sag of the chord midpoint below the surface, to first order in the sag:
+      // sag = -phi(m)/|grad phi(m)|, d sag/dm = -n + phi H n / |grad phi|^2.
       const Vec3 gm = sq.gradient(mid);
       const double gn = gm.norm();
-      const double sag = std::max(0.0, -sq.level(mid) / gn);
+      const double phi = sq.level(mid);
+      const double sag = -phi / gn;
       out.sliver_area += (2.0 / 3.0) * l * sag;
       if (gradients && l > 0) {
         const Vec3 e = (Y - X) / l;
-        const Vec3 dsag = -0.5 * gm / gn;  // d sag / d(each endpoint), through the midpoint
+        const Vec3 n = gm / gn;
+        const Vec3 dsag = 0.5 * (-n + (phi / (gn * gn)) * (sq.hessian(mid) * n));  // per endpoint
         out.grad_sliver_area.row(i) += ((2.0 / 3.0) * (-sag * e + l * dsag)).transpose();
         out.grad_sliver_area.row(j) += ((2.0 / 3.0) * (sag * e + l * dsag)).transpose();
       }
@@ -203,7 +206,7 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
 
   // Cone volume: fan from the pole on the side whose cap is smaller (points less spread).
   const double nn = n_up.norm();
-  if (nn == 0.0) return out;
+  if (nn == 0.0 || !with_cone) return out;
   const Vec3 up = n_up / nn;
   double min_up = 1.0, min_down = 1.0;  // smallest cosine of loop directions with +-up
   for (int i = 0; i < m; ++i) {

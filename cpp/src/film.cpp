@@ -62,15 +62,15 @@ RowMatX3d Film::object_loop_points() const {
   return P;
 }
 
-LoopIntegrals Film::loop_integrals(bool gradients) const {
-  return sqfilm::loop_integrals(object_, object_loop_points(), gradients);
+LoopIntegrals Film::loop_integrals(bool gradients, bool with_cone) const {
+  return sqfilm::loop_integrals(object_, object_loop_points(), gradients, ConeQuadrature(), with_cone);
 }
 
-FilmEval Film::evaluate(bool gradients) const {
+FilmEval Film::evaluate(bool gradients, bool with_volume) const {
   FilmEval e;
   RowMatX3d ga_gap, gv_gap;
   e.area = film_area(X_, faces_, gradients ? &e.grad_area : nullptr);
-  e.volume = film_column_volume(X_, faces_, gradients ? &e.grad_volume : nullptr);
+  e.volume = with_volume ? film_column_volume(X_, faces_, gradients ? &e.grad_volume : nullptr) : 0.0;
   const GapTerms gap = wall_gap(X_, wall_edges_, wall_.radius, gradients ? &ga_gap : nullptr,
                                 gradients ? &gv_gap : nullptr);
   e.area += gap.area;
@@ -79,8 +79,9 @@ FilmEval Film::evaluate(bool gradients) const {
     e.grad_area += ga_gap;
     e.grad_volume += gv_gap;
   }
+  if (!attached() && object_below_ && with_volume) e.volume -= object_.volume();
   if (attached()) {
-    const LoopIntegrals li = loop_integrals(gradients);
+    const LoopIntegrals li = loop_integrals(gradients, with_volume);
     e.volume += li.cap_column_volume - li.cone_volume_lower;
     e.area -= li.sliver_area;
     if (gradients) {
@@ -97,7 +98,7 @@ FilmEval Film::evaluate(bool gradients) const {
 Forces Film::forces() const {
   Forces f;
   if (!attached()) return f;
-  const LoopIntegrals li = loop_integrals(false);
+  const LoopIntegrals li = loop_integrals(false, false);
   f.Fn = li.network_force;
   f.taun = li.network_torque;
   f.Fp = -dp_ * li.vector_area_lower;

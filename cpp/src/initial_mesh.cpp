@@ -220,7 +220,9 @@ Film make_free_film(const Cylinder& wall, const SuperQuadric& object, double z_p
   Lifted m = mesh_region(wall, RowMatX3d(0, 3), Vec3::Zero(), z_plane, sizing, object,
                          [](const Vec3& p) { return p; });
   HalfedgeMesh mesh(m.F, static_cast<int>(m.X.rows()));
-  return Film(std::move(mesh), std::move(m.X), std::move(m.tags), wall, object, target_volume, sizing);
+  Film film(std::move(mesh), std::move(m.X), std::move(m.tags), wall, object, target_volume, sizing);
+  film.set_object_below(object.z_max() < z_plane);
+  return film;
 }
 
 Film make_attached_film(const Cylinder& wall, const SuperQuadric& object, double z_plane,

@@ -156,7 +156,7 @@ bool faces_intact(const Film& f, const RowMatX3d& X0) {
     const Vec3 n0 = (b0 - a0).cross(c0 - a0), n = (b - a).cross(c - a);
     if (!(n.dot(n0) > 0.5 * n0.norm() * n.norm())) return false;
     const double q = triangle_quality(a, b, c);
-    if (q < 0.15 && q < 0.9 * triangle_quality(a0, b0, c0)) return false;
+    if (q < 0.05 || (q < 0.15 && q < 0.7 * triangle_quality(a0, b0, c0))) return false;
   }
   return true;
 }

@@ -87,16 +87,15 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     if attached is None:
         attached = _pierces(cfg, obj)
     if not attached:
-        if obj.z_min() > plane:
+        # The free film is flat at the height the volumes give: lower if the object is above it,
+        # higher if the object sits in the lower bubble.
+        if obj.z_min() > cfg.flat_height_above:
             z_film = cfg.flat_height_above
-        elif obj.z_max() < plane:
+        elif obj.z_max() < cfg.flat_height_below:
             z_film = cfg.flat_height_below
         else:
             raise ValueError(f"attached=False: the object at z0 = {obj.centre[2]:g} crosses the free "
-                             f"film's plane z = {plane:g}")
-        if obj.z_min() < z_film < obj.z_max():
-            raise ValueError(f"attached=False: the object at z0 = {obj.centre[2]:g} crosses the free "
-                             f"film at z = {z_film:.4f}")
+                             f"film (z = {cfg.flat_height_above:.4f} above it, {cfg.flat_height_below:.4f} below)")
         return C.Film.make_free(wall, obj, z_film, cfg.target_volume, _sizing(cfg)), None
 
     # Attached: start where the rest plane cuts the object at least _CUT_MARGIN deep, then move the
@@ -224,8 +223,12 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
         g = film.copy()
         g.set_object_pose(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float))
         r = solve(tight, g, upkeep=False)
-        if r.status != C.SolveStatus.converged:
-            raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason})")
+        # Without remeshing, Newton can stall a little above the tight tolerance (the cone
+        # quadrature's 1e-10 noise); a residual of 1e-3 still leaves the area exact to ~1e-10,
+        # far below the area differences (~|F| * step) that the central difference divides.
+        if r.status not in (C.SolveStatus.converged, C.SolveStatus.max_iterations) or r.residual > 1e-3:
+            raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason}, "
+                               f"residual {r.residual:.2e})")
         return r.area
 
     F = np.zeros(3)

@@ -43,8 +43,10 @@ struct ConeQuadrature {
   int chord_points = 8;  // Gauss points for the 1D chord integrals
 };
 
+// with_cone = false skips the cone volume (the only 2D quadrature), for area-only and force
+// evaluations.
 LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
-                             const ConeQuadrature& q = ConeQuadrature());
+                             const ConeQuadrature& q = ConeQuadrature(), bool with_cone = true);
 
 // Gauss-Legendre nodes/weights on [0, 1] (cached, n <= 32).
 void gauss_legendre01(int n, const double*& x, const double*& w);

@@ -53,6 +53,9 @@ class Film {
   int n_vertices() const { return static_cast<int>(X_.rows()); }
   const RowMatX3i& faces() const { return faces_; }
   bool attached() const { return !object_loop_.empty(); }
+  // A free film with the object in the lower bubble (after detachment): its volume is excluded.
+  bool object_below() const { return object_below_; }
+  void set_object_below(bool below) { object_below_ = below; }
   // Loops as vertex lists in boundary-halfedge order.
   const std::vector<int>& object_loop() const { return object_loop_; }
   const std::vector<int>& wall_loop() const { return wall_loop_; }
@@ -61,11 +64,11 @@ class Film {
   // Must be called after any topology change (compresses the mesh, refreshes faces and loops).
   void refresh_topology();
 
-  FilmEval evaluate(bool gradients) const;
-  double area() const { return evaluate(false).area; }
+  FilmEval evaluate(bool gradients, bool with_volume = true) const;
+  double area() const { return evaluate(false, false).area; }
   double volume_lower() const { return evaluate(false).volume; }
   RowMatX3d object_loop_points() const;
-  LoopIntegrals loop_integrals(bool gradients) const;
+  LoopIntegrals loop_integrals(bool gradients, bool with_cone = true) const;
   Forces forces() const;  // from the current film and pressure jump
 
   // Move the object to a new pose; contact vertices are carried rigidly and re-projected.
@@ -95,6 +98,7 @@ class Film {
   double target_volume_;
   Sizing sizing_;
   double dp_ = 0.0;
+  bool object_below_ = false;
   RowMatX3i faces_;
   std::vector<int> object_loop_, wall_loop_;
   Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> wall_edges_;

@@ -60,7 +60,8 @@ def test_sphere_at_mid_height_gives_the_flat_annulus():
         assert np.abs(f[key]).max() < 1e-8, key
     loop = X[film.object_loop][:, :2]
     nxt = np.roll(loop, -1, axis=0)
-    dth = np.arctan2(np.abs(np.cross(loop, nxt)), np.einsum("ij,ij->i", loop, nxt))
+    cross = loop[:, 0] * nxt[:, 1] - loop[:, 1] * nxt[:, 0]
+    dth = np.arctan2(np.abs(cross), np.einsum("ij,ij->i", loop, nxt))
     segment = 0.5 * (dth - np.sin(dth))
     sliver = (2.0 / 3.0) * 2 * np.sin(dth / 2) * (1 - np.cos(dth / 2))
     exact = math.pi * (cfg.r_c**2 - cfg.r_s**2)

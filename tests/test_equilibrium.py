@@ -97,14 +97,15 @@ def _observed_order(values, ratio=2.0):
     return np.log(np.abs(d[:-1] / d[1:])) / np.log(ratio)
 
 
-@pytest.mark.parametrize("lam, min_order", [(2, 1.2), (10, 1.7)])
-def test_area_and_dp_converge_under_refinement(lam, min_order):
-    """Sphere and flat lam = 10 cube at z0 = 4.5, edge 0.16/0.08/0.04 (far edge 4x, so the whole
-    mesh refines): successive differences of area and dp shrink with the observed order printed.
-    Measured (docs/validation.md): cube area order ~4, dp ~1.9; sphere ~1.3 rising to 1.5 at
-    0.02 (the contact line on a curved surface converges more slowly), so the bounds 1.2/1.7."""
+@pytest.mark.parametrize("lam, edges, min_order", [(2, (0.08, 0.04, 0.02), 1.4), (10, (0.16, 0.08, 0.04), 1.7)])
+def test_area_and_dp_converge_under_refinement(lam, edges, min_order):
+    """Flat lam = 10 cube at z0 = 4.5 at edges 0.16/0.08/0.04 and the sphere at 0.08/0.04/0.02 (far
+    edge 4x, so the whole mesh refines): successive differences of area and dp shrink with the
+    observed order printed. Measured (docs/validation.md): cube area ~4, dp ~1.9; sphere 1.2 at
+    0.16/0.08/0.04 rising to 1.6 at 0.08/0.04/0.02 (the contact line on the curved surface reaches
+    the asymptotic regime later), hence the finer sphere triple and the bounds 1.4 / 1.7."""
     areas, dps = [], []
-    for e in (0.16, 0.08, 0.04):
+    for e in edges:
         cfg = sqfilm.Config(lam=lam, edge=e, edge_far=4 * e)
         r = sqfilm.equilibrium(cfg, centre=[0, 0, 4.5])
         assert r.converged

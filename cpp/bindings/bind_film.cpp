@@ -131,5 +131,8 @@ void bind_film(py::module_& m) {
       .def("self_intersects", &self_intersects)
       .def("copy", [](const Film& f) { return Film(f); });
 
+  m.def("newton_directions", &newton_directions, py::arg("film"));
+  m.def("newton_hessian", &newton_hessian, py::arg("film"), py::arg("mu"),
+        "dense reduced Hessian of A - mu V along newton_directions (small films only)");
   m.def("plane_section", &plane_section, py::arg("object"), py::arg("z_plane"), py::arg("spacing"));
 }

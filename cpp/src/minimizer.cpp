@@ -115,6 +115,36 @@ SpMat assemble_hessian(const Film& f, const FilmEval& e, const Reduced& red, dou
           trip.emplace_back(idx[p], idx[q], D.row(idx[p]) * H.block<3, 3>(3 * p, 3 * q) * D.row(idx[q]).transpose());
     }
   }
+  // Contact slivers (subtracted from the area): S = 2/3 l sigma(m), sigma = -phi/|grad phi| the
+  // sag of the midpoint m; Cartesian Hessian with grad sigma ~ -n and Hess sigma ~ -Hess phi/|grad phi|
+  // (dropping O(sag) terms).
+  if (!loop.empty()) {
+    const SuperQuadric& sq = f.object();
+    for (size_t i = 0; i < loop.size(); ++i) {
+      const int a = loop[i], b = loop[(i + 1) % loop.size()];
+      const Vec3 xa = X.row(a), xb = X.row(b);
+      const Vec3 u = xb - xa;
+      const double l = u.norm();
+      if (l == 0.0) continue;
+      const Vec3 mid = 0.5 * (xa + xb);
+      const Vec3 g = sq.gradient(mid);
+      const double gn = g.norm();
+      const double sig = -sq.level(mid) / gn;
+      const Vec3 e = u / l, ds = -g / gn;
+      const Mat3 dds = -sq.hessian(mid) / gn;
+      const Mat3 P = (sig / l) * (Mat3::Identity() - e * e.transpose());
+      const Mat3 sym = 0.5 * (e * ds.transpose() + ds * e.transpose());
+      const Mat3 skew = 0.5 * (ds * e.transpose() - e * ds.transpose());
+      const Mat3 Haa = (2.0 / 3.0) * (P - sym + 0.25 * l * dds);
+      const Mat3 Hbb = (2.0 / 3.0) * (P + sym + 0.25 * l * dds);
+      const Mat3 Hab = (2.0 / 3.0) * (-P + skew + 0.25 * l * dds);
+      const Vec3 da = D.row(a), db = D.row(b);
+      trip.emplace_back(a, a, -da.dot(Haa * da));
+      trip.emplace_back(b, b, -db.dot(Hbb * db));
+      trip.emplace_back(a, b, -da.dot(Hab * db));
+      trip.emplace_back(b, a, -da.dot(Hab * db));
+    }
+  }
   // Constraint curvature: x(t) = P(x + t d) bends by -kappa t^2 s, adding -kappa (G_L . s).
   for (int v = 0; v < f.n_vertices(); ++v) {
     if (f.tags()[v] == VertexTag::Interior) continue;
@@ -156,14 +186,16 @@ bool faces_intact(const Film& f, const RowMatX3d& X0) {
     const Vec3 n0 = (b0 - a0).cross(c0 - a0), n = (b - a).cross(c - a);
     if (!(n.dot(n0) > 0.5 * n0.norm() * n.norm())) return false;
     const double q = triangle_quality(a, b, c);
-    if (q < 0.05 || (q < 0.15 && q < 0.7 * triangle_quality(a0, b0, c0))) return false;
+    if (q < 0.15 && q < 0.7 * triangle_quality(a0, b0, c0)) return false;
   }
   return true;
 }
 
 // Feasible backtracking line search along t (reduced); returns the accepted step or 0.
+// `offset` is the area change of restoring the starting point's own small volume error
+// (mu * (V_t - V)), which every trial point includes whatever alpha.
 double line_search(Film& f, const RowMatX3d& X0, const Reduced& red, const VecXd& t, double A0,
-                   double slope, int& evals, bool* mesh_limited = nullptr) {
+                   double slope, int& evals, bool* mesh_limited = nullptr, double offset = 0.0) {
   double alpha = 1.0;
   for (int k = 0; k < 16; ++k) {
     displace(f, X0, red.D, alpha * t);
@@ -181,7 +213,7 @@ double line_search(Film& f, const RowMatX3d& X0, const Reduced& red, const VecXd
     ++evals;
     if (std::getenv("SQFILM_DEBUG_LS"))
       std::fprintf(stderr, "  ls alpha=%.3g dA=%.3e pred=%.3e verr=%.2e\n", alpha, A - A0, alpha * slope, verr);
-    if (A <= A0 + 1e-4 * alpha * slope || std::abs(A - A0) <= 1e-13 * std::abs(A0)) return alpha;
+    if (A <= A0 + offset + 1e-4 * alpha * slope || std::abs(A - A0 - offset) <= 1e-13 * std::abs(A0)) return alpha;
     alpha *= 0.5;
   }
   f.X_mut() = X0;
@@ -255,7 +287,8 @@ SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, doub
       }
       const RowMatX3d X0 = f.X();
       bool limited = false;
-      const double alpha = line_search(f, X0, red, t, e.area, slope, rep.gradient_evaluations, &limited);
+      const double alpha = line_search(f, X0, red, t, e.area, slope, rep.gradient_evaluations, &limited,
+                                       red.mu_ls * verr);
       if (limited) mesh_limited = true;
       if (std::getenv("SQFILM_DEBUG"))
         std::fprintf(stderr, "newton it=%d attempt=%d sigma=%.2e slope=%.3e |t|=%.3e alpha=%.3g res=%.3e mu=%.4f dmu=%.3e\n",
@@ -344,6 +377,14 @@ const char* status_text(SolveStatus s) {
 }
 
 }  // namespace
+
+RowMatX3d newton_directions(const Film& film) { return normal_directions(film); }
+
+Eigen::MatrixXd newton_hessian(const Film& film, double mu) {
+  const FilmEval e = film.evaluate(true);
+  const Reduced red = reduce(film, e);
+  return Eigen::MatrixXd(assemble_hessian(film, e, red, mu));
+}
 
 SolveReport equilibrate(Film& f, const SolverOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();

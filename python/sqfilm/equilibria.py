@@ -223,10 +223,7 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
         g = film.copy()
         g.set_object_pose(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float))
         r = solve(tight, g, upkeep=False)
-        # Without remeshing, Newton can stall a little above the tight tolerance (the cone
-        # quadrature's 1e-10 noise); a residual of 1e-3 still leaves the area exact to ~1e-10,
-        # far below the area differences (~|F| * step) that the central difference divides.
-        if r.status not in (C.SolveStatus.converged, C.SolveStatus.max_iterations) or r.residual > 1e-3:
+        if r.status != C.SolveStatus.converged:
             raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason}, "
                                f"residual {r.residual:.2e})")
         return r.area

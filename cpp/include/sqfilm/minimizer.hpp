@@ -44,4 +44,9 @@ struct SolveReport {
 
 SolveReport equilibrate(Film& film, const SolverOptions& opt);
 
+// The Newton model's pieces, exposed for tests: the per-vertex unknown's direction (n, 3) and the
+// reduced Hessian of the Lagrangian A - mu V (dense, for small films only).
+RowMatX3d newton_directions(const Film& film);
+Eigen::MatrixXd newton_hessian(const Film& film, double mu);
+
 }  // namespace sqfilm

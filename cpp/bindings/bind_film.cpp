@@ -129,7 +129,8 @@ void bind_film(py::module_& m) {
       .def("validate", &Film::validate, py::arg("tol") = 1e-12)
       .def("quality", &mesh_quality)
       .def("self_intersects", &self_intersects)
-      .def("copy", [](const Film& f) { return Film(f); });
+      .def("copy", [](const Film& f) { return Film(f); })
+      .def("closed", &close_contact_hole, "detachment: the film with its contact hole closed");
 
   m.def("newton_directions", &newton_directions, py::arg("film"));
   m.def("newton_hessian", &newton_hessian, py::arg("film"), py::arg("mu"),

@@ -194,4 +194,28 @@ void Film::validate(double tol) const {
   }
 }
 
+Film close_contact_hole(const Film& f) {
+  if (!f.attached()) throw Error("close_contact_hole: the film has no contact loop");
+  const auto& loop = f.object_loop();
+  const int n = f.n_vertices(), m = static_cast<int>(loop.size());
+  RowMatX3d X(n + 1, 3);
+  X.topRows(n) = f.X();
+  Vec3 c = Vec3::Zero();
+  for (int v : loop) c += f.X().row(v).transpose();
+  X.row(n) = (c / m).transpose();
+  std::vector<VertexTag> tags = f.tags();
+  for (int v : loop) tags[v] = VertexTag::Interior;
+  tags.push_back(VertexTag::Interior);
+  const RowMatX3i& F0 = f.faces();
+  RowMatX3i F(F0.rows() + m, 3);
+  F.topRows(F0.rows()) = F0;
+  // The loop runs along the boundary halfedges, so (loop_i, loop_{i+1}, centre) pairs each
+  // boundary edge with the opposite direction of its film face: consistent orientation.
+  for (int i = 0; i < m; ++i) F.row(F0.rows() + i) << loop[i], loop[(i + 1) % m], n;
+  Film out(HalfedgeMesh(F, n + 1), std::move(X), std::move(tags), f.wall(), f.object(),
+           f.target_volume(), f.sizing());
+  out.set_object_below(true);
+  return out;
+}
+
 }  // namespace sqfilm

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
+from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from .angles import parse_angle
@@ -181,6 +183,102 @@ def _add_equilibrium(subparsers) -> None:
     p.set_defaults(handler=_cmd_equilibrium)
 
 
+# ---------------------------------------------------------------------- sqfilm probe
+#: The most poses one probe may visit.
+MAX_PROBE_POSES = 100_000
+
+
+def _probe_pose_count(z_from: float, z_to: float, dz: float) -> int:
+    """The number of poses of the path ``z_from -> z_to`` in steps of ``dz`` (both ends included)."""
+    span = abs(z_to - z_from)
+    return int(math.ceil(span / dz - 1e-9)) + 1
+
+
+def _probe_config(args: argparse.Namespace) -> Config:
+    """The Config of a probe: the options, with ``z0 = z_from`` (so the start pose is checked);
+    the end pose ``z_to`` is checked the same way."""
+    args.cfg_z0 = args.z_from
+    try:
+        cfg = config_from_args(args)
+    except InputError as exc:
+        text = str(exc)
+        if text.startswith("z0 "):  # the start pose is the one given by --z-from
+            raise InputError("--z-from" + text[2:]) from None
+        raise
+    try:
+        cfg.replace(z0=args.z_to)
+    except ValueError as exc:
+        text = str(exc)
+        raise InputError("--z-to" + text[2:] if text.startswith("z0 ") else f"--z-to: {text}") from None
+    return cfg
+
+
+def _check_probe_args(args: argparse.Namespace) -> None:
+    if args.cfg_z0 is not None:
+        raise InputError("--z0 is not used by probe: the path starts at --z-from")
+    for flag, value in (("--z-from", args.z_from), ("--z-to", args.z_to), ("--dz", args.dz)):
+        if not math.isfinite(value):
+            raise InputError(f"{flag} must be a finite number, got {value!r}")
+    if not args.dz > 0.0:
+        raise InputError(f"--dz must be a positive number (the path goes from --z-from to --z-to), got {args.dz!r}")
+    if args.z_from == args.z_to:
+        raise InputError(f"--z-from and --z-to must differ, both are {args.z_from!r}")
+    count = _probe_pose_count(args.z_from, args.z_to, args.dz)
+    if count > MAX_PROBE_POSES:
+        raise InputError(f"the path from z = {args.z_from!r} to {args.z_to!r} in steps of --dz {args.dz!r} "
+                         f"has {count} poses, more than {MAX_PROBE_POSES}; use a larger --dz")
+    out = Path(args.out)
+    if out.is_dir():
+        raise InputError(f"--out {args.out} is a directory, not a file")
+    if not out.resolve().parent.is_dir():
+        raise InputError(f"--out {args.out}: the directory {out.resolve().parent} does not exist")
+
+
+def _steps_text(events, kind: str) -> str:
+    steps = [str(step) for name, step in events if name == kind]
+    return ", ".join(steps) if steps else "never"
+
+
+def _cmd_probe(args: argparse.Namespace) -> int:
+    _check_probe_args(args)
+    cfg = _probe_config(args)
+    try:  # lazy: the C++ core is needed only from here on
+        from .probe import descent_poses, probe
+    except ImportError as exc:
+        raise RuntimeError(f"the sqfilm core is not available ({exc})") from None
+
+    poses = descent_poses(cfg, args.z_from, args.z_to, args.dz)
+    traj = probe(cfg, poses, out=args.out, progress=not args.quiet, snapshot_every=cfg.snapshot_every)
+    events = list(traj.events)
+    print(f"probe of lam = {cfg.lam} from z = {args.z_from:g} to {args.z_to:g} in steps of {args.dz:g}: "
+          f"{len(poses)} poses, {len(traj.rows)} recorded; attached at step {_steps_text(events, 'attach')}, "
+          f"detached at step {_steps_text(events, 'detach')}; status {traj.status}; written to {args.out}")
+    return 0 if traj.status in ("completed", "detached") else 1
+
+
+def _add_probe(subparsers) -> None:
+    p = subparsers.add_parser(
+        "probe",
+        help="move the object along a prescribed vertical path and record the film",
+        description="Move the object along a prescribed vertical path (no dynamics), from --z-from "
+                    "to --z-to in steps of --dz, and record the equilibrated film at each pose.",
+    )
+    add_config_options(p)
+    add_pose_options(p)
+    path = p.add_argument_group("path")
+    path.add_argument("--z-from", dest="z_from", type=_float, required=True, metavar="Z",
+                      help="centre height of the first pose")
+    path.add_argument("--z-to", dest="z_to", type=_float, required=True, metavar="Z",
+                      help="centre height of the last pose")
+    path.add_argument("--dz", dest="dz", type=_float, required=True, metavar="DZ",
+                      help="step between poses (> 0; the direction is from --z-from to --z-to)")
+    p.add_argument("--out", metavar="FILE.h5", required=True, help="the HDF5 file to write")
+    _option(p, "--snapshot-every", "snapshot_every", _int,
+            "store the film mesh every N poses (default 0 = never)", metavar="N")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_cmd_probe)
+
+
 # ---------------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
     """The ``sqfilm`` argument parser (one subparser per command)."""
@@ -193,6 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
         parser.add_argument("--version", action="version", version=f"%(prog)s {version}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     _add_equilibrium(subparsers)
+    _add_probe(subparsers)
     return parser
 
 

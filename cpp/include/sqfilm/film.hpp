@@ -104,4 +104,8 @@ class Film {
   Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> wall_edges_;
 };
 
+// Detachment: the film with its contact hole closed by a fan around a new vertex at the loop's
+// centroid (every former contact vertex becomes interior), the object now in the lower bubble.
+Film close_contact_hole(const Film& attached);
+
 }  // namespace sqfilm

@@ -1,0 +1,187 @@
+"""Prescribed motion of the object through the film: attach, slide, detach (issue 4).
+
+`FilmTracker` is the engine that the fall will reuse: it carries one film from pose to pose,
+warm-starting each equilibrium from the previous film, and detects the two topological events:
+
+* attach: the free film is flat before contact, so the object is within ``d_c`` of it exactly when
+  ``z_min(object) - z_film < d_c``; the attached state is then built by continuation from a pose
+  that the rest plane cuts deeply (the main state, not the small-neck saddle);
+* detach: the contact loop shrinks over the top of the object until the solver reports it
+  collapsed (no attached equilibrium); the hole is closed and the free film re-equilibrated.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import equilibria
+from .config import Config
+
+__all__ = ["descent_poses", "FilmTracker", "StepResult", "Trajectory", "probe", "orientation_angles"]
+
+ABOVE, ATTACHED, BELOW = "above", "attached", "below"
+
+
+def orientation_angles(R) -> np.ndarray:
+    """alpha_k = arccos(R[2, k]): the angles of the body axes N_k with the z axis."""
+    return np.arccos(np.clip(np.asarray(R)[2], -1.0, 1.0))
+
+
+def descent_poses(cfg: Config, z_from: float, z_to: float, dz: float) -> List[Tuple[np.ndarray, np.ndarray]]:
+    """Poses on the vertical path z_from -> z_to in steps of dz at (x0, y0), orientation of cfg."""
+    if not (dz > 0 and math.isfinite(dz)):
+        raise ValueError(f"dz must be a positive number, got {dz}")
+    if not (math.isfinite(z_from) and math.isfinite(z_to)) or z_from == z_to:
+        raise ValueError(f"z_from and z_to must be finite and different, got {z_from}, {z_to}")
+    n = int(math.floor(abs(z_to - z_from) / dz + 1e-9))
+    sign = 1.0 if z_to > z_from else -1.0
+    zs = [z_from + sign * dz * k for k in range(n + 1)]
+    if abs(zs[-1] - z_to) > 1e-12:
+        zs.append(z_to)
+    R = cfg.initial_rotation()
+    return [(np.array([cfg.x0, cfg.y0, z]), R) for z in zs]
+
+
+@dataclass
+class StepResult:
+    attached: bool
+    event: Optional[str]  # "attach", "detach" or None
+    area: float
+    dp: float
+    volume_lower: float
+    forces: dict
+    iterations: int
+    seconds: float
+    converged: bool
+    reason: str
+
+
+class FilmTracker:
+    """One film carried through a sequence of object poses."""
+
+    def __init__(self, cfg: Config):
+        self.cfg = cfg
+        self.state = ABOVE
+        self.film = None
+        self._C = equilibria._core()
+
+    def _options(self):
+        return equilibria.solver_options(self.cfg)
+
+    def _free_film(self, obj, below: bool):
+        cfg = self.cfg
+        C = self._C
+        z = cfg.flat_height_below if below else cfg.flat_height_above
+        return C.Film.make_free(C.Cylinder(cfg.r_c, cfg.h), obj, z, cfg.target_volume, equilibria._sizing(cfg))
+
+    def step(self, centre, R) -> StepResult:
+        cfg, C = self.cfg, self._C
+        t0 = time.perf_counter()
+        obj = equilibria.make_object(cfg, centre, R)
+        event = None
+        iterations = 0
+        if self.state == ABOVE:
+            if self.film is None:
+                if obj.z_min() <= cfg.flat_height_above:
+                    raise ValueError(f"the path starts with the object through the film (z_min = {obj.z_min():.4f})")
+                self.film = self._free_film(obj, below=False)
+            else:
+                self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
+            if obj.z_min() - cfg.flat_height_above < cfg.d_c:
+                self.film, cont = equilibria.build_film(cfg, obj, attached=True)
+                iterations += cont.iterations if cont is not None else 0
+                self.state = ATTACHED
+                event = "attach"
+        else:
+            self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
+        report = self.film.equilibrate(self._options())
+        iterations += report.iterations
+        if self.state == ATTACHED and report.status != C.SolveStatus.converged:
+            # No attached equilibrium near here: follow the descent (gradient flow) and see whether
+            # the loop collapses over the top of the object.
+            flow = self._options()
+            flow.method = C.Method.gradient
+            flow.max_iterations = 2000
+            report = self.film.equilibrate(flow)
+            iterations += report.iterations
+        if self.state == ATTACHED and report.status == C.SolveStatus.loop_collapsed:
+            self.film = self.film.closed()
+            self.state = BELOW
+            event = "detach"
+            report = self.film.equilibrate(self._options())
+            iterations += report.iterations
+        forces = self.film.forces()
+        return StepResult(attached=self.state == ATTACHED, event=event, area=report.area, dp=report.dp,
+                          volume_lower=report.volume, forces=forces, iterations=iterations,
+                          seconds=time.perf_counter() - t0,
+                          converged=report.status == C.SolveStatus.converged, reason=report.reason)
+
+
+@dataclass
+class Trajectory:
+    status: str = "running"
+    events: List[Tuple[str, int]] = field(default_factory=list)
+    rows: List[dict] = field(default_factory=list)
+
+
+def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapshot_every: int = 0,
+          tracker: Optional[FilmTracker] = None) -> Trajectory:
+    """Move the object along ``poses`` [(centre, R), ...], equilibrating the film at each pose.
+
+    Records area, dp, forces and torques per pose (and writes them to HDF5 when ``out`` is given,
+    flushed row by row). A pose whose film does not converge ends the probe with status
+    ``failed: <reason>``; the rows before it are kept.
+    """
+    tracker = tracker or FilmTracker(cfg)
+    traj = Trajectory()
+    writer = None
+    if out is not None:
+        from .h5io import TrajectoryWriter
+
+        writer = TrajectoryWriter(out, cfg, kind="probe")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(poses), unit="pose", desc="probe")
+    try:
+        for k, (centre, R) in enumerate(poses):
+            res = tracker.step(centre, R)
+            if not res.converged:
+                traj.status = f"failed: pose {k} (z0 = {centre[2]:.4f}): {res.reason}"
+                break
+            f = res.forces
+            row = dict(step=k, centre=np.asarray(centre, float), R=np.asarray(R, float),
+                       alpha=orientation_angles(R), Fn=f["Fn"], Fp=f["Fp"], taun=f["taun"], taup=f["taup"],
+                       area=res.area, dp=res.dp, volume_lower=res.volume_lower,
+                       contact_length=f["contact_length"], attached=res.attached,
+                       n_vertices=tracker.film.n_vertices, solver_iterations=res.iterations,
+                       seconds=res.seconds)
+            traj.rows.append(row)
+            if res.event:
+                traj.events.append((res.event, k))
+            if writer is not None:
+                writer.append(row)
+                if res.event:
+                    writer.event(res.event, k)
+                if snapshot_every and k % snapshot_every == 0:
+                    writer.snapshot(k, tracker.film.vertices, tracker.film.faces)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state, Fnz=f"{f['Fn'][2]:+.3f}")
+        else:
+            traj.status = "detached" if tracker.state == "below" else "completed"
+    except KeyboardInterrupt:
+        traj.status = "stopped"
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        if writer is not None:
+            writer.close(traj.status)
+    return traj

@@ -402,7 +402,6 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
   double mu = std::numeric_limits<double>::quiet_NaN();
   double prev_area = std::numeric_limits<double>::quiet_NaN();
   SolveStatus st = SolveStatus::MaxIterations;
-  bool prev_quiet = false;
   for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
     rep.sweeps = sweep + 1;
     st = (o.method == Method::Newton) ? newton_sweep(f, o, rep, mu) : gradient_sweep(f, o, rep, mu);
@@ -410,21 +409,22 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
     const double A = f.area();
     if (st == SolveStatus::Converged) {
       const bool stable = std::isfinite(prev_area) && std::abs(A - prev_area) <= o.tol_area_rel * A;
-      if (!o.upkeep || (stable && prev_quiet)) break;
+      // SPEC's criterion: converged Newton sweep and an area that moved by less than tol_area_rel
+      // since the previous sweep (whatever the upkeep did in between).
+      if (!o.upkeep || stable) break;
     }
     if (o.upkeep) {
       UpkeepOptions uo = o.upkeep_options;
       // Smooth early on, and whenever the normal-only steps have sheared the triangles.
       if (sweep >= o.smooth_sweeps && st == SolveStatus::Converged) uo.smooth_passes = 0;
-      const UpkeepReport ur = upkeep(f, uo);
-      prev_quiet = !ur.topology_changed() && uo.smooth_passes == 0;
+      upkeep(f, uo);
     }
     prev_area = A;
   }
   if (st == SolveStatus::Converged && rep.sweeps > 0) {
     // Converged in the last sweep but the sweeps ran out before the area settled between them.
     const double A = f.area();
-    if (o.upkeep && !(std::isfinite(prev_area) && std::abs(A - prev_area) <= o.tol_area_rel * A && prev_quiet))
+    if (o.upkeep && !(std::isfinite(prev_area) && std::abs(A - prev_area) <= o.tol_area_rel * A))
       st = SolveStatus::MaxIterations;
   }
   const FilmEval e = f.evaluate(false);

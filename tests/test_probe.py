@@ -1,0 +1,130 @@
+"""Prescribed motion through the film (issue 4): attach, slide, detach, for shapes, orientations
+and off-centre positions; mesh validity at every pose; area continuity by virtual work along the
+path; warm films against from-scratch equilibria; the HDF5 record of a probe."""
+
+import math
+
+import numpy as np
+import pytest
+
+import sqfilm
+from sqfilm import equilibria
+from sqfilm.h5io import load
+from sqfilm.probe import FilmTracker, descent_poses, probe
+
+MIN_ANGLE_DEG = 15.0  # the stated bound on every triangle angle, at every pose
+
+DESCENTS = {
+    "sphere": dict(lam=2),
+    "lam4": dict(lam=4),
+    "lam10": dict(lam=10),
+    "lam20": dict(lam=20),
+    "diagonal": dict(lam=10, phi0=math.pi / 4),
+    "rotated": dict(lam=10, phi0=math.pi / 4, theta0=-math.atan(1 / math.sqrt(2))),
+    "tilted": dict(lam=10, phi0=0.2 * math.pi, theta0=0.3 * math.pi),
+    "sphere_x1": dict(lam=2, x0=1.0),
+    "sphere_x2": dict(lam=2, x0=2.0),
+    "lam10_x1": dict(lam=10, x0=1.0),
+    "lam10_x2": dict(lam=10, x0=2.0),
+}
+
+
+def start_height(cfg):
+    """6.2 (SPEC's default start), or higher where the object reaches further below its centre
+    (diagonal, rotated, tilted cubes): the path must start with the object clear of the film."""
+    obj = equilibria.make_object(cfg, [cfg.x0, cfg.y0, 6.2], cfg.initial_rotation())
+    return max(6.2, cfg.flat_height_above + (6.2 - obj.z_min()) + 2 * cfg.d_c)
+
+
+def _descend(cfg, dz=0.01, check_every=10, z_to=2.5):
+    tracker = FilmTracker(cfg)
+    rows, events, min_angle = [], [], 180.0
+    for k, (c, R) in enumerate(descent_poses(cfg, start_height(cfg), z_to, dz)):
+        res = tracker.step(c, R)
+        assert res.converged, f"pose {k} (z0 = {c[2]:.3f}): {res.reason}"
+        film = tracker.film
+        film.validate(1e-12)  # manifold, tags, boundary vertices on their surfaces to 1e-12
+        min_angle = min(min_angle, film.quality().min_angle_deg)
+        if k % check_every == 0 or res.event:
+            assert not film.self_intersects(), f"pose {k}: the film intersects itself"
+        if res.event:
+            events.append((res.event, k))
+        rows.append((c[2], res.area, res.forces["Fn"][2] + res.forces["Fp"][2], res.attached))
+    return tracker, np.array(rows), events, min_angle
+
+
+@pytest.mark.parametrize("name", list(DESCENTS))
+def test_descent_attaches_once_detaches_once_and_ends_flat(name):
+    """z0 = 6.2 (higher for the tipped cubes, see start_height) -> 2.5 in steps of 0.01: every pose converges and passes the validity check, the
+    minimum angle stays above 15 degrees, exactly one attach then one detach, and the film after
+    detachment is flat at h/2 + V_obj/(2 pi r_c^2) within 1e-5."""
+    cfg = sqfilm.Config(**DESCENTS[name])
+    tracker, rows, events, min_angle = _descend(cfg)
+    print(f"{name}: events {events}, min angle {min_angle:.1f}")
+    assert [e for e, _ in events] == ["attach", "detach"]
+    assert min_angle > MIN_ANGLE_DEG
+    z = tracker.film.vertices[:, 2]
+    assert np.abs(z - cfg.flat_height_below).max() < 1e-5
+
+
+def test_fine_steps_give_the_same_events():
+    """The sphere with dz = 0.002: one attach, one detach, within 0.01 of the dz = 0.01 heights
+    (6.00 and 3.42), and the final film flat."""
+    cfg = sqfilm.Config(lam=2)
+    tracker, rows, events, _ = _descend(cfg, dz=0.002, check_every=100)
+    heights = {e: rows[k, 0] for e, k in events}
+    print("dz = 0.002 events", events, heights)
+    assert [e for e, _ in events] == ["attach", "detach"]
+    assert abs(heights["attach"] - 6.00) <= 0.01 and abs(heights["detach"] - 3.42) <= 0.01
+    assert np.abs(tracker.film.vertices[:, 2] - cfg.flat_height_below).max() < 1e-5
+
+
+def test_area_is_continuous_along_the_path_by_virtual_work():
+    """Between events, the film area changes as the virtual-work law says: A(z_k+1) - A(z_k) =
+    -(z_k+1 - z_k) * mean(F_z) with F_z = Fn_z + Fp_z (trapezoid, error O(dz^3)); the remeshing
+    along the way adds jumps of the discretisation's size only: below 2 % of a step's area change
+    |F| dz (measured 1 %, i.e. 3e-4, under the 6e-4 area discretisation error at this edge)."""
+    cfg = sqfilm.Config(lam=2)
+    _, rows, events, _ = _descend(cfg, check_every=1000)
+    z, A, Fz, att = rows.T
+    worst = 0.0
+    for k in range(len(z) - 1):
+        if not (att[k] and att[k + 1]):
+            continue
+        predicted = -(z[k + 1] - z[k]) * 0.5 * (Fz[k] + Fz[k + 1])
+        worst = max(worst, abs(A[k + 1] - A[k] - predicted))
+    scale = np.abs(Fz).max() * 0.01
+    print(f"largest departure from the virtual-work law per step: {worst:.2e} (scale {scale:.2e})")
+    assert worst < 0.02 * scale
+
+
+def test_warm_started_films_match_from_scratch_equilibria():
+    """Path independence: at sampled poses of the lam = 10 descent, the warm film's area equals a
+    from-scratch equilibrium's (continuation from a piercing pose on a fresh mesh) to the
+    discretisation difference between two meshes of the same edge (1e-5 relative, measured
+    ~1e-6); a film dragged onto another branch would differ by 1e-2 or more."""
+    cfg = sqfilm.Config(lam=10)
+    tracker = FilmTracker(cfg)
+    samples = {5.8: None, 5.0: None, 4.2: None, 3.4: None}
+    for c, R in descent_poses(cfg, 6.2, 3.4, 0.01):
+        res = tracker.step(c, R)
+        for zs in samples:
+            if abs(c[2] - zs) < 1e-9:
+                samples[zs] = res.area
+    for zs, warm in samples.items():
+        cold = sqfilm.equilibrium(cfg, centre=[0, 0, zs], attached=True).area
+        print(f"z0 = {zs}: warm {warm:.8f}, from scratch {cold:.8f}")
+        assert warm == pytest.approx(cold, rel=1e-5)
+
+
+def test_probe_writes_the_run_layout(tmp_path):
+    """sqfilm.probe writes every pose to HDF5 (SPEC section 3 layout) with the attach event."""
+    cfg = sqfilm.Config(lam=2, edge=0.16)
+    out = tmp_path / "probe.h5"
+    traj = probe(cfg, descent_poses(cfg, 6.1, 5.5, 0.05), out=out)
+    data = load(out)
+    assert data["status"] == traj.status == "completed"
+    t = data["trajectory"]
+    assert len(t["step"]) == len(traj.rows) == 13
+    assert t["attached"].sum() > 0 and data["events"][0][0] == "attach"
+    assert np.allclose(t["area"], [r["area"] for r in traj.rows])

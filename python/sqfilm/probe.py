@@ -59,6 +59,7 @@ class StepResult:
     seconds: float
     converged: bool
     reason: str
+    gradient_evaluations: int = 0
 
 
 class FilmTracker:
@@ -85,6 +86,7 @@ class FilmTracker:
         obj = equilibria.make_object(cfg, centre, R)
         event = None
         iterations = 0
+        evaluations = 0
         if self.state == ABOVE:
             if self.film is None:
                 if obj.z_min() <= cfg.flat_height_above:
@@ -101,6 +103,7 @@ class FilmTracker:
             self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
         report = self.film.equilibrate(self._options())
         iterations += report.iterations
+        evaluations += report.gradient_evaluations
         if self.state == ATTACHED and report.status != C.SolveStatus.converged:
             # No attached equilibrium near here: follow the descent (gradient flow) and see whether
             # the loop collapses over the top of the object.
@@ -109,17 +112,20 @@ class FilmTracker:
             flow.max_iterations = 2000
             report = self.film.equilibrate(flow)
             iterations += report.iterations
+            evaluations += report.gradient_evaluations
         if self.state == ATTACHED and report.status == C.SolveStatus.loop_collapsed:
             self.film = self.film.closed()
             self.state = BELOW
             event = "detach"
             report = self.film.equilibrate(self._options())
             iterations += report.iterations
+            evaluations += report.gradient_evaluations
         forces = self.film.forces()
         return StepResult(attached=self.state == ATTACHED, event=event, area=report.area, dp=report.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,
-                          converged=report.status == C.SolveStatus.converged, reason=report.reason)
+                          converged=report.status == C.SolveStatus.converged, reason=report.reason,
+                          gradient_evaluations=evaluations)
 
 
 @dataclass

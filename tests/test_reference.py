@@ -14,21 +14,8 @@ from sqfilm import reference as ref
 R_C = 4.0
 
 
-def _perturbed_disk(seed, n_rings=4, z=5.0, dz=0.3, dr=0.05, dang=0.03, wall_on_circle=True):
-    X, F, tags = ref.disk_mesh(R_C, n_rings, z)
-    rng = np.random.default_rng(seed)
-    Y = X.copy()
-    Y[:, 2] += dz * rng.standard_normal(len(X))
-    ang = np.arctan2(Y[:, 1], Y[:, 0])
-    rad = np.hypot(Y[:, 0], Y[:, 1])
-    wall = tags == 1
-    ang[wall] += dang * rng.standard_normal(wall.sum())
-    rad[~wall] *= 1.0 + dr * rng.standard_normal((~wall).sum())
-    if not wall_on_circle:
-        rad[wall] *= 1.0 + dr * rng.standard_normal(wall.sum())
-    Y[:, 0] = rad * np.cos(ang)
-    Y[:, 1] = rad * np.sin(ang)
-    return Y, F, tags
+def _perturbed_disk(seed, **kw):
+    return ref.perturbed_disk_mesh(R_C, seed, **kw)
 
 
 def _fd_gradient(f, X, h=1e-6):

@@ -49,6 +49,8 @@ void bind_film(py::module_& m) {
       .def_readwrite("max_sweeps", &SolverOptions::max_sweeps)
       .def_readwrite("sweep_iterations", &SolverOptions::sweep_iterations)
       .def_readwrite("smooth_sweeps", &SolverOptions::smooth_sweeps)
+      .def_readwrite("smooth_below_deg", &SolverOptions::smooth_below_deg)
+      .def_readwrite("max_smoothings", &SolverOptions::max_smoothings)
       .def_readwrite("jiggle", &SolverOptions::jiggle)
       .def_readwrite("seed", &SolverOptions::seed)
       .def_readwrite("upkeep", &SolverOptions::upkeep)

@@ -80,8 +80,15 @@ void bind_geometry(py::module_& m) {
         }, py::arg("X").noconvert(), py::arg("E"), py::arg("r"),
         "E: (k, 2) wall edges -> (area, volume, grad_area (n,3), grad_volume (n,3))");
 
-  m.def("loop_integrals", [](const SuperQuadric& s, const CRefX3d& loop, bool gradients) {
-          const LoopIntegrals li = loop_integrals(s, loop, gradients);
+  py::class_<ConeQuadrature>(m, "ConeQuadrature", "Quadrature of the cone volume (see contact.hpp).")
+      .def(py::init<>())
+      .def_readwrite("edge_points", &ConeQuadrature::edge_points)
+      .def_readwrite("panel_points", &ConeQuadrature::panel_points)
+      .def_readwrite("first_panel", &ConeQuadrature::first_panel)
+      .def_readwrite("growth", &ConeQuadrature::growth)
+      .def_readwrite("chord_points", &ConeQuadrature::chord_points);
+  m.def("loop_integrals", [](const SuperQuadric& s, const CRefX3d& loop, bool gradients, const ConeQuadrature& q) {
+          const LoopIntegrals li = loop_integrals(s, loop, gradients, q);
           py::dict d;
           d["length"] = li.length;
           d["cap_column_volume"] = li.cap_column_volume;
@@ -97,6 +104,6 @@ void bind_geometry(py::module_& m) {
             d["grad_sliver_area"] = li.grad_sliver_area;
           }
           return d;
-        }, py::arg("object"), py::arg("loop"), py::arg("gradients") = false,
+        }, py::arg("object"), py::arg("loop"), py::arg("gradients") = false, py::arg("quadrature") = ConeQuadrature(),
         "loop: (m, 3) points on the object, counter-clockwise seen from the upper side");
 }

@@ -1,4 +1,5 @@
 #include "sqfilm/minimizer.hpp"
+#include "sqfilm/quality.hpp"
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
@@ -402,6 +403,7 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
   double mu = std::numeric_limits<double>::quiet_NaN();
   double prev_area = std::numeric_limits<double>::quiet_NaN();
   SolveStatus st = SolveStatus::MaxIterations;
+  int shear_smoothings = 0;
   for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
     rep.sweeps = sweep + 1;
     st = (o.method == Method::Newton) ? newton_sweep(f, o, rep, mu) : gradient_sweep(f, o, rep, mu);
@@ -415,8 +417,11 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
     }
     if (o.upkeep) {
       UpkeepOptions uo = o.upkeep_options;
-      // Smooth early on, and whenever the normal-only steps have sheared the triangles.
-      if (sweep >= o.smooth_sweeps && st == SolveStatus::Converged) uo.smooth_passes = 0;
+      // Smooth early on, after an unconverged sweep, and (a bounded number of times) whenever the
+      // normal-only steps have sheared a triangle below smooth_below_deg.
+      const bool sheared = shear_smoothings < o.max_smoothings && min_angle_deg(f) < o.smooth_below_deg;
+      if (sweep >= o.smooth_sweeps && st == SolveStatus::Converged && !sheared) uo.smooth_passes = 0;
+      if (sweep >= o.smooth_sweeps && st == SolveStatus::Converged && sheared) ++shear_smoothings;
       upkeep(f, uo);
     }
     prev_area = A;

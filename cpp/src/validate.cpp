@@ -33,6 +33,19 @@ MeshQuality mesh_quality(const Film& film) {
   return q;
 }
 
+double min_angle_deg(const Film& film) {
+  double m = 180.0;
+  const RowMatX3i& F = film.faces();
+  const RowMatX3d& X = film.X();
+  for (Eigen::Index k = 0; k < F.rows(); ++k)
+    for (int j = 0; j < 3; ++j) {
+      const Vec3 p = X.row(F(k, j)), a = X.row(F(k, (j + 1) % 3)), b = X.row(F(k, (j + 2) % 3));
+      const Vec3 u = a - p, v = b - p;
+      m = std::min(m, std::atan2(u.cross(v).norm(), u.dot(v)) * 180.0 / M_PI);
+    }
+  return m;
+}
+
 bool self_intersects(const Film& film) {
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
   using SM = CGAL::Surface_mesh<K::Point_3>;

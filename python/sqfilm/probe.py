@@ -71,8 +71,12 @@ class FilmTracker:
         self.film = None
         self._C = equilibria._core()
 
-    def _options(self):
-        return equilibria.solver_options(self.cfg)
+    def _options(self, warm: bool = False):
+        o = equilibria.solver_options(self.cfg)
+        if warm:
+            # A warm start from the previous pose's film needs one averaging sweep, not three.
+            o.smooth_sweeps = 1
+        return o
 
     def _free_film(self, obj, below: bool):
         cfg = self.cfg
@@ -101,7 +105,7 @@ class FilmTracker:
                 event = "attach"
         else:
             self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
-        report = self.film.equilibrate(self._options())
+        report = self.film.equilibrate(self._options(warm=event is None))
         iterations += report.iterations
         evaluations += report.gradient_evaluations
         if self.state == ATTACHED and report.status != C.SolveStatus.converged:

@@ -38,8 +38,8 @@ struct LoopIntegrals {
 struct ConeQuadrature {
   int edge_points = 4;  // Gauss points along each chord for the 2D fan integral
   int panel_points = 8;  // Gauss points per radial panel
-  double first_panel = 0.04;  // length of the radial panels next to a break, world units
-  double growth = 2.0;  // geometric growth of the panels away from a break
+  double first_panel = 0.08;  // length of the radial panels next to a break, world units
+  double growth = 3.0;  // geometric growth of the panels away from a break
   int chord_points = 8;  // Gauss points for the 1D chord integrals
 };
 

@@ -26,6 +26,8 @@ struct SolverOptions {
   int sweep_iterations = 10;  // Newton iterations between two upkeeps
   int max_sweeps = 60;
   int smooth_sweeps = 3;  // sweeps that include vertex averaging
+  double smooth_below_deg = 20.0;  // afterwards, average again when an angle falls below this
+  int max_smoothings = 2;  // ... at most this many extra times per solve
   double jiggle = 0.0;  // random normal displacement at the start, in units of the local edge
   std::uint64_t seed = 0;
   bool upkeep = true;

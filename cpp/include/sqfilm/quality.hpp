@@ -11,6 +11,7 @@ struct MeshQuality {
 };
 
 MeshQuality mesh_quality(const Film& film);
+double min_angle_deg(const Film& film);  // the smallest triangle angle alone (cheap)
 bool self_intersects(const Film& film);
 
 }  // namespace sqfilm

@@ -229,3 +229,25 @@ def disk_mesh(r_c, n_rings, z=0.0):
     tags = np.zeros(len(X), dtype=np.int64)
     tags[start[n_rings]:] = 1
     return X, F, tags
+
+
+def perturbed_disk_mesh(r_c, seed, n_rings=4, z=5.0, dz=0.3, dr=0.05, dang=0.03, wall_on_circle=True):
+    """disk_mesh with seeded random heights, interior radii and wall angles (a test fixture).
+
+    Wall vertices stay on the circle of radius r_c unless ``wall_on_circle`` is False.
+    Returns (X, F, tags) like disk_mesh.
+    """
+    X, F, tags = disk_mesh(r_c, n_rings, z)
+    rng = np.random.default_rng(seed)
+    Y = X.copy()
+    Y[:, 2] += dz * rng.standard_normal(len(X))
+    ang = np.arctan2(Y[:, 1], Y[:, 0])
+    rad = np.hypot(Y[:, 0], Y[:, 1])
+    wall = tags == 1
+    ang[wall] += dang * rng.standard_normal(wall.sum())
+    rad[~wall] *= 1.0 + dr * rng.standard_normal((~wall).sum())
+    if not wall_on_circle:
+        rad[wall] *= 1.0 + dr * rng.standard_normal(wall.sum())
+    Y[:, 0] = rad * np.cos(ang)
+    Y[:, 1] = rad * np.sin(ang)
+    return Y, F, tags

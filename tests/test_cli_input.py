@@ -3,7 +3,6 @@ good input reaches ``sqfilm.equilibria.equilibrium`` (replaced here by a stand-i
 
 import json
 import math
-import os
 import subprocess
 import sys
 import types
@@ -16,17 +15,15 @@ from sqfilm import cli
 from sqfilm.config import Config
 from sqfilm.results import EquilibriumResult
 
-PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
 
 SPEC_KEYS = {"area", "dp", "Fn", "Fp", "taun", "taup", "volume_lower", "contact_length",
              "n_vertices", "n_faces", "iterations", "seconds"}
 
 
 def run_sqfilm(args, cwd):
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(PYTHON_DIR)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    # The sqfilm that this interpreter imports (the installed package, or the tree on PYTHONPATH).
     return subprocess.run([sys.executable, "-m", "sqfilm", *args], capture_output=True, text=True,
-                          env=env, cwd=cwd, timeout=60)
+                          cwd=cwd, timeout=60)
 
 
 # ---------------------------------------------------------------------- bad input, in a subprocess
@@ -51,14 +48,9 @@ BAD_ARGS = {
 
 
 @pytest.mark.parametrize("args, expected", BAD_ARGS.values(), ids=BAD_ARGS.keys())
-def test_bad_input_is_one_line_exit_2(tmp_path, args, expected):
+def test_bad_input_is_one_line_exit_2(tmp_path, args, expected, assert_one_line_error):
     proc = run_sqfilm(["equilibrium", *args, "--json"], tmp_path)
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("sqfilm: error: ")
-    assert expected in lines[0]
+    assert_one_line_error(proc, expected)
     assert proc.stdout == ""
 
 

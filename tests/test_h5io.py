@@ -302,14 +302,9 @@ BAD_PROBE = {
 
 
 @pytest.mark.parametrize("args, expected", BAD_PROBE.values(), ids=BAD_PROBE.keys())
-def test_probe_bad_input_is_one_line_exit_2(tmp_path, args, expected):
+def test_probe_bad_input_is_one_line_exit_2(tmp_path, args, expected, assert_one_line_error):
     proc = run_sqfilm(["probe", *args], tmp_path)
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("sqfilm: error: ")
-    assert expected in lines[0]
+    assert_one_line_error(proc, expected)
     assert proc.stdout == ""
     assert not (tmp_path / "probe.h5").exists()
 

@@ -90,6 +90,11 @@ def test_metastable_attached_state_by_continuation_beats_the_free_film():
     assert res.area < math.pi * cfg.r_c**2
     free = sqfilm.equilibrium(cfg, centre=[0, 0, 6.0])
     assert not free.attached
+    # The main state: contact line 0.43 above the bottom (measured); the small neck would sit
+    # within a few hundredths of it.
+    film, _ = _film(cfg, 6.0, attached=True)
+    loop_z = film.vertices[film.object_loop, 2]
+    assert loop_z.min() - film.object.z_min() > 0.3
 
 
 def _observed_order(values, ratio=2.0):

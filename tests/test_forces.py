@@ -98,3 +98,21 @@ def test_sphere_drag_converges_under_refinement():
     order = lambda v: math.log(abs((v[0] - v[1]) / (v[1] - v[2]))) / math.log(2)
     print(f"observed order Fn_z {order(fn):.2f}, Fp_z {order(fp):.2f}")
     assert order(fn) >= 1.5 and order(fp) >= 1.5
+
+
+def test_cli_reports_virtual_work(tmp_path):
+    """`sqfilm equilibrium --check-virtual-work --json` adds the virtual-work estimate and its
+    difference from Fn + Fp, consistent with the Python API (sphere at z0 = 4.5, edge 0.16)."""
+    import json
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "sqfilm", "equilibrium", "--lam", "2", "--z0", "4.5",
+                           "--edge", "0.16", "--check-virtual-work", "--json"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    vw = out["virtual_work"]
+    direct = np.add(out["Fn"], out["Fp"])
+    assert np.allclose(np.subtract(direct, vw["force"]), vw["force_difference"], atol=1e-12)
+    assert vw["relative_difference"] < 0.01

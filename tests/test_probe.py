@@ -36,7 +36,7 @@ def start_height(cfg):
     return max(6.2, cfg.flat_height_above + (6.2 - obj.z_min()) + 2 * cfg.d_c)
 
 
-def _descend(cfg, dz=0.01, check_every=10, z_to=2.5):
+def _descend(cfg, dz=0.01, check_every=1, z_to=2.5):
     tracker = FilmTracker(cfg)
     rows, events, min_angle = [], [], 180.0
     for k, (c, R) in enumerate(descent_poses(cfg, start_height(cfg), z_to, dz)):
@@ -55,8 +55,9 @@ def _descend(cfg, dz=0.01, check_every=10, z_to=2.5):
 
 @pytest.mark.parametrize("name", list(DESCENTS))
 def test_descent_attaches_once_detaches_once_and_ends_flat(name):
-    """z0 = 6.2 (higher for the tipped cubes, see start_height) -> 2.5 in steps of 0.01: every pose converges and passes the validity check, the
-    minimum angle stays above 15 degrees, exactly one attach then one detach, and the film after
+    """z0 = 6.2 (higher for the tipped cubes, see start_height) -> 2.5 in steps of 0.01: every pose
+    converges and passes the validity check (connectivity, boundary on its surfaces to 1e-12, no
+    self-intersection (CGAL)), the minimum angle stays above 15 degrees, exactly one attach then one detach, and the film after
     detachment is flat at h/2 + V_obj/(2 pi r_c^2) within 1e-5."""
     cfg = sqfilm.Config(**DESCENTS[name])
     tracker, rows, events, min_angle = _descend(cfg)

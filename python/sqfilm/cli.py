@@ -14,6 +14,8 @@ import sys
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
+import numpy as np
+
 from .angles import parse_angle
 from .config import Config, read_toml
 
@@ -145,10 +147,31 @@ def _cmd_equilibrium(args: argparse.Namespace) -> int:
         raise RuntimeError(f"the sqfilm core is not available ({exc})") from None
 
     result = equilibrium(cfg, centre=cfg.initial_centre(), R=cfg.initial_rotation(), attached=args.attached)
+    check = None
+    if args.check_virtual_work:
+        from .equilibria import virtual_work
+
+        vw = virtual_work(cfg, centre=cfg.initial_centre(), R=cfg.initial_rotation(), attached=args.attached)
+        scale = float(np.linalg.norm(vw.direct_force)) or 1.0
+        check = {
+            "force": vw.force.tolist(), "torque": vw.torque.tolist(),
+            "force_difference": vw.force_difference.tolist(),
+            "torque_difference": vw.torque_difference.tolist(),
+            "relative_difference": float(max(np.linalg.norm(vw.force_difference),
+                                             np.linalg.norm(vw.torque_difference)) / scale),
+            "step": vw.step,
+        }
     if args.json:
-        print(json.dumps(result.to_json_dict()))
+        out = result.to_json_dict()
+        if check is not None:
+            out["virtual_work"] = check
+        print(json.dumps(out))
     else:
         print(_summary(result, cfg))
+        if check is not None:
+            print(f"  virtual work   F = {np.round(check['force'], 6).tolist()}, "
+                  f"tau = {np.round(check['torque'], 6).tolist()}, "
+                  f"relative difference {check['relative_difference']:.2e}")
     if args.png is not None:
         from .plotting import plot_film, superquadric_outline
 
@@ -180,6 +203,9 @@ def _add_equilibrium(subparsers) -> None:
                        help="the free film")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--png", metavar="PATH", default=None, help="save a picture of the film")
+    p.add_argument("--check-virtual-work", action="store_true",
+                   help="also estimate force and torque as -dA/dpose at fixed volumes and report "
+                        "the difference (key 'virtual_work' in --json)")
     p.set_defaults(handler=_cmd_equilibrium)
 
 

@@ -22,7 +22,7 @@ add_library(sqfilm_core STATIC
   cpp/src/initial_mesh.cpp
   cpp/src/upkeep.cpp
   cpp/src/minimizer.cpp
-  cpp/src/validate.cpp
+  cpp/src/quality.cpp
 )
 target_include_directories(sqfilm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(sqfilm_core PUBLIC Eigen3::Eigen CGAL::CGAL)

@@ -44,6 +44,10 @@ Row measure(int lam, double edge, double edge_far, int cold_repeats, int warm_st
   r.edge = edge;
   r.edge_far = edge_far_for(edge, edge_far);
   const SolverOptions opt;
+  // Warm steps use the options of the production warm path (sqfilm.probe.FilmTracker): one
+  // averaging sweep, more only when an angle falls below the bound.
+  SolverOptions warm_opt;
+  warm_opt.smooth_sweeps = 1;
   Film best = make_case(lam, edge, edge_far);  // placeholder, replaced by the fastest repeat
   double best_total = 1e300;
   for (int k = 0; k < cold_repeats; ++k) {
@@ -74,7 +78,7 @@ Row measure(int lam, double edge, double edge_far, int cold_repeats, int warm_st
     const Mat3 R = best.object().rotation();
     const double t0 = now_s();
     best.set_object_pose(c - Vec3(0.0, 0.0, dz), R);
-    const SolveReport rep = equilibrate(best, opt);
+    const SolveReport rep = equilibrate(best, warm_opt);
     times.push_back(now_s() - t0);
     it += rep.iterations;
     ev += rep.gradient_evaluations;

@@ -15,6 +15,12 @@ namespace {
 
 using SpMat = Eigen::SparseMatrix<double>;
 
+// SQFILM_DEBUG=1 in the environment prints one line per Newton attempt on stderr.
+bool debug_enabled() {
+  static const bool on = std::getenv("SQFILM_DEBUG") != nullptr;
+  return on;
+}
+
 // Per-vertex unit direction of the single Newton unknown: the film normal, projected onto the
 // constraint's tangent plane at boundary vertices.
 RowMatX3d normal_directions(const Film& f) {
@@ -205,15 +211,9 @@ double line_search(Film& f, const RowMatX3d& X0, const Reduced& red, const VecXd
       alpha *= 0.5;
       continue;
     }
-    const double A_pre = std::getenv("SQFILM_DEBUG_LS") ? f.area() : 0.0;
-    const double V_pre = std::getenv("SQFILM_DEBUG_LS") ? f.volume_lower() : 0.0;
-    const double verr = restore_volume(f, red.D, red.b, evals);
-    if (std::getenv("SQFILM_DEBUG_LS"))
-      std::fprintf(stderr, "  pre-restore dA=%.3e dV=%.3e |b|=%.3e\n", A_pre - A0, V_pre - f.target_volume(), red.b.norm());
+    restore_volume(f, red.D, red.b, evals);
     const double A = f.area();
     ++evals;
-    if (std::getenv("SQFILM_DEBUG_LS"))
-      std::fprintf(stderr, "  ls alpha=%.3g dA=%.3e pred=%.3e verr=%.2e\n", alpha, A - A0, alpha * slope, verr);
     if (A <= A0 + offset + 1e-4 * alpha * slope || std::abs(A - A0 - offset) <= 1e-13 * std::abs(A0)) return alpha;
     alpha *= 0.5;
   }
@@ -291,7 +291,7 @@ SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, doub
       const double alpha = line_search(f, X0, red, t, e.area, slope, rep.gradient_evaluations, &limited,
                                        red.mu_ls * verr);
       if (limited) mesh_limited = true;
-      if (std::getenv("SQFILM_DEBUG"))
+      if (debug_enabled())
         std::fprintf(stderr, "newton it=%d attempt=%d sigma=%.2e slope=%.3e |t|=%.3e alpha=%.3g res=%.3e mu=%.4f dmu=%.3e\n",
                      it, attempt, sigma, slope, t.cwiseAbs().maxCoeff(), alpha, red.residual, mu, dmu);
       if (alpha > 0) {

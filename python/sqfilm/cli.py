@@ -282,6 +282,44 @@ def _cmd_probe(args: argparse.Namespace) -> int:
     return 0 if traj.status in ("completed", "detached") else 1
 
 
+# ---------------------------------------------------------------------- sqfilm run
+def _cmd_run(args: argparse.Namespace) -> int:
+    cfg = config_from_args(args)
+    out = Path(args.out)
+    if out.is_dir() or not out.parent.exists():
+        raise InputError(f"--out must be a file in an existing directory, got {args.out}")
+    try:  # lazy: the C++ core is needed only from here on
+        from .simulate import simulate
+    except ImportError as exc:
+        raise RuntimeError(f"the sqfilm core is not available ({exc})") from None
+    traj = simulate(cfg, out=out, progress=not args.quiet)
+    figure = out.with_suffix(".png")
+    if len(traj.rows) >= 2:
+        from .h5io import load
+        from .plotting import plot_trajectory
+
+        plot_trajectory(load(out)["trajectory"], figure, title=f"lam = {cfg.lam}: fall from z0 = {cfg.z0:g}")
+    events = list(traj.events)
+    print(f"fall of lam = {cfg.lam} from z0 = {cfg.z0:g}: {len(traj.rows)} steps; attached at step "
+          f"{_steps_text(events, 'attach')}, detached at step {_steps_text(events, 'detach')}; status "
+          f"{traj.status}; written to {out}" + (f" and {figure}" if len(traj.rows) >= 2 else ""))
+    return 0 if traj.status == "detached" else 1
+
+
+def _add_run(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run",
+        help="drop the object through the film (the quasi-static fall) and record it",
+        description="The quasi-static fall: equilibrate, move by epsilon F, turn by epsilon tau, until "
+                    "the film has detached. Writes the HDF5 trajectory and a figure next to it.",
+    )
+    add_config_options(p)
+    add_pose_options(p)
+    p.add_argument("--out", required=True, metavar="FILE.h5", help="the HDF5 trajectory to write")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_cmd_run)
+
+
 def _add_probe(subparsers) -> None:
     p = subparsers.add_parser(
         "probe",
@@ -318,6 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     _add_equilibrium(subparsers)
     _add_probe(subparsers)
+    _add_run(subparsers)
     return parser
 
 

@@ -86,3 +86,50 @@ def plot_film(
         ax.set_title(title)
     fig.savefig(path, format="png")
     return path
+
+
+def plot_trajectory(trajectory: dict, path: Union[str, Path], title: Optional[str] = None) -> Path:
+    """The fall (or probe) at a glance, versus the centre height z0: network and pressure drag
+    Fn_z, Fp_z; film area; orientation angles alpha_k; radial position r_xy / r_c.
+
+    trajectory: the ``trajectory`` dict of :func:`sqfilm.h5io.load` (arrays ``centre``, ``Fn``,
+    ``Fp``, ``area``, ``alpha``); writes a PNG (Agg) to ``path`` and returns it.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    z = np.asarray(trajectory["centre"])[:, 2]
+    if len(z) < 2:
+        raise ValueError("the trajectory needs at least two rows to plot")
+    path = Path(path)
+    fig = Figure(figsize=(10.0, 7.0), dpi=100)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 2, sharex=True)
+    ax = axes[0, 0]
+    ax.plot(z, np.asarray(trajectory["Fn"])[:, 2], label=r"$F^n_z$")
+    ax.plot(z, np.asarray(trajectory["Fp"])[:, 2], label=r"$F^p_z$")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_ylabel("drag force")
+    ax.legend()
+    axes[0, 1].plot(z, trajectory["area"])
+    axes[0, 1].set_ylabel("film area")
+    alpha = np.asarray(trajectory["alpha"])
+    for k in range(3):
+        axes[1, 0].plot(z, alpha[:, k] / np.pi, label=rf"$\alpha_{k + 1}$")
+    axes[1, 0].set_ylabel(r"$\alpha_k / \pi$")
+    axes[1, 0].legend()
+    c = np.asarray(trajectory["centre"])
+    axes[1, 1].plot(z, np.hypot(c[:, 0], c[:, 1]))
+    axes[1, 1].set_ylabel(r"$r_{xy}$")
+    for a in axes[1]:
+        a.set_xlabel(r"$z_0$")
+    for a in axes.ravel():
+        a.invert_xaxis()  # the object falls: time runs left to right
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    return path

@@ -22,7 +22,7 @@ import numpy as np
 from . import equilibria
 from .config import Config
 
-__all__ = ["descent_poses", "FilmTracker", "StepResult", "Trajectory", "probe", "orientation_angles"]
+__all__ = ["descent_poses", "FilmTracker", "StepResult", "Trajectory", "Recorder", "probe", "orientation_angles"]
 
 ABOVE, ATTACHED, BELOW = "above", "attached", "below"
 
@@ -139,6 +139,63 @@ class Trajectory:
     rows: List[dict] = field(default_factory=list)
 
 
+class Recorder:
+    """Collects the rows of a probe or a fall: the Trajectory in memory, the HDF5 file (one
+    flushed row per pose, events, snapshots every ``snapshot_every`` steps) and the progress bar.
+
+    A context manager: the file is closed with the trajectory's status however the loop ends, and
+    an interrupt leaves status ``stopped``.
+    """
+
+    def __init__(self, cfg: Config, kind: str, out=None, progress: bool = False, total: Optional[int] = None,
+                 snapshot_every: int = 0):
+        self.traj = Trajectory()
+        self.snapshot_every = snapshot_every
+        self.writer = None
+        if out is not None:
+            from .h5io import TrajectoryWriter
+
+            self.writer = TrajectoryWriter(out, cfg, kind=kind)
+        self.bar = None
+        if progress:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="pose" if kind == "probe" else "step", desc=kind)
+
+    def record(self, step: int, centre, R, res: StepResult, tracker: "FilmTracker") -> None:
+        f = res.forces
+        row = dict(step=step, centre=np.array(centre, float), R=np.array(R, float),
+                   alpha=orientation_angles(R), Fn=f["Fn"], Fp=f["Fp"], taun=f["taun"], taup=f["taup"],
+                   area=res.area, dp=res.dp, volume_lower=res.volume_lower,
+                   contact_length=f["contact_length"], attached=res.attached,
+                   n_vertices=tracker.film.n_vertices, solver_iterations=res.iterations,
+                   seconds=res.seconds)
+        self.traj.rows.append(row)
+        if res.event:
+            self.traj.events.append((res.event, step))
+        if self.writer is not None:
+            self.writer.append(row)
+            if res.event:
+                self.writer.event(res.event, step)
+            if self.snapshot_every and step % self.snapshot_every == 0:
+                self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state, Fnz=f"{f['Fn'][2]:+.3f}")
+
+    def __enter__(self) -> "Recorder":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+            self.traj.status = "stopped"
+        if self.bar is not None:
+            self.bar.close()
+        if self.writer is not None:
+            self.writer.close(self.traj.status)
+        return False
+
+
 def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapshot_every: int = 0,
           tracker: Optional[FilmTracker] = None) -> Trajectory:
     """Move the object along ``poses`` [(centre, R), ...], equilibrating the film at each pose.
@@ -148,50 +205,13 @@ def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapsh
     ``failed: <reason>``; the rows before it are kept.
     """
     tracker = tracker or FilmTracker(cfg)
-    traj = Trajectory()
-    writer = None
-    if out is not None:
-        from .h5io import TrajectoryWriter
-
-        writer = TrajectoryWriter(out, cfg, kind="probe")
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(poses), unit="pose", desc="probe")
-    try:
+    with Recorder(cfg, "probe", out, progress, total=len(poses), snapshot_every=snapshot_every) as rec:
         for k, (centre, R) in enumerate(poses):
             res = tracker.step(centre, R)
             if not res.converged:
-                traj.status = f"failed: pose {k} (z0 = {centre[2]:.4f}): {res.reason}"
+                rec.traj.status = f"failed: pose {k} (z0 = {centre[2]:.4f}): {res.reason}"
                 break
-            f = res.forces
-            row = dict(step=k, centre=np.asarray(centre, float), R=np.asarray(R, float),
-                       alpha=orientation_angles(R), Fn=f["Fn"], Fp=f["Fp"], taun=f["taun"], taup=f["taup"],
-                       area=res.area, dp=res.dp, volume_lower=res.volume_lower,
-                       contact_length=f["contact_length"], attached=res.attached,
-                       n_vertices=tracker.film.n_vertices, solver_iterations=res.iterations,
-                       seconds=res.seconds)
-            traj.rows.append(row)
-            if res.event:
-                traj.events.append((res.event, k))
-            if writer is not None:
-                writer.append(row)
-                if res.event:
-                    writer.event(res.event, k)
-                if snapshot_every and k % snapshot_every == 0:
-                    writer.snapshot(k, tracker.film.vertices, tracker.film.faces)
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state, Fnz=f"{f['Fn'][2]:+.3f}")
+            rec.record(k, centre, R, res, tracker)
         else:
-            traj.status = "detached" if tracker.state == "below" else "completed"
-    except KeyboardInterrupt:
-        traj.status = "stopped"
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-        if writer is not None:
-            writer.close(traj.status)
-    return traj
+            rec.traj.status = "detached" if tracker.state == BELOW else "completed"
+    return rec.traj

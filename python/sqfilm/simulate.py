@@ -13,7 +13,7 @@ from typing import Optional
 import numpy as np
 
 from .config import Config
-from .probe import FilmTracker, Trajectory, orientation_angles
+from .probe import FilmTracker, Recorder, Trajectory
 
 __all__ = ["simulate", "rotation_step", "orthonormalize"]
 
@@ -47,65 +47,29 @@ def simulate(cfg: Config, out=None, progress: bool = True, tracker: Optional[Fil
     from .equilibria import make_object
 
     tracker = tracker or FilmTracker(cfg)
-    traj = Trajectory()
-    writer = None
-    if out is not None:
-        from .h5io import TrajectoryWriter
-
-        writer = TrajectoryWriter(out, cfg, kind="run")
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=cfg.max_steps, unit="step", desc="fall")
     c = cfg.initial_centre().astype(float)
     R = cfg.initial_rotation()
     eps = cfg.epsilon_value
     weight = np.array([0.0, 0.0, -cfg.weight])
-    try:
+    with Recorder(cfg, "run", out, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every) as rec:
         for step in range(cfg.max_steps):
             try:
                 make_object(cfg, c, R)
             except ValueError as exc:
-                traj.status = f"failed: {exc}"
+                rec.traj.status = f"failed: {exc}"
                 break
             res = tracker.step(c, R)
             if not res.converged:
-                traj.status = f"failed: step {step} (z0 = {c[2]:.4f}): {res.reason}"
+                rec.traj.status = f"failed: step {step} (z0 = {c[2]:.4f}): {res.reason}"
+                break
+            rec.record(step, c, R, res, tracker)
+            if res.event == "detach":
+                rec.traj.status = "detached"
                 break
             f = res.forces
-            row = dict(step=step, centre=c.copy(), R=R.copy(), alpha=orientation_angles(R), Fn=f["Fn"],
-                       Fp=f["Fp"], taun=f["taun"], taup=f["taup"], area=res.area, dp=res.dp,
-                       volume_lower=res.volume_lower, contact_length=f["contact_length"],
-                       attached=res.attached, n_vertices=tracker.film.n_vertices,
-                       solver_iterations=res.iterations, seconds=res.seconds)
-            traj.rows.append(row)
-            if res.event:
-                traj.events.append((res.event, step))
-            if writer is not None:
-                writer.append(row)
-                if res.event:
-                    writer.event(res.event, step)
-                if cfg.snapshot_every and step % cfg.snapshot_every == 0:
-                    writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(z0=f"{c[2]:.3f}", state=tracker.state, Fnz=f"{f['Fn'][2]:+.3f}")
-            if res.event == "detach":
-                traj.status = "detached"
-                break
-            force = weight + f["Fn"] + f["Fp"]
-            torque = f["taun"] + f["taup"]
-            c = c + eps * force
-            R = orthonormalize(rotation_step(torque, eps) @ R)
+            c = c + eps * (weight + f["Fn"] + f["Fp"])
+            R = orthonormalize(rotation_step(f["taun"] + f["taup"], eps) @ R)
         else:
-            traj.status = "completed"
-    except KeyboardInterrupt:
-        traj.status = "stopped"
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-        if writer is not None:
-            writer.close(traj.status)
-    return traj
+            rec.traj.status = "completed"
+    return rec.traj
+

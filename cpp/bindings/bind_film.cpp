@@ -83,6 +83,25 @@ void bind_film(py::module_& m) {
       .def_static("make_attached", [](const Cylinder& wall, const SuperQuadric& obj, double z, double vt, const Sizing& s) {
                     return make_attached_film(wall, obj, z, vt, s);
                   }, py::arg("wall"), py::arg("object"), py::arg("z_plane"), py::arg("target_volume"), py::arg("sizing"))
+      .def_static("from_arrays", [](const Cylinder& wall, const SuperQuadric& obj, const RowMatX3d& X,
+                                    const RowMatX3i& F, const Eigen::VectorXi& tags, double vt, const Sizing& s,
+                                    bool object_below, double dp) {
+                    // A film saved by `vertices`, `faces`, `tags` (a run's checkpoint), rebuilt as it was.
+                    if (tags.size() != X.rows()) throw Error("Film.from_arrays: tags and vertices differ in length");
+                    if (F.size() && (F.minCoeff() < 0 || F.maxCoeff() >= X.rows()))
+                      throw Error("Film.from_arrays: a face index is out of range");
+                    std::vector<VertexTag> t(tags.size());
+                    for (Eigen::Index v = 0; v < tags.size(); ++v) {
+                      if (tags[v] < 0 || tags[v] > 2) throw Error("Film.from_arrays: tags must be 0, 1 or 2");
+                      t[v] = static_cast<VertexTag>(tags[v]);
+                    }
+                    Film film(HalfedgeMesh(F, static_cast<int>(X.rows())), X, std::move(t), wall, obj, vt, s);
+                    film.set_object_below(object_below);
+                    film.set_pressure_jump(dp);
+                    film.validate(1e-9);
+                    return film;
+                  }, py::arg("wall"), py::arg("object"), py::arg("vertices"), py::arg("faces"), py::arg("tags"),
+                  py::arg("target_volume"), py::arg("sizing"), py::arg("object_below"), py::arg("dp"))
       .def_property_readonly("vertices", [](const Film& f) { return f.X(); }, "(n, 3) float64 (copy)")
       .def_property_readonly("faces", [](const Film& f) { return f.faces(); }, "(m, 3) int32 (copy)")
       .def_property_readonly("tags", [](const Film& f) {

@@ -73,6 +73,7 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
     _option(model, "--r-c", "r_c", _float, "tube radius (default 4)")
     _option(model, "--h", "h", _float, "tube height (default 10)")
     _option(model, "--bond", "bond", _float, "Bond number (default 1.95)")
+    _option(model, "--gamma", "gamma", _float, "surface tension (default 0.5)")
     _option(model, "--d-c", "d_c", _float, "critical separation for attachment (default 0.05)")
     mesh = parser.add_argument_group("mesh and solver")
     _option(mesh, "--edge", "edge", _float, "target edge length near the object (default 0.08)")
@@ -283,16 +284,46 @@ def _cmd_probe(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------- sqfilm run
+#: What a resumed run may change: how long it goes on and how hard the solver tries (a failed run
+#: is retried from its last good step with a larger iteration limit).
+_RESUME_OVERRIDES = ("max_steps", "max_solver_iterations")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    cfg = config_from_args(args)
-    out = Path(args.out)
-    if out.is_dir() or not out.parent.exists():
-        raise InputError(f"--out must be a file in an existing directory, got {args.out}")
+    if args.resume is not None:
+        given = sorted(k[4:] for k, v in vars(args).items() if k.startswith("cfg_") and v is not None
+                       and k[4:] not in _RESUME_OVERRIDES)
+        if given or args.config is not None or args.out is not None:
+            what = ", ".join(["--" + g.replace("_", "-") for g in given]
+                             + (["--config"] if args.config is not None else [])
+                             + (["--out"] if args.out is not None else []))
+            raise InputError(f"--resume continues the run with the config stored in its file; only "
+                             f"--max-steps, --max-solver-iterations and --quiet may be given with it (got {what})")
+        out = Path(args.resume)
+        if not out.is_file():
+            raise InputError(f"--resume: no such file: {args.resume}")
+        overrides = {name: getattr(args, "cfg_" + name) for name in _RESUME_OVERRIDES
+                     if getattr(args, "cfg_" + name) is not None}
+    else:
+        if args.out is None:
+            raise InputError("the following arguments are required: --out (or --resume RUN.h5)")
+        cfg = config_from_args(args)
+        out = Path(args.out)
+        if out.is_dir() or not out.parent.exists():
+            raise InputError(f"--out must be a file in an existing directory, got {args.out}")
     try:  # lazy: the C++ core is needed only from here on
-        from .simulate import simulate
+        from .simulate import resume, simulate
     except ImportError as exc:
         raise RuntimeError(f"the sqfilm core is not available ({exc})") from None
-    traj = simulate(cfg, out=out, progress=not args.quiet)
+    try:
+        if args.resume is not None:
+            traj = resume(out, progress=not args.quiet, **overrides)
+            cfg = Config.from_dict(_stored_config(out))
+        else:
+            traj = simulate(cfg, out=out, progress=not args.quiet)
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(f"{out} keeps every finished step (status stopped); "
+                                f"continue with: sqfilm run --resume {out}") from None
     figure = out.with_suffix(".png")
     if len(traj.rows) >= 2:
         from .h5io import load
@@ -303,7 +334,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"fall of lam = {cfg.lam} from z0 = {cfg.z0:g}: {len(traj.rows)} steps; attached at step "
           f"{_steps_text(events, 'attach')}, detached at step {_steps_text(events, 'detach')}; status "
           f"{traj.status}; written to {out}" + (f" and {figure}" if len(traj.rows) >= 2 else ""))
-    return 0 if traj.status == "detached" else 1
+    return 0 if traj.status in ("detached", "completed") else 1
+
+
+def _stored_config(path: Path) -> dict:
+    from .h5io import load
+
+    return load(path)["config"]
 
 
 def _add_run(subparsers) -> None:
@@ -311,11 +348,19 @@ def _add_run(subparsers) -> None:
         "run",
         help="drop the object through the film (the quasi-static fall) and record it",
         description="The quasi-static fall: equilibrate, move by epsilon F, turn by epsilon tau, until "
-                    "the film has detached. Writes the HDF5 trajectory and a figure next to it.",
+                    "the film has detached. Writes the HDF5 trajectory and a figure next to it. "
+                    "Ctrl-C keeps every finished step; --resume continues from there.",
     )
     add_config_options(p)
     add_pose_options(p)
-    p.add_argument("--out", required=True, metavar="FILE.h5", help="the HDF5 trajectory to write")
+    fall = p.add_argument_group("the fall")
+    _option(fall, "--epsilon", "epsilon", _float, "step factor: c <- c + epsilon F (default 1/(400 bond))")
+    _option(fall, "--max-steps", "max_steps", _int, "stop after this many steps (default 5000)", metavar="N")
+    _option(fall, "--snapshot-every", "snapshot_every", _int,
+            "store the film mesh every N steps (default 0 = never)", metavar="N")
+    p.add_argument("--out", metavar="FILE.h5", default=None, help="the HDF5 trajectory to write")
+    p.add_argument("--resume", metavar="RUN.h5", default=None,
+                   help="continue an interrupted run after its last finished step (same config)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=_cmd_run)
 
@@ -343,6 +388,37 @@ def _add_probe(subparsers) -> None:
     p.set_defaults(handler=_cmd_probe)
 
 
+# ---------------------------------------------------------------------- sqfilm export
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .export import export_snapshot  # no core needed: h5py and meshio only
+
+    try:
+        written = export_snapshot(args.run, step=args.step, out=args.out, fmt=args.format)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    print(written)
+    return 0
+
+
+def _add_export(subparsers) -> None:
+    from .export import FORMATS
+
+    p = subparsers.add_parser(
+        "export",
+        help="write the film of one snapshot of a run as a mesh (VTU, PLY, OBJ) for ParaView",
+        description="Write the film mesh stored in snapshots/<step> of a trajectory file (written with "
+                    "--snapshot-every N) as VTU (with the point data z), PLY or OBJ, via meshio.",
+    )
+    p.add_argument("run", metavar="RUN.h5", help="the trajectory file")
+    p.add_argument("--step", type=_int, default=None, metavar="N",
+                   help="the step of the snapshot (default: the last snapshot)")
+    p.add_argument("--out", default=None, metavar="FILE.vtu|.ply|.obj",
+                   help="the mesh file to write (default: <RUN>_step<N>.vtu next to RUN.h5)")
+    p.add_argument("--format", default=None, choices=FORMATS,
+                   help="the mesh format (default: from the suffix of --out, else vtu)")
+    p.set_defaults(handler=_cmd_export)
+
+
 # ---------------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
     """The ``sqfilm`` argument parser (one subparser per command)."""
@@ -357,10 +433,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_equilibrium(subparsers)
     _add_probe(subparsers)
     _add_run(subparsers)
+    _add_export(subparsers)
     return parser
 
 
-_NEGATIVE_VALUE = re.compile(r"^-(?:\d|\.\d|pi|π)", re.IGNORECASE)
+_NEGATIVE_VALUE = re.compile(r"^-(?:\d|\.\d|pi|π|inf|nan)", re.IGNORECASE)
 
 
 def _join_negative_values(argv: Sequence[str]) -> list:
@@ -391,8 +468,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return _fail(str(exc), 2)
     except RuntimeError as exc:
         return _fail(str(exc) or type(exc).__name__, 1)
-    except KeyboardInterrupt:
-        return _fail("interrupted", 130)
+    except KeyboardInterrupt as exc:
+        return _fail(f"interrupted: {exc}" if str(exc) else "interrupted", 130)
 
 
 def _fail(message: str, code: int) -> int:

@@ -267,6 +267,23 @@ class Config:
         """The object's weight ``W = Bo γ V_obj / r_s²`` (acting along −z)."""
         return self.bond * self.gamma * self.object_volume / self.r_s**2
 
+    def initial_z_extent(self) -> tuple:
+        """``(z_min, z_max)`` of the object in its initial pose: ``z0 ∓ r_s ‖R₀ᵀ e_z‖_q`` with
+        ``q = λ/(λ−1)``, the support function of the super-quadric (the dual norm of the λ-norm)."""
+        u = np.abs(self.initial_rotation()[2])  # e_z in body coordinates
+        q = self.lam / (self.lam - 1.0)
+        half = self.r_s * float(np.sum(u**q) ** (1.0 / q))
+        return self.z0 - half, self.z0 + half
+
+    def check_fall_start(self) -> None:
+        """A fall must start with the whole object above the free film (ValueError naming z0)."""
+        z_min, _ = self.initial_z_extent()
+        film = self.flat_height_above
+        if not z_min > film:
+            need = self.z0 - z_min + film
+            raise ValueError(f"z0 must be > {need:.6g} for a fall (the object must start above the film at "
+                             f"z = {film:.6g}; its bottom is at {z_min:.6g}), got {_fmt(self.z0)}")
+
     def initial_rotation(self) -> np.ndarray:
         """``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``, (3, 3) float64; its columns are the body axes."""
         return _rz(self.psi0) @ _ry(self.theta0) @ _rx(self.phi0)

@@ -6,6 +6,8 @@ Layout (plain ``h5py``)::
     /trajectory/<field>    one chunked dataset per field, extendable along axis 0
     /events/kind, step     attach / detach events (variable-length str, int64)
     /snapshots/<step>/     vertices (N, 3) float64, faces (M, 3) int64   (optional)
+/checkpoint/           the film after the last step: vertices, faces, tags (0 interior, 1 wall,
+                       2 object); attrs step, state, dp, object_below (runs only; ``--resume``)
 
 ``status`` is ``running`` while a writer has the file open, then ``detached``, ``stopped``,
 ``completed`` or ``failed: <reason>``. Every row, event and snapshot is flushed to disk as
@@ -23,7 +25,7 @@ from typing import Any, Mapping, Optional, Union
 import h5py
 import numpy as np
 
-__all__ = ["TrajectoryWriter", "load", "FIELDS", "STATUSES"]
+__all__ = ["TrajectoryWriter", "load", "load_checkpoint", "FIELDS", "STATUSES"]
 
 #: The trajectory fields, in file order: name -> (dtype, shape of one row).
 FIELDS: dict = {
@@ -119,6 +121,51 @@ class TrajectoryWriter:
             self._file = None
             raise
 
+    @classmethod
+    def reopen(cls, path: Union[str, Path], cfg: Any = None) -> "TrajectoryWriter":
+        """Open an existing trajectory file to append to it (``sqfilm run --resume``).
+
+        Whatever a killed writer left half-done is cut away first: rows beyond the last
+        complete one, and events and snapshots of steps after the last complete row. The
+        status becomes ``running`` again until :meth:`close`. ``cfg``, if given, replaces the
+        stored config (a resumed run may raise ``max_steps``).
+        """
+        path = Path(path)
+        data = load(path)  # validates the file and finds the complete rows
+        self = cls.__new__(cls)
+        self.path = path
+        self.kind = data["kind"]
+        self.n_rows = n = len(data["trajectory"]["step"])
+        last_step = int(data["trajectory"]["step"][-1]) if n else -1
+        self.status = "running"
+        self._file = h5py.File(path, "a")
+        try:
+            f = self._file
+            traj = f["trajectory"]
+            for name in FIELDS:
+                if name in traj and traj[name].shape[0] != n:
+                    traj[name].resize(n, axis=0)
+            traj.attrs["n_rows"] = np.int64(n)
+            kept = [(k, s) for k, s in data["events"] if s <= last_step]
+            for name in ("kind", "step"):
+                f["events"][name].resize(len(kept), axis=0)
+            if kept:
+                f["events"]["kind"][:] = [k for k, _ in kept]
+                f["events"]["step"][:] = np.array([s for _, s in kept], dtype=np.int64)
+            if "snapshots" in f:
+                for name in list(f["snapshots"]):
+                    if int(name) > last_step:
+                        del f["snapshots"][name]
+            if cfg is not None:
+                f.attrs["config"] = cfg.to_json() if hasattr(cfg, "to_json") else json.dumps(dict(cfg))
+            f.attrs["status"] = self.status
+            f.flush()
+        except BaseException:
+            f.close()
+            self._file = None
+            raise
+        return self
+
     # ------------------------------------------------------------------ state
     @property
     def closed(self) -> bool:
@@ -191,6 +238,29 @@ class TrajectoryWriter:
         group = snaps.create_group(name)
         group.create_dataset("vertices", data=v.astype(np.float64))
         group.create_dataset("faces", data=t.astype(np.int64))
+        f.flush()
+
+    def checkpoint(self, step: int, state: str, vertices: Any, faces: Any, tags: Any, dp: float,
+                   object_below: bool) -> None:
+        """Overwrite ``checkpoint`` with the film after ``step`` (what ``--resume`` restarts from).
+
+        One group, rewritten in place every step: resizable datasets, so the file does not grow
+        with the number of steps."""
+        f = self._open_file()
+        group = f.require_group("checkpoint")
+        arrays = {"vertices": np.asarray(vertices, dtype=np.float64), "faces": np.asarray(faces, dtype=np.int64),
+                  "tags": np.asarray(tags, dtype=np.int8)}
+        for name, a in arrays.items():
+            if name not in group:
+                group.create_dataset(name, shape=(0,) + a.shape[1:], maxshape=(None,) + a.shape[1:],
+                                     chunks=(1024,) + a.shape[1:], dtype=a.dtype)
+            ds = group[name]
+            ds.resize(a.shape[0], axis=0)
+            ds[...] = a
+        group.attrs["step"] = np.int64(step)
+        group.attrs["state"] = str(state)
+        group.attrs["dp"] = float(dp)
+        group.attrs["object_below"] = bool(object_below)
         f.flush()
 
     def close(self, status: str) -> None:
@@ -302,3 +372,22 @@ def load(path: Union[str, Path]) -> dict:
                                             np.asarray(group["faces"][...], dtype=np.int64))
         out["snapshots"] = dict(sorted(snapshots.items()))
     return out
+
+
+def load_checkpoint(path: Union[str, Path]) -> Optional[dict]:
+    """The film saved after a run's last step, or None if the file has none::
+
+        {"step": int, "state": str, "dp": float, "object_below": bool,
+         "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}
+    """
+    with _open_for_reading(path) as f:
+        if "checkpoint" not in f:
+            return None
+        g = f["checkpoint"]
+        if not all(name in g for name in ("vertices", "faces", "tags")) or "step" not in g.attrs:
+            return None
+        return {"step": int(g.attrs["step"]), "state": _attr_str(g.attrs["state"]), "dp": float(g.attrs["dp"]),
+                "object_below": bool(g.attrs["object_below"]),
+                "vertices": np.asarray(g["vertices"][...], dtype=np.float64),
+                "faces": np.asarray(g["faces"][...], dtype=np.int64),
+                "tags": np.asarray(g["tags"][...], dtype=np.int64)}

@@ -84,6 +84,30 @@ class FilmTracker:
         z = cfg.flat_height_below if below else cfg.flat_height_above
         return C.Film.make_free(C.Cylinder(cfg.r_c, cfg.h), obj, z, cfg.target_volume, equilibria._sizing(cfg))
 
+    def restore(self, state: str, centre, R) -> None:
+        """Start the tracker in ``state`` at a pose, with a film built from scratch (used to resume a
+        run from its last recorded step: the equilibrium does not depend on the path that led to it,
+        which tests/test_probe.py checks, so a rebuilt film continues the same trajectory)."""
+        if state not in (ABOVE, ATTACHED, BELOW):
+            raise ValueError(f"state must be one of {ABOVE}, {ATTACHED}, {BELOW}, got {state!r}")
+        obj = equilibria.make_object(self.cfg, centre, R)
+        if state == ATTACHED:
+            self.film, _ = equilibria.build_film(self.cfg, obj, attached=True)
+        else:
+            self.film = self._free_film(obj, below=state == BELOW)
+        self.state = state
+
+    def restore_checkpoint(self, checkpoint: dict, centre, R) -> None:
+        """Continue from a film saved by :meth:`TrajectoryWriter.checkpoint` at the pose
+        (``centre``, ``R``) it was equilibrated for: the same mesh, so the same next steps."""
+        cfg, C = self.cfg, self._C
+        obj = equilibria.make_object(cfg, centre, R)
+        self.film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, checkpoint["vertices"],
+                                       checkpoint["faces"].astype(np.int32), checkpoint["tags"].astype(np.int32),
+                                       cfg.target_volume, equilibria._sizing(cfg), checkpoint["object_below"],
+                                       checkpoint["dp"])
+        self.state = checkpoint["state"]
+
     def step(self, centre, R) -> StepResult:
         cfg, C = self.cfg, self._C
         t0 = time.perf_counter()
@@ -148,21 +172,32 @@ class Recorder:
     """
 
     def __init__(self, cfg: Config, kind: str, out=None, progress: bool = False, total: Optional[int] = None,
-                 snapshot_every: int = 0):
+                 snapshot_every: int = 0, append: bool = False, checkpoint: bool = False):
         self.traj = Trajectory()
         self.snapshot_every = snapshot_every
+        self.checkpoint = checkpoint
         self.writer = None
         if out is not None:
-            from .h5io import TrajectoryWriter
+            from .h5io import TrajectoryWriter, load
 
-            self.writer = TrajectoryWriter(out, cfg, kind=kind)
+            if append:
+                # a resumed run: the rows on disk are part of the trajectory this run returns
+                data = load(out)
+                rows = data["trajectory"]
+                self.traj.rows = [{name: rows[name][i] for name in rows} for i in range(len(rows["step"]))]
+                last = int(rows["step"][-1]) if len(rows["step"]) else -1
+                self.traj.events = [(k, s) for k, s in data["events"] if s <= last]
+                self.writer = TrajectoryWriter.reopen(out, cfg)
+            else:
+                self.writer = TrajectoryWriter(out, cfg, kind=kind)
         self.bar = None
         if progress:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, unit="pose" if kind == "probe" else "step", desc=kind)
+            self.bar = tqdm(total=total, initial=len(self.traj.rows), unit="pose" if kind == "probe" else "step",
+                            desc=kind)
 
-    def record(self, step: int, centre, R, res: StepResult, tracker: "FilmTracker") -> None:
+    def record(self, step: int, centre, R, res: StepResult, tracker: "FilmTracker") -> dict:
         f = res.forces
         row = dict(step=step, centre=np.array(centre, float), R=np.array(R, float),
                    alpha=orientation_angles(R), Fn=f["Fn"], Fp=f["Fp"], taun=f["taun"], taup=f["taup"],
@@ -179,9 +214,14 @@ class Recorder:
                 self.writer.event(res.event, step)
             if self.snapshot_every and step % self.snapshot_every == 0:
                 self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
+            if self.checkpoint:
+                film = tracker.film
+                self.writer.checkpoint(step, tracker.state, film.vertices, film.faces, film.tags, film.dp,
+                                       film.object_below)
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state, Fnz=f"{f['Fn'][2]:+.3f}")
+        return row
 
     def __enter__(self) -> "Recorder":
         return self
@@ -189,6 +229,8 @@ class Recorder:
     def __exit__(self, exc_type, exc, tb) -> bool:
         if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
             self.traj.status = "stopped"
+        elif exc_type is not None and self.traj.status == "running":
+            self.traj.status = "failed: " + (" ".join(str(exc).split()) or exc_type.__name__)
         if self.bar is not None:
             self.bar.close()
         if self.writer is not None:
@@ -204,7 +246,14 @@ def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapsh
     flushed row by row). A pose whose film does not converge ends the probe with status
     ``failed: <reason>``; the rows before it are kept.
     """
+    if len(poses) == 0:
+        raise ValueError("poses must hold at least one pose")
     tracker = tracker or FilmTracker(cfg)
+    if tracker.film is None:  # the first pose is checked before any file is written
+        obj = equilibria.make_object(cfg, *poses[0])
+        if obj.z_min() <= cfg.flat_height_above:
+            raise ValueError(f"the path must start with the object above the film (z = {cfg.flat_height_above:.6g}); "
+                             f"its first pose has the object's bottom at z = {obj.z_min():.6g}")
     with Recorder(cfg, "probe", out, progress, total=len(poses), snapshot_every=snapshot_every) as rec:
         for k, (centre, R) in enumerate(poses):
             res = tracker.step(centre, R)

@@ -13,9 +13,9 @@ from typing import Optional
 import numpy as np
 
 from .config import Config
-from .probe import FilmTracker, Recorder, Trajectory
+from .probe import ABOVE, ATTACHED, FilmTracker, Recorder, Trajectory
 
-__all__ = ["simulate", "rotation_step", "orthonormalize"]
+__all__ = ["simulate", "resume", "rotation_step", "orthonormalize"]
 
 
 def rotation_step(tau, eps: float) -> np.ndarray:
@@ -42,34 +42,100 @@ def simulate(cfg: Config, out=None, progress: bool = True, tracker: Optional[Fil
 
     Returns the trajectory (rows as in :func:`sqfilm.probe.probe`) and writes it to HDF5 when
     ``out`` is given, row by row. Status: ``detached`` (the normal end), ``completed`` (max_steps
-    reached first), ``stopped`` (interrupted) or ``failed: <reason>``.
+    reached first), ``stopped`` (interrupted) or ``failed: <reason>`` (the solver failed, or the
+    object reached the tube wall or base).
     """
-    from .equilibria import make_object
-
+    cfg.check_fall_start()  # before any file is written
     tracker = tracker or FilmTracker(cfg)
-    c = cfg.initial_centre().astype(float)
-    R = cfg.initial_rotation()
-    eps = cfg.epsilon_value
-    weight = np.array([0.0, 0.0, -cfg.weight])
-    with Recorder(cfg, "run", out, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every) as rec:
-        for step in range(cfg.max_steps):
-            try:
-                make_object(cfg, c, R)
-            except ValueError as exc:
-                rec.traj.status = f"failed: {exc}"
-                break
-            res = tracker.step(c, R)
-            if not res.converged:
-                rec.traj.status = f"failed: step {step} (z0 = {c[2]:.4f}): {res.reason}"
-                break
-            rec.record(step, c, R, res, tracker)
-            if res.event == "detach":
-                rec.traj.status = "detached"
-                break
-            f = res.forces
-            c = c + eps * (weight + f["Fn"] + f["Fp"])
-            R = orthonormalize(rotation_step(f["taun"] + f["taup"], eps) @ R)
-        else:
-            rec.traj.status = "completed"
+    with Recorder(cfg, "run", out, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
+                  checkpoint=True) as rec:
+        _fall(cfg, tracker, rec, cfg.initial_centre().astype(float), cfg.initial_rotation(), first_step=0)
     return rec.traj
 
+
+#: Statuses of a run file that ``resume`` continues: interrupted (``stopped``) or killed (still
+#: ``running``); also ``failed: ...`` (retried from its last good step) and ``completed`` when
+#: ``max_steps`` is raised.
+RESUMABLE = ("running", "stopped")
+
+
+def resume(path, progress: bool = True, **overrides) -> Trajectory:
+    """Continue the fall recorded in ``path`` after its last complete step.
+
+    The config is the one stored in the file; ``max_steps`` and ``max_solver_iterations`` may be
+    given to change it (to go on past a ``completed`` run, or retry a failed step). The next pose follows
+    from the last row exactly as in an uninterrupted run (c + eps F, R_j R), and the film is the
+    file's checkpoint (the mesh after the last step, rewritten every step), so the resumed run repeats
+    the uninterrupted one to round-off. A file without a checkpoint of its last step (killed between
+    the two writes) has its film rebuilt from scratch in the recorded contact state; equilibria do not
+    depend on the path to them beyond the discretisation (tests/test_probe.py), so that trajectory is
+    the same to that level. Returns the whole trajectory (the rows on disk and the new ones).
+    """
+    from .h5io import load, load_checkpoint
+
+    data = load(path)
+    status = data["status"]
+    if data["kind"] != "run":
+        raise ValueError(f"{path} is a {data['kind'] or 'non-run'} file, not a run: only falls can be resumed")
+    unknown = sorted(set(overrides) - {"max_steps", "max_solver_iterations"})
+    if unknown:
+        raise ValueError(f"resume can change only max_steps and max_solver_iterations, not {', '.join(unknown)}")
+    cfg = Config.from_dict(data["config"]).replace(**overrides)
+    rows = data["trajectory"]
+    n = len(rows["step"])
+    extendable = status == "completed" and cfg.max_steps > n  # stopped at max_steps, now raised
+    if status not in RESUMABLE and not status.startswith("failed: ") and not extendable:
+        more = " (raise --max-steps to continue it)" if status == "completed" else ""
+        raise ValueError(f"{path} has status {status!r}: the run is finished, nothing to resume{more}")
+    if n == 0:  # killed before its first step: start again
+        return simulate(cfg, out=path, progress=progress)
+    last = {name: rows[name][-1] for name in rows}
+    tracker = FilmTracker(cfg)
+    checkpoint = load_checkpoint(path)
+    with Recorder(cfg, "run", path, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
+                  append=True, checkpoint=True) as rec:
+        if any(kind == "detach" for kind, _ in rec.traj.events):
+            rec.traj.status = "detached"  # killed after recording its last step
+            return rec.traj
+        c, R = _next_pose(cfg, last)
+        try:
+            if checkpoint is not None and checkpoint["step"] == int(last["step"]):
+                # the film of the last step as it was: the resumed run continues the same mesh
+                tracker.restore_checkpoint(checkpoint, last["centre"], last["R"])
+            else:  # a file without its last film (killed in between): rebuild it at the next pose
+                tracker.restore(ATTACHED if bool(last["attached"]) else ABOVE, c, R)
+        except ValueError as exc:
+            rec.traj.status = f"failed: step {int(last['step']) + 1} (z0 = {c[2]:.4f}): {exc}"
+            return rec.traj
+        _fall(cfg, tracker, rec, c, R, first_step=int(last["step"]) + 1)
+    return rec.traj
+
+
+def _next_pose(cfg: Config, row) -> tuple:
+    """The pose after a recorded step: c + eps F and R_j R (SPEC section 1)."""
+    eps = cfg.epsilon_value
+    force = np.array([0.0, 0.0, -cfg.weight]) + row["Fn"] + row["Fp"]
+    c = np.asarray(row["centre"], float) + eps * force
+    R = orthonormalize(rotation_step(np.asarray(row["taun"]) + np.asarray(row["taup"]), eps) @ np.asarray(row["R"]))
+    return c, R
+
+
+def _fall(cfg: Config, tracker: FilmTracker, rec: Recorder, c, R, first_step: int) -> None:
+    from .equilibria import make_object
+
+    for step in range(first_step, cfg.max_steps):
+        try:
+            make_object(cfg, c, R)
+        except ValueError as exc:
+            rec.traj.status = f"failed: step {step}: {exc}"
+            return
+        res = tracker.step(c, R)
+        if not res.converged:
+            rec.traj.status = f"failed: step {step} (z0 = {c[2]:.4f}): {res.reason}"
+            return
+        row = rec.record(step, c, R, res, tracker)
+        if res.event == "detach":
+            rec.traj.status = "detached"
+            return
+        c, R = _next_pose(cfg, row)
+    rec.traj.status = "completed"

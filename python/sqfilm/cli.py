@@ -419,6 +419,76 @@ def _add_export(subparsers) -> None:
     p.set_defaults(handler=_cmd_export)
 
 
+# ---------------------------------------------------------------------- sqfilm sweep
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .studies import class_fractions, runs_of, select
+
+    base = config_from_args(args)
+    if args.n < 1:
+        raise InputError(f"--n must be an integer >= 1 (random orientations), got {args.n}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be an integer >= 1, got {args.workers}")
+    if args.workers is not None and args.scheduler is not None:
+        raise InputError("--workers and --scheduler exclude each other (the cluster has its own workers)")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out must be a directory, got the file {args.out}")
+    runs = select(runs_of(args.study, base, n=args.n, seed=args.sample_seed), args.select)
+    for run in runs:  # every run's start is checked before any work
+        run.cfg.check_fall_start()
+    from .sweep import run_sweep
+
+    try:
+        result = run_sweep(args.study, runs, out, base=base, workers=args.workers, scheduler=args.scheduler,
+                           progress=not args.quiet)
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(f"finished runs are kept in {out}; run the same command again to complete "
+                                "the sweep") from None
+    counts = result.counts()
+    print(f"sweep {args.study}: {len(result.rows)} runs in {out} ({counts['start']} run, {counts['resume']} "
+          f"resumed, {counts['skip']} already done); {len(result.failed)} failed"
+          + (f": {', '.join(result.failed)}" if result.failed else ""))
+    if args.study == "random":
+        n = sum(1 for r in result.rows if str(r["status"]) in ("detached", "completed"))
+        for name, (k, frac, (lo, hi)) in class_fractions(result.rows).items():
+            print(f"  {name:9s} {k:4d} / {n}  = {frac:.3f}  (95% CI {lo:.3f} .. {hi:.3f})")
+    print(f"summary: {out / 'summary.csv'}, {out / 'summary.h5'}")
+    return 1 if result.failed else 0
+
+
+def _add_sweep(subparsers) -> None:
+    from .studies import KINDS
+
+    p = subparsers.add_parser(
+        "sweep",
+        help="run one of the paper's studies (or a Monte Carlo over orientations) in parallel",
+        description="Run a study: shape (lam = 2..20), orientation (named, single-axis, 6x6 grid), "
+                    "position (24 off-centre runs) or random (N orientations uniform on SO(3)). One HDF5 "
+                    "file per run and a summary table in --out. Running it again skips finished runs, "
+                    "resumes interrupted ones and retries failed ones.",
+    )
+    p.add_argument("study", choices=KINDS, help="which study")
+    p.add_argument("--out", required=True, metavar="DIR", help="the sweep directory")
+    add_config_options(p)
+    fall = p.add_argument_group("the fall (applies to every run)")
+    _option(fall, "--epsilon", "epsilon", _float, "step factor: c <- c + epsilon F (default 1/(400 bond))")
+    _option(fall, "--max-steps", "max_steps", _int, "stop a run after this many steps (default 5000)", metavar="N")
+    _option(fall, "--snapshot-every", "snapshot_every", _int,
+            "store the film mesh every N steps (default 0 = never)", metavar="N")
+    sweep = p.add_argument_group("the sweep")
+    sweep.add_argument("--select", nargs="+", metavar="PATTERN", default=None,
+                       help="only the runs whose names match these glob patterns (e.g. 'lam1*' grid_*)")
+    sweep.add_argument("--n", type=_int, default=100, metavar="N", help="random: how many orientations (default 100)")
+    sweep.add_argument("--sample-seed", type=_int, default=0, metavar="S",
+                       help="random: seed of the orientation sample (default 0)")
+    sweep.add_argument("--workers", type=_int, default=None, metavar="N",
+                       help="local worker processes (default: the number of cores)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                       help="run on this Dask scheduler (e.g. tcp://host:8786) instead of locally")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_cmd_sweep)
+
+
 # ---------------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
     """The ``sqfilm`` argument parser (one subparser per command)."""
@@ -433,6 +503,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_equilibrium(subparsers)
     _add_probe(subparsers)
     _add_run(subparsers)
+    _add_sweep(subparsers)
     _add_export(subparsers)
     return parser
 

@@ -132,6 +132,16 @@ class FilmTracker:
         report = self.film.equilibrate(self._options(warm=event is None))
         iterations += report.iterations
         evaluations += report.gradient_evaluations
+        if self.state == ATTACHED and report.status not in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
+            # Near detachment the contact loop runs fast over the object and the remeshing between
+            # sweeps can keep moving the discrete equilibrium by more than the sweep tolerance. The
+            # mesh is good (upkeep just ran); equilibrate on it as it stands.
+            fixed = self._options(warm=True)
+            fixed.upkeep = False
+            fixed.sweep_iterations = fixed.max_iterations
+            report = self.film.equilibrate(fixed)
+            iterations += report.iterations
+            evaluations += report.gradient_evaluations
         if self.state == ATTACHED and report.status != C.SolveStatus.converged:
             # No attached equilibrium near here: follow the descent (gradient flow) and see whether
             # the loop collapses over the top of the object.

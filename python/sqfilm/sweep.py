@@ -1,0 +1,276 @@
+"""Sweeps: many falls in parallel, one HDF5 file per run and a summary table (issue 6).
+
+Layout of a sweep directory::
+
+    DIR/sweep.json          the study, its base config and every run's name and config
+    DIR/runs/<name>.h5      one trajectory per run (the layout of ``sqfilm run``)
+    DIR/summary.csv         one row per run (:data:`sqfilm.studies.SUMMARY_COLUMNS`)
+    DIR/summary.h5          the same table, one dataset per column
+
+Running a sweep again is safe and cheap: a run whose file holds a finished fall of the same
+config is skipped, an interrupted one (``running``/``stopped``) is resumed from its checkpoint, and
+a failed one is run again from the start. A run that fails never stops the others; its status says
+why. Work goes to a local process pool (``workers``) or to a Dask cluster (``scheduler``, an
+address or a ``dask.distributed.Client``); the results do not depend on which.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import multiprocessing
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, List, Optional, Sequence, Union
+
+import numpy as np
+
+from .config import Config
+from .studies import SUMMARY_COLUMNS, Run, outcome
+
+__all__ = ["run_sweep", "SweepResult", "execute_run", "read_summary", "write_summary", "plan"]
+
+FINISHED = ("detached", "completed")
+
+
+def _same_config(stored: dict, cfg: Config) -> bool:
+    try:
+        return Config.from_dict(stored) == cfg
+    except ValueError:
+        return False
+
+
+def plan(run: Run, path: Path) -> str:
+    """What a sweep does with ``run`` given its file: ``skip``, ``resume`` or ``start``."""
+    from .h5io import load
+
+    if not path.exists():
+        return "start"
+    try:
+        data = load(path)
+    except (OSError, ValueError, KeyError):
+        return "start"  # unreadable (killed while creating it): run it again
+    if data.get("kind") != "run" or not _same_config(data["config"], run.cfg):
+        return "start"
+    if data["status"] in FINISHED:
+        return "skip"
+    if data["status"] in ("running", "stopped"):
+        return "resume"
+    return "start"  # failed: retry from the start
+
+
+def execute_run(name: str, cfg_json: str, path: str) -> dict:
+    """Do one run of a sweep (in a worker process) and return its summary row.
+
+    Never raises: an exception becomes the row's status ``failed: <message>`` (and the file's,
+    when the run got as far as writing one)."""
+    from .h5io import load
+    from .simulate import resume, simulate
+
+    p = Path(path)
+    t0 = time.perf_counter()
+    action = "start"
+    try:
+        cfg = Config.from_dict(json.loads(cfg_json))
+        action = plan(Run(name, cfg), p)
+        if action == "start":
+            simulate(cfg, out=p, progress=False)  # overwrites a failed or stale file
+        elif action == "resume":
+            resume(p, progress=False)
+        row = outcome(name, load(p))
+    except Exception as exc:  # one failed run must not stop the sweep
+        row = {key: float("nan") for key in SUMMARY_COLUMNS}
+        row.update(name=name, status="failed: " + (" ".join(str(exc).split()) or type(exc).__name__),
+                   steps=0, attach_step=-1, detach_step=-1, class_start="", class_end="", seconds=0.0)
+        try:
+            cfg_d = json.loads(cfg_json)
+            row.update({k: cfg_d.get(k, row[k]) for k in ("lam", "phi0", "theta0", "psi0", "x0", "y0", "edge")})
+        except ValueError:
+            pass
+    row["_action"] = action
+    row["_wall"] = time.perf_counter() - t0
+    return row
+
+
+@dataclass
+class SweepResult:
+    directory: Path
+    rows: List[dict]
+    actions: dict  # name -> "skip" / "resume" / "start"
+
+    @property
+    def failed(self) -> List[str]:
+        return [r["name"] for r in self.rows if str(r["status"]).startswith("failed")]
+
+    def counts(self) -> dict:
+        out = {"skip": 0, "resume": 0, "start": 0}
+        for a in self.actions.values():
+            out[a] = out.get(a, 0) + 1
+        return out
+
+
+def _manifest(directory: Path, kind: str, base: Config, runs: Sequence[Run]) -> None:
+    path = directory / "sweep.json"
+    entries = {}
+    if path.exists():  # a selection run later adds to the same directory
+        try:
+            old = json.loads(path.read_text())
+            if old.get("kind") == kind:
+                entries = {r["name"]: r for r in old.get("runs", [])}
+        except ValueError:
+            entries = {}
+    for r in runs:
+        entries[r.name] = {"name": r.name, "labels": r.labels, "config": r.cfg.to_dict()}
+    doc = {"kind": kind, "base": base.to_dict(), "runs": list(entries.values())}
+    tmp = path.with_suffix(".json.part")
+    tmp.write_text(json.dumps(doc, indent=1, default=float))
+    tmp.replace(path)
+
+
+def run_sweep(kind: str, runs: Sequence[Run], directory: Union[str, Path], base: Optional[Config] = None,
+              workers: Optional[int] = None, scheduler=None, progress: bool = False,
+              on_row: Optional[Callable[[dict], None]] = None) -> SweepResult:
+    """Run (or complete) the sweep of ``runs`` into ``directory``; returns every run's summary row.
+
+    ``workers``: size of the local process pool (default: the number of cores). ``scheduler``: the
+    address of a Dask scheduler (``tcp://...``) or a ``dask.distributed.Client``; then the runs go
+    to that cluster instead. The summary files are rewritten after every finished run, so a sweep
+    killed half-way leaves a table of what it finished.
+    """
+    directory = Path(directory)
+    (directory / "runs").mkdir(parents=True, exist_ok=True)
+    names = [r.name for r in runs]
+    if len(set(names)) != len(names):
+        raise ValueError("the runs of a sweep need distinct names")
+    _manifest(directory, kind, base or (runs[0].cfg if runs else Config()), runs)
+    tasks = [(r.name, r.cfg.to_json(), str(directory / "runs" / f"{r.name}.h5")) for r in runs]
+    done: dict = {}
+    # rows of runs already in the table (an earlier selection) are kept
+    previous = {row["name"]: row for row in read_summary(directory)} if (directory / "summary.csv").exists() else {}
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), unit="run", desc=kind)
+
+    def finished(row: dict) -> None:
+        done[row["name"]] = row
+        previous[row["name"]] = row
+        write_summary(directory, _ordered(previous, names))
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(last=row["name"], status=str(row["status"])[:20])
+        if on_row is not None:
+            on_row(row)
+
+    try:
+        if scheduler is not None:
+            _run_on_dask(tasks, scheduler, finished)
+        else:
+            _run_on_pool(tasks, workers, finished)
+    finally:
+        if bar is not None:
+            bar.close()
+    rows = [done[n] for n in names]
+    actions = {r["name"]: r.pop("_action") for r in rows}
+    for r in rows:
+        r.pop("_wall", None)
+    write_summary(directory, _ordered(previous, names))
+    return SweepResult(directory, rows, actions)
+
+
+def _ordered(rows_by_name: dict, names: Sequence[str]) -> List[dict]:
+    """This sweep's runs in its order, then rows kept from earlier selections, by name."""
+    first = [rows_by_name[n] for n in names if n in rows_by_name]
+    rest = [rows_by_name[n] for n in sorted(rows_by_name) if n not in set(names)]
+    return first + rest
+
+
+def _run_on_pool(tasks, workers: Optional[int], finished) -> None:
+    workers = workers or multiprocessing.cpu_count()
+    if workers == 1 or len(tasks) <= 1:
+        for task in tasks:
+            finished(execute_run(*task))
+        return
+    # spawn: a clean interpreter per worker (the parent may hold HDF5 handles and threads)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(execute_run, *task) for task in tasks]
+        for future in as_completed(futures):
+            finished(future.result())
+
+
+def _run_on_dask(tasks, scheduler, finished) -> None:
+    from dask.distributed import Client, as_completed as dask_completed
+
+    own = not isinstance(scheduler, Client)
+    client = Client(scheduler) if own else scheduler
+    try:
+        names, cfgs, paths = zip(*tasks) if tasks else ((), (), ())
+        # pure=False: a run is an action with a file as its result, never to be deduplicated
+        futures = client.map(execute_run, names, cfgs, paths, pure=False)
+        for future in dask_completed(futures):
+            finished(future.result())
+    finally:
+        if own:
+            client.close()
+
+
+# ---------------------------------------------------------------------- the summary table
+_INT_COLUMNS = ("lam", "steps", "attach_step", "detach_step")
+_STR_COLUMNS = ("name", "status", "class_start", "class_end")
+
+
+def write_summary(directory: Union[str, Path], rows: Sequence[dict]) -> None:
+    """``summary.csv`` and ``summary.h5`` (written to temporary files, then renamed into place,
+    so a reader never sees half a table)."""
+    import h5py
+
+    directory = Path(directory)
+    tmp = directory / "summary.csv.part"
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(SUMMARY_COLUMNS)
+        for row in rows:
+            w.writerow([_cell(row.get(c)) for c in SUMMARY_COLUMNS])
+    tmp.replace(directory / "summary.csv")
+    tmp = directory / "summary.h5.part"
+    with h5py.File(tmp, "w") as f:
+        for c in SUMMARY_COLUMNS:
+            values = [row.get(c) for row in rows]
+            if c in _STR_COLUMNS:
+                f.create_dataset(c, data=np.array([str(v) for v in values], dtype=h5py.string_dtype()))
+            elif c in _INT_COLUMNS:
+                f.create_dataset(c, data=np.array([int(v) for v in values], dtype=np.int64))
+            else:
+                f.create_dataset(c, data=np.array([float(v) for v in values], dtype=np.float64))
+    tmp.replace(directory / "summary.h5")
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else "nan"
+    return str(value)
+
+
+def read_summary(directory_or_file: Union[str, Path]) -> List[dict]:
+    """The rows of ``summary.csv`` with numbers as numbers."""
+    path = Path(directory_or_file)
+    if path.is_dir():
+        path = path / "summary.csv"
+    rows = []
+    with open(path, newline="") as f:
+        for raw in csv.DictReader(f):
+            row = {}
+            for key, text in raw.items():
+                if key in _STR_COLUMNS:
+                    row[key] = text
+                elif key in _INT_COLUMNS:
+                    row[key] = int(text)
+                else:
+                    row[key] = float(text)
+            rows.append(row)
+    return rows

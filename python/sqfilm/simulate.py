@@ -125,9 +125,17 @@ def _fall(cfg: Config, tracker: FilmTracker, rec: Recorder, c, R, first_step: in
 
     for step in range(first_step, cfg.max_steps):
         try:
-            make_object(cfg, c, R)
+            obj = make_object(cfg, c, R)
         except ValueError as exc:
             rec.traj.status = f"failed: step {step}: {exc}"
+            return
+        # Closer than d_c the object touches the wall or the base (as it touches the film): the
+        # model of a light object between two bubbles ends there.
+        wall_gap, base_gap = cfg.r_c - obj.max_radius(), obj.z_min()
+        if wall_gap < cfg.d_c or base_gap < cfg.d_c:
+            where, gap = ("tube wall", wall_gap) if wall_gap < cfg.d_c else ("base", base_gap)
+            rec.traj.status = (f"failed: the object reached the {where} at step {step} (z0 = {c[2]:.4f}, "
+                               f"r_xy = {np.hypot(c[0], c[1]):.4f}; gap {gap:.4f} < d_c = {cfg.d_c:g})")
             return
         res = tracker.step(c, R)
         if not res.converged:

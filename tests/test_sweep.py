@@ -274,3 +274,17 @@ def test_sweep_command_prints_the_random_classes(tmp_path):
     assert "95% CI" in proc.stdout and "flat" in proc.stdout
     with open(tmp_path / "r" / "summary.csv") as f:
         assert len(list(csv.DictReader(f))) == 1
+
+
+def test_a_run_that_reaches_the_wall_is_an_outcome_not_a_failure(tmp_path):
+    """An object within d_c of the wall ends its fall at once with a status saying so (SPEC: an
+    end of the model, reported as such); the sweep counts it as done and does not retry it."""
+    from sqfilm.simulate import reached_wall_or_base, simulate
+
+    cfg = sqfilm.Config(lam=2, edge=0.2, x0=4.0 - 1.0 - 0.02)  # 0.02 from the wall, d_c = 0.05
+    traj = simulate(cfg, progress=False)
+    assert reached_wall_or_base(traj.status) and "tube wall" in traj.status and traj.rows == []
+    run = type(_runs("shape")[0])("near_wall", cfg, {})
+    result = run_sweep("shape", [run], tmp_path, base=cfg, workers=1)
+    assert result.failed == [] and reached_wall_or_base(result.rows[0]["status"])
+    assert plan(run, tmp_path / "runs" / "near_wall.h5") == "skip"

@@ -15,7 +15,16 @@ import numpy as np
 from .config import Config
 from .probe import ABOVE, ATTACHED, FilmTracker, Recorder, Trajectory
 
-__all__ = ["simulate", "resume", "rotation_step", "orthonormalize"]
+__all__ = ["simulate", "resume", "rotation_step", "orthonormalize", "reached_wall_or_base"]
+
+#: How the status of a fall that brought the object to the wall or the base begins.
+REACHED = "failed: the object reached the "
+
+
+def reached_wall_or_base(status: str) -> bool:
+    """Whether a run ended because the object came within d_c of the tube wall or base: an end
+    of the model (SPEC section 1), not a solver failure; running it again gives the same end."""
+    return str(status).startswith(REACHED)
 
 
 def rotation_step(tau, eps: float) -> np.ndarray:
@@ -134,7 +143,7 @@ def _fall(cfg: Config, tracker: FilmTracker, rec: Recorder, c, R, first_step: in
         wall_gap, base_gap = cfg.r_c - obj.max_radius(), obj.z_min()
         if wall_gap < cfg.d_c or base_gap < cfg.d_c:
             where, gap = ("tube wall", wall_gap) if wall_gap < cfg.d_c else ("base", base_gap)
-            rec.traj.status = (f"failed: the object reached the {where} at step {step} (z0 = {c[2]:.4f}, "
+            rec.traj.status = (f"{REACHED}{where} at step {step} (z0 = {c[2]:.4f}, "
                                f"r_xy = {np.hypot(c[0], c[1]):.4f}; gap {gap:.4f} < d_c = {cfg.d_c:g})")
             return
         res = tracker.step(c, R)

@@ -29,6 +29,7 @@ from typing import Callable, List, Optional, Sequence, Union
 import numpy as np
 
 from .config import Config
+from .simulate import reached_wall_or_base
 from .studies import SUMMARY_COLUMNS, Run, outcome
 
 __all__ = ["run_sweep", "SweepResult", "execute_run", "read_summary", "write_summary", "plan"]
@@ -55,8 +56,8 @@ def plan(run: Run, path: Path) -> str:
         return "start"  # unreadable (killed while creating it): run it again
     if data.get("kind") != "run" or not _same_config(data["config"], run.cfg):
         return "start"
-    if data["status"] in FINISHED:
-        return "skip"
+    if data["status"] in FINISHED or reached_wall_or_base(data["status"]):
+        return "skip"  # done, or ended at the wall/base (deterministic: a retry ends there again)
     if data["status"] in ("running", "stopped"):
         return "resume"
     return "start"  # failed: retry from the start
@@ -103,7 +104,9 @@ class SweepResult:
 
     @property
     def failed(self) -> List[str]:
-        return [r["name"] for r in self.rows if str(r["status"]).startswith("failed")]
+        """Runs that failed (solver failures; a run that ended at the wall or base is an outcome)."""
+        return [r["name"] for r in self.rows
+                if str(r["status"]).startswith("failed") and not reached_wall_or_base(r["status"])]
 
     def counts(self) -> dict:
         out = {"skip": 0, "resume": 0, "start": 0}

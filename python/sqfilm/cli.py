@@ -489,6 +489,99 @@ def _add_sweep(subparsers) -> None:
     p.set_defaults(handler=_cmd_sweep)
 
 
+# ---------------------------------------------------------------------- sqfilm plot / report
+def _notes_to_stderr() -> None:
+    """Print the figure modules' notes (a figure skipped for missing data) as ``note: ...`` lines."""
+    import logging
+
+    logger = logging.getLogger("sqfilm.figures")
+    if not any(getattr(h, "_sqfilm_cli", False) for h in logger.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        handler._sqfilm_cli = True  # type: ignore[attr-defined]
+        logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+
+
+def _output_directory(text: str, option: str) -> Path:
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{option} must be a directory, got the file {text}")
+    if not out.exists() and not out.parent.exists():
+        raise InputError(f"{option}: the directory {out.parent} does not exist")
+    return out
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    source = Path(args.source)
+    if not source.exists():
+        raise InputError(f"no such file or directory: {args.source}")
+    out = _output_directory(args.out, "--out")
+    from .figures import make_figures  # matplotlib and h5py only, no core
+
+    _notes_to_stderr()
+    try:
+        written = make_figures(source, out)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    if not written:
+        return _fail(f"no figure could be drawn from {args.source} (no run has trajectory rows yet)", 1)
+    for path in written:
+        print(path)
+    return 0
+
+
+def _add_plot(subparsers) -> None:
+    p = subparsers.add_parser(
+        "plot",
+        help="draw the paper's figures from a run file, a sweep directory or a directory of sweeps",
+        description="Draw the paper's figures (PNG and PDF) from one trajectory file (its fall and film "
+                    "snapshots), a sweep directory (the figures of its study) or a directory holding sweep "
+                    "directories (each of them). Prints the files written; a figure whose data is absent "
+                    "is skipped with a note.",
+    )
+    p.add_argument("source", metavar="FILE.h5|DIR", help="a trajectory file, a sweep directory or a directory of sweeps")
+    p.add_argument("--out", required=True, metavar="DIR", help="the directory to write the figures into")
+    p.set_defaults(handler=_cmd_plot)
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    root = Path(args.root)
+    if not root.is_dir():
+        raise InputError(f"no such directory: {args.root}" if not root.exists() else
+                         f"the report needs a directory of sweeps, got the file {args.root}")
+    out = Path(args.out)
+    if out.is_dir():
+        raise InputError(f"--out must be a markdown file, got the directory {args.out}")
+    if not out.parent.exists():
+        raise InputError(f"--out: the directory {out.parent} does not exist")
+    from .figures import find_sweeps
+    from .report import write_report
+
+    try:
+        find_sweeps(root)  # bad input is reported before anything is written
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    _notes_to_stderr()
+    written = write_report(root, out)
+    print(written)
+    return 0
+
+
+def _add_report(subparsers) -> None:
+    p = subparsers.add_parser(
+        "report",
+        help="write docs/reproduction.md: the paper's claims judged against the sweeps, with figures",
+        description="Judge every claim of the paper's results and conclusions against the sweeps in DIR "
+                    "(sweep directories shape, orientation, position, random; any subset) and write a "
+                    "markdown report with the figures (in figures/ next to it, reproduction_*.png).",
+    )
+    p.add_argument("root", metavar="DIR", help="a directory of sweep directories (or one sweep directory)")
+    p.add_argument("--out", default="docs/reproduction.md", metavar="FILE.md",
+                   help="the markdown file to write (default docs/reproduction.md)")
+    p.set_defaults(handler=_cmd_report)
+
+
 # ---------------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
     """The ``sqfilm`` argument parser (one subparser per command)."""
@@ -505,6 +598,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run(subparsers)
     _add_sweep(subparsers)
     _add_export(subparsers)
+    _add_plot(subparsers)
+    _add_report(subparsers)
     return parser
 
 

@@ -7,7 +7,8 @@ from typing import Optional, Sequence, Union
 
 import numpy as np
 
-__all__ = ["plot_film", "superquadric_outline"]
+__all__ = ["plot_film", "plot_trajectory", "superquadric_outline", "draw_film", "trajectory_figure",
+           "new_figure"]
 
 
 def superquadric_outline(
@@ -27,25 +28,30 @@ def superquadric_outline(
     return curves
 
 
-def plot_film(
-    vertices: np.ndarray,
-    faces: np.ndarray,
-    path: Union[str, Path],
-    title: Optional[str] = None,
-    object_outline: Optional[Sequence[np.ndarray]] = None,
-) -> Path:
-    """Draw the film as a 3D surface coloured by height and write it to ``path`` (PNG).
-
-    vertices: (N, 3) float; faces: (M, 3) int; object_outline: optional sequence of (K, 3)
-    polylines (e.g. from :func:`superquadric_outline`) drawn in black. Returns the path.
-    """
+def _agg():
+    """Select the headless Agg backend (harmless when already selected); no pyplot involved."""
     import matplotlib
 
-    matplotlib.use("Agg")  # headless; harmless when already selected
+    matplotlib.use("Agg")
+
+
+def new_figure(figsize: Sequence[float], dpi: float = 100):
+    """A matplotlib Figure on its own Agg canvas (no pyplot global state)."""
+    _agg()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
+    fig = Figure(figsize=tuple(figsize), dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def draw_film(ax, vertices: np.ndarray, faces: np.ndarray, object_outline: Optional[Sequence[np.ndarray]] = None,
+              norm=None, cmap: str = "viridis", rasterized: bool = False, zoom: float = 1.0):
+    """Draw the film on a 3D axes ``ax`` as a surface coloured by height (``norm``: a shared
+    colour scale, e.g. for several snapshots), with the object outline in black; set true-proportion
+    limits (``zoom`` > 1 fills more of the axes). Returns the surface (for a colour bar)."""
     from matplotlib.ticker import MaxNLocator
-    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
 
     vertices = np.asarray(vertices, dtype=float)
     faces = np.asarray(faces, dtype=np.int64)
@@ -53,16 +59,12 @@ def plot_film(
         raise ValueError(f"vertices must have shape (N, 3) with N >= 3, got {vertices.shape}")
     if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) < 1:
         raise ValueError(f"faces must have shape (M, 3) with M >= 1, got {faces.shape}")
-    path = Path(path)
-
-    fig = Figure(figsize=(7.0, 6.0), dpi=100)
-    FigureCanvasAgg(fig)
-    # computed_zorder=False: the object outline is drawn over the film, not hidden by it
-    ax = fig.add_subplot(projection="3d", computed_zorder=False)
     x, y, z = vertices.T
-    surface = ax.plot_trisurf(x, y, z, triangles=faces, cmap="viridis", linewidth=0.1,
-                              edgecolor=(0, 0, 0, 0.15), antialiased=True, zorder=1)
-    fig.colorbar(surface, ax=ax, shrink=0.6, pad=0.12, label="z")
+    kwargs = {} if norm is None else {"norm": norm}
+    surface = ax.plot_trisurf(x, y, z, triangles=faces, cmap=cmap, linewidth=0.1,
+                              edgecolor=(0, 0, 0, 0.15), antialiased=True, zorder=1, **kwargs)
+    if rasterized:  # a PDF of thousands of triangles stays small and fast to open
+        surface.set_rasterized(True)
 
     points = [vertices]
     for curve in object_outline or ():
@@ -77,36 +79,55 @@ def plot_film(
     ax.set_ylim(mid[1] - span[1] / 2, mid[1] + span[1] / 2)
     ax.set_zlim(mid[2] - span[2] / 2, mid[2] + span[2] / 2)
     # true proportions, but keep a thin (nearly flat) film visible
-    ax.set_box_aspect(np.maximum(span, 0.3 * span.max()))
+    ax.set_box_aspect(np.maximum(span, 0.3 * span.max()), zoom=zoom)
     ax.zaxis.set_major_locator(MaxNLocator(4))
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.set_zlabel("z")
+    return surface
+
+
+def plot_film(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    path: Union[str, Path],
+    title: Optional[str] = None,
+    object_outline: Optional[Sequence[np.ndarray]] = None,
+) -> Path:
+    """Draw the film as a 3D surface coloured by height and write it to ``path`` (PNG).
+
+    vertices: (N, 3) float; faces: (M, 3) int; object_outline: optional sequence of (K, 3)
+    polylines (e.g. from :func:`superquadric_outline`) drawn in black. Returns the path.
+    """
+    vertices = np.asarray(vertices, dtype=float)
+    faces = np.asarray(faces, dtype=np.int64)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) < 3:
+        raise ValueError(f"vertices must have shape (N, 3) with N >= 3, got {vertices.shape}")
+    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) < 1:
+        raise ValueError(f"faces must have shape (M, 3) with M >= 1, got {faces.shape}")
+    path = Path(path)
+
+    fig = new_figure((7.0, 6.0), dpi=100)
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
+
+    # computed_zorder=False: the object outline is drawn over the film, not hidden by it
+    ax = fig.add_subplot(projection="3d", computed_zorder=False)
+    surface = draw_film(ax, vertices, faces, object_outline=object_outline)
+    fig.colorbar(surface, ax=ax, shrink=0.6, pad=0.12, label="z")
     if title:
         ax.set_title(title)
     fig.savefig(path, format="png")
     return path
 
 
-def plot_trajectory(trajectory: dict, path: Union[str, Path], title: Optional[str] = None) -> Path:
-    """The fall (or probe) at a glance, versus the centre height z0: network and pressure drag
-    Fn_z, Fp_z; film area; orientation angles alpha_k; radial position r_xy / r_c.
-
-    trajectory: the ``trajectory`` dict of :func:`sqfilm.h5io.load` (arrays ``centre``, ``Fn``,
-    ``Fp``, ``area``, ``alpha``); writes a PNG (Agg) to ``path`` and returns it.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
+def trajectory_figure(trajectory: dict, title: Optional[str] = None, events: Sequence = (),
+                      figsize: Sequence[float] = (10.0, 7.0), dpi: float = 100):
+    """The Figure of :func:`plot_trajectory` (not saved): Fn_z, Fp_z; area; alpha_k; r_xy versus
+    z0. ``events``: optional ``(kind, z)`` pairs drawn as dotted vertical lines (attach, detach)."""
     z = np.asarray(trajectory["centre"])[:, 2]
     if len(z) < 2:
         raise ValueError("the trajectory needs at least two rows to plot")
-    path = Path(path)
-    fig = Figure(figsize=(10.0, 7.0), dpi=100)
-    FigureCanvasAgg(fig)
+    fig = new_figure(figsize, dpi=dpi)
     axes = fig.subplots(2, 2, sharex=True)
     ax = axes[0, 0]
     ax.plot(z, np.asarray(trajectory["Fn"])[:, 2], label=r"$F^n_z$")
@@ -126,10 +147,27 @@ def plot_trajectory(trajectory: dict, path: Union[str, Path], title: Optional[st
     axes[1, 1].set_ylabel(r"$r_{xy}$")
     for a in axes[1]:
         a.set_xlabel(r"$z_0$")
+    for kind, z_event in events:
+        for a in axes.ravel():
+            a.axvline(z_event, color="0.4", lw=0.8, ls=":")
+        axes[0, 0].annotate(kind, (z_event, 1.0), xycoords=("data", "axes fraction"), fontsize=8,
+                            ha="left", va="top", rotation=90, color="0.3")
     for a in axes.ravel():
         a.invert_xaxis()  # the object falls: time runs left to right
     if title:
         fig.suptitle(title)
     fig.tight_layout()
+    return fig
+
+
+def plot_trajectory(trajectory: dict, path: Union[str, Path], title: Optional[str] = None) -> Path:
+    """The fall (or probe) at a glance, versus the centre height z0: network and pressure drag
+    Fn_z, Fp_z; film area; orientation angles alpha_k; radial position r_xy / r_c.
+
+    trajectory: the ``trajectory`` dict of :func:`sqfilm.h5io.load` (arrays ``centre``, ``Fn``,
+    ``Fp``, ``area``, ``alpha``); writes a PNG (Agg) to ``path`` and returns it.
+    """
+    path = Path(path)
+    fig = trajectory_figure(trajectory, title=title)
     fig.savefig(path)
     return path

@@ -1,0 +1,801 @@
+"""The paper's figures from our results (SPEC section 4): sweeps and single trajectories.
+
+:func:`make_figures` draws, from
+
+* a sweep directory (``sweep.json`` + ``runs/<name>.h5`` + ``summary.csv``, see
+  :mod:`sqfilm.sweep`), the figures of its study (dispatch on the ``kind`` in ``sweep.json``):
+
+  - shape: Fn_z, Fp_z and film area versus z0, one line per lam (the paper's figure 2b, d, e);
+    |Fn_z| just after attachment and just before detachment versus lam (figure 2c);
+  - orientation: Fn_z and Fp_z versus z0 for the flat, diagonal and rotated cubes (and the sphere,
+    when a lam = 2 run is at hand; figure 4); alpha_2 versus z0 of the single-axis family (figure
+    6a); the (alpha_2, alpha_3) map of every run: start, path, end (figure 6b);
+  - position: r_xy / r_c versus z0, one panel per object, one line per start (figure 9);
+  - random: the final classes with 95 % Wilson intervals, and the start -> end map of the folded
+    angles;
+  - for every study, the film of one run with snapshots at three moments (attach, mid, just
+    before detachment), coloured by height (the paper's surface plots);
+
+* a directory of sweep directories: each of them;
+* one trajectory file: its fall at a glance, and its film snapshots (if it has any).
+
+Every figure is a matplotlib Figure on its own Agg canvas (no pyplot state), written as PNG (at
+:data:`DPI`, exactly :data:`FIGSIZE` inches, so ``FIGSIZE[name] * DPI`` pixels) and PDF. A figure
+whose data is absent from a reduced sweep is skipped with a logged note (logger
+``sqfilm.figures``), never an error.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import re
+from pathlib import Path
+from typing import Dict, Iterable, List, Optional, Sequence, Union
+
+import numpy as np
+
+from .plotting import draw_film, new_figure, superquadric_outline, trajectory_figure
+
+__all__ = ["make_figures", "Sweep", "RunData", "find_sweeps", "load_trajectory", "FIGSIZE", "DPI",
+           "figure_name", "folded"]
+
+log = logging.getLogger("sqfilm.figures")
+
+#: Resolution of the PNGs (dots per inch); a figure ``name`` is FIGSIZE[name] * DPI pixels.
+DPI = 100
+
+#: Size (width, height) in inches of each figure, by the name that ends its file name.
+FIGSIZE: Dict[str, tuple] = {
+    "forces": (14.0, 4.4),          # shape: Fn_z, Fp_z, area vs z0
+    "attach_detach": (6.4, 4.8),    # shape: |Fn_z| after attach / before detach vs lam
+    "stable_forces": (12.0, 4.6),   # orientation: flat / diagonal / rotated (+ sphere)
+    "single_axis": (9.0, 5.0),      # orientation: alpha_2 vs z0
+    "alpha_map": (6.6, 6.2),        # orientation: (alpha_2, alpha_3) start, path, end
+    "radial": (13.0, 7.6),          # position: r_xy / r_c vs z0 per object
+    "classes": (6.4, 4.8),          # random: final classes with Wilson intervals
+    "start_end": (6.6, 6.2),        # random: folded (beta_2, beta_3) start -> end
+    "films": (15.0, 5.4),           # three film snapshots of one run
+    "fall": (10.0, 7.0),            # one trajectory at a glance
+}
+
+PI = math.pi
+FINISHED = ("detached", "completed")
+
+
+def figure_name(path: Union[str, Path]) -> str:
+    """The figure name (a key of :data:`FIGSIZE`) that ends a figure file's name."""
+    stem = Path(path).stem
+    for name in sorted(FIGSIZE, key=len, reverse=True):
+        if stem == name or stem.endswith("_" + name):
+            return name
+    raise ValueError(f"{path} is not named like a figure of sqfilm.figures")
+
+
+def folded(alpha) -> np.ndarray:
+    """alpha folded into [0, pi/2]: min(alpha, pi - alpha) (a cube looks the same upside down)."""
+    a = np.asarray(alpha, dtype=float)
+    return np.minimum(a, PI - a)
+
+
+# ---------------------------------------------------------------------- reading results
+def load_trajectory(path: Union[str, Path]) -> dict:
+    """:func:`sqfilm.h5io.load` without the snapshot meshes (only their steps, as
+    ``snapshot_steps``); ValueError for a file that is not an sqfilm trajectory."""
+    from .h5io import load
+
+    path = Path(path)
+    try:
+        data = load(path)
+    except OSError as exc:
+        raise ValueError(f"{path} is not an sqfilm trajectory file ({' '.join(str(exc).split())})") from None
+    except (KeyError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path} is not an sqfilm trajectory file ({exc})") from None
+    data["snapshot_steps"] = sorted(data.pop("snapshots", {}))
+    return data
+
+
+def read_snapshots(path: Union[str, Path], steps: Iterable[int]) -> Dict[int, tuple]:
+    """The film meshes ``{step: (vertices, faces)}`` of the given snapshot steps of a run file."""
+    from .h5io import _open_for_reading
+
+    out = {}
+    with _open_for_reading(path) as f:
+        for step in steps:
+            group = f["snapshots"][str(int(step))]
+            out[int(step)] = (np.asarray(group["vertices"][...], dtype=float),
+                              np.asarray(group["faces"][...], dtype=np.int64))
+    return out
+
+
+def _events(data: dict) -> dict:
+    return {kind: step for kind, step in data.get("events", [])}
+
+
+class RunData:
+    """One run of a sweep: name, labels, config (dict), its summary row and (lazily) trajectory."""
+
+    def __init__(self, sweep: "Sweep", name: str, labels: dict, config: dict):
+        self.sweep = sweep
+        self.name = name
+        self.labels = dict(labels or {})
+        self.config = dict(config or {})
+        self.path = sweep.directory / "runs" / f"{name}.h5"
+        self._data: Optional[dict] = None
+        self._row: Optional[dict] = None
+
+    @property
+    def exists(self) -> bool:
+        return self.path.is_file()
+
+    @property
+    def data(self) -> Optional[dict]:
+        """The loaded trajectory file (without snapshot meshes), or None if absent or unreadable."""
+        if self._data is None and self.exists:
+            try:
+                self._data = load_trajectory(self.path)
+            except ValueError as exc:
+                log.info("note: skipping %s: %s", self.path, exc)
+                self._data = None
+        return self._data
+
+    @property
+    def trajectory(self) -> Optional[dict]:
+        d = self.data
+        if d is None or len(d["trajectory"]["step"]) == 0:
+            return None
+        return d["trajectory"]
+
+    @property
+    def row(self) -> Optional[dict]:
+        """The summary row (from summary.csv, else computed from the trajectory file)."""
+        if self._row is None:
+            self._row = self.sweep.summary.get(self.name)
+            if self._row is None and self.data is not None:
+                from .studies import outcome
+
+                self._row = outcome(self.name, self.data)
+        return self._row
+
+    @property
+    def status(self) -> str:
+        row = self.row
+        return str(row["status"]) if row else "absent"
+
+    @property
+    def finished(self) -> bool:
+        return self.status in FINISHED
+
+    @property
+    def lam(self) -> int:
+        return int(self.config.get("lam", 10))
+
+    def value(self, key: str, default=float("nan")):
+        row = self.row
+        if not row or key not in row:
+            return default
+        return row[key]
+
+    def __repr__(self) -> str:
+        return f"<RunData {self.sweep.kind}/{self.name} {self.status}>"
+
+
+class Sweep:
+    """A sweep directory (see :mod:`sqfilm.sweep`), read without modifying it."""
+
+    def __init__(self, directory: Union[str, Path]):
+        self.directory = Path(directory)
+        manifest = self.directory / "sweep.json"
+        try:
+            doc = json.loads(manifest.read_text())
+        except OSError as exc:
+            raise ValueError(f"{self.directory} is not a sweep directory (no readable sweep.json: "
+                             f"{exc.strerror or exc})") from None
+        except ValueError as exc:
+            raise ValueError(f"{manifest} is not valid JSON ({exc})") from None
+        if not isinstance(doc, dict) or "kind" not in doc or not isinstance(doc.get("runs", []), list):
+            raise ValueError(f"{manifest} is not an sqfilm sweep manifest (needs 'kind' and 'runs')")
+        self.kind = str(doc["kind"])
+        self.base = dict(doc.get("base") or {})
+        self.summary: Dict[str, dict] = {}
+        if (self.directory / "summary.csv").is_file():
+            from .sweep import read_summary
+
+            try:
+                self.summary = {row["name"]: row for row in read_summary(self.directory)}
+            except (ValueError, KeyError, OSError) as exc:
+                log.info("note: %s/summary.csv unreadable (%s); rows computed from the run files",
+                         self.directory, exc)
+        self.runs: List[RunData] = [RunData(self, str(r["name"]), r.get("labels"), r.get("config"))
+                                    for r in doc.get("runs", []) if isinstance(r, dict) and "name" in r]
+
+    def run(self, name: str) -> Optional[RunData]:
+        for r in self.runs:
+            if r.name == name:
+                return r
+        return None
+
+    @property
+    def present(self) -> List[RunData]:
+        """The runs that have at least one trajectory row."""
+        return [r for r in self.runs if r.trajectory is not None]
+
+    def resolution(self) -> dict:
+        """edge, edge_far, epsilon of the base config (epsilon None -> 1/(400 bond))."""
+        b = self.base
+        eps = b.get("epsilon")
+        if eps is None and b.get("bond"):
+            eps = 1.0 / (400.0 * float(b["bond"]))
+        return {"edge": b.get("edge"), "edge_far": b.get("edge_far"), "epsilon": eps}
+
+    def __repr__(self) -> str:
+        return f"<Sweep {self.kind} {self.directory} ({len(self.runs)} runs)>"
+
+
+def find_sweeps(root: Union[str, Path]) -> List[Sweep]:
+    """``root`` itself if it is a sweep directory, else the sweep directories directly in it
+    (shape, orientation, position, random, then others; by name within a kind); ValueError if
+    there is none."""
+    root = Path(root)
+    if not root.is_dir():
+        raise ValueError(f"no such directory: {root}")
+    if (root / "sweep.json").is_file():
+        return [Sweep(root)]
+    from .studies import KINDS
+
+    sweeps = [Sweep(d) for d in sorted(root.iterdir()) if d.is_dir() and (d / "sweep.json").is_file()]
+    order = {k: i for i, k in enumerate(KINDS)}
+    sweeps.sort(key=lambda s: (order.get(s.kind, len(order)), s.directory.name))  # the paper's order
+    if not sweeps:
+        raise ValueError(f"{root} holds no sweep (no sweep.json in it or in its subdirectories)")
+    return sweeps
+
+
+# ---------------------------------------------------------------------- helpers
+def _save(fig, out_dir: Path, stem: str) -> List[Path]:
+    png, pdf = out_dir / f"{stem}.png", out_dir / f"{stem}.pdf"
+    fig.savefig(png, format="png", dpi=DPI)
+    fig.savefig(pdf, format="pdf", dpi=DPI)
+    return [png, pdf]
+
+
+def _figure(name: str):
+    return new_figure(FIGSIZE[name], dpi=DPI)
+
+
+def _z(t: dict) -> np.ndarray:
+    return np.asarray(t["centre"])[:, 2]
+
+
+def _events_z(data: dict) -> list:
+    """[(kind, z0 at that step)] of the attach / detach events."""
+    t = data["trajectory"]
+    index = {int(s): i for i, s in enumerate(t["step"])}
+    return [(kind, float(t["centre"][index[step], 2])) for kind, step in data["events"] if step in index]
+
+
+def _pi_ticks(ax, axis: str, top: float) -> None:
+    ticks = np.arange(0.0, top + 1e-9, PI / 4)
+    labels = ["0", r"$\pi/4$", r"$\pi/2$", r"$3\pi/4$", r"$\pi$"][:len(ticks)]
+    getattr(ax, f"set_{axis}ticks")(ticks)
+    getattr(ax, f"set_{axis}ticklabels")(labels)
+
+
+def _lam_colours(lams: Sequence[int]):
+    from matplotlib import colormaps
+    from matplotlib.colors import Normalize
+
+    lo, hi = min(lams), max(lams)
+    norm = Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1)
+    return colormaps["viridis"], norm
+
+
+def _label_of(run: RunData) -> str:
+    return str(run.labels.get("orientation") or run.name)
+
+
+ORIENT_STYLE = {"sphere": ("0.35", ":"), "flat": ("C0", "-"), "diagonal": ("C1", "--"), "rotated": ("C3", "-.")}
+CLASS_COLOURS = {"flat": "C0", "diagonal": "C1", "rotated": "C3", "other": "0.5"}
+
+
+# ---------------------------------------------------------------------- shape
+def shape_forces_figure(sweep: Sweep):
+    runs = sorted((r for r in sweep.present), key=lambda r: r.lam)
+    if not runs:
+        log.info("note: shape: no run has trajectory rows yet; skipping the forces figure")
+        return None
+    fig = _figure("forces")
+    axes = fig.subplots(1, 3)
+    cmap, norm = _lam_colours([r.lam for r in runs])
+    for r in runs:
+        t = r.trajectory
+        z = _z(t)
+        colour = cmap(norm(r.lam))
+        axes[0].plot(z, t["Fn"][:, 2], color=colour, lw=1.2)
+        axes[1].plot(z, t["Fp"][:, 2], color=colour, lw=1.2)
+        axes[2].plot(z, t["area"], color=colour, lw=1.2, label=rf"$\lambda={r.lam}$")
+    for ax, label, tag in zip(axes, (r"network drag $F^n_z$", r"pressure drag $F^p_z$", r"film area $E = A$"),
+                              ("(b)", "(d)", "(e)")):
+        ax.set_xlabel(r"$z_0$")
+        ax.set_ylabel(label)
+        ax.set_title(f"{tag} {label.split('$')[0].strip() or label}", fontsize=10)
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3)
+    for ax in axes[:2]:
+        ax.axhline(0.0, color="0.6", lw=0.8)
+    if len(runs) > 1:
+        from matplotlib.cm import ScalarMappable
+
+        sm = ScalarMappable(norm=norm, cmap=cmap)
+        fig.colorbar(sm, ax=list(axes), label=r"$\lambda$", fraction=0.025, pad=0.015)
+        fig.subplots_adjust(left=0.05, right=0.9, bottom=0.13, top=0.88, wspace=0.3)
+    else:
+        axes[2].legend()
+        fig.subplots_adjust(left=0.05, right=0.98, bottom=0.13, top=0.88, wspace=0.3)
+    fig.suptitle("Variation of the shape parameter: forces and film area versus the object's height "
+                 "(flat, centred)", fontsize=11)
+    return fig
+
+
+def shape_attach_detach_figure(sweep: Sweep):
+    runs = sorted((r for r in sweep.runs if r.row is not None), key=lambda r: r.lam)
+    pts = [(r.lam, abs(r.value("Fnz_after_attach")), abs(r.value("Fnz_before_detach"))) for r in runs]
+    pts = [p for p in pts if math.isfinite(p[1]) or math.isfinite(p[2])]
+    if not pts:
+        log.info("note: shape: no run has attached yet; skipping the attach/detach force figure")
+        return None
+    lam, after, before = (np.array(v, dtype=float) for v in zip(*pts))
+    fig = _figure("attach_detach")
+    ax = fig.add_subplot()
+    ax.plot(lam, after, "o-", label="just after attachment")
+    ax.plot(lam, before, "s-", label="just before detachment")
+    r_s = float(sweep.base.get("r_s", 1.0))
+    gamma2 = 2.0 * float(sweep.base.get("gamma", 0.5))
+    ax.axhline(2 * PI * r_s * gamma2, color="0.5", ls="--", lw=1.0, label=r"$2\pi r_s$ (2$\gamma$ = 1)")
+    ax.set_xlabel(r"$\lambda$")
+    ax.set_ylabel(r"$|F^n_z|$")
+    ax.set_title(r"(c) network drag after attachment and before detachment", fontsize=10)
+    ax.set_ylim(bottom=0.0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9)
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.92)
+    return fig
+
+
+# ---------------------------------------------------------------------- orientation
+def _named_runs(sweep: Sweep) -> Dict[str, RunData]:
+    out = {}
+    for r in sweep.present:
+        name = str(r.labels.get("orientation", r.name))
+        if r.labels.get("group") == "named" or r.name in ORIENT_STYLE:
+            out[name if name in ORIENT_STYLE else r.name] = r
+        elif r.lam == 2 and "sphere" not in out:
+            out["sphere"] = r
+    return out
+
+
+def stable_forces_figure(sweep: Sweep, sphere: Optional[RunData] = None):
+    named = _named_runs(sweep)
+    if sphere is not None and "sphere" not in named and sphere.trajectory is not None:
+        named["sphere"] = sphere
+    order = [k for k in ("flat", "diagonal", "rotated", "sphere") if k in named]
+    if not any(k in named for k in ("flat", "diagonal", "rotated")):
+        log.info("note: orientation: no flat / diagonal / rotated run; skipping the stable-orientation forces")
+        return None
+    fig = _figure("stable_forces")
+    axes = fig.subplots(1, 2)
+    for key in order:
+        t = named[key].trajectory
+        colour, ls = ORIENT_STYLE[key]
+        label = key + (r" ($\lambda$ = 2)" if key == "sphere" else r" ($\lambda$ = %d)" % named[key].lam)
+        axes[0].plot(_z(t), t["Fn"][:, 2], color=colour, ls=ls, lw=1.3, label=label)
+        axes[1].plot(_z(t), t["Fp"][:, 2], color=colour, ls=ls, lw=1.3, label=label)
+    for ax, label, tag in zip(axes, (r"$F^n_z$", r"$F^p_z$"), ("(a) network drag", "(b) pressure drag")):
+        ax.axhline(0.0, color="0.6", lw=0.8)
+        ax.set_xlabel(r"$z_0$")
+        ax.set_ylabel(label)
+        ax.set_title(tag, fontsize=10)
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=9)
+    fig.suptitle("Drag on a cube falling centrally in the flat, diagonal and rotated orientations", fontsize=11)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.87, wspace=0.25)
+    return fig
+
+
+def _single_axis_family(sweep: Sweep) -> List[RunData]:
+    fam = [r for r in sweep.present if r.labels.get("group") == "single_axis"]
+    if not fam:
+        return []
+    for r in sweep.present:  # flat and diagonal are the family's 0 and pi/4 members
+        if r.labels.get("group") == "named" and r.labels.get("orientation") in ("flat", "diagonal"):
+            fam.append(r)
+    return sorted(fam, key=lambda r: float(r.trajectory["alpha"][0, 1]))
+
+
+def single_axis_figure(sweep: Sweep):
+    fam = _single_axis_family(sweep)
+    if not fam:
+        log.info("note: orientation: no single-axis run (group single_axis); skipping the alpha_2 figure")
+        return None
+    from matplotlib import colormaps
+
+    cmap = colormaps["plasma"]
+    fig = _figure("single_axis")
+    ax = fig.add_subplot()
+    for r in fam:
+        t = r.trajectory
+        a2 = t["alpha"][:, 1]
+        ax.plot(_z(t), a2 / PI, color=cmap(0.85 * a2[0] / (PI / 2)), lw=1.4,
+                label=rf"$\alpha_2(0) = {a2[0] / PI:.2f}\pi$ ({_label_of(r)})")
+    ax.set_xlabel(r"$z_0$")
+    ax.set_ylabel(r"$\alpha_2 / \pi$")
+    ax.set_ylim(-0.03, 0.53)
+    ax.invert_xaxis()
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    ax.set_title(r"(a) single-axis tilts ($\alpha_1 = \pi/2$, $\alpha_3 = \pi/2 - \alpha_2$), $\lambda$ = 10",
+                 fontsize=10)
+    fig.subplots_adjust(left=0.09, right=0.7, bottom=0.11, top=0.92)
+    return fig
+
+
+def _start_end_map(name: str, runs: Sequence[RunData], fold: bool, title: str):
+    fig = _figure(name)
+    ax = fig.add_subplot()
+    top = PI / 2
+    for r in runs:
+        a = np.asarray(r.trajectory["alpha"], dtype=float)
+        a = folded(a) if fold else a
+        top = max(top, float(a[:, 1:].max()))
+        end_class = str(r.value("class_end", "")) if r.row else ""
+        colour = CLASS_COLOURS.get(end_class, "k")  # by the final class
+        ax.plot(a[:, 1], a[:, 2], ls="--", lw=0.8, color=colour, alpha=0.7)
+        ax.plot(a[0, 1], a[0, 2], "o", mfc="none", mec=colour, ms=8, mew=1.2)
+        ax.plot(a[-1, 1], a[-1, 2], "o", color=colour, ms=5)
+    top = PI if top > PI / 2 + 0.1 else PI / 2  # a few mrad past pi/2 is still the [0, pi/2] square
+    pad = 0.06 * top
+    ax.set_xlim(-pad, top + pad)
+    ax.set_ylim(-pad, top + pad)
+    _pi_ticks(ax, "x", top)
+    _pi_ticks(ax, "y", top)
+    ax.set_aspect("equal")
+    sym = r"\beta" if fold else r"\alpha"
+    ax.set_xlabel(rf"${sym}_2$")
+    ax.set_ylabel(rf"${sym}_3$")
+    ax.grid(alpha=0.3)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], marker="o", ls="none", mfc="none", mec="k", label="start"),
+               Line2D([], [], ls="--", color="k", label="path"),
+               Line2D([], [], marker="o", ls="none", color="k", label="end")]
+    handles += [Line2D([], [], marker="s", ls="none", color=c, label=f"ends {k}") for k, c in CLASS_COLOURS.items()]
+    # lower left: cos² α2 + cos² α3 ≤ 1 keeps every orientation out of that corner
+    ax.legend(handles=handles, fontsize=8, loc="lower left", framealpha=0.8)
+    ax.set_title(title, fontsize=10)
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.93)
+    return fig
+
+
+def alpha_map_figure(sweep: Sweep):
+    runs = [r for r in sweep.present if r.lam != 2]
+    if not runs:
+        log.info("note: orientation: no run has trajectory rows; skipping the (alpha_2, alpha_3) map")
+        return None
+    return _start_end_map("alpha_map", runs, fold=False,
+                          title=r"(b) orientation during the fall: $(\alpha_2, \alpha_3)$, $\lambda$ = 10")
+
+
+# ---------------------------------------------------------------------- position
+POSITION_TITLES = {
+    "sphere": "(a) sphere", "flat06": r"(b) flat cube, $\lambda$ = 6", "flat10": r"(c) flat cube, $\lambda$ = 10",
+    "diagonal_x": "(d) diagonal, vertical face to the wall", "diagonal_y": "(e) diagonal, slanted faces to the wall",
+    "rotated": r"(f) rotated cube, $\lambda$ = 10",
+}
+
+
+def _object_of(run: RunData) -> str:
+    return str(run.labels.get("object") or re.sub(r"_r[0-9.]+$", "", run.name))
+
+
+def _r_fraction_of(run: RunData) -> float:
+    if "r_fraction" in run.labels:
+        return float(run.labels["r_fraction"])
+    r_c = float(run.config.get("r_c", 4.0))
+    return math.hypot(float(run.config.get("x0", 0.0)), float(run.config.get("y0", 0.0))) / r_c
+
+
+def radial_figure(sweep: Sweep):
+    runs = sweep.present
+    if not runs:
+        log.info("note: position: no run has trajectory rows; skipping the radial-position figure")
+        return None
+    from .studies import POSITION_OBJECTS, RADIAL_FRACTIONS
+
+    objects = [o for o in POSITION_OBJECTS if any(_object_of(r) == o for r in runs)]
+    objects += sorted({_object_of(r) for r in runs} - set(objects))
+    fig = _figure("radial")
+    axes = fig.subplots(2, 3).ravel()  # not shared: the panels in use show their own ticks
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
+    fracs = sorted(set(RADIAL_FRACTIONS) | {_r_fraction_of(r) for r in runs})
+    span = max(fracs) if fracs else 1.0
+    for ax, obj in zip(axes, objects[:6]):
+        for r in sorted((r for r in runs if _object_of(r) == obj), key=_r_fraction_of):
+            t = r.trajectory
+            c = np.asarray(t["centre"])
+            r_c = float(r.config.get("r_c", 4.0))
+            frac = _r_fraction_of(r)
+            colour = cmap(0.9 * frac / span)
+            ax.plot(c[:, 2], np.hypot(c[:, 0], c[:, 1]) / r_c, color=colour, lw=1.3,
+                    label=rf"$r_{{xy}}/r_c = {frac:.3g}$")
+            if not r.finished:  # a run that stopped before detaching (e.g. the solver gave up near the wall)
+                ax.plot(c[-1, 2], math.hypot(c[-1, 0], c[-1, 1]) / r_c, "x", color=colour, ms=7, mew=1.5)
+        ax.set_title(POSITION_TITLES.get(obj, obj), fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    for ax in axes[len(objects[:6]):]:
+        ax.set_axis_off()
+    used = [ax for ax in axes if ax.axison]
+    x_lo = min(ax.get_xlim()[0] for ax in used)
+    x_hi = max(ax.get_xlim()[1] for ax in used)
+    y_lo = min(ax.get_ylim()[0] for ax in used)
+    y_hi = max(ax.get_ylim()[1] for ax in used)
+    for ax in used:
+        ax.set_xlim(x_hi, x_lo)  # the object falls: time runs left to right
+        ax.set_ylim(y_lo, y_hi)
+        ax.set_xlabel(r"$z_0$")
+        ax.set_ylabel(r"$r_{xy} / r_c$")
+    if len(objects) > 6:
+        log.info("note: position: %d objects, only the first six drawn", len(objects))
+    fig.suptitle("Radial position versus height for off-centre starts (x marks a run that stopped before "
+                 "detaching)", fontsize=11)
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.08, top=0.9, wspace=0.22, hspace=0.32)
+    return fig
+
+
+# ---------------------------------------------------------------------- random
+def classes_figure(sweep: Sweep):
+    from .studies import class_fractions
+
+    rows = [r.row for r in sweep.runs if r.row is not None]
+    fractions = class_fractions(rows)
+    n = sum(1 for r in rows if str(r.get("status")) in FINISHED)
+    if n == 0:
+        log.info("note: random: no finished run; skipping the class histogram")
+        return None
+    names = list(fractions)
+    frac = np.array([fractions[k][1] for k in names])
+    lo = np.array([fractions[k][2][0] for k in names])
+    hi = np.array([fractions[k][2][1] for k in names])
+    fig = _figure("classes")
+    ax = fig.add_subplot()
+    ax.bar(names, frac, color=[CLASS_COLOURS[k] for k in names], yerr=np.vstack([frac - lo, hi - frac]),
+           capsize=6, edgecolor="k", lw=0.6)
+    for i, k in enumerate(names):
+        ax.annotate(f"{fractions[k][0]}/{n}", (i, hi[i]), textcoords="offset points", xytext=(0, 4),
+                    ha="center", fontsize=9)
+    ax.set_ylim(0.0, 1.1)
+    ax.set_ylabel("fraction of runs")
+    ax.set_title(f"Final orientation of {n} cubes dropped centrally in uniformly random orientations\n"
+                 "(error bars: 95 % Wilson intervals)", fontsize=10)
+    ax.grid(alpha=0.3, axis="y")
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.09, top=0.87)
+    return fig
+
+
+def start_end_figure(sweep: Sweep):
+    runs = [r for r in sweep.present if r.lam != 2]
+    if not runs:
+        log.info("note: random: no run has trajectory rows; skipping the start -> end map")
+        return None
+    return _start_end_map("start_end", runs, fold=True,
+                          title=r"folded angles $\beta_k = \min(\alpha_k, \pi - \alpha_k)$: start $\to$ end")
+
+
+# ---------------------------------------------------------------------- film snapshots
+def _pick_snapshots(steps: Sequence[int], events: dict, n: int = 3) -> List[int]:
+    """Up to n snapshot steps: the first after attachment, one in the middle, the last before
+    detachment (all snapshots when the run has no attached ones)."""
+    steps = sorted(int(s) for s in steps)
+    a = events.get("attach")
+    d = events.get("detach")
+    attached = [s for s in steps if (a is None or s >= a) and (d is None or s < d)] if a is not None else []
+    pool = attached or steps
+    if len(pool) <= n:
+        return pool
+    idx = np.unique(np.round(np.linspace(0, len(pool) - 1, n)).astype(int))
+    return [pool[i] for i in idx]
+
+
+def films_figure(path: Union[str, Path], data: Optional[dict] = None, title: Optional[str] = None):
+    """Three snapshots of one run's film, coloured by height on one shared scale, with the object's
+    outline. None (and a note) if the run has no snapshots."""
+    path = Path(path)
+    data = data if data is not None else load_trajectory(path)
+    chosen = _pick_snapshots(data.get("snapshot_steps", []), _events(data))
+    if not chosen:
+        log.info("note: %s has no film snapshots (run with --snapshot-every N); skipping its film figure", path)
+        return None
+    from matplotlib.colors import Normalize
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
+
+    meshes = read_snapshots(path, chosen)
+    t = data["trajectory"]
+    cfg = data["config"]
+    index = {int(s): i for i, s in enumerate(t["step"])}
+    z_all = np.concatenate([v[:, 2] for v, _ in meshes.values()])
+    norm = Normalize(vmin=float(z_all.min()), vmax=float(max(z_all.max(), z_all.min() + 1e-6)))
+    fig = _figure("films")
+    surface = None
+    events = _events(data)
+    for k in range(3):
+        ax = fig.add_axes([0.005 + 0.305 * k, 0.0, 0.30, 0.93], projection="3d", computed_zorder=False)
+        if k >= len(chosen):
+            ax.set_axis_off()
+            continue
+        step = chosen[k]
+        vertices, faces = meshes[step]
+        outline = None
+        label = f"step {step}"
+        if step in index:
+            i = index[step]
+            centre = t["centre"][i]
+            outline = superquadric_outline(int(cfg.get("lam", 10)), float(cfg.get("r_s", 1.0)), centre, t["R"][i])
+            label += f", $z_0$ = {centre[2]:.2f}"
+        if events.get("attach") is not None and step >= events["attach"] and (
+                events.get("detach") is None or step < events["detach"]):
+            label += " (attached)"
+        surface = draw_film(ax, vertices, faces, object_outline=outline, norm=norm, rasterized=True, zoom=1.1)
+        ax.view_init(elev=18, azim=-60)
+        ax.set_title(label, fontsize=10)
+    if surface is not None:
+        fig.colorbar(surface, cax=fig.add_axes([0.94, 0.2, 0.01, 0.6]), label="film height z")
+    lam = cfg.get("lam")
+    fig.suptitle(title or f"{path.stem}: film coloured by height (lam = {lam})", fontsize=11)
+    return fig
+
+
+def fall_figure(path: Union[str, Path], data: Optional[dict] = None):
+    path = Path(path)
+    data = data if data is not None else load_trajectory(path)
+    t = data["trajectory"]
+    if len(t["step"]) < 2:
+        log.info("note: %s has fewer than two rows; skipping its fall figure", path)
+        return None
+    cfg = data["config"]
+    title = (f"{path.stem}: lam = {cfg.get('lam')}, start ({cfg.get('x0', 0):g}, {cfg.get('y0', 0):g}, "
+             f"{cfg.get('z0', 0):g}), status {data['status'][:60]}")
+    return trajectory_figure(t, title=title, events=_events_z(data), figsize=FIGSIZE["fall"], dpi=DPI)
+
+
+#: For each study, the runs whose film figure is preferred (the paper's snapshot figures), in order.
+FILM_PREFERENCE = {
+    "shape": ("lam20", "lam10", "lam04"),
+    "orientation": ("tilt_x_0.20pi", "tilt_x_0.30pi", "rotated"),  # the paper's figure 7: alpha_2 = 0.3 pi
+    "position": ("flat10_r0.250", "sphere_r0.250"),  # the paper's figure 8
+    "random": (),
+}
+
+
+def _snapshot_run(sweep: Sweep) -> Optional[RunData]:
+    with_snaps = [r for r in sweep.present if r.data.get("snapshot_steps")]
+    if not with_snaps:
+        return None
+    by_name = {r.name: r for r in with_snaps}
+    for name in FILM_PREFERENCE.get(sweep.kind, ()):
+        if name in by_name:
+            return by_name[name]
+    if sweep.kind == "shape":
+        return max(with_snaps, key=lambda r: r.lam)
+    return with_snaps[0]
+
+
+# ---------------------------------------------------------------------- dispatch
+def _safe_tag(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "sweep"
+
+
+def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunData] = None) -> List[Path]:
+    kind = sweep.kind
+    makers = {
+        "shape": [("forces", lambda: shape_forces_figure(sweep)),
+                  ("attach_detach", lambda: shape_attach_detach_figure(sweep))],
+        "orientation": [("stable_forces", lambda: stable_forces_figure(sweep, sphere)),
+                        ("single_axis", lambda: single_axis_figure(sweep)),
+                        ("alpha_map", lambda: alpha_map_figure(sweep))],
+        "position": [("radial", lambda: radial_figure(sweep))],
+        "random": [("classes", lambda: classes_figure(sweep)),
+                   ("start_end", lambda: start_end_figure(sweep))],
+    }
+    if kind not in makers:
+        log.info("note: %s: unknown sweep kind %r; drawing only its film snapshots", sweep.directory, kind)
+    if not sweep.present:
+        log.info("note: %s: no run file with trajectory rows yet", sweep.directory)
+    written: List[Path] = []
+    for name, make in makers.get(kind, []):
+        fig = make()
+        if fig is not None:
+            written += _save(fig, out_dir, f"{stem}_{name}")
+    run = _snapshot_run(sweep)
+    if run is None:
+        log.info("note: %s: no run has film snapshots (sweep with --snapshot-every N); skipping the film figure",
+                 sweep.directory)
+    else:
+        fig = films_figure(run.path, run.data, title=f"{kind} study, run {run.name}: film coloured by height")
+        if fig is not None:
+            written += _save(fig, out_dir, f"{stem}_films")
+    return written
+
+
+def _sphere_run(sweeps: Sequence[Sweep]) -> Optional[RunData]:
+    for s in sweeps:
+        for r in s.present:
+            if r.lam == 2 and float(r.config.get("x0", 0.0)) == 0.0 and float(r.config.get("y0", 0.0)) == 0.0:
+                return r
+    return None
+
+
+def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: str = "",
+                 sphere: Optional[Union[str, Path]] = None) -> List[Path]:
+    """Draw the figures of ``source`` into ``out_dir`` (created if needed); returns the files
+    written, each figure's PNG followed by its PDF.
+
+    ``source``: a sweep directory, a directory of sweep directories, or one trajectory file.
+    Files are named ``<prefix><kind>_<figure>`` (a sweep; ``<prefix><subdirectory>_<figure>`` for
+    each sweep in a directory of sweeps) or ``<prefix><file stem>_<figure>`` (a trajectory), with
+    ``<figure>`` a key of :data:`FIGSIZE`. ``sphere``: a lam = 2 trajectory file to add to the
+    orientation study's force figure (found automatically in a directory of sweeps).
+    ValueError for a source that is none of these (or an unreadable file).
+    """
+    source = Path(source)
+    out_dir = Path(out_dir)
+    if not source.exists():
+        raise ValueError(f"no such file or directory: {source}")
+    sphere_run = None
+    if sphere is not None:
+        sphere_path = Path(sphere)
+        holder = _FileSweep(sphere_path)
+        sphere_run = holder.runs[0]
+    if source.is_file():
+        data = load_trajectory(source)  # ValueError if it is not one
+        out_dir.mkdir(parents=True, exist_ok=True)
+        stem = prefix + _safe_tag(source.stem)
+        written: List[Path] = []
+        fig = fall_figure(source, data)
+        if fig is not None:
+            written += _save(fig, out_dir, f"{stem}_fall")
+        fig = films_figure(source, data)
+        if fig is not None:
+            written += _save(fig, out_dir, f"{stem}_films")
+        return written
+    if (source / "sweep.json").is_file():
+        sweep = Sweep(source)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        return _sweep_figures(sweep, out_dir, prefix + _safe_tag(sweep.kind), sphere_run)
+    sweeps = find_sweeps(source)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if sphere_run is None:
+        sphere_run = _sphere_run([s for s in sweeps if s.kind == "shape"])
+    written = []
+    for sweep in sweeps:
+        written += _sweep_figures(sweep, out_dir, prefix + _safe_tag(sweep.directory.name),
+                                  sphere_run if sweep.kind == "orientation" else None)
+    return written
+
+
+class _FileSweep(Sweep):
+    """A single trajectory file seen as a one-run sweep (for ``sphere=``)."""
+
+    def __init__(self, path: Path):  # noqa: D401 (no manifest)
+        self.directory = path.parent
+        self.kind = "file"
+        self.base = {}
+        self.summary = {}
+        data = load_trajectory(path)
+        run = RunData(self, path.stem, {}, data["config"])
+        run.path = path
+        run._data = data
+        self.runs = [run]

@@ -216,7 +216,11 @@ def check_detach_force_limit(res: Results) -> Finding:
     r_s = float(res.sweep("shape").base.get("r_s", 1.0))
     limit = 2 * PI * r_s * 2 * float(res.sweep("shape").base.get("gamma", 0.5))
     steps = np.diff(vals)
-    ok = _increasing(vals) and bool(np.all(np.diff(steps) < 0)) and max(vals) <= limit
+    # saturating: the mean increment over the upper half of the lambdas is below that over the
+    # lower half (single increments carry the step-size noise of "one step before detachment")
+    half = len(steps) // 2
+    saturating = float(np.mean(steps[half:])) < float(np.mean(steps[:max(1, half)]))
+    ok = _increasing(vals) and saturating and max(vals) <= limit
     return Finding(f"increments {', '.join(_f(x, 2) for x in steps)} (λ={runs[0].lam}→{runs[-1].lam}); "
                    f"largest {_f(max(vals))} = {max(vals) / limit:.0%} of 2π r_s = {_f(limit)}", _verdict(ok))
 
@@ -466,11 +470,19 @@ def _wilson_text(k: int, n: int) -> Tuple[str, Tuple[float, float]]:
     return f"{k}/{n} = {k / n:.2f} (95 % CI {lo:.2f}–{hi:.2f})", (lo, hi)
 
 
+def _exact_named(r) -> bool:
+    from .studies import classify
+
+    alpha = [float(r.value(f"alpha{k}_start")) for k in (1, 2, 3)]
+    return classify(alpha, tol=1e-6) != "other"
+
+
 def check_grid_to_flat(res: Results) -> Finding:
     s = res.sweep("orientation")
     runs = [r for r in s.runs if r.labels.get("group") in ("grid", "single_axis") and r.row is not None and r.finished]
-    other = [r for r in runs if r.value("class_start", "") == "other"]
-    named = [r for r in runs if r.value("class_start", "") in ("flat", "diagonal", "rotated")]
+    # named: starts that ARE a named orientation (to 1e-6 rad); a start merely near one is "other"
+    named = [r for r in runs if _exact_named(r)]
+    other = [r for r in runs if not _exact_named(r)]
     if not other:
         raise NotRun("no finished grid or single-axis run that starts off the named orientations")
     k = sum(1 for r in other if r.value("class_end", "") == "flat")
@@ -747,7 +759,9 @@ _NOTE_POSITION = (
     f"Off-centre forces come from the same validated kernels ({VALIDATION} §4: virtual work to < 1 %; "
     "§6: off-centre descents of the sphere and the flat λ=10 cube). §7 follows the flat cube at "
     "x0 = 1: r_xy(z0) is the same to 1e-3 at edges 0.2, 0.16 and 0.1, it tips towards the wall and "
-    "never detaches; the run ends where the solver stops converging near the wall (iteration cap). "
+    "never detaches: it is dragged to the wall, where the run ends (status 'reached the tube wall', "
+    "within d_c of it). The attached states along that path are also found from scratch, so this is "
+    "the model's answer, not a warm-start artefact; the paper's cubes detached first. "
     "Runs that stopped before detaching are compared over the starts that all finished, else at "
     "the lowest height all reach.")
 _NOTE_GENERIC = (
@@ -765,7 +779,8 @@ CLAIMS: Tuple[Claim, ...] = (
     Claim("S3", "3.1", "|Fn_z| instantaneously before detachment increases with λ (fig. 2c).",
           "|Fn_z| before detachment strictly increasing in λ", check_detach_force_increases, _NOTE_GENERIC),
     Claim("S4", "3.1", "The network drag before detachment tends to 2π r_s as λ grows.",
-          "increasing in λ, with shrinking increments, and never above 2π r_s (2γ = 1); needs 3 λ",
+          "increasing in λ, mean increment of the upper half of the λ below that of the lower half, and "
+          "never above 2π r_s (2γ = 1); needs 3 λ",
           check_detach_force_limit, _NOTE_GENERIC),
     Claim("S5", "3.1", "The interval of heights in contact grows with λ: the film stays on the top "
                        "edges longer and detaches lower.",

@@ -12,11 +12,16 @@ using namespace sqfilm;
 
 void bind_film(py::module_& m) {
   py::class_<Sizing>(m, "Sizing", "Target edge length: edge_near at the object, + growth * distance, <= edge_far.")
-      .def(py::init([](double near, double far, double growth) { return Sizing{near, far, growth}; }),
-           py::arg("edge_near"), py::arg("edge_far"), py::arg("growth") = 0.3)
+      .def(py::init([](double near, double far, double growth, double curvature_angle, double edge_min) {
+             return Sizing{near, far, growth, curvature_angle, edge_min};
+           }),
+           py::arg("edge_near"), py::arg("edge_far"), py::arg("growth") = 0.3, py::arg("curvature_angle") = 0.0,
+           py::arg("edge_min") = 0.0)
       .def_readwrite("edge_near", &Sizing::edge_near)
       .def_readwrite("edge_far", &Sizing::edge_far)
-      .def_readwrite("growth", &Sizing::growth);
+      .def_readwrite("growth", &Sizing::growth)
+      .def_readwrite("curvature_angle", &Sizing::curvature_angle)
+      .def_readwrite("edge_min", &Sizing::edge_min);
 
   py::class_<UpkeepOptions>(m, "UpkeepOptions")
       .def(py::init<>())
@@ -153,6 +158,12 @@ void bind_film(py::module_& m) {
       .def("copy", [](const Film& f) { return Film(f); })
       .def("closed", &close_contact_hole, "detachment: the film with its contact hole closed");
 
+  m.def("curvature_sizes", [](const Film& f) { return curvature_sizes(f); }, py::arg("film"),
+        "per-vertex edge-length limit from the film's curvature (inf where curvature sizing is off)");
+  m.def("curvature_sizes_of", [](const RowMatX3d& X, const RowMatX3i& F, double angle, double min_edge) {
+        return curvature_sizes(HalfedgeMesh(F, static_cast<int>(X.rows())), X, angle, min_edge);
+      }, py::arg("vertices"), py::arg("faces"), py::arg("angle"), py::arg("min_edge"),
+      "curvature_sizes of a bare mesh (the kernel the reference twin checks)");
   m.def("newton_directions", &newton_directions, py::arg("film"));
   m.def("newton_hessian", &newton_hessian, py::arg("film"), py::arg("mu"),
         "dense reduced Hessian of A - mu V along newton_directions (small films only)");

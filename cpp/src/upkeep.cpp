@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace sqfilm {
 
@@ -12,7 +13,8 @@ struct Editable {
   Film& film;
   std::vector<Vec3> X;
   std::vector<VertexTag> tags;
-  explicit Editable(Film& f) : film(f) {
+  std::vector<double> curv;  // curvature limit of the edge length at each vertex (fixed for one upkeep)
+  explicit Editable(Film& f) : film(f), curv(curvature_sizes(f)) {
     X.resize(f.n_vertices());
     for (int v = 0; v < f.n_vertices(); ++v) X[v] = f.X().row(v).transpose();
     tags = f.tags();
@@ -29,7 +31,18 @@ struct Editable {
     if (t == VertexTag::Object) return film.object().project(x);
     return x;
   }
-  double target(const Vec3& x) const { return film.sizing().at(x, film.object()); }
+  // Target length of the edge (a, b), or of an edge from a to a point x.
+  double target(int a, int b) const {
+    return std::min({film.sizing().at(0.5 * (X[a] + X[b]), film.object()), curv[a], curv[b]});
+  }
+  double target(int a, const Vec3& x) const {
+    return std::min(film.sizing().at(0.5 * (X[a] + x), film.object()), curv[a]);
+  }
+  void add_vertex(const Vec3& x, VertexTag t, double c) {
+    X.push_back(x);
+    tags.push_back(t);
+    curv.push_back(c);
+  }
 };
 
 Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) { return (b - a).cross(c - a); }
@@ -48,7 +61,7 @@ int split_long_edges(Editable& ed, const UpkeepOptions& opt) {
     const double len = (ed.X[a] - ed.X[b]).norm();
     const bool bridge = !m.is_boundary_edge(e) && ed.tags[a] != VertexTag::Interior &&
                         ed.tags[b] != VertexTag::Interior;  // interior edge joining two boundary vertices
-    const double t = ed.target(0.5 * (ed.X[a] + ed.X[b]));
+    const double t = ed.target(a, b);
     if (len > opt.split_ratio * t || bridge) cand.emplace_back(len / t, e);
   }
   std::sort(cand.rbegin(), cand.rend());
@@ -61,8 +74,7 @@ int split_long_edges(Editable& ed, const UpkeepOptions& opt) {
     if (boundary && ed.tags[a] != ed.tags[b]) continue;
     const Vec3 mid = ed.project(t, 0.5 * (ed.X[a] + ed.X[b]));
     const int v = m.split_edge(h);
-    ed.X.push_back(mid);
-    ed.tags.push_back(t);
+    ed.add_vertex(mid, t, std::min(ed.curv[a], ed.curv[b]));
     (void)v;
     ++n;
   }
@@ -76,7 +88,7 @@ int collapse_short_edges(Editable& ed, const UpkeepOptions& opt) {
     if (!m.edge_alive(e)) continue;
     const int a = m.tail(2 * e), b = m.head(2 * e);
     const double len = (ed.X[a] - ed.X[b]).norm();
-    const double t = ed.target(0.5 * (ed.X[a] + ed.X[b]));
+    const double t = ed.target(a, b);
     if (len < opt.collapse_ratio * t) cand.emplace_back(len / t, e);
   }
   std::sort(cand.begin(), cand.end());
@@ -86,7 +98,7 @@ int collapse_short_edges(Editable& ed, const UpkeepOptions& opt) {
     if (!m.edge_alive(e)) continue;
     int h = 2 * e;
     int a = m.tail(h), b = m.head(h);
-    if ((ed.X[a] - ed.X[b]).norm() >= opt.collapse_ratio * ed.target(0.5 * (ed.X[a] + ed.X[b]))) continue;
+    if ((ed.X[a] - ed.X[b]).norm() >= opt.collapse_ratio * ed.target(a, b)) continue;
     // Remove the interior end (keep boundary vertices on their surfaces).
     if (ed.tags[b] != VertexTag::Interior && ed.tags[a] == VertexTag::Interior) {
       h ^= 1;
@@ -106,7 +118,7 @@ int collapse_short_edges(Editable& ed, const UpkeepOptions& opt) {
       for (int g : ring) {
         const int x = m.head(g);
         if (x == a || x == b) continue;
-        if ((ed.X[x] - keep).norm() > opt.split_ratio * ed.target(0.5 * (ed.X[x] + keep))) ok = false;
+        if ((ed.X[x] - keep).norm() > opt.split_ratio * std::min(ed.target(x, keep), ed.curv[a])) ok = false;
         const int f = m.face(g);
         if (f < 0) continue;
         int i0, i1, i2;
@@ -129,6 +141,7 @@ int collapse_short_edges(Editable& ed, const UpkeepOptions& opt) {
     }
 #endif
     ed.X[a] = keep;
+    ed.curv[a] = std::min(ed.curv[a], ed.curv[b]);
     ++n;
   }
   return n;
@@ -159,6 +172,47 @@ int flip_pass(Editable& ed) {
 
 }  // namespace
 
+std::vector<double> curvature_sizes(const HalfedgeMesh& m, const RowMatX3d& X, double angle, double min_edge) {
+  const int n = static_cast<int>(X.rows());
+  std::vector<double> size(n, std::numeric_limits<double>::infinity());
+  if (!(angle > 0)) return size;
+  std::vector<double> kappa(n, 0.0);
+  auto face_normal_area2 = [&](int f, Vec3& normal) {  // unit normal; returns twice the area
+    int i0, i1, i2;
+    m.face_vertices(f, i0, i1, i2);
+    const Vec3 a = X.row(i0), b = X.row(i1), c = X.row(i2);
+    const Vec3 cr = (b - a).cross(c - a);
+    const double a2 = cr.norm();
+    normal = cr / std::max(a2, 1e-300);
+    return a2;
+  };
+  // kappa_e: the angle between the normals of the two faces of an interior edge, over the mean of
+  // the faces' heights above the edge (the spacing of the two faces across it): the normal
+  // curvature across the edge, 1/r for the generator edges of a fine cylinder.
+  for (int e = 0; e < m.n_halfedges() / 2; ++e) {
+    if (!m.edge_alive(e) || m.is_boundary_edge(e)) continue;
+    const int f1 = m.face(2 * e), f2 = m.face(2 * e + 1);
+    if (f1 < 0 || f2 < 0) continue;
+    const int u = m.tail(2 * e), v = m.head(2 * e);
+    const double len = (X.row(u) - X.row(v)).norm();
+    Vec3 n1, n2;
+    const double a1 = face_normal_area2(f1, n1), a2 = face_normal_area2(f2, n2);
+    const double turn = std::atan2(n1.cross(n2).norm(), n1.dot(n2));
+    const double spacing = 0.5 * (a1 + a2) / std::max(len, 1e-300);
+    const double k = turn / std::max(spacing, 1e-300);
+    kappa[u] = std::max(kappa[u], k);
+    kappa[v] = std::max(kappa[v], k);
+  }
+  for (int v = 0; v < n; ++v)
+    if (kappa[v] > 0) size[v] = std::max(angle / kappa[v], min_edge);
+  return size;
+}
+
+std::vector<double> curvature_sizes(const Film& film) {
+  const Sizing& s = film.sizing();
+  return curvature_sizes(film.mesh(), film.X(), s.curvature_angle, s.min_edge());
+}
+
 int equiangulate(Film& film, int max_passes) {
   Editable ed(film);
   int total = 0;
@@ -174,6 +228,7 @@ int equiangulate(Film& film, int max_passes) {
 void vertex_average(Film& film, int passes, double relax) {
   const HalfedgeMesh& m = film.mesh();
   std::vector<int> ring;
+  const std::vector<double> curv = curvature_sizes(film);
   for (int p = 0; p < passes; ++p) {
     const RowMatX3d N = film.vertex_normals();
     RowMatX3d X = film.X();
@@ -191,7 +246,7 @@ void vertex_average(Film& film, int passes, double relax) {
           m.face_vertices(f, i0, i1, i2);
           const Vec3 a = film.X().row(i0), b = film.X().row(i1), c = film.X().row(i2);
           const Vec3 cen = (a + b + c) / 3.0;
-          const double h = film.sizing().at(cen, film.object());
+          const double h = std::min({film.sizing().at(cen, film.object()), curv[i0], curv[i1], curv[i2]});
           const double w = 0.5 * (b - a).cross(c - a).norm() / (h * h);
           acc += w * cen;
           wsum += w;

@@ -78,6 +78,8 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
     mesh = parser.add_argument_group("mesh and solver")
     _option(mesh, "--edge", "edge", _float, "target edge length near the object (default 0.08)")
     _option(mesh, "--edge-far", "edge_far", _float, "target edge length far from it (default min(0.5, 5 edge))")
+    _option(mesh, "--curvature-angle", "curvature_angle", _float,
+            "refine where the film is strongly curved: largest turning across one edge, radians (default 0 = off)")
     _option(mesh, "--tol", "tol", _float, "relative area change for convergence (default 1e-9)")
     _option(mesh, "--grad-tol", "grad_tol", _float, "projected-gradient tolerance (default 1e-7)")
     _option(mesh, "--max-solver-iterations", "max_solver_iterations", _int,

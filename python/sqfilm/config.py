@@ -110,6 +110,7 @@ class Config:
     # the mesh
     edge: float = 0.08
     edge_far: Optional[float] = None
+    curvature_angle: float = 0.0
     # the solver
     tol: float = 1e-9
     grad_tol: float = 1e-7
@@ -166,6 +167,12 @@ class Config:
         if not 0.005 <= edge <= 0.5:
             raise ValueError(f"edge must be a number between 0.005 and 0.5, got {_fmt(self.edge)}")
         put("edge", edge)
+
+        bend = _real("curvature_angle", self.curvature_angle, "a number between 0 and 1 (radians; 0 = off)")
+        if not 0.0 <= bend <= 1.0:
+            raise ValueError(f"curvature_angle must be a number between 0 and 1 (radians; 0 = off), "
+                             f"got {_fmt(self.curvature_angle)}")
+        put("curvature_angle", bend)
 
         tol = _real("tol", self.tol, "a number between 1e-14 and 1e-3")
         if not 1e-14 <= tol <= 1e-3:

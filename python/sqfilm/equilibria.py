@@ -65,7 +65,7 @@ def make_object(cfg: Config, centre, R):
 
 
 def _sizing(cfg: Config):
-    return _core().Sizing(cfg.edge, cfg.edge_far_value, 0.3)
+    return _core().Sizing(cfg.edge, cfg.edge_far_value, 0.3, cfg.curvature_angle)
 
 
 def _pierces(cfg: Config, obj, margin: float = 0.0) -> bool:

@@ -12,12 +12,17 @@
 namespace sqfilm {
 
 // Target edge length: edge_near at the object, growing linearly with the distance from it, capped
-// at edge_far.
+// at edge_far; and, where the film is strongly curved, no longer than curvature_angle / kappa (an
+// edge spans at most that angle of the surface's turning; 0 switches it off), but not below
+// edge_min (0: edge_near / 2), which bounds the cost of a thin neck.
 struct Sizing {
   double edge_near = 0.08;
   double edge_far = 0.4;
   double growth = 0.3;
+  double curvature_angle = 0.0;
+  double edge_min = 0.0;
   double at(const Vec3& x, const SuperQuadric& sq) const;
+  double min_edge() const { return edge_min > 0 ? edge_min : 0.5 * edge_near; }
 };
 
 struct FilmEval {

@@ -22,6 +22,13 @@ struct UpkeepReport {
 };
 
 UpkeepReport upkeep(Film& film, const UpkeepOptions& opt);
+
+// Per-vertex edge-length limit from the film's curvature (Sizing::curvature_angle / kappa_v, with
+// kappa_v the largest dihedral turning per unit length over the vertex's edges, clamped below at
+// Sizing::min_edge()); +inf everywhere when curvature sizing is off.
+std::vector<double> curvature_sizes(const Film& film);
+// The same for a bare mesh: limit angle / kappa_v, at least min_edge; +inf where kappa_v = 0.
+std::vector<double> curvature_sizes(const HalfedgeMesh& m, const RowMatX3d& X, double angle, double min_edge);
 int equiangulate(Film& film, int max_passes = 6);
 void vertex_average(Film& film, int passes, double relax);
 

@@ -9,7 +9,7 @@ Modules:
   column volume, network force and torque;
 - :mod:`.minimize` -- a projected-gradient minimiser of a free film.
 """
-from .film import (FD_STEP, boundary_edges, disk_mesh, perturbed_disk_mesh, film_area, film_area_gradient,
+from .film import (FD_STEP, boundary_edges, curvature_sizes, disk_mesh, perturbed_disk_mesh, film_area, film_area_gradient,
                    film_column_volume, film_column_volume_gradient, triangle_area_gradient,
                    triangle_area_hessian, triangle_column_volume_gradient,
                    triangle_column_volume_hessian, wall_gap)
@@ -21,7 +21,7 @@ from .superquadric import (cube_sphere, lam_norm, level, level_gradient, outward
                            radial_point, superquadric_volume_numeric, triangulate_superquadric)
 
 __all__ = [
-    "FD_STEP", "boundary_edges", "disk_mesh", "perturbed_disk_mesh", "film_area", "film_area_gradient",
+    "FD_STEP", "boundary_edges", "curvature_sizes", "disk_mesh", "perturbed_disk_mesh", "film_area", "film_area_gradient",
     "film_column_volume", "film_column_volume_gradient", "triangle_area_gradient",
     "triangle_area_hessian", "triangle_column_volume_gradient", "triangle_column_volume_hessian",
     "wall_gap", "cap_column_volume", "horizontal_loop", "loop_integrals_facets", "network_force",

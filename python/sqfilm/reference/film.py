@@ -251,3 +251,34 @@ def perturbed_disk_mesh(r_c, seed, n_rings=4, z=5.0, dz=0.3, dr=0.05, dang=0.03,
     Y[:, 0] = rad * np.cos(ang)
     Y[:, 1] = rad * np.sin(ang)
     return Y, F, tags
+
+
+def curvature_sizes(X, F, angle, min_edge):
+    """Per-vertex edge-length limit from the film's curvature: angle / kappa_v, at least min_edge,
+    +inf where kappa_v = 0 (or angle <= 0). kappa_v is the largest, over the vertex's interior edges,
+    of the angle between the two faces' unit normals over the mean of their heights above the edge."""
+    X = np.asarray(X, dtype=float)
+    F = np.asarray(F, dtype=np.int64)
+    size = np.full(len(X), np.inf)
+    if not angle > 0:
+        return size
+    faces_of = {}
+    for f, (a, b, c) in enumerate(F):
+        for u, v in ((a, b), (b, c), (c, a)):
+            faces_of.setdefault((min(u, v), max(u, v)), []).append(f)
+    cross = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
+    twice_area = np.linalg.norm(cross, axis=1)
+    normal = cross / twice_area[:, None]
+    kappa = np.zeros(len(X))
+    for (u, v), fs in faces_of.items():
+        if len(fs) != 2:
+            continue
+        n1, n2 = normal[fs[0]], normal[fs[1]]
+        turn = np.arctan2(np.linalg.norm(np.cross(n1, n2)), n1 @ n2)
+        spacing = 0.5 * (twice_area[fs[0]] + twice_area[fs[1]]) / np.linalg.norm(X[u] - X[v])
+        k = turn / max(spacing, 1e-300)
+        kappa[u] = max(kappa[u], k)
+        kappa[v] = max(kappa[v], k)
+    bent = kappa > 0
+    size[bent] = np.maximum(angle / kappa[bent], min_edge)
+    return size

@@ -727,15 +727,13 @@ _NOTE_ATTACH = (
     "Ours is the first attached equilibrium, at the first pose within d_c of the film; "
     f"{VALIDATION} §6 shows the attach height converged in the step and the edge, and §4 that the "
     "forces equal −dA/dz (virtual work) to < 1 % at the default edge: the trend is far larger than "
-    "either error. A rounder object meets the film with a more steeply inclined contact line, so "
-    "the first pull is larger for the sphere; the paper's value is read off one discrete step.")
+    "either error. The first attached force depends on how deep the first attached pose reaches into "
+    "the film, which the paper's coarser steps and tolerances may blur; we have not checked that.")
 _NOTE_ATTACH_ORIENT = (
     "Ours is the first attached equilibrium, at the first pose within d_c of the film "
     f"({VALIDATION} §6: attach heights converged in the step and the edge; §4: forces = −dA/dz to "
-    "< 1 %). The flat cube's lower face is parallel to the film, so the film attaches along a nearly "
-    "horizontal contact line on its rounded lower edges and pulls down least; the rotated cube's "
-    "apex is engulfed by a film that meets it more steeply. The gap between the orientations is many "
-    "times the validated error.")
+    "< 1 %). The gap between the orientations is many times the validated error; why the paper "
+    "ranks them otherwise we do not know.")
 _NOTE_SYM = (
     f"The paper's 'does not change' is at plot resolution, and its own word is meta-stable. {VALIDATION} "
     "§7 shows the diagonal is an equilibrium by symmetry but unstable in the lower half of the fall "

@@ -84,7 +84,8 @@ def test_ctrl_c_stops_cleanly_and_resume_repeats_the_run(tmp_path, uninterrupted
         assert f.attrs["status"] == "stopped"
         n = f["trajectory"]["step"].shape[0]
         assert np.array_equal(f["trajectory"]["step"][:], np.arange(n))
-        assert f["checkpoint"].attrs["step"] == n - 1
+        steps = sorted(int(g.attrs["step"]) for g in f["checkpoint"].values())
+        assert steps[-1] == n - 1  # the film of the last finished step is on disk
     assert 100 <= load(out)["trajectory"]["attached"].sum() < uninterrupted["trajectory"]["attached"].sum()
 
     proc = subprocess.run(_cli("run", "--resume", "run.h5", "--quiet"), cwd=tmp_path, capture_output=True,
@@ -102,6 +103,9 @@ def test_a_killed_run_keeps_its_rows_and_resumes(tmp_path, uninterrupted):
     data = load(out)
     assert data["status"] == "running"
     assert data["trajectory"]["attached"].sum() >= 60
+    # whenever the kill came, the checkpoint of the last complete row survived (two slots, each
+    # written before its row and marked invalid while it is written)
+    assert load_checkpoint(out, step=int(data["trajectory"]["step"][-1])) is not None
     traj = resume(out, progress=False)
     assert traj.status == "detached"
     _assert_same_trajectory(load(out), uninterrupted)
@@ -109,25 +113,29 @@ def test_a_killed_run_keeps_its_rows_and_resumes(tmp_path, uninterrupted):
 
 
 def test_resume_without_the_checkpoint_rebuilds_the_film(tmp_path, uninterrupted):
-    """A file whose checkpoint is missing (killed between writing a row and its film) resumes from
-    a film rebuilt from scratch at the next pose. Equilibria do not depend on the path to them
+    """A file without a checkpoint (an older file, or a damaged one) resumes from a film rebuilt
+    from scratch at the next pose. Equilibria do not depend on the path to them
     beyond the discretisation, so the trajectory agrees to that level: centres to 1e-3 (measured
-    1.1e-3 after 700 further steps at edge 0.16 and half that step; a position error of 0.04 % of
-    the fall), the detachment within one step."""
+    2.5e-4 here after 320 further steps, and 1.1e-3 after 700 at the paper's step; 0.04 % of the
+    fall), the detachment within one step (measured: the same step)."""
     path = tmp_path / "part.h5"
     simulate(CFG.replace(max_steps=200), out=path, progress=False)
     with h5py.File(path, "a") as f:
         del f["checkpoint"]
     assert load_checkpoint(path) is None
     resume(path, progress=False, max_steps=5000)
-    a, b = load(path), uninterrupted
+    _assert_close_trajectory(load(path), uninterrupted)
+    assert np.array_equal(load(path)["trajectory"]["centre"][:200], uninterrupted["trajectory"]["centre"][:200])
+
+
+def _assert_close_trajectory(a, b):
+    """Same fall to the discretisation: same attach step, detach within one step, centres to 1e-3."""
     assert a["status"] == "detached"
     (k_att, s_att), (k_det, s_det) = a["events"]
     assert (k_att, s_att) == b["events"][0]
     assert abs(s_det - b["events"][1][1]) <= 1
     n = min(s_det, b["events"][1][1])
     assert np.abs(a["trajectory"]["centre"][:n] - b["trajectory"]["centre"][:n]).max() < 1e-3
-    assert np.array_equal(a["trajectory"]["centre"][:200], b["trajectory"]["centre"][:200])
 
 
 def test_solver_failure_ends_the_run_keeping_its_data(tmp_path):

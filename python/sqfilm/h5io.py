@@ -6,8 +6,9 @@ Layout (plain ``h5py``)::
     /trajectory/<field>    one chunked dataset per field, extendable along axis 0
     /events/kind, step     attach / detach events (variable-length str, int64)
     /snapshots/<step>/     vertices (N, 3) float64, faces (M, 3) int64   (optional)
-/checkpoint/           the film after the last step: vertices, faces, tags (0 interior, 1 wall,
-                       2 object); attrs step, state, dp, object_below (runs only; ``--resume``)
+/checkpoint/slot0|1/    the film after the last two steps, in turn: vertices, faces, tags (0 interior,
+                       1 wall, 2 object); attrs step (-1 while written), state, dp, object_below
+                       (runs only; what ``--resume`` restarts from)
 
 ``status`` is ``running`` while a writer has the file open, then ``detached``, ``stopped``,
 ``completed`` or ``failed: <reason>``. Every row, event and snapshot is flushed to disk as
@@ -242,12 +243,16 @@ class TrajectoryWriter:
 
     def checkpoint(self, step: int, state: str, vertices: Any, faces: Any, tags: Any, dp: float,
                    object_below: bool) -> None:
-        """Overwrite ``checkpoint`` with the film after ``step`` (what ``--resume`` restarts from).
+        """Save the film after ``step`` (what ``--resume`` restarts from) in ``checkpoint/slot<step % 2>``.
 
-        One group, rewritten in place every step: resizable datasets, so the file does not grow
-        with the number of steps."""
+        Two slots, rewritten in place in turn (resizable datasets: the file does not grow with the
+        steps). A slot is marked invalid (step -1) while it is written, so a process killed at any
+        moment leaves the other slot intact: written before a step's row, the checkpoint of the
+        last complete row is always on disk."""
         f = self._open_file()
-        group = f.require_group("checkpoint")
+        group = f.require_group("checkpoint").require_group(f"slot{int(step) % 2}")
+        group.attrs["step"] = np.int64(-1)
+        f.flush()
         arrays = {"vertices": np.asarray(vertices, dtype=np.float64), "faces": np.asarray(faces, dtype=np.int64),
                   "tags": np.asarray(tags, dtype=np.int8)}
         for name, a in arrays.items():
@@ -257,10 +262,11 @@ class TrajectoryWriter:
             ds = group[name]
             ds.resize(a.shape[0], axis=0)
             ds[...] = a
-        group.attrs["step"] = np.int64(step)
         group.attrs["state"] = str(state)
         group.attrs["dp"] = float(dp)
         group.attrs["object_below"] = bool(object_below)
+        f.flush()
+        group.attrs["step"] = np.int64(step)
         f.flush()
 
     def close(self, status: str) -> None:
@@ -374,8 +380,8 @@ def load(path: Union[str, Path]) -> dict:
     return out
 
 
-def load_checkpoint(path: Union[str, Path]) -> Optional[dict]:
-    """The film saved after a run's last step, or None if the file has none::
+def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optional[dict]:
+    """The film saved after ``step`` (default: the latest saved), or None if there is none::
 
         {"step": int, "state": str, "dp": float, "object_below": bool,
          "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}
@@ -383,9 +389,16 @@ def load_checkpoint(path: Union[str, Path]) -> Optional[dict]:
     with _open_for_reading(path) as f:
         if "checkpoint" not in f:
             return None
-        g = f["checkpoint"]
-        if not all(name in g for name in ("vertices", "faces", "tags")) or "step" not in g.attrs:
+        slots = []
+        for g in f["checkpoint"].values():
+            if isinstance(g, h5py.Group) and all(n in g for n in ("vertices", "faces", "tags")) \
+                    and int(g.attrs.get("step", -1)) >= 0:
+                slots.append(g)
+        if step is not None:
+            slots = [g for g in slots if int(g.attrs["step"]) == int(step)]
+        if not slots:
             return None
+        g = max(slots, key=lambda g: int(g.attrs["step"]))
         return {"step": int(g.attrs["step"]), "state": _attr_str(g.attrs["state"]), "dp": float(g.attrs["dp"]),
                 "object_below": bool(g.attrs["object_below"]),
                 "vertices": np.asarray(g["vertices"][...], dtype=np.float64),

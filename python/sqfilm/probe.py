@@ -12,7 +12,10 @@ warm-starting each equilibrium from the previous film, and detects the two topol
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import List, Optional, Sequence, Tuple
@@ -166,6 +169,27 @@ class FilmTracker:
                           gradient_evaluations=evaluations)
 
 
+@contextlib.contextmanager
+def _sigint_deferred():
+    """Hold back Ctrl-C (SIGINT) until the block is done, then raise it: the writes of one step are
+    not torn apart by an interrupt. Only the main thread can handle signals; elsewhere (a Dask
+    worker thread) this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught and previous is not signal.SIG_IGN:
+        if callable(previous):
+            previous(signal.SIGINT, None)
+        else:  # SIG_DFL or a handler installed outside Python: Python's meaning of Ctrl-C
+            raise KeyboardInterrupt
+
+
 @dataclass
 class Trajectory:
     status: str = "running"
@@ -219,15 +243,16 @@ class Recorder:
         if res.event:
             self.traj.events.append((res.event, step))
         if self.writer is not None:
-            self.writer.append(row)
-            if res.event:
-                self.writer.event(res.event, step)
-            if self.snapshot_every and step % self.snapshot_every == 0:
-                self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
-            if self.checkpoint:
-                film = tracker.film
-                self.writer.checkpoint(step, tracker.state, film.vertices, film.faces, film.tags, film.dp,
-                                       film.object_below)
+            with _sigint_deferred():  # a step's row, event and checkpoint land together or not at all
+                if self.checkpoint:  # before the row: a kill in between leaves the previous slot valid
+                    film = tracker.film
+                    self.writer.checkpoint(step, tracker.state, film.vertices, film.faces, film.tags, film.dp,
+                                           film.object_below)
+                self.writer.append(row)
+                if res.event:
+                    self.writer.event(res.event, step)
+                if self.snapshot_every and step % self.snapshot_every == 0:
+                    self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state, Fnz=f"{f['Fn'][2]:+.3f}")

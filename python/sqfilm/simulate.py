@@ -74,9 +74,10 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     The config is the one stored in the file; ``max_steps`` and ``max_solver_iterations`` may be
     given to change it (to go on past a ``completed`` run, or retry a failed step). The next pose follows
     from the last row exactly as in an uninterrupted run (c + eps F, R_j R), and the film is the
-    file's checkpoint (the mesh after the last step, rewritten every step), so the resumed run repeats
-    the uninterrupted one to round-off. A file without a checkpoint of its last step (killed between
-    the two writes) has its film rebuilt from scratch in the recorded contact state; equilibria do not
+    file's checkpoint (the mesh after the last step; two slots rewritten in turn, each before its
+    step's row), so the resumed run repeats the uninterrupted one to round-off. A file without a
+    checkpoint of its last step (written by an older sqfilm, or damaged) has its film rebuilt from
+    scratch in the recorded contact state; equilibria do not
     depend on the path to them beyond the discretisation (tests/test_probe.py), so that trajectory is
     the same to that level. Returns the whole trajectory (the rows on disk and the new ones).
     """
@@ -100,7 +101,7 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
         return simulate(cfg, out=path, progress=progress)
     last = {name: rows[name][-1] for name in rows}
     tracker = FilmTracker(cfg)
-    checkpoint = load_checkpoint(path)
+    checkpoint = load_checkpoint(path, step=int(rows["step"][-1]))
     with Recorder(cfg, "run", path, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
                   append=True, checkpoint=True) as rec:
         if any(kind == "detach" for kind, _ in rec.traj.events):

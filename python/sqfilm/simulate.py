@@ -112,7 +112,7 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
             if checkpoint is not None and checkpoint["step"] == int(last["step"]):
                 # the film of the last step as it was: the resumed run continues the same mesh
                 tracker.restore_checkpoint(checkpoint, last["centre"], last["R"])
-            else:  # a file without its last film (killed in between): rebuild it at the next pose
+            else:  # a file without the film of its last step (older or damaged): rebuild it
                 tracker.restore(ATTACHED if bool(last["attached"]) else ABOVE, c, R)
         except ValueError as exc:
             rec.traj.status = f"failed: step {int(last['step']) + 1} (z0 = {c[2]:.4f}): {exc}"
@@ -133,19 +133,22 @@ def _next_pose(cfg: Config, row) -> tuple:
 def _fall(cfg: Config, tracker: FilmTracker, rec: Recorder, c, R, first_step: int) -> None:
     from .equilibria import make_object
 
+    from .equilibria import _core
+
     for step in range(first_step, cfg.max_steps):
-        try:
-            obj = make_object(cfg, c, R)
-        except ValueError as exc:
-            rec.traj.status = f"failed: step {step}: {exc}"
-            return
         # Closer than d_c the object touches the wall or the base (as it touches the film): the
-        # model of a light object between two bubbles ends there.
-        wall_gap, base_gap = cfg.r_c - obj.max_radius(), obj.z_min()
+        # model of a light object between two bubbles ends there (also if one step overshoots).
+        shape = _core().SuperQuadric(cfg.lam, cfg.r_s, np.asarray(c, float), np.asarray(R, float))
+        wall_gap, base_gap = cfg.r_c - shape.max_radius(), shape.z_min()
         if wall_gap < cfg.d_c or base_gap < cfg.d_c:
             where, gap = ("tube wall", wall_gap) if wall_gap < cfg.d_c else ("base", base_gap)
             rec.traj.status = (f"{REACHED}{where} at step {step} (z0 = {c[2]:.4f}, "
                                f"r_xy = {np.hypot(c[0], c[1]):.4f}; gap {gap:.4f} < d_c = {cfg.d_c:g})")
+            return
+        try:
+            make_object(cfg, c, R)
+        except ValueError as exc:
+            rec.traj.status = f"failed: step {step}: {exc}"
             return
         res = tracker.step(c, R)
         if not res.converged:

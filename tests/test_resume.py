@@ -215,3 +215,17 @@ def test_reopen_drops_what_a_killed_writer_left_half_done(tmp_path):
     assert sorted(data["snapshots"]) == [0, 10, 20, 30]
     with h5py.File(path, "r") as f:
         assert f["trajectory"]["centre"].shape[0] == 40
+
+
+def test_resume_needs_more_steps_than_the_file_holds(tmp_path, assert_one_line_error):
+    """--max-steps at or below the steps already on disk would resume nothing and rewrite the
+    stored config: refused with one line, the file untouched."""
+    path = tmp_path / "run.h5"
+    simulate(CFG.replace(max_steps=5), out=path, progress=False)
+    with h5py.File(path, "a") as f:
+        f.attrs["status"] = "stopped"
+    before = path.read_bytes()
+    proc = subprocess.run(_cli("run", "--resume", "run.h5", "--max-steps", "5"), cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert_one_line_error(proc, "max_steps")
+    assert path.read_bytes() == before

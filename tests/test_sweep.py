@@ -288,3 +288,18 @@ def test_a_run_that_reaches_the_wall_is_an_outcome_not_a_failure(tmp_path):
     result = run_sweep("shape", [run], tmp_path, base=cfg, workers=1)
     assert result.failed == [] and reached_wall_or_base(result.rows[0]["status"])
     assert plan(run, tmp_path / "runs" / "near_wall.h5") == "skip"
+
+
+def test_a_dead_worker_becomes_a_failed_row():
+    """A worker that dies (a crash in the core, the OOM killer) gives its run a `failed: worker
+    died` row instead of stopping the sweep; the next sweep retries it."""
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+
+    from sqfilm.sweep import _result_or_failure
+
+    future = Future()
+    future.set_exception(BrokenProcessPool("a child process terminated abruptly"))
+    row = _result_or_failure(future, ("lam10", "{}", "/nowhere/lam10.h5"))
+    assert row["name"] == "lam10" and row["status"].startswith("failed: worker died: ")
+    assert "\n" not in row["status"] and row["_action"] == "start"

@@ -319,7 +319,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise RuntimeError(f"the sqfilm core is not available ({exc})") from None
     try:
         if args.resume is not None:
-            traj = resume(out, progress=not args.quiet, **overrides)
+            try:
+                traj = resume(out, progress=not args.quiet, **overrides)
+            except (OSError, KeyError) as exc:
+                raise InputError(f"--resume: cannot continue {args.resume}: {exc}") from None
             cfg = Config.from_dict(_stored_config(out))
         else:
             traj = simulate(cfg, out=out, progress=not args.quiet)
@@ -428,6 +431,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     base = config_from_args(args)
     if args.n < 1:
         raise InputError(f"--n must be an integer >= 1 (random orientations), got {args.n}")
+    if not 0 <= args.sample_seed < 2**63:
+        raise InputError(f"--sample-seed must be an integer between 0 and 2**63 - 1, got {args.sample_seed}")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be an integer >= 1, got {args.workers}")
     if args.workers is not None and args.scheduler is not None:
@@ -443,6 +448,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     try:
         result = run_sweep(args.study, runs, out, base=base, workers=args.workers, scheduler=args.scheduler,
                            progress=not args.quiet)
+    except (OSError, ImportError) as exc:  # the Dask scheduler cannot be reached, or Dask is missing
+        raise RuntimeError(f"cannot run the sweep{' on ' + args.scheduler if args.scheduler else ''}: "
+                           f"{' '.join(str(exc).split())}") from None
     except KeyboardInterrupt:
         raise KeyboardInterrupt(f"finished runs are kept in {out}; run the same command again to complete "
                                 "the sweep") from None

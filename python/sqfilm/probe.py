@@ -182,7 +182,8 @@ def _sigint_deferred():
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        # None: a handler installed outside Python, which cannot be put back; the default instead
+        signal.signal(signal.SIGINT, previous if previous is not None else signal.default_int_handler)
     if caught and previous is not signal.SIG_IGN:
         if callable(previous):
             previous(signal.SIGINT, None)
@@ -211,6 +212,11 @@ class Recorder:
         self.snapshot_every = snapshot_every
         self.checkpoint = checkpoint
         self.writer = None
+        self.bar = None
+        if progress:  # before the file: nothing can fail between opening the file and __enter__
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="pose" if kind == "probe" else "step", desc=kind)
         if out is not None:
             from .h5io import TrajectoryWriter, load
 
@@ -224,12 +230,8 @@ class Recorder:
                 self.writer = TrajectoryWriter.reopen(out, cfg)
             else:
                 self.writer = TrajectoryWriter(out, cfg, kind=kind)
-        self.bar = None
-        if progress:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, initial=len(self.traj.rows), unit="pose" if kind == "probe" else "step",
-                            desc=kind)
+        if self.bar is not None and self.traj.rows:
+            self.bar.update(len(self.traj.rows))
 
     def record(self, step: int, centre, R, res: StepResult, tracker: "FilmTracker") -> dict:
         f = res.forces
@@ -244,15 +246,18 @@ class Recorder:
             self.traj.events.append((res.event, step))
         if self.writer is not None:
             with _sigint_deferred():  # a step's row, event and checkpoint land together or not at all
-                if self.checkpoint:  # before the row: a kill in between leaves the previous slot valid
+                # Everything of a step before its row: a kill in between leaves the previous step
+                # complete (reopen drops events and snapshots newer than the last row, and the
+                # other checkpoint slot still holds the previous film).
+                if self.checkpoint:
                     film = tracker.film
                     self.writer.checkpoint(step, tracker.state, film.vertices, film.faces, film.tags, film.dp,
                                            film.object_below)
-                self.writer.append(row)
                 if res.event:
                     self.writer.event(res.event, step)
                 if self.snapshot_every and step % self.snapshot_every == 0:
                     self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
+                self.writer.append(row)
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state, Fnz=f"{f['Fn'][2]:+.3f}")

@@ -13,7 +13,7 @@ from typing import Optional
 import numpy as np
 
 from .config import Config
-from .probe import ABOVE, ATTACHED, FilmTracker, Recorder, Trajectory
+from .probe import ABOVE, ATTACHED, BELOW, FilmTracker, Recorder, Trajectory
 
 __all__ = ["simulate", "resume", "rotation_step", "orthonormalize", "reached_wall_or_base"]
 
@@ -97,6 +97,9 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     if status not in RESUMABLE and not status.startswith("failed: ") and not extendable:
         more = " (raise --max-steps to continue it)" if status == "completed" else ""
         raise ValueError(f"{path} has status {status!r}: the run is finished, nothing to resume{more}")
+    if n and cfg.max_steps <= int(rows["step"][-1]) + 1:
+        raise ValueError(f"max_steps must be more than the {int(rows['step'][-1]) + 1} steps {path} already "
+                         f"holds to resume it, got {cfg.max_steps}")
     if n == 0:  # killed before its first step: start again
         return simulate(cfg, out=path, progress=progress)
     last = {name: rows[name][-1] for name in rows}
@@ -104,8 +107,9 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     checkpoint = load_checkpoint(path, step=int(rows["step"][-1]))
     with Recorder(cfg, "run", path, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
                   append=True, checkpoint=True) as rec:
-        if any(kind == "detach" for kind, _ in rec.traj.events):
-            rec.traj.status = "detached"  # killed after recording its last step
+        if any(kind == "detach" for kind, _ in rec.traj.events) or \
+                (checkpoint is not None and checkpoint["state"] == BELOW):
+            rec.traj.status = "detached"  # killed after recording its last (the detachment) step
             return rec.traj
         c, R = _next_pose(cfg, last)
         try:

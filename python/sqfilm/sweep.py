@@ -143,7 +143,7 @@ def run_sweep(kind: str, runs: Sequence[Run], directory: Union[str, Path], base:
     to that cluster instead. The summary files are rewritten after every finished run, so a sweep
     killed half-way leaves a table of what it finished.
     """
-    directory = Path(directory)
+    directory = Path(directory).resolve()  # absolute: Dask workers may run elsewhere
     (directory / "runs").mkdir(parents=True, exist_ok=True)
     names = [r.name for r in runs]
     if len(set(names)) != len(names):
@@ -200,10 +200,29 @@ def _run_on_pool(tasks, workers: Optional[int], finished) -> None:
             finished(execute_run(*task))
         return
     # spawn: a clean interpreter per worker (the parent may hold HDF5 handles and threads)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(execute_run, *task) for task in tasks]
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = {pool.submit(execute_run, *task): task for task in tasks}
         for future in as_completed(futures):
-            finished(future.result())
+            finished(_result_or_failure(future, futures[future]))
+    except BaseException:  # Ctrl-C: drop the runs not started; the running ones stop with it
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _result_or_failure(future, task) -> dict:
+    """The run's summary row, or a failed row if its worker died (a crash in the core, the OOM
+    killer): one lost worker must not stop the sweep, and a re-run retries the run."""
+    try:
+        return future.result()
+    except Exception as exc:  # BrokenProcessPool, dask's KilledWorker, ...
+        name = task[0]
+        row = {key: float("nan") for key in SUMMARY_COLUMNS}
+        row.update(name=name, status="failed: worker died: " + (" ".join(str(exc).split()) or type(exc).__name__),
+                   steps=0, attach_step=-1, detach_step=-1, class_start="", class_end="", seconds=0.0,
+                   _action="start", _wall=0.0)
+        return row
 
 
 def _run_on_dask(tasks, scheduler, finished) -> None:
@@ -215,8 +234,9 @@ def _run_on_dask(tasks, scheduler, finished) -> None:
         names, cfgs, paths = zip(*tasks) if tasks else ((), (), ())
         # pure=False: a run is an action with a file as its result, never to be deduplicated
         futures = client.map(execute_run, names, cfgs, paths, pure=False)
+        task_of = {f.key: t for f, t in zip(futures, tasks)}
         for future in dask_completed(futures):
-            finished(future.result())
+            finished(_result_or_failure(future, task_of[future.key]))
     finally:
         if own:
             client.close()
@@ -270,10 +290,10 @@ def read_summary(directory_or_file: Union[str, Path]) -> List[dict]:
             row = {}
             for key, text in raw.items():
                 if key in _STR_COLUMNS:
-                    row[key] = text
+                    row[key] = text or ""
                 elif key in _INT_COLUMNS:
-                    row[key] = int(text)
+                    row[key] = int(text) if text not in (None, "") else -1
                 else:
-                    row[key] = float(text)
+                    row[key] = float(text) if text not in (None, "") else float("nan")
             rows.append(row)
     return rows

@@ -19,7 +19,8 @@ import numpy as np
 from .angles import parse_angle
 from .config import Config, read_toml
 
-__all__ = ["main", "build_parser", "add_config_options", "add_pose_options", "config_from_args"]
+__all__ = ["main", "build_parser", "add_config_options", "add_pose_options", "add_fall_options",
+           "config_from_args"]
 
 PROG = "sqfilm"
 
@@ -98,6 +99,15 @@ def add_pose_options(parser: argparse.ArgumentParser) -> None:
     _option(pose, "--phi0", "phi0", _angle, "rotation about x (default 0)", metavar="ANGLE")
     _option(pose, "--theta0", "theta0", _angle, "rotation about y (default 0)", metavar="ANGLE")
     _option(pose, "--psi0", "psi0", _angle, "rotation about z (default 0)", metavar="ANGLE")
+
+
+def add_fall_options(parser: argparse.ArgumentParser, title: str) -> None:
+    """The parameters of the quasi-static fall itself (``run`` and ``sweep``)."""
+    fall = parser.add_argument_group(title)
+    _option(fall, "--epsilon", "epsilon", _float, "step factor: c <- c + epsilon F (default 1/(400 bond))")
+    _option(fall, "--max-steps", "max_steps", _int, "stop a run after this many steps (default 5000)", metavar="N")
+    _option(fall, "--snapshot-every", "snapshot_every", _int,
+            "store the film mesh every N steps (default 0 = never)", metavar="N")
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
@@ -358,11 +368,7 @@ def _add_run(subparsers) -> None:
     )
     add_config_options(p)
     add_pose_options(p)
-    fall = p.add_argument_group("the fall")
-    _option(fall, "--epsilon", "epsilon", _float, "step factor: c <- c + epsilon F (default 1/(400 bond))")
-    _option(fall, "--max-steps", "max_steps", _int, "stop after this many steps (default 5000)", metavar="N")
-    _option(fall, "--snapshot-every", "snapshot_every", _int,
-            "store the film mesh every N steps (default 0 = never)", metavar="N")
+    add_fall_options(p, "the fall")
     p.add_argument("--out", metavar="FILE.h5", default=None, help="the HDF5 trajectory to write")
     p.add_argument("--resume", metavar="RUN.h5", default=None,
                    help="continue an interrupted run after its last finished step (same config)")
@@ -397,11 +403,7 @@ def _add_probe(subparsers) -> None:
 def _cmd_export(args: argparse.Namespace) -> int:
     from .export import export_snapshot  # no core needed: h5py and meshio only
 
-    try:
-        written = export_snapshot(args.run, step=args.step, out=args.out, fmt=args.format)
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
-    print(written)
+    print(export_snapshot(args.run, step=args.step, out=args.out, fmt=args.format))  # ValueError: exit 2
     return 0
 
 
@@ -480,11 +482,7 @@ def _add_sweep(subparsers) -> None:
     p.add_argument("study", choices=KINDS, help="which study")
     p.add_argument("--out", required=True, metavar="DIR", help="the sweep directory")
     add_config_options(p)
-    fall = p.add_argument_group("the fall (applies to every run)")
-    _option(fall, "--epsilon", "epsilon", _float, "step factor: c <- c + epsilon F (default 1/(400 bond))")
-    _option(fall, "--max-steps", "max_steps", _int, "stop a run after this many steps (default 5000)", metavar="N")
-    _option(fall, "--snapshot-every", "snapshot_every", _int,
-            "store the film mesh every N steps (default 0 = never)", metavar="N")
+    add_fall_options(p, "the fall (applies to every run)")
     sweep = p.add_argument_group("the sweep")
     sweep.add_argument("--select", nargs="+", metavar="PATTERN", default=None,
                        help="only the runs whose names match these glob patterns (e.g. 'lam1*' grid_*)")
@@ -530,10 +528,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     from .figures import make_figures  # matplotlib and h5py only, no core
 
     _notes_to_stderr()
-    try:
-        written = make_figures(source, out)
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
+    written = make_figures(source, out)  # a ValueError is bad input: main() makes it exit 2
     if not written:
         return _fail(f"no figure could be drawn from {args.source} (no run has trajectory rows yet)", 1)
     for path in written:

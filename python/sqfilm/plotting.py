@@ -98,13 +98,8 @@ def plot_film(
 
     vertices: (N, 3) float; faces: (M, 3) int; object_outline: optional sequence of (K, 3)
     polylines (e.g. from :func:`superquadric_outline`) drawn in black. Returns the path.
+    Bad shapes are a ValueError (from :func:`draw_film`), before anything is written.
     """
-    vertices = np.asarray(vertices, dtype=float)
-    faces = np.asarray(faces, dtype=np.int64)
-    if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) < 3:
-        raise ValueError(f"vertices must have shape (N, 3) with N >= 3, got {vertices.shape}")
-    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) < 1:
-        raise ValueError(f"faces must have shape (M, 3) with M >= 1, got {faces.shape}")
     path = Path(path)
 
     fig = new_figure((7.0, 6.0), dpi=100)

@@ -365,38 +365,37 @@ def _ranked(vals: Dict[str, float]) -> str:
     return ", ".join(f"{k} {_f(v)}" for k, v in sorted(vals.items(), key=lambda kv: -kv[1]))
 
 
-def check_diagonal_attach(res: Results) -> Finding:
-    vals = _after_attach(_named(res), res)
-    _need(vals, ["diagonal"], "to compare")
+def _against_others(vals: Dict[str, float], name: str, others: str) -> Dict[str, float]:
+    """``vals`` if it holds ``name`` and at least one other entry to compare it with (else NotRun)."""
+    _need(vals, [name], "to compare")
     if len(vals) < 2:
-        raise NotRun("needs the diagonal run and at least one other orientation")
+        raise NotRun(f"needs the {name} run and at least one other {others}")
+    return vals
+
+
+def _named_column(res: Results, column: str) -> Dict[str, float]:
+    return {k: float(r.value(column)) for k, r in _named(res).items() if _finite(r.value(column))}
+
+
+def check_diagonal_attach(res: Results) -> Finding:
+    vals = _against_others(_after_attach(_named(res), res), "diagonal", "orientation")
     return Finding(f"|Fn_z| after attach: {_ranked(vals)}", _verdict(max(vals, key=vals.get) == "diagonal"))
 
 
 def check_rotated_attach(res: Results) -> Finding:
-    vals = {k: v for k, v in _after_attach(_named(res), res).items() if k != "sphere"}
-    _need(vals, ["rotated"], "to compare")
-    if len(vals) < 2:
-        raise NotRun("needs the rotated cube and another cube orientation")
+    cubes = {k: v for k, v in _after_attach(_named(res), res).items() if k != "sphere"}
+    vals = _against_others(cubes, "rotated", "cube orientation")
     return Finding(f"|Fn_z| after attach: {_ranked(vals)}", _verdict(min(vals, key=vals.get) == "rotated"))
 
 
 def check_rotated_most_negative(res: Results) -> Finding:
-    named = _named(res)
-    vals = {k: float(r.value("Fnz_min")) for k, r in named.items() if _finite(r.value("Fnz_min"))}
-    _need(vals, ["rotated"], "to compare")
-    if len(vals) < 2:
-        raise NotRun("needs the rotated cube and another orientation")
+    vals = _against_others(_named_column(res, "Fnz_min"), "rotated", "orientation")
     text = ", ".join(f"{k} {_f(v)}" for k, v in sorted(vals.items(), key=lambda kv: kv[1]))
     return Finding(f"min Fn_z: {text}", _verdict(min(vals, key=vals.get) == "rotated"))
 
 
 def check_rotated_largest(res: Results) -> Finding:
-    named = _named(res)
-    vals = {k: float(r.value("Fnz_max")) for k, r in named.items() if _finite(r.value("Fnz_max"))}
-    _need(vals, ["rotated"], "to compare")
-    if len(vals) < 2:
-        raise NotRun("needs the rotated cube and another orientation")
+    vals = _against_others(_named_column(res, "Fnz_max"), "rotated", "orientation")
     return Finding(f"max Fn_z: {_ranked(vals)}", _verdict(max(vals, key=vals.get) == "rotated"))
 
 

@@ -11,7 +11,9 @@ finer one's.
 """
 
 import argparse
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -44,9 +46,10 @@ class CountingTracker(FilmTracker):
 
 def fall_row(name, cfg):
     tracker = CountingTracker(cfg)
-    t0 = time.perf_counter()
-    traj = simulate(cfg, progress=False, tracker=tracker)
-    wall = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as tmp:  # written as `sqfilm run` writes it: rows + checkpoints
+        t0 = time.perf_counter()
+        traj = simulate(cfg, out=Path(tmp) / "fall.h5", progress=False, tracker=tracker)
+        wall = time.perf_counter() - t0
     att = [r for r in traj.rows if r["attached"]]
     return {
         "case": name, "edge": cfg.edge, "status": traj.status, "wall_s": wall, "steps": tracker.steps,

@@ -3,7 +3,9 @@
 Layout (plain ``h5py``)::
 
     /                      attrs: sqfilm_version, config (JSON), kind, status
-    /trajectory/<field>    one chunked dataset per field, extendable along axis 0
+    /trajectory/<field>    one chunked dataset per field, extendable along axis 0; attrs n_rows
+                           = the complete rows (while a file is written, or after a kill, the
+                           datasets may run up to one chunk past it; closing trims them)
     /events/kind, step     attach / detach events (variable-length str, int64)
     /snapshots/<step>/     vertices (N, 3) float64, faces (M, 3) int64   (optional)
 /checkpoint/slot0|1/    the film after the last two steps, in turn: vertices, faces, tags (0 interior,
@@ -102,6 +104,7 @@ class TrajectoryWriter:
         self.kind = str(kind)
         self.n_rows = 0
         self.status = "running"
+        self._datasets: Optional[dict] = None
         self._file: Optional[h5py.File] = h5py.File(self.path, "w")
         try:
             f = self._file
@@ -120,6 +123,7 @@ class TrajectoryWriter:
         except BaseException:
             self._file.close()
             self._file = None
+            self._datasets = None
             raise
 
     @classmethod
@@ -139,6 +143,7 @@ class TrajectoryWriter:
         self.n_rows = n = len(data["trajectory"]["step"])
         last_step = int(data["trajectory"]["step"][-1]) if n else -1
         self.status = "running"
+        self._datasets = None
         self._file = h5py.File(path, "a")
         try:
             f = self._file
@@ -195,16 +200,28 @@ class TrajectoryWriter:
         values = {name: _row_value(name, row[name]) for name in FIELDS}
         traj = f["trajectory"]
         n = self.n_rows
-        for name, (dtype, shape) in FIELDS.items():
-            if name not in traj:
-                traj.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
-                                    chunks=(_CHUNK_ROWS,) + shape, dtype=dtype)
-            ds = traj[name]
-            ds.resize(n + 1, axis=0)
+        datasets = self._row_datasets(traj)
+        if n >= datasets["step"].shape[0]:
+            # Grow a chunk at a time (one resize per dataset every _CHUNK_ROWS rows, not per row):
+            # attrs n_rows says how many rows are complete, and close() trims the datasets to it.
+            for ds in datasets.values():
+                ds.resize(n + _CHUNK_ROWS, axis=0)
+        for name, ds in datasets.items():
             ds[n] = values[name]
         self.n_rows = n + 1
         traj.attrs["n_rows"] = np.int64(self.n_rows)
         f.flush()
+
+    def _row_datasets(self, traj) -> dict:
+        """The trajectory datasets by name, created on the first row and kept (an h5py lookup by
+        name costs more than the write of a row)."""
+        if self._datasets is None:
+            for name, (dtype, shape) in FIELDS.items():
+                if name not in traj:
+                    traj.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
+                                        chunks=(_CHUNK_ROWS,) + shape, dtype=dtype)
+            self._datasets = {name: traj[name] for name in FIELDS}
+        return self._datasets
 
     def event(self, kind: str, step: int) -> None:
         """Record an event (``"attach"``, ``"detach"``, ...) at ``step`` and flush."""
@@ -278,12 +295,15 @@ class TrajectoryWriter:
         if status not in STATUSES and not status.startswith("failed: "):
             raise ValueError(f"status must be one of {', '.join(STATUSES)} or 'failed: <reason>', got {status!r}")
         try:
+            for ds in (self._datasets or {}).values():
+                ds.resize(self.n_rows, axis=0)  # drop the unused end of the last chunk
             self._file.attrs["status"] = status
             self.status = status
             self._file.flush()
         finally:
             self._file.close()
             self._file = None
+            self._datasets = None
 
     # ------------------------------------------------------------------ context manager
     def __enter__(self) -> "TrajectoryWriter":

@@ -472,6 +472,66 @@ def test_cone_volume_lower_plus_upper_is_object_volume(lam, pose, kind):
     assert abs(v + w - obj.volume()) < 1e-9
 
 
+CHANGE_CASES = [(lam, pose, kind) for lam in LAMS for pose in ("flat", "tilt2", "offcentre")
+                for kind in ("above", "below", "wavy")]
+FINE_CONE = dict(edge_points=12, panel_points=16, first_panel=0.02, growth=2.0)
+
+
+def _moved_loops(obj, c, loop, rng):
+    """The loop moved on the object in the ways the solver moves it: a smooth slide (a twist
+    about the vertical through c and a lift varying around the loop) and a rough one (an
+    independent random step per vertex); each re-projected onto the surface."""
+    phi = np.arctan2(loop[:, 1] - c[1], loop[:, 0] - c[0])
+    slide = loop.copy()
+    slide[:, 2] += 0.01 + 0.005 * np.cos(2 * phi)
+    tw = 0.004
+    x, y = slide[:, 0] - c[0], slide[:, 1] - c[1]
+    slide[:, 0], slide[:, 1] = c[0] + np.cos(tw) * x - np.sin(tw) * y, c[1] + np.sin(tw) * x + np.cos(tw) * y
+    out = {"slide": np.ascontiguousarray(obj.project(slide))}
+    for d in (0.003, 0.02):
+        out[f"random {d}"] = np.ascontiguousarray(obj.project(loop + d * rng.standard_normal(loop.shape)))
+    return out
+
+
+@pytest.mark.parametrize("lam,pose,kind", CHANGE_CASES)
+def test_cone_volume_change_is_the_difference_of_cone_volumes(lam, pose, kind):
+    """The film keeps one pole fan and adds the strip swept since (cone_volume_change): the
+    cone volume is the flux of a divergence-free field, so the strip's flux equals the change of
+    the fan's.  Checked against (i) the numpy twin (bilinear patches, 16 x 12 Gauss points:
+    agrees with (ii) to 1e-15, measured), and (ii) the difference of two pole fans at a fine
+    quadrature (12 chord x 16 radial points, panels from 0.02), for a smooth slide and random
+    per-vertex moves of 0.003 and 0.02 (the solver's steps are smaller than 0.02).  The C++
+    strip uses 4 x 2 points on these chords (0.05) for moves under 0.01: measured <= 7e-11 for
+    the slide (lam = 20), <= 5e-11 for random moves of 0.02 and <= 6e-13 for 0.003; bound 5e-10
+    absolute, against cone volumes of order 1 (the default pole fan itself errs by up to 4e-9 on
+    such loops for lam = 20: docs/validation.md section 9).  For lam = 2 both sides are
+    closed-form solid angles (1e-13)."""
+    obj, c, R = _obj(lam, pose)
+    loop = _make_loop(obj, c, kind)
+    q = C.ConeQuadrature()
+    for k, v in FINE_CONE.items():
+        setattr(q, k, v)
+    fan0 = C.loop_integrals(obj, loop, quadrature=q)["cone_volume_lower"]
+    for name, moved in _moved_loops(obj, c, loop, np.random.default_rng(lam)).items():
+        assert np.abs(obj.level(moved)).max() < 1e-13
+        change = C.cone_volume_change(obj, loop, moved)
+        twin = ref.cone_volume_change(lam, 1.0, c, R, loop, moved)
+        fans = C.loop_integrals(obj, moved, quadrature=q)["cone_volume_lower"] - fan0
+        _MEASURED.setdefault("cone_change", []).append((lam, pose, kind, name, abs(change - twin), abs(twin - fans)))
+        bound = 1e-13 if lam == 2 else 5e-10
+        assert abs(change - twin) < bound, name
+        assert abs(change - fans) < bound, name
+        assert abs(twin - fans) < 1e-12, name
+    assert C.cone_volume_change(obj, loop, loop) == 0.0
+
+
+def test_cone_volume_change_rejects_loops_of_different_length():
+    obj, c, _ = _obj(10, "flat")
+    loop = _make_loop(obj, c, "above")
+    with pytest.raises(Exception, match="differ in length"):
+        C.cone_volume_change(obj, loop, np.ascontiguousarray(loop[:-1]))
+
+
 def _sliver_twin(obj, loop):
     """numpy twin of loop_integrals' sliver_area: 2/3 sum_i l_i sag_i, sag_i = max(0,
     -phi(m_i)/|grad phi(m_i)|) at the chord midpoint m_i."""
@@ -638,6 +698,7 @@ def test_film_bookkeeping_matches_reference(kind, lam, pose):
     assert bool(f.attached) == (len(f.object_loop) > 0)
     for X in (X0, _perturb_film(f, 1)):
         f.set_vertices(X)
+        f.reset_cone_reference()  # a fresh pole fan, as loop_integrals computes it
         assert np.array_equal(np.asarray(f.vertices), X)
         wl = X[list(f.wall_loop)]
         assert np.abs(np.hypot(wl[:, 0], wl[:, 1]) - R_C).max() < 1e-12
@@ -654,6 +715,52 @@ def test_film_bookkeeping_matches_reference(kind, lam, pose):
             d = [abs(_reference_assembly(f, X, lam, c, R, n)[1] - vol) for n in FACET_N]
             assert d[1] < FACET_BOUND["cone"]
             assert 3.0 < d[0] / d[1] < 5.0
+
+
+def _loop_moved_on_object(f, X, lift):
+    X = X.copy()
+    o = np.asarray(f.object_loop)
+    X[o, 2] += lift
+    X[o] = f.object.project(np.ascontiguousarray(X[o]))
+    return np.ascontiguousarray(X)
+
+
+@pytest.mark.parametrize("lam,pose", [(10, "tilt2"), (20, "offcentre")])
+def test_film_cone_volume_by_strips_from_its_reference(lam, pose):
+    """Film keeps the pole fan of the loop it saw first after reset_cone_reference() and adds
+    the strip swept since: after a reset at X0 and a move of the contact loop by 0.01 along the
+    object, volume_lower() = the reference assembly with cone = fan(X0) + cone_volume_change(X0,
+    X1) (same maths, 1e-12 relative); it differs from a fresh fan at X1 by no more than the two
+    default fans' own quadrature errors (against the fine quadrature) plus the strip's 5e-10
+    (measured: 1.77e-7 apart with fan errors of 1.77e-7 for lam = 20 off-centre, 2.80e-9 and
+    2.79e-9 for lam = 10 tilted).  A move beyond 0.2 r_s starts a new
+    fan: the value then equals the fresh fan at that loop (1e-12 relative)."""
+    f, c, R = _make_film("attached", lam, pose)
+    X0 = np.array(f.vertices)
+    o = np.asarray(f.object_loop)
+    f.reset_cone_reference()
+    f.volume_lower()
+    X1 = _loop_moved_on_object(f, X0, 0.01)
+    f.set_vertices(X1)
+    by_strip = f.volume_lower()
+    _, vol_fan1, _, _, cone1 = _reference_assembly(f, X1, lam, c, R)
+    cone0 = C.loop_integrals(f.object, np.ascontiguousarray(X0[o]))["cone_volume_lower"]
+    change = C.cone_volume_change(f.object, np.ascontiguousarray(X0[o]), np.ascontiguousarray(X1[o]))
+    expected = vol_fan1 + cone1 - (cone0 + change)
+    assert abs(by_strip - expected) <= 1e-12 * abs(expected)
+    q = C.ConeQuadrature()
+    for k, v in FINE_CONE.items():
+        setattr(q, k, v)
+    fine = [C.loop_integrals(f.object, np.ascontiguousarray(X[o]), quadrature=q)["cone_volume_lower"] for X in (X0, X1)]
+    fan_errors = abs(cone0 - fine[0]) + abs(cone1 - fine[1])
+    _MEASURED.setdefault("film_strip", []).append((lam, pose, abs(by_strip - vol_fan1), fan_errors))
+    assert abs(by_strip - vol_fan1) <= fan_errors + 5e-10
+    f.reset_cone_reference()
+    assert abs(f.volume_lower() - vol_fan1) <= 1e-12 * abs(vol_fan1)
+    X2 = _loop_moved_on_object(f, X1, 0.3)
+    f.set_vertices(X2)
+    vol_fan2 = _reference_assembly(f, X2, lam, c, R)[1]
+    assert abs(f.volume_lower() - vol_fan2) <= 1e-12 * abs(vol_fan2)
 
 
 @pytest.mark.parametrize("kind,lam,pose", FILM_SPECS, ids=FILM_IDS)

@@ -126,6 +126,8 @@ void bind_film(py::module_& m) {
       .def_property("sizing", &Film::sizing, &Film::set_sizing)
       .def_property("dp", &Film::pressure_jump, &Film::set_pressure_jump)
       .def("area", &Film::area, "film triangles + wall gaps")
+      .def("reset_cone_reference", &Film::reset_cone_reference,
+           "the next cone volume is a fresh pole fan at the current loop (see Film in film.hpp)")
       .def("volume_lower", &Film::volume_lower)
       .def("evaluate", [](const Film& f) {
         const FilmEval e = f.evaluate(true);

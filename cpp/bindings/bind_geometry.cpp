@@ -86,7 +86,8 @@ void bind_geometry(py::module_& m) {
       .def_readwrite("panel_points", &ConeQuadrature::panel_points)
       .def_readwrite("first_panel", &ConeQuadrature::first_panel)
       .def_readwrite("growth", &ConeQuadrature::growth)
-      .def_readwrite("chord_points", &ConeQuadrature::chord_points);
+      .def_readwrite("chord_points", &ConeQuadrature::chord_points)
+      .def_readwrite("strip_spacing", &ConeQuadrature::strip_spacing);
   m.def("loop_integrals", [](const SuperQuadric& s, const CRefX3d& loop, bool gradients, const ConeQuadrature& q) {
           const LoopIntegrals li = loop_integrals(s, loop, gradients, q);
           py::dict d;
@@ -106,4 +107,12 @@ void bind_geometry(py::module_& m) {
           return d;
         }, py::arg("object"), py::arg("loop"), py::arg("gradients") = false, py::arg("quadrature") = ConeQuadrature(),
         "loop: (m, 3) points on the object, counter-clockwise seen from the upper side");
+  m.def("cone_volume_change", [](const SuperQuadric& s, const CRefX3d& ref, const CRefX3d& loop,
+                                 const ConeQuadrature& q) { return cone_volume_change(s, ref, loop, q); },
+        py::arg("object"), py::arg("ref"), py::arg("loop"), py::arg("quadrature") = ConeQuadrature(),
+        "cone_volume_lower(loop) - cone_volume_lower(ref), from the strip between the two (m, 3) loops");
+  m.def("triangle_flux", [](const SuperQuadric& s, const Vec3& A, const Vec3& B, const Vec3& C,
+                            const ConeQuadrature& q) { return triangle_flux(s, A, B, C, q); },
+        py::arg("object"), py::arg("A"), py::arg("B"), py::arg("C"), py::arg("quadrature") = ConeQuadrature(),
+        "object volume in the cone from the centre over the flat triangle (A, B, C), relative to the centre, signed");
 }

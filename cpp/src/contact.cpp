@@ -115,6 +115,76 @@ double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, con
 
 }  // namespace
 
+double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const Vec3& C,
+                     const ConeQuadrature& q) {
+  // Parametrise the triangle as A + tau (w(s) - A), w(s) = (1 - s) B + s C: then
+  // x . (dx/dtau x dx/ds) = tau det(A, B, C), and the flux is det/3 * int int tau G.
+  const double det = A.dot(B.cross(C));
+  if (det == 0.0) return 0.0;
+  const double* ex;
+  const double* ew;
+  gauss_legendre01(q.edge_points, ex, ew);
+  double I = 0.0;
+  for (int k = 0; k < q.edge_points; ++k) I += ew[k] * radial_integral(sq, A, (1.0 - ex[k]) * B + ex[k] * C, q);
+  return det / 3.0 * I;
+}
+
+namespace {
+
+// Flux through the bilinear patch with corners a_i, a_j (u = 0, 1 at v = 0) and r_i, r_j (at
+// v = 1), oriented by its boundary a_i -> a_j -> r_j -> r_i.  The patch is a thin strip, so a
+// tensor Gauss rule with few points across it is as accurate as the long rays of a fan.
+double strip_flux(const SuperQuadric& sq, const Vec3& ai, const Vec3& aj, const Vec3& ri, const Vec3& rj,
+                  const ConeQuadrature& q) {
+  // Points across as the strip widens; along, as many as the fan puts on a chord, more for long
+  // chords (coarse meshes), where the integrand of a large-lam object varies on a scale r_s/lam.
+  const double width = std::max((ri - ai).norm(), (rj - aj).norm());
+  const double chord = std::max((aj - ai).norm(), (rj - ri).norm());
+  const int nv = std::clamp(static_cast<int>(std::ceil(width / q.strip_spacing)), 2, 32);
+  const int nu = std::clamp(static_cast<int>(std::ceil(chord / (2.0 * q.strip_spacing))), q.edge_points, 32);
+  const double *ux, *uw, *vx, *vw;
+  gauss_legendre01(nu, ux, uw);
+  gauss_legendre01(nv, vx, vw);
+  const Mat3& R = sq.rotation();
+  double I = 0.0;
+  for (int b = 0; b < nv; ++b) {
+    const double v = vx[b];
+    const Vec3 Xu = (1.0 - v) * (aj - ai) + v * (rj - ri);
+    for (int k = 0; k < nu; ++k) {
+      const double u = ux[k];
+      const Vec3 X = (1.0 - v) * ((1.0 - u) * ai + u * aj) + v * ((1.0 - u) * ri + u * rj);
+      const Vec3 Xv = (1.0 - u) * (ri - ai) + u * (rj - aj);
+      const double N = sq.norm(R.transpose() * X);
+      I += vw[b] * uw[k] * X.dot(Xu.cross(Xv)) / (N * N * N);
+    }
+  }
+  return sq.r_s() * sq.r_s() * sq.r_s() / 3.0 * I;
+}
+
+}  // namespace
+
+double cone_volume_change(const SuperQuadric& sq, const RowMatX3d& ref, const RowMatX3d& loop,
+                          const ConeQuadrature& q) {
+  const int m = static_cast<int>(loop.rows());
+  if (ref.rows() != m) throw Error("cone_volume_change: the two loops differ in length");
+  const Vec3& c = sq.centre();
+  // The flux of a divergence-free field through the fan over the loop changes by its flux through
+  // the strip swept from the reference loop, one quad (a_i, a_j, r_j, r_i) per chord.
+  double strip = 0.0;
+  for (int i = 0; i < m; ++i) {
+    const int j = (i + 1) % m;
+    if (loop.row(i) == ref.row(i) && loop.row(j) == ref.row(j)) continue;
+    const Vec3 ai = loop.row(i).transpose() - c, aj = loop.row(j).transpose() - c;
+    const Vec3 ri = ref.row(i).transpose() - c, rj = ref.row(j).transpose() - c;
+    if (sq.lam() == 2) {
+      strip += sq.r_s() * sq.r_s() * sq.r_s() / 3.0 * (solid_angle(ai, aj, rj) + solid_angle(ai, rj, ri));
+    } else {
+      strip += strip_flux(sq, ai, aj, ri, rj, q);
+    }
+  }
+  return -strip;  // the fan counts the upper side; C_lower is its complement
+}
+
 LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
                              const ConeQuadrature& q, bool with_cone) {
   LoopIntegrals out;
@@ -204,9 +274,22 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
     }
   }
 
-  // Cone volume: fan from the pole on the side whose cap is smaller (points less spread).
+  if (with_cone) out.cone_volume_lower = cone_volume_lower(sq, loop, q);
+  return out;
+}
+
+double cone_volume_lower(const SuperQuadric& sq, const RowMatX3d& loop, const ConeQuadrature& q) {
+  const int m = static_cast<int>(loop.rows());
+  if (m < 3) return 0.0;
+  const Vec3& c = sq.centre();
+  const double r3 = sq.r_s() * sq.r_s() * sq.r_s() / 3.0;
+  std::vector<Vec3> a(m);
+  for (int i = 0; i < m; ++i) a[i] = loop.row(i).transpose() - c;
+  Vec3 n_up = Vec3::Zero();
+  for (int i = 0; i < m; ++i) n_up += a[i].cross(a[(i + 1) % m]);
+  // Fan from the pole on the side whose cap is smaller (points less spread).
   const double nn = n_up.norm();
-  if (nn == 0.0 || !with_cone) return out;
+  if (nn == 0.0) return 0.0;
   const Vec3 up = n_up / nn;
   double min_up = 1.0, min_down = 1.0;  // smallest cosine of loop directions with +-up
   for (int i = 0; i < m; ++i) {
@@ -217,26 +300,12 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
   const bool pole_up = min_up > min_down;
   const Vec3 dir = pole_up ? up : Vec3(-up);
   const Vec3 P = sq.project_radial(c + dir) - c;
-  const double* ex;
-  const double* ew;
-  gauss_legendre01(q.edge_points, ex, ew);
   double fan = 0.0;
   for (int i = 0; i < m; ++i) {
     const int j = (i + 1) % m;
-    if (sq.lam() == 2) {
-      fan += r_s * r_s * r_s / 3.0 * solid_angle(P, a[i], a[j]);
-      continue;
-    }
-    const double det = P.dot(a[i].cross(a[j]));
-    double I = 0.0;
-    for (int k = 0; k < q.edge_points; ++k) {
-      const Vec3 w = (1.0 - ex[k]) * a[i] + ex[k] * a[j];
-      I += ew[k] * radial_integral(sq, P, w, q);
-    }
-    fan += det / 3.0 * I;
+    fan += sq.lam() == 2 ? r3 * solid_angle(P, a[i], a[j]) : triangle_flux(sq, P, a[i], a[j], q);
   }
-  out.cone_volume_lower = pole_up ? sq.volume() - fan : -fan;
-  return out;
+  return pole_up ? sq.volume() - fan : -fan;
 }
 
 }  // namespace sqfilm

@@ -63,7 +63,28 @@ RowMatX3d Film::object_loop_points() const {
 }
 
 LoopIntegrals Film::loop_integrals(bool gradients, bool with_cone) const {
-  return sqfilm::loop_integrals(object_, object_loop_points(), gradients, ConeQuadrature(), with_cone);
+  const RowMatX3d loop = object_loop_points();
+  LoopIntegrals li = sqfilm::loop_integrals(object_, loop, gradients, ConeQuadrature(), false);
+  if (with_cone) li.cone_volume_lower = cone_volume_lower(loop);
+  return li;
+}
+
+double Film::cone_volume_lower(const RowMatX3d& loop) const {
+  // A sphere's fan is closed-form solid angles: nothing to save.
+  if (object_.lam() == 2) return sqfilm::cone_volume_lower(object_, loop);
+  // The strip formula holds for any two loops of one length around one object; the displacement
+  // bound keeps its rays short, which is where it is cheap and more accurate than a new fan.
+  ConeReference& ref = cone_ref_;
+  const bool usable = ref.valid && loop.rows() >= 3 && ref.loop.rows() == loop.rows() && ref.centre == object_.centre() &&
+                      ref.R == object_.rotation() &&
+                      (loop - ref.loop).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s();
+  if (usable) return ref.volume + cone_volume_change(object_, ref.loop, loop);
+  ref.valid = true;
+  ref.centre = object_.centre();
+  ref.R = object_.rotation();
+  ref.loop = loop;
+  ref.volume = sqfilm::cone_volume_lower(object_, loop);
+  return ref.volume;
 }
 
 FilmEval Film::evaluate(bool gradients, bool with_volume) const {

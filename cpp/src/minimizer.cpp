@@ -406,6 +406,7 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
   int shear_smoothings = 0;
   for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
     rep.sweeps = sweep + 1;
+    f.reset_cone_reference();
     st = (o.method == Method::Newton) ? newton_sweep(f, o, rep, mu) : gradient_sweep(f, o, rep, mu);
     if (st == SolveStatus::LoopCollapsed) break;
     const double A = f.area();

@@ -41,12 +41,29 @@ struct ConeQuadrature {
   double first_panel = 0.08;  // length of the radial panels next to a break, world units
   double growth = 3.0;  // geometric growth of the panels away from a break
   int chord_points = 8;  // Gauss points for the 1D chord integrals
+  double strip_spacing = 0.01;  // Gauss points across a strip of cone_volume_change: width / this, >= 2
 };
 
 // with_cone = false skips the cone volume (the only 2D quadrature), for area-only and force
 // evaluations.
 LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
                              const ConeQuadrature& q = ConeQuadrature(), bool with_cone = true);
+
+// The cone_volume_lower of loop_integrals alone (the pole fan).
+double cone_volume_lower(const SuperQuadric& sq, const RowMatX3d& loop,
+                         const ConeQuadrature& q = ConeQuadrature());
+
+// Flux of r_s^3 ||R^T y||^-3 y / 3 (relative to the centre) through the flat triangle (A, B, C):
+// the signed object volume in the cone from c over the triangle.  The field is divergence-free, so
+// the flux depends only on the triangle's boundary.
+double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const Vec3& C,
+                     const ConeQuadrature& q = ConeQuadrature());
+
+// cone_volume_lower(loop) - cone_volume_lower(ref) for two loops of the same length (loop[i] moved
+// from ref[i]), as the flux through the strip between them: short rays instead of the pole fan's
+// long ones, so it costs a fraction of a fresh fan when the loop has moved little.
+double cone_volume_change(const SuperQuadric& sq, const RowMatX3d& ref, const RowMatX3d& loop,
+                          const ConeQuadrature& q = ConeQuadrature());
 
 // Gauss-Legendre nodes/weights on [0, 1] (cached, n <= 32).
 void gauss_legendre01(int n, const double*& x, const double*& w);

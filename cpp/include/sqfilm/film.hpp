@@ -75,6 +75,11 @@ class Film {
   RowMatX3d object_loop_points() const;
   LoopIntegrals loop_integrals(bool gradients, bool with_cone = true) const;
   Forces forces() const;  // from the current film and pressure jump
+  // The minimiser evaluates the cone volume many times per solve with the loop barely moving, so
+  // the film keeps one pole fan (its reference loop) and adds the strip swept since (see
+  // cone_volume_change).  The value depends on the reference only through quadrature error;
+  // resetting it at the start of every solve sweep keeps a solve a function of its input film.
+  void reset_cone_reference() const { cone_ref_.valid = false; }
 
   // Move the object to a new pose; contact vertices are carried rigidly and re-projected.
   void set_object_pose(const Vec3& centre, const Mat3& R);
@@ -107,6 +112,15 @@ class Film {
   RowMatX3i faces_;
   std::vector<int> object_loop_, wall_loop_;
   Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> wall_edges_;
+  struct ConeReference {
+    bool valid = false;
+    Vec3 centre = Vec3::Zero();
+    Mat3 R = Mat3::Identity();
+    RowMatX3d loop;
+    double volume = 0.0;
+  };
+  mutable ConeReference cone_ref_;
+  double cone_volume_lower(const RowMatX3d& loop) const;
 };
 
 // Detachment: the film with its contact hole closed by a fan around a new vertex at the loop's

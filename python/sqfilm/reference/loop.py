@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .film import film_column_volume
-from .superquadric import outward_normal, triangulate_superquadric
+from .superquadric import lam_norm, outward_normal, triangulate_superquadric
 
 # Tiny fixed tilt of the crossing-test target, so that the arc u -> n_ref never runs exactly
 # through a loop vertex or is antipodal to a mesh vertex (both happen for symmetric meshes).
@@ -331,3 +331,32 @@ def horizontal_loop(lam, r_s, c, R, z, m, phase=0.0):
         if np.all(hi - lo < 1e-15 * r_s):
             break
     return base + (0.5 * (lo + hi))[:, None] * d
+
+
+def cone_volume_change(lam, r_s, c, R, ref, loop, n_along=16, n_across=12):
+    """cone_volume_lower(loop) - cone_volume_lower(ref) for two loops of equal length, loop[i]
+    moved from ref[i].  The object volume in the cone from c over a surface is the flux of the
+    divergence-free field F(y) = r_s^3 ||R^T y||_lam^-3 y / 3 (y = x - c) through it, so the
+    change is minus the flux through the strip of bilinear patches (a_i, a_{i+1}, r_{i+1}, r_i)
+    swept from ref to loop.  Tensor Gauss-Legendre rule of n_along x n_across points per patch."""
+    c = np.asarray(c, dtype=float)
+    R = np.asarray(R, dtype=float)
+    a = np.asarray(loop, dtype=float) - c
+    r = np.asarray(ref, dtype=float) - c
+    if a.shape != r.shape or a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError("ref and loop must be (m, 3) arrays of the same shape")
+    an, rn = np.roll(a, -1, axis=0), np.roll(r, -1, axis=0)
+    xu, wu = np.polynomial.legendre.leggauss(n_along)
+    xv, wv = np.polynomial.legendre.leggauss(n_across)
+    u, v = 0.5 * (xu + 1.0), 0.5 * (xv + 1.0)
+    W = 0.25 * np.outer(wv, wu)                     # (nv, nu) weights on [0, 1]^2
+    U, V = u[None, :, None], v[:, None, None]       # broadcast to (nv, nu, 1)
+    total = 0.0
+    for i in range(len(a)):
+        X = (1 - V) * ((1 - U) * a[i] + U * an[i]) + V * ((1 - U) * r[i] + U * rn[i])
+        Xu = (1 - V) * (an[i] - a[i]) + V * (rn[i] - r[i])
+        Xv = (1 - U) * (r[i] - a[i]) + U * (rn[i] - an[i])
+        N = lam_norm(X @ R, lam)
+        flux = np.einsum("vuk,vuk->vu", X, np.cross(Xu, Xv)) / N ** 3
+        total += float((W * flux).sum())
+    return -r_s ** 3 / 3.0 * total

@@ -503,8 +503,8 @@ def test_cone_volume_change_is_the_difference_of_cone_volumes(lam, pose, kind):
     per-vertex moves of 0.003 and 0.02 (the solver's steps are smaller than 0.02).  The C++
     strip uses 4 x 2 points on these chords (0.05) for moves under 0.01: measured <= 7e-11 for
     the slide (lam = 20), <= 5e-11 for random moves of 0.02 and <= 6e-13 for 0.003; bound 5e-10
-    absolute, against cone volumes of order 1 (the default pole fan itself errs by up to 4e-9 on
-    such loops for lam = 20: docs/validation.md section 9).  For lam = 2 both sides are
+    absolute, against cone volumes of order 1 (two default pole fans' difference errs by up to
+    1.7e-9 on these moves for lam = 20: printed with -s, docs/validation.md section 9).  For lam = 2 both sides are
     closed-form solid angles (1e-13)."""
     obj, c, R = _obj(lam, pose)
     loop = _make_loop(obj, c, kind)
@@ -517,7 +517,10 @@ def test_cone_volume_change_is_the_difference_of_cone_volumes(lam, pose, kind):
         change = C.cone_volume_change(obj, loop, moved)
         twin = ref.cone_volume_change(lam, 1.0, c, R, loop, moved)
         fans = C.loop_integrals(obj, moved, quadrature=q)["cone_volume_lower"] - fan0
+        default_fans = C.loop_integrals(obj, moved)["cone_volume_lower"] - C.loop_integrals(obj, loop)["cone_volume_lower"]
         _MEASURED.setdefault("cone_change", []).append((lam, pose, kind, name, abs(change - twin), abs(twin - fans)))
+        print(f"cone change lam {lam} {pose} {kind} {name}: strip {abs(change - fans):.1e}, "
+              f"default fans {abs(default_fans - fans):.1e} (against fine fans)")
         bound = 1e-13 if lam == 2 else 5e-10
         assert abs(change - twin) < bound, name
         assert abs(change - fans) < bound, name

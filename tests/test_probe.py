@@ -84,7 +84,8 @@ def test_area_is_continuous_along_the_path_by_virtual_work():
     """Between events, the film area changes as the virtual-work law says: A(z_k+1) - A(z_k) =
     -(z_k+1 - z_k) * mean(F_z) with F_z = Fn_z + Fp_z (trapezoid, error O(dz^3)); the remeshing
     along the way adds jumps of the discretisation's size only: below 2 % of a step's area change
-    |F| dz (measured 1 %, i.e. 3e-4, under the 6e-4 area discretisation error at this edge)."""
+    |F| dz (measured 2.5e-4 against |F| dz = 3.3e-2, under the 6e-4 area discretisation error at
+    this edge; its rms halves with the edge: docs/validation.md section 6)."""
     cfg = sqfilm.Config(lam=2)
     _, rows, events, _ = _descend(cfg, check_every=1000)
     z, A, Fz, att = rows.T
@@ -102,9 +103,16 @@ def test_area_is_continuous_along_the_path_by_virtual_work():
 def test_warm_started_films_match_from_scratch_equilibria():
     """Path independence: at sampled poses of the lam = 10 descent, the warm film's area equals a
     from-scratch equilibrium's (continuation from a piercing pose on a fresh mesh) to the
-    discretisation difference between two meshes of the same edge: measured 2e-8 to 3e-8 at
-    z0 = 5.8, 5.0, 4.2 and 3.4e-5 at 3.4, where the film is stretched over the top edges (bound
-    1e-4); a film dragged onto another branch would differ by 1e-2 or more."""
+    discretisation difference between two meshes of the same edge: measured 9e-9 to 3e-8 at
+    z0 = 5.8, 5.0, 4.2 and 2.2e-5 at 3.4, where the film is stretched over the top edges (bound
+    1e-4); a film dragged onto another branch would differ by 1e-2 or more.
+
+    On its own mesh the warm film is the minimum the solver returns to: jiggled along the normals
+    by 0.1 of the local edge and re-solved without remeshing, it comes back to its area within
+    1e-6 relative (measured 1e-9 to 3.1e-7).  Not to the solver's 1e-9: the solver moves vertices
+    along normals only, so it returns to the same surface with a slightly different tangential
+    distribution of vertices, whose discrete area differs at that level (docs/validation.md
+    section 6)."""
     cfg = sqfilm.Config(lam=10)
     tracker = FilmTracker(cfg)
     samples = {5.8: None, 5.0: None, 4.2: None, 3.4: None}
@@ -113,6 +121,12 @@ def test_warm_started_films_match_from_scratch_equilibria():
         for zs in samples:
             if abs(c[2] - zs) < 1e-9:
                 samples[zs] = res.area
+                fixed = tracker._options(warm=True)
+                fixed.upkeep, fixed.jiggle, fixed.seed = False, 0.1, 7
+                fixed.sweep_iterations = fixed.max_iterations
+                rep = tracker.film.copy().equilibrate(fixed)
+                print(f"z0 = {zs}: jiggled and re-solved on the same mesh: {abs(rep.area - res.area) / res.area:.1e}")
+                assert rep.converged and rep.area == pytest.approx(res.area, rel=1e-6)
     for zs, warm in samples.items():
         cold = sqfilm.equilibrium(cfg, centre=[0, 0, zs], attached=True).area
         print(f"z0 = {zs}: warm {warm:.8f}, from scratch {cold:.8f}")

@@ -655,7 +655,8 @@ def _reference_assembly(f, X, lam, c, R, n_facets=None):
     """(area, volume, grad_area, grad_volume, cone) assembled from reference functions on the
     film's arrays: area = film + wall gap - contact sliver (numpy twin), volume = column + wall
     gap + cap column - cone.  The cone volume and the loop gradients (cap, cone, sliver) come
-    from C++ loop_integrals (checked separately against the reference), or, with n_facets, the
+    from C++ loop_integrals with the rule of the Film's reference fan (checked separately against
+    the reference), or, with n_facets, the
     cone volume from the reference facet sums (gradients then not meaningful)."""
     F = np.asarray(f.faces)
     wl = list(f.wall_loop)
@@ -672,7 +673,7 @@ def _reference_assembly(f, X, lam, c, R, n_facets=None):
         vol += ref.cap_column_volume(c, loop)
         area -= _sliver_twin(f.object, loop)
         if n_facets is None:
-            li = C.loop_integrals(f.object, loop, gradients=True)
+            li = C.loop_integrals(f.object, loop, gradients=True, quadrature=C.ConeQuadrature.reference_fan())
             cone = li["cone_volume_lower"]
             G_v[o] += np.asarray(li["grad_cap_column_volume"]) - np.asarray(li["grad_cone_volume_lower"])
             G_a[o] -= np.asarray(li["grad_sliver_area"])
@@ -728,41 +729,47 @@ def _loop_moved_on_object(f, X, lift):
     return np.ascontiguousarray(X)
 
 
-@pytest.mark.parametrize("lam,pose", [(10, "tilt2"), (20, "offcentre")])
+@pytest.mark.parametrize("lam,pose", [(10, "tilt2"), (20, "flat"), (20, "offcentre")])
 def test_film_cone_volume_by_strips_from_its_reference(lam, pose):
-    """Film keeps the pole fan of the loop it saw first after reset_cone_reference() and adds
-    the strip swept since: after a reset at X0 and a move of the contact loop by 0.01 along the
-    object, volume_lower() = the reference assembly with cone = fan(X0) + cone_volume_change(X0,
-    X1) (same maths, 1e-12 relative); it differs from a fresh fan at X1 by no more than the two
-    default fans' own quadrature errors (against the fine quadrature) plus the strip's 5e-10
-    (measured: 1.77e-7 apart with fan errors of 1.77e-7 for lam = 20 off-centre, 2.80e-9 and
-    2.79e-9 for lam = 10 tilted).  A move beyond 0.2 r_s starts a new
-    fan: the value then equals the fresh fan at that loop (1e-12 relative)."""
+    """Film keeps the pole fan (ConeQuadrature.reference_fan) of the loop it saw first after
+    reset_cone_reference() and adds the strip swept since.  After a reset at X0 and a move of
+    the contact loop by 0.01 along the object: volume_lower() = the reference assembly with
+    cone = fan(X0) + cone_volume_change(X0, X1) (same maths, 1e-12 relative), and it is within
+    1e-9 absolute (volumes ~250) of the volume with a fine-quadrature cone at X1: the reference
+    fan's rule keeps its own error there (measured <= 4e-10, where the default rule errs by up to
+    5e-7 on these coarse loops, with a sign that flips with the pole).  A new object pose and a
+    loop move beyond 0.2 r_s each start a new fan: the value then equals the fresh fan at that
+    loop (1e-12 relative)."""
     f, c, R = _make_film("attached", lam, pose)
     X0 = np.array(f.vertices)
     o = np.asarray(f.object_loop)
+    rule = C.ConeQuadrature.reference_fan()
+    fine = C.ConeQuadrature()
+    for k, v in FINE_CONE.items():
+        setattr(fine, k, v)
     f.reset_cone_reference()
     f.volume_lower()
     X1 = _loop_moved_on_object(f, X0, 0.01)
     f.set_vertices(X1)
     by_strip = f.volume_lower()
     _, vol_fan1, _, _, cone1 = _reference_assembly(f, X1, lam, c, R)
-    cone0 = C.loop_integrals(f.object, np.ascontiguousarray(X0[o]))["cone_volume_lower"]
+    cone0 = C.loop_integrals(f.object, np.ascontiguousarray(X0[o]), quadrature=rule)["cone_volume_lower"]
     change = C.cone_volume_change(f.object, np.ascontiguousarray(X0[o]), np.ascontiguousarray(X1[o]))
-    expected = vol_fan1 + cone1 - (cone0 + change)
-    assert abs(by_strip - expected) <= 1e-12 * abs(expected)
-    q = C.ConeQuadrature()
-    for k, v in FINE_CONE.items():
-        setattr(q, k, v)
-    fine = [C.loop_integrals(f.object, np.ascontiguousarray(X[o]), quadrature=q)["cone_volume_lower"] for X in (X0, X1)]
-    fan_errors = abs(cone0 - fine[0]) + abs(cone1 - fine[1])
-    _MEASURED.setdefault("film_strip", []).append((lam, pose, abs(by_strip - vol_fan1), fan_errors))
-    assert abs(by_strip - vol_fan1) <= fan_errors + 5e-10
+    no_cone = vol_fan1 + cone1
+    assert abs(by_strip - (no_cone - (cone0 + change))) <= 1e-12 * abs(by_strip)
+    exact = no_cone - C.loop_integrals(f.object, np.ascontiguousarray(X1[o]), quadrature=fine)["cone_volume_lower"]
+    default = no_cone - C.loop_integrals(f.object, np.ascontiguousarray(X1[o]))["cone_volume_lower"]
+    print(f"lam {lam} {pose}: film volume by strips - fine {by_strip - exact:.1e}, default fan - fine {default - exact:.1e}")
+    assert abs(by_strip - exact) < 1e-9
     f.reset_cone_reference()
     assert abs(f.volume_lower() - vol_fan1) <= 1e-12 * abs(vol_fan1)
-    X2 = _loop_moved_on_object(f, X1, 0.3)
+    # A new pose: the loop is carried with the object, and the reference must not survive it.
+    f.set_object_pose(np.asarray(c, float) + [0.0, 0.0, -0.004], np.asarray(R, float))
+    X3 = np.array(f.vertices)
+    assert abs(f.volume_lower() - _reference_assembly(f, X3, lam, f.object.centre, R)[1]) <= 1e-12 * abs(vol_fan1)
+    X2 = _loop_moved_on_object(f, X3, 0.3)
     f.set_vertices(X2)
-    vol_fan2 = _reference_assembly(f, X2, lam, c, R)[1]
+    vol_fan2 = _reference_assembly(f, X2, lam, f.object.centre, R)[1]
     assert abs(f.volume_lower() - vol_fan2) <= 1e-12 * abs(vol_fan2)
 
 

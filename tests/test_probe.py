@@ -133,6 +133,41 @@ def test_warm_started_films_match_from_scratch_equilibria():
         assert warm == pytest.approx(cold, rel=1e-4)
 
 
+def test_a_solve_depends_only_on_its_input_film():
+    """A lam = 10 film carries a cone-volume reference from one evaluation to the next
+    (docs/validation.md section 9); every solve and every new pose start a new one, so the
+    film and a copy rebuilt from its arrays (as a resumed run rebuilds it from its checkpoint)
+    re-solve to the same vertices: at the same pose (from the same jiggle) and at the next pose,
+    each from the same pair of starting films, to 1e-14 (measured 9e-16: the rebuilt mesh's
+    halfedge order; without the reset at the start of a solve the same-pose solves differ by
+    1.3e-13).  (Chaining the two solves is not compared: the round-off of the first can
+    move the second's last Newton step, which is only converged to the solver's tolerance.)"""
+    cfg = sqfilm.Config(lam=10)
+    tracker = FilmTracker(cfg)
+    for c, R in descent_poses(cfg, 6.2, 5.0, 0.02):
+        tracker.step(c, R)
+    C = equilibria._core()
+    jiggled = tracker._options(warm=True)
+    jiggled.jiggle, jiggled.seed = 0.05, 3
+
+    def same_pose(f):
+        return f.equilibrate(jiggled)
+
+    def next_pose(f):
+        f.set_object_pose(np.array([0.0, 0.0, 4.99]), np.eye(3))
+        return f.equilibrate(tracker._options(warm=True))
+
+    for solve in (same_pose, next_pose):
+        film = tracker.film.copy()  # carries the reference of the tracker's last evaluation
+        rebuilt = C.Film.from_arrays(film.wall, film.object, film.vertices, film.faces, np.asarray(film.tags),
+                                     film.target_volume, film.sizing, film.object_below, film.dp)
+        reports = [solve(f) for f in (film, rebuilt)]
+        assert all(r.converged for r in reports) and reports[0].iterations == reports[1].iterations
+        assert np.asarray(film.vertices).shape == np.asarray(rebuilt.vertices).shape
+        assert np.abs(np.asarray(film.vertices) - np.asarray(rebuilt.vertices)).max() < 1e-14, solve.__name__
+        assert film.area() == pytest.approx(rebuilt.area(), rel=1e-14)
+
+
 def test_probe_writes_the_run_layout(tmp_path):
     """sqfilm.probe writes every pose to HDF5 (SPEC section 3 layout) with the attach event."""
     cfg = sqfilm.Config(lam=2, edge=0.16)

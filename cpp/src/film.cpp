@@ -72,6 +72,7 @@ LoopIntegrals Film::loop_integrals(bool gradients, bool with_cone) const {
 double Film::cone_volume_lower(const RowMatX3d& loop) const {
   // A sphere's fan is closed-form solid angles: nothing to save.
   if (object_.lam() == 2) return sqfilm::cone_volume_lower(object_, loop);
+  static const ConeQuadrature fan_rule = ConeQuadrature::reference_fan();
   // The strip formula holds for any two loops of one length around one object; the displacement
   // bound keeps its rays short, which is where it is cheap and more accurate than a new fan.
   ConeReference& ref = cone_ref_;
@@ -83,7 +84,7 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
   ref.centre = object_.centre();
   ref.R = object_.rotation();
   ref.loop = loop;
-  ref.volume = sqfilm::cone_volume_lower(object_, loop);
+  ref.volume = sqfilm::cone_volume_lower(object_, loop, fan_rule);
   return ref.volume;
 }
 

@@ -390,6 +390,9 @@ Eigen::MatrixXd newton_hessian(const Film& film, double mu) {
 SolveReport equilibrate(Film& f, const SolverOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
+  // The cone-volume reference a film brings from earlier evaluations must not enter the solve
+  // (a film rebuilt from its arrays has none); within the solve it may span the sweeps.
+  f.reset_cone_reference();
   if (o.jiggle > 0) {
     std::mt19937_64 rng(o.seed);
     std::normal_distribution<double> nd(0.0, 1.0);
@@ -406,7 +409,6 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
   int shear_smoothings = 0;
   for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
     rep.sweeps = sweep + 1;
-    f.reset_cone_reference();
     st = (o.method == Method::Newton) ? newton_sweep(f, o, rep, mu) : gradient_sweep(f, o, rep, mu);
     if (st == SolveStatus::LoopCollapsed) break;
     const double A = f.area();

@@ -78,7 +78,8 @@ class Film {
   // The minimiser evaluates the cone volume many times per solve with the loop barely moving, so
   // the film keeps one pole fan (its reference loop) and adds the strip swept since (see
   // cone_volume_change).  The value depends on the reference only through quadrature error;
-  // resetting it at the start of every solve sweep keeps a solve a function of its input film.
+  // resetting it at the start of every solve keeps a solve a function of its input film.
+  // The cache makes const evaluation write: one Film must not be evaluated from two threads.
   void reset_cone_reference() const { cone_ref_.valid = false; }
 
   // Move the object to a new pose; contact vertices are carried rigidly and re-projected.

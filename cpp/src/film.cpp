@@ -74,10 +74,10 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
   if (object_.lam() == 2) return sqfilm::cone_volume_lower(object_, loop);
   static const ConeQuadrature fan_rule = ConeQuadrature::reference_fan();
   // The strip formula holds for any two loops of one length around one object; the displacement
-  // bound keeps its rays short, which is where it is cheap and more accurate than a new fan.
+  // bound keeps the strips narrow, where they are cheap and as accurate as a new fan.
   ConeReference& ref = cone_ref_;
-  const bool usable = ref.valid && loop.rows() >= 3 && ref.loop.rows() == loop.rows() && ref.centre == object_.centre() &&
-                      ref.R == object_.rotation() &&
+  const bool usable = ref.valid && loop.rows() >= 3 && ref.loop.rows() == loop.rows() &&
+                      ref.centre == object_.centre() && ref.R == object_.rotation() &&
                       (loop - ref.loop).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s();
   if (usable) return ref.volume + cone_volume_change(object_, ref.loop, loop);
   ref.valid = true;

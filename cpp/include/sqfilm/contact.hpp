@@ -42,9 +42,10 @@ struct ConeQuadrature {
   double growth = 3.0;  // geometric growth of the panels away from a break
   int chord_points = 8;  // Gauss points for the 1D chord integrals
   double strip_spacing = 0.01;  // Gauss points across a strip of cone_volume_change: width / this, >= 2
-  // The rule for the one fan per solve sweep that a Film adds its strips to (see Film): twice the
-  // chord points and half the first panel, so that the fan's error (up to 5e-7 for lam = 20 on
-  // coarse loops, with a sign that flips with the pole) does not set the volume's accuracy.
+  // The rule for the fan a Film adds its strips to, computed about once per solve (see Film):
+  // twice the chord points and half the first panel, so that the fan's error (up to 5e-7 for
+  // lam = 20 on coarse loops, with a sign that flips with the pole) does not set the volume's
+  // accuracy.
   static ConeQuadrature reference_fan() {
     ConeQuadrature q;
     q.edge_points = 8;

@@ -736,7 +736,7 @@ def test_film_cone_volume_by_strips_from_its_reference(lam, pose):
     the contact loop by 0.01 along the object: volume_lower() = the reference assembly with
     cone = fan(X0) + cone_volume_change(X0, X1) (same maths, 1e-12 relative), and it is within
     1e-9 absolute (volumes ~250) of the volume with a fine-quadrature cone at X1: the reference
-    fan's rule keeps its own error there (measured <= 4e-10, where the default rule errs by up to
+    fan's rule keeps its own error there (measured 8e-12 to 2.6e-11, where the default rule errs by up to
     5e-7 on these coarse loops, with a sign that flips with the pole).  A new object pose and a
     loop move beyond 0.2 r_s each start a new fan: the value then equals the fresh fan at that
     loop (1e-12 relative)."""

@@ -113,8 +113,4 @@ void bind_geometry(py::module_& m) {
                                  const ConeQuadrature& q) { return cone_volume_change(s, ref, loop, q); },
         py::arg("object"), py::arg("ref"), py::arg("loop"), py::arg("quadrature") = ConeQuadrature(),
         "cone_volume_lower(loop) - cone_volume_lower(ref), from the strip between the two (m, 3) loops");
-  m.def("triangle_flux", [](const SuperQuadric& s, const Vec3& A, const Vec3& B, const Vec3& C,
-                            const ConeQuadrature& q) { return triangle_flux(s, A, B, C, q); },
-        py::arg("object"), py::arg("A"), py::arg("B"), py::arg("C"), py::arg("quadrature") = ConeQuadrature(),
-        "object volume in the cone from the centre over the flat triangle (A, B, C), relative to the centre, signed");
 }

@@ -113,8 +113,8 @@ double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, con
   return r3 * total;
 }
 
-}  // namespace
-
+// Flux of r_s^3 ||R^T y||^-3 y / 3 (y relative to the centre) through the flat triangle (A, B, C):
+// the signed object volume in the cone from c over the triangle (one term of the pole fan).
 double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const Vec3& C,
                      const ConeQuadrature& q) {
   // Parametrise the triangle as A + tau (w(s) - A), w(s) = (1 - s) B + s C: then
@@ -128,8 +128,6 @@ double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const
   for (int k = 0; k < q.edge_points; ++k) I += ew[k] * radial_integral(sq, A, (1.0 - ex[k]) * B + ex[k] * C, q);
   return det / 3.0 * I;
 }
-
-namespace {
 
 // Flux through the bilinear patch with corners a_i, a_j (u = 0, 1 at v = 0) and r_i, r_j (at
 // v = 1), oriented by its boundary a_i -> a_j -> r_j -> r_i.  The patch is a thin strip, so a

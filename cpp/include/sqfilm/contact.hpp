@@ -41,7 +41,9 @@ struct ConeQuadrature {
   double first_panel = 0.08;  // length of the radial panels next to a break, world units
   double growth = 3.0;  // geometric growth of the panels away from a break
   int chord_points = 8;  // Gauss points for the 1D chord integrals
-  double strip_spacing = 0.01;  // Gauss points across a strip of cone_volume_change: width / this, >= 2
+  // cone_volume_change: Gauss points across a strip, width / this (>= 2); along it, chord / (2 this)
+  // (>= edge_points).
+  double strip_spacing = 0.01;
   // The rule for the fan a Film adds its strips to, computed about once per solve (see Film):
   // twice the chord points and half the first panel, so that the fan's error (up to 5e-7 for
   // lam = 20 on coarse loops, with a sign that flips with the pole) does not set the volume's
@@ -62,12 +64,6 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
 // The cone_volume_lower of loop_integrals alone (the pole fan).
 double cone_volume_lower(const SuperQuadric& sq, const RowMatX3d& loop,
                          const ConeQuadrature& q = ConeQuadrature());
-
-// Flux of r_s^3 ||R^T y||^-3 y / 3 (relative to the centre) through the flat triangle (A, B, C):
-// the signed object volume in the cone from c over the triangle.  The field is divergence-free, so
-// the flux depends only on the triangle's boundary.
-double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const Vec3& C,
-                     const ConeQuadrature& q = ConeQuadrature());
 
 // cone_volume_lower(loop) - cone_volume_lower(ref) for two loops of the same length (loop[i] moved
 // from ref[i]), as the flux through the strip between them: short rays instead of the pole fan's

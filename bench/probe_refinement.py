@@ -40,10 +40,7 @@ def main() -> None:
             rows.append((c[2], res.area, Fz, res.attached, tracker.film.n_faces != faces_before))
             for zs in samples:
                 if abs(c[2] - zs) < 1e-9:
-                    fixed = tracker._options(warm=True)
-                    fixed.upkeep, fixed.jiggle, fixed.seed = False, args.jiggle, 7
-                    fixed.sweep_iterations = fixed.max_iterations
-                    rep = tracker.film.copy().equilibrate(fixed)
+                    rep = tracker.film.copy().equilibrate(tracker.fixed_mesh_options(jiggle=args.jiggle, seed=7))
                     warm[zs] = (res.area, rep.area if rep.converged else float("nan"))
         z, A, Fz, att, remeshed = map(np.array, zip(*rows))
         both = att[:-1] & att[1:]

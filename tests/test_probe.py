@@ -121,10 +121,7 @@ def test_warm_started_films_match_from_scratch_equilibria():
         for zs in samples:
             if abs(c[2] - zs) < 1e-9:
                 samples[zs] = res.area
-                fixed = tracker._options(warm=True)
-                fixed.upkeep, fixed.jiggle, fixed.seed = False, 0.1, 7
-                fixed.sweep_iterations = fixed.max_iterations
-                rep = tracker.film.copy().equilibrate(fixed)
+                rep = tracker.film.copy().equilibrate(tracker.fixed_mesh_options(jiggle=0.1, seed=7))
                 print(f"z0 = {zs}: jiggled and re-solved on the same mesh: {abs(rep.area - res.area) / res.area:.1e}")
                 assert rep.converged and rep.area == pytest.approx(res.area, rel=1e-6)
     for zs, warm in samples.items():

@@ -81,6 +81,16 @@ class FilmTracker:
             o.smooth_sweeps = 1
         return o
 
+    def fixed_mesh_options(self, jiggle: float = 0.0, seed: int = 0):
+        """Solver options that equilibrate the film on its mesh as it stands (no upkeep, every
+        Newton iteration in one sweep), optionally from a random normal jiggle of ``jiggle``
+        local edge lengths."""
+        o = self._options(warm=True)
+        o.upkeep = False
+        o.sweep_iterations = o.max_iterations
+        o.jiggle, o.seed = jiggle, seed
+        return o
+
     def _free_film(self, obj, below: bool):
         cfg = self.cfg
         C = self._C
@@ -139,10 +149,7 @@ class FilmTracker:
             # Near detachment the contact loop runs fast over the object and the remeshing between
             # sweeps can keep moving the discrete equilibrium by more than the sweep tolerance. The
             # mesh is good (upkeep just ran); equilibrate on it as it stands.
-            fixed = self._options(warm=True)
-            fixed.upkeep = False
-            fixed.sweep_iterations = fixed.max_iterations
-            report = self.film.equilibrate(fixed)
+            report = self.film.equilibrate(self.fixed_mesh_options())
             iterations += report.iterations
             evaluations += report.gradient_evaluations
         if self.state == ATTACHED and report.status != C.SolveStatus.converged:

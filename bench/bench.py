@@ -80,7 +80,7 @@ def python_timings(lams, edges, warm: int, cold_repeats: int) -> dict:
     wall = core.Cylinder(R_C, H)
     opts = core.SolverOptions()
     warm_opts = core.SolverOptions()
-    warm_opts.smooth_sweeps = 1  # the production warm path (sqfilm.probe.FilmTracker), as in C++
+    warm_opts.smooth_sweeps = 1  # the production warm path (sqfilm.engine.tracker.FilmTracker), as in C++
     out = {}
     for lam in lams:
         vt = 0.5 * (math.pi * R_C**2 * H - core.superquadric_volume(lam, R_S))

@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 import sqfilm
-from sqfilm.equilibria import equilibrium
-from sqfilm.probe import FilmTracker
-from sqfilm.simulate import simulate
+from sqfilm.core.equilibria import equilibrium
+from sqfilm.engine.tracker import FilmTracker
+from sqfilm.engine.fall import simulate
 
 CASES = {"sphere": dict(lam=2), "flat10": dict(lam=10)}
 

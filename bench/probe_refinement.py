@@ -19,7 +19,8 @@ import time
 import numpy as np
 
 import sqfilm
-from sqfilm.probe import FilmTracker, descent_poses
+from sqfilm.engine.probe import descent_poses
+from sqfilm.engine.tracker import FilmTracker
 
 
 def main() -> None:

@@ -1,5 +1,5 @@
 """The command line: bad input is one line on stderr with exit code 2, before any core import;
-good input reaches ``sqfilm.equilibria.equilibrium`` (replaced here by a stand-in)."""
+good input reaches ``sqfilm.core.equilibria.equilibrium`` (replaced here by a stand-in)."""
 
 import json
 import math
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from sqfilm import cli
-from sqfilm.config import Config
-from sqfilm.results import EquilibriumResult
+from sqfilm.core.config import Config
+from sqfilm.core.results import EquilibriumResult
 
 
 SPEC_KEYS = {"area", "dp", "Fn", "Fp", "taun", "taup", "volume_lower", "contact_length",
@@ -114,7 +114,7 @@ def disk_mesh(radius=4.0, rings=4, sectors=16, height=5.0):
 def fake_core(monkeypatch):
     """Replace ``sqfilm.equilibrium`` by a stand-in recording its calls."""
     calls = []
-    module = types.ModuleType("sqfilm.equilibria")
+    module = types.ModuleType("sqfilm.core.equilibria")
     behaviour = {"converged": True, "raise": None}
 
     def equilibrium(cfg, centre=None, R=None, attached=None):
@@ -132,7 +132,7 @@ def fake_core(monkeypatch):
         )
 
     module.equilibrium = equilibrium
-    monkeypatch.setitem(sys.modules, "sqfilm.equilibria", module)
+    monkeypatch.setitem(sys.modules, "sqfilm.core.equilibria", module)
     return types.SimpleNamespace(calls=calls, behaviour=behaviour)
 
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sqfilm.angles import parse_angle
-from sqfilm.config import Config
+from sqfilm.core.angles import parse_angle
+from sqfilm.core.config import Config
 
 PI = math.pi
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm import equilibria
+from sqfilm.core import equilibria
 
 
 def _film(cfg, z0, attached=None, x0=0.0):

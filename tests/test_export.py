@@ -12,9 +12,9 @@ import pytest
 meshio = pytest.importorskip("meshio")
 
 import sqfilm
-from sqfilm.export import FORMATS, export_snapshot
-from sqfilm.h5io import TrajectoryWriter, load
-from sqfilm.probe import descent_poses, probe
+from sqfilm.io.export import FORMATS, export_snapshot
+from sqfilm.io.h5io import TrajectoryWriter, load
+from sqfilm.engine.probe import descent_poses, probe
 
 SNAPSHOT_EVERY = 2  # 5 poses -> snapshots at steps 0, 2, 4: a missing step (3) lies between two
 
@@ -32,7 +32,7 @@ def run_file(tmp_path_factory):
     cfg = sqfilm.Config(lam=2, edge=0.16)
     path = tmp_path_factory.mktemp("export") / "run.h5"
     traj = probe(cfg, descent_poses(cfg, 6.1, 5.9, 0.05), out=path, snapshot_every=SNAPSHOT_EVERY)
-    assert traj.status == "completed" and len(traj.rows) == 5
+    assert traj.status.text == "completed" and len(traj.rows) == 5
     snapshots = load(path)["snapshots"]
     assert sorted(snapshots) == [0, 2, 4]
     return path, snapshots

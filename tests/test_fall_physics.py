@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm import equilibria
-from sqfilm.simulate import simulate
+from sqfilm.core import equilibria
+from sqfilm.engine.fall import simulate
 
 pytestmark = pytest.mark.slow
 
@@ -41,7 +41,7 @@ class Fall:
 
     def __init__(self, cfg, traj):
         self.cfg, self.traj = cfg, traj
-        self.status = traj.status
+        self.status = traj.status.text
         self.events = dict(traj.events)
         self.centre = np.array([r["centre"] for r in traj.rows])
         self.z = self.centre[:, 2]

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm import figures, report
-from sqfilm.studies import runs_of, select
-from sqfilm.sweep import run_sweep
+from sqfilm.analysis import figures, report, rundata
+from sqfilm.studies.catalogue import runs_of, select
+from sqfilm.studies.sweep import run_sweep
 
 #: the runs of the module's sweeps (2-3 per study; about 35 s in all on one core)
 SELECTION = {
@@ -109,7 +109,7 @@ def test_blank_threshold_is_meaningful(tmp_path):
     """A canvas with only a title stays below MIN_STD; empty axes with labels have no coloured pixels."""
     import matplotlib.image
 
-    from sqfilm.plotting import new_figure
+    from sqfilm.analysis.plotting import new_figure
 
     for name in figures.FIGSIZE:
         fig = new_figure(figures.FIGSIZE[name], dpi=figures.DPI)
@@ -227,13 +227,13 @@ def test_report_has_one_row_per_claim_with_a_rule_verdict_and_existing_images(ro
 
 def test_verdicts_follow_the_data(root):
     """The rules judge the numbers: reversing the trend of |Fn_z| before detachment flips S3."""
-    res = report.Results(figures.find_sweeps(root))
+    res = report.Results(rundata.find_sweeps(root))
     claim = next(c for c in report.CLAIMS if c.key == "S3")
-    assert claim.check(res).verdict == "agrees"
+    assert claim.check(res, report.TOLERANCES).verdict == "agrees"
     runs = sorted(res.sweep("shape").runs, key=lambda r: r.lam)
     a, b = (float(r.row["Fnz_before_detach"]) for r in runs)
     runs[0].row["Fnz_before_detach"], runs[1].row["Fnz_before_detach"] = b, a
-    assert claim.check(res).verdict == "differs"
+    assert claim.check(res, report.TOLERANCES).verdict == "differs"
     only_shape = report.Results([res.sweep("shape")])
     found = dict((c.key, f.verdict) for c, f in report.evaluate(only_shape))
     assert all(v == "not run" for k, v in found.items() if k[0] in "OP")

@@ -1,4 +1,4 @@
-"""The HDF5 trajectory files (SPEC section 3) and the ``sqfilm probe`` command line."""
+"""The HDF5 trajectory files and the ``sqfilm probe`` command line."""
 
 import json
 import os
@@ -13,8 +13,9 @@ import pytest
 
 import sqfilm
 from sqfilm import cli
-from sqfilm.config import Config
-from sqfilm.h5io import FIELDS, TrajectoryWriter, load
+from sqfilm.core.config import Config
+from sqfilm.core.status import RunStatus
+from sqfilm.io.h5io import FIELDS, TrajectoryWriter, load
 
 PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
 
@@ -92,7 +93,7 @@ def test_a_running_file_is_readable_by_another_process(tmp_path):
     try:
         writer.append(make_row(0))
         writer.append(make_row(1))
-        code = ("import json, sys; from sqfilm.h5io import load; d = load(sys.argv[1]); "
+        code = ("import json, sys; from sqfilm.io.h5io import load; d = load(sys.argv[1]); "
                 "print(json.dumps([d['status'], d['kind'], d['sqfilm_version'], d['config'], "
                 "d['trajectory']['step'].tolist()]))")
         proc = subprocess.run([sys.executable, "-c", code, str(path)], env=_env(), capture_output=True,
@@ -178,8 +179,8 @@ def test_killed_writer_leaves_every_finished_row(tmp_path):
 import os, sys
 sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
 from test_h5io import make_row
-from sqfilm.config import Config
-from sqfilm.h5io import TrajectoryWriter
+from sqfilm.core.config import Config
+from sqfilm.io.h5io import TrajectoryWriter
 w = TrajectoryWriter({str(path)!r}, Config(lam=6), kind="probe")
 for i in range(3):
     w.append(make_row(i))
@@ -312,7 +313,7 @@ def test_probe_bad_input_is_one_line_exit_2(tmp_path, args, expected, assert_one
 # ---------------------------------------------------------------------- sqfilm probe: good input
 @pytest.fixture
 def fake_probe(monkeypatch):
-    """A stand-in for ``sqfilm.probe`` that records its arguments."""
+    """A stand-in for ``sqfilm.engine.probe`` that records its arguments."""
     calls = {}
 
     def descent_poses(cfg, z_from, z_to, dz):
@@ -322,14 +323,14 @@ def fake_probe(monkeypatch):
 
     def probe(cfg, poses, out=None, progress=True, snapshot_every=0):
         calls["probe"] = dict(cfg=cfg, poses=poses, out=out, progress=progress, snapshot_every=snapshot_every)
-        return types.SimpleNamespace(status=calls.get("status", "detached"),
+        return types.SimpleNamespace(status=RunStatus.parse(calls.get("status", "detached")),
                                      events=[("attach", 2), ("detach", 7)],
                                      rows=[make_row(i) for i in range(len(poses))])
 
-    module = types.ModuleType("sqfilm.probe")
+    module = types.ModuleType("sqfilm.engine.probe")
     module.descent_poses = descent_poses
     module.probe = probe
-    monkeypatch.setitem(sys.modules, "sqfilm.probe", module)
+    monkeypatch.setitem(sys.modules, "sqfilm.engine.probe", module)
     return calls
 
 

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from sqfilm.plotting import plot_film, superquadric_outline
+from sqfilm.analysis.plotting import plot_film, superquadric_outline
 
 
 def test_plot_film_writes_a_non_blank_png(tmp_path):

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm import equilibria
-from sqfilm.h5io import load
-from sqfilm.probe import FilmTracker, descent_poses, probe
+from sqfilm.core import equilibria
+from sqfilm.io.h5io import load
+from sqfilm.engine.probe import descent_poses, probe
+from sqfilm.engine.tracker import FilmTracker
 
 MIN_ANGLE_DEG = 15.0  # the stated bound on every triangle angle, at every pose
 
@@ -143,8 +144,8 @@ def test_a_solve_depends_only_on_its_input_film():
     tracker = FilmTracker(cfg)
     for c, R in descent_poses(cfg, 6.2, 5.0, 0.02):
         tracker.step(c, R)
-    C = equilibria._core()
-    jiggled = tracker._options(warm=True)
+    C = equilibria.native()
+    jiggled = tracker.solver_options(warm=True)
     jiggled.jiggle, jiggled.seed = 0.05, 3
 
     def same_pose(f):
@@ -152,7 +153,7 @@ def test_a_solve_depends_only_on_its_input_film():
 
     def next_pose(f):
         f.set_object_pose(np.array([0.0, 0.0, 4.99]), np.eye(3))
-        return f.equilibrate(tracker._options(warm=True))
+        return f.equilibrate(tracker.solver_options(warm=True))
 
     for solve in (same_pose, next_pose):
         film = tracker.film.copy()  # carries the reference of the tracker's last evaluation
@@ -171,7 +172,7 @@ def test_probe_writes_the_run_layout(tmp_path):
     out = tmp_path / "probe.h5"
     traj = probe(cfg, descent_poses(cfg, 6.1, 5.5, 0.05), out=out)
     data = load(out)
-    assert data["status"] == traj.status == "completed"
+    assert data["status"] == traj.status.text == "completed"
     t = data["trajectory"]
     assert len(t["step"]) == len(traj.rows) == 13
     assert t["attached"].sum() > 0 and data["events"][0][0] == "attach"

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm.h5io import load, load_checkpoint
-from sqfilm.simulate import resume, simulate
+from sqfilm.io.h5io import load, load_checkpoint
+from sqfilm.engine.fall import resume, simulate
 
 # A short fall: the sphere on a coarse mesh with twice the paper's step (about 520 steps). The
 # resume machinery does not depend on the resolution.
@@ -30,7 +30,7 @@ def _cli(*args):
 def uninterrupted(tmp_path_factory):
     path = tmp_path_factory.mktemp("whole") / "whole.h5"
     traj = simulate(CFG, out=path, progress=False)
-    assert traj.status == "detached"
+    assert traj.status.text == "detached"
     return load(path)
 
 
@@ -107,7 +107,7 @@ def test_a_killed_run_keeps_its_rows_and_resumes(tmp_path, uninterrupted):
     # written before its row and marked invalid while it is written)
     assert load_checkpoint(out, step=int(data["trajectory"]["step"][-1])) is not None
     traj = resume(out, progress=False)
-    assert traj.status == "detached"
+    assert traj.status.text == "detached"
     _assert_same_trajectory(load(out), uninterrupted)
     assert len(traj.rows) == len(uninterrupted["trajectory"]["step"])
 
@@ -154,7 +154,7 @@ def test_solver_failure_ends_the_run_keeping_its_data(tmp_path):
     assert np.all(np.isfinite(data["trajectory"]["area"]))
 
     traj = resume(tmp_path / "run.h5", progress=False, max_solver_iterations=200, max_steps=n + 20)
-    assert traj.status == "completed" and len(traj.rows) == n + 20
+    assert traj.status.text == "completed" and len(traj.rows) == n + 20
     assert [k for k, _ in traj.events] == ["attach"]
 
 
@@ -194,7 +194,7 @@ def test_resume_refuses_a_finished_or_missing_run(tmp_path, uninterrupted, asser
 def test_reopen_drops_what_a_killed_writer_left_half_done(tmp_path):
     """Rows beyond the last complete one, and events and snapshots of later steps, are cut when a
     file is reopened for appending, so a resumed run never records a step twice."""
-    from sqfilm.h5io import TrajectoryWriter
+    from sqfilm.io.h5io import TrajectoryWriter
 
     path = tmp_path / "t.h5"
     simulate(CFG.replace(max_steps=40, snapshot_every=10), out=path, progress=False)

@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from sqfilm import cli
-from sqfilm.config import Config
+from sqfilm.core.config import Config
 
 WRONG_TYPE = "abc"
 
@@ -52,7 +52,7 @@ def _run_parser() -> argparse.ArgumentParser:
 
 
 def run_flags() -> dict:
-    """Config field -> its option of ``sqfilm run`` (``dest="cfg_<field>"``, see cli._option)."""
+    """Config field -> its option of ``sqfilm run`` (``dest="cfg_<field>"``, see sqfilm.cli.options.add_option)."""
     return {action.dest[4:]: action.option_strings[0] for action in _run_parser()._actions
             if action.dest.startswith("cfg_")}
 
@@ -73,7 +73,7 @@ def names(line: str, field: str, flag: str) -> bool:
 def one_step_runs(monkeypatch):
     """A guard: should bad input get through to the fall, it stops after one step (one equilibrium)
     instead of running a whole fall; the test then fails on the exit code and the file written."""
-    from sqfilm import simulate as module
+    from sqfilm.engine import fall as module
 
     real = module.simulate
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm.h5io import load
-from sqfilm.simulate import orthonormalize, rotation_step, simulate
+from sqfilm.io.h5io import load
+from sqfilm.core.rotations import orthonormalize, rotation_step
+from sqfilm.engine.fall import simulate
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +25,7 @@ def test_sphere_fall_has_the_papers_drag_history(sphere_fall):
     eps W = 0.005), the network drag is negative just after attachment, crosses zero, reaches a
     positive maximum, the film detaches, and the last film is flat (area pi r_c^2)."""
     cfg, traj = sphere_fall
-    assert traj.status == "detached"
+    assert traj.status.text == "detached"
     assert [e for e, _ in traj.events] == ["attach", "detach"]
     z = np.array([r["centre"][2] for r in traj.rows])
     fn = np.array([r["Fn"][2] for r in traj.rows])
@@ -77,7 +78,7 @@ def test_flat_cube_keeps_its_orientation():
     max |delta alpha| <= 1e-3 rad over the fall (measured 2.1e-4 at edge 0.16)."""
     cfg = sqfilm.Config(lam=10, edge=0.16)
     traj = simulate(cfg, progress=False)
-    assert traj.status == "detached"
+    assert traj.status.text == "detached"
     alpha = np.array([r["alpha"] for r in traj.rows])
     assert np.abs(alpha - alpha[0]).max() <= 1e-3
 

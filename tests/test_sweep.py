@@ -14,10 +14,12 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm.h5io import load
-from sqfilm.studies import (CLASS_TOL, ORIENTATIONS, class_fractions, classify, euler_angles, runs_of, select,
-                            uniform_rotations, wilson_interval)
-from sqfilm.sweep import plan, read_summary, run_sweep
+from sqfilm.io.h5io import load
+from sqfilm.core.rotations import euler_angles, uniform_rotations
+from sqfilm.core.status import RunStatus, Status
+from sqfilm.studies.catalogue import runs_of, select
+from sqfilm.studies.outcomes import CLASS_TOL, ORIENTATIONS, class_fractions, classify, wilson_interval
+from sqfilm.studies.sweep import plan, read_summary, run_sweep
 
 # Reduced sweeps: the coarse mesh and four times the paper's step keep a run to a few seconds.
 BASE = sqfilm.Config(edge=0.2, epsilon=0.005)
@@ -279,14 +281,14 @@ def test_sweep_command_prints_the_random_classes(tmp_path):
 def test_a_run_that_reaches_the_wall_is_an_outcome_not_a_failure(tmp_path):
     """An object within d_c of the wall ends its fall at once with a status saying so (SPEC: an
     end of the model, reported as such); the sweep counts it as done and does not retry it."""
-    from sqfilm.simulate import reached_wall_or_base, simulate
+    from sqfilm.engine.fall import simulate
 
     cfg = sqfilm.Config(lam=2, edge=0.2, x0=4.0 - 1.0 - 0.02)  # 0.02 from the wall, d_c = 0.05
     traj = simulate(cfg, progress=False)
-    assert reached_wall_or_base(traj.status) and "tube wall" in traj.status and traj.rows == []
+    assert traj.status.kind is Status.REACHED_BOUNDARY and "tube wall" in traj.status.reason and traj.rows == []
     run = type(_runs("shape")[0])("near_wall", cfg, {})
     result = run_sweep("shape", [run], tmp_path, base=cfg, workers=1)
-    assert result.failed == [] and reached_wall_or_base(result.rows[0]["status"])
+    assert result.failed == [] and RunStatus.parse(result.rows[0]["status"]).kind is Status.REACHED_BOUNDARY
     assert plan(run, tmp_path / "runs" / "near_wall.h5") == "skip"
 
 
@@ -296,10 +298,10 @@ def test_a_dead_worker_becomes_a_failed_row():
     from concurrent.futures import Future
     from concurrent.futures.process import BrokenProcessPool
 
-    from sqfilm.sweep import _result_or_failure
+    from sqfilm.studies.sweep import result_or_failure
 
     future = Future()
     future.set_exception(BrokenProcessPool("a child process terminated abruptly"))
-    row = _result_or_failure(future, ("lam10", "{}", "/nowhere/lam10.h5"))
+    row = result_or_failure(future, ("lam10", "{}", "/nowhere/lam10.h5"))
     assert row["name"] == "lam10" and row["status"].startswith("failed: worker died: ")
     assert "\n" not in row["status"] and row["_action"] == "start"

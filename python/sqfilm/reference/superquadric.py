@@ -1,4 +1,4 @@
-"""The super-quadric object: rotations, level function and normal, volume (closed form and an
+"""The super-quadric object: level function and normal, volume (closed form and an
 independent cube-map quadrature) and a closed cube-sphere triangulation of its surface.
 
 Body coordinates p = R^T (x - c) (the columns of R are the body axes); surface ||p||_lam = r_s.
@@ -9,31 +9,13 @@ import math
 
 import numpy as np
 
+from ..core.rotations import rotation_x, rotation_y, rotation_z, rotation_zyx  # noqa: F401 (re-exported)
+
 
 def _check_lam(lam):
     if lam < 2 or int(lam) != lam or int(lam) % 2:
         raise ValueError(f"lam must be an even integer >= 2, got {lam!r}")
     return int(lam)
-
-
-def rotation_x(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rotation_y(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def rotation_z(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def rotation_zyx(phi, theta, psi):
-    """Rz(psi) @ Ry(theta) @ Rx(phi)."""
-    return rotation_z(psi) @ rotation_y(theta) @ rotation_x(phi)
 
 
 def lam_norm(p, lam):

@@ -14,18 +14,31 @@ from typing import Any, Mapping, Optional, Union
 import numpy as np
 
 from .angles import parse_angle
+from .rotations import rotation_zyx
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python < 3.11 only
     import tomli as tomllib
 
-__all__ = ["Config", "METHODS", "ANGLE_FIELDS", "read_toml"]
+__all__ = ["Config", "METHODS", "ANGLE_FIELDS", "read_toml", "default_epsilon", "default_edge_far", "SIZING_GROWTH"]
 
 #: Minimisation methods of the core.
 METHODS = ("newton", "gradient")
 #: Fields that may be given as angle strings (``"0.3pi"``, ``"pi/4"``).
 ANGLE_FIELDS = ("phi0", "theta0", "psi0")
+#: Growth of the target edge length with the distance from the object (per unit length).
+SIZING_GROWTH = 0.3
+
+
+def default_epsilon(bond: float) -> float:
+    """The paper's step factor of the quasi-static fall, ``epsilon = 1/(400 Bo)``."""
+    return 1.0 / (400.0 * bond)
+
+
+def default_edge_far(edge: float) -> float:
+    """The target edge length far from the object unless given: ``min(0.5, 5 edge)``."""
+    return min(0.5, 5.0 * edge)
 
 def _fmt(value: object) -> str:
     return repr(value)
@@ -46,21 +59,6 @@ def _integer(name: str, value: object, what: str) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise ValueError(f"{name} must be {what}, got {_fmt(value)}")
     return int(value)
-
-
-def _rx(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _ry(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def read_toml(path: Union[str, Path]) -> dict:
@@ -235,12 +233,12 @@ class Config:
     @property
     def epsilon_value(self) -> float:
         """The step factor ε of the quasi-static fall (``1/(400 bond)`` unless given)."""
-        return self.epsilon if self.epsilon is not None else 1.0 / (400.0 * self.bond)
+        return self.epsilon if self.epsilon is not None else default_epsilon(self.bond)
 
     @property
     def edge_far_value(self) -> float:
         """The target edge length far from the object (``min(0.5, 5 edge)`` unless given)."""
-        return self.edge_far if self.edge_far is not None else min(0.5, 5.0 * self.edge)
+        return self.edge_far if self.edge_far is not None else default_edge_far(self.edge)
 
     @property
     def object_volume(self) -> float:
@@ -293,7 +291,7 @@ class Config:
 
     def initial_rotation(self) -> np.ndarray:
         """``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``, (3, 3) float64; its columns are the body axes."""
-        return _rz(self.psi0) @ _ry(self.theta0) @ _rx(self.phi0)
+        return rotation_zyx(self.phi0, self.theta0, self.psi0)
 
     def initial_centre(self) -> np.ndarray:
         """``(x0, y0, z0)``, (3,) float64."""

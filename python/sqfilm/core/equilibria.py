@@ -13,11 +13,13 @@ from typing import Optional
 
 import numpy as np
 
-from .config import Config
+from .config import SIZING_GROWTH, Config
+from .native import native
 from .results import EquilibriumResult
+from .rotations import axis_rotation
 
 __all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
-           "build_film", "solve"]
+           "build_film", "solve", "sizing", "pierces"]
 
 # How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
 # attached state (a shallower hole can fall onto the small-neck saddle and close again).
@@ -26,15 +28,9 @@ _CUT_MARGIN = 0.3
 _CONTINUATION_STEP = 0.05
 
 
-def _core():
-    from . import _core as core  # the compiled module; imported lazily so that the CLI can fail cleanly
-
-    return core
-
-
 def solver_options(cfg: Config, upkeep: bool = True):
     """The core's SolverOptions for ``cfg`` (tolerances, method, jiggle, seed)."""
-    C = _core()
+    C = native()
     o = C.SolverOptions()
     o.method = C.Method.newton if cfg.method == "newton" else C.Method.gradient
     o.tol_area_rel = cfg.tol
@@ -48,7 +44,7 @@ def solver_options(cfg: Config, upkeep: bool = True):
 
 def make_object(cfg: Config, centre, R):
     """The super-quadric at ``centre`` (3,) with rotation ``R`` (3, 3), checked to fit the tube."""
-    C = _core()
+    C = native()
     centre = np.asarray(centre, dtype=float).reshape(3)
     R = np.asarray(R, dtype=float).reshape(3, 3)
     if not np.all(np.isfinite(centre)):
@@ -64,11 +60,13 @@ def make_object(cfg: Config, centre, R):
     return obj
 
 
-def _sizing(cfg: Config):
-    return _core().Sizing(cfg.edge, cfg.edge_far_value, 0.3, cfg.curvature_angle)
+def sizing(cfg: Config):
+    """The core's Sizing (target edge length field) for ``cfg``."""
+    return native().Sizing(cfg.edge, cfg.edge_far_value, SIZING_GROWTH, cfg.curvature_angle)
 
 
-def _pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
+def pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
+    """Whether the rest plane z = h/2 cuts the object ``obj``, at least ``margin`` deep."""
     plane = 0.5 * cfg.h
     return obj.z_min() + margin < plane < obj.z_max() - margin
 
@@ -81,11 +79,11 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     enough. ``False``: the free flat film (above or below the object).
     Returns ``(film, report)`` with the last solver report of the continuation (or None).
     """
-    C = _core()
+    C = native()
     wall = C.Cylinder(cfg.r_c, cfg.h)
     plane = 0.5 * cfg.h
     if attached is None:
-        attached = _pierces(cfg, obj)
+        attached = pierces(cfg, obj)
     if not attached:
         # The free film is flat at the height the volumes give: lower if the object is above it,
         # higher if the object sits in the lower bubble.
@@ -96,7 +94,7 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
         else:
             raise ValueError(f"attached=False: the object at z0 = {obj.centre[2]:g} crosses the free "
                              f"film (z = {cfg.flat_height_above:.4f} above it, {cfg.flat_height_below:.4f} below)")
-        return C.Film.make_free(wall, obj, z_film, cfg.target_volume, _sizing(cfg)), None
+        return C.Film.make_free(wall, obj, z_film, cfg.target_volume, sizing(cfg)), None
 
     # Attached: start where the rest plane cuts the object at least _CUT_MARGIN deep, then move the
     # object back to the requested height in small steps, re-equilibrating each time.
@@ -106,7 +104,7 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     m = _CUT_MARGIN * cfg.r_s
     z_start = min(max(c[2], plane - above + m), plane + below - m)
     start_obj = C.SuperQuadric(cfg.lam, cfg.r_s, np.array([c[0], c[1], z_start]), obj.R)
-    film = C.Film.make_attached(wall, start_obj, plane, cfg.target_volume, _sizing(cfg))
+    film = C.Film.make_attached(wall, start_obj, plane, cfg.target_volume, sizing(cfg))
     if z_start == c[2]:
         return film, None
     report = None
@@ -129,7 +127,7 @@ def solve(cfg: Config, film, upkeep: bool = True):
 
 def _result(film, report, iterations: int, seconds: float) -> EquilibriumResult:
     forces = film.forces()
-    C = _core()
+    C = native()
     return EquilibriumResult(
         area=report.area,
         dp=report.dp,
@@ -163,7 +161,7 @@ def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = Non
     obj = make_object(cfg, centre, R)
     film, cont = build_film(cfg, obj, attached)
     report = solve(cfg, film)
-    if report.status == _core().SolveStatus.loop_collapsed:
+    if report.status == native().SolveStatus.loop_collapsed:
         raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the contact loop collapsed")
     iterations = report.iterations + (cont.iterations if cont is not None else 0)
     return _result(film, report, iterations, report.seconds)
@@ -194,21 +192,10 @@ class VirtualWork:
         return self.direct_torque - self.torque
 
 
-def _axis_rotation(k: int, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    i, j = [(1, 2), (2, 0), (0, 1)][k]
-    Q = np.eye(3)
-    Q[i, i] = c
-    Q[j, j] = c
-    Q[i, j] = -s
-    Q[j, i] = s
-    return Q
-
-
 def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = None,
                  step: float = 2e-3, base: Optional[EquilibriumResult] = None) -> VirtualWork:
     """Independent estimate of the film's force and torque: -dA/dpose at fixed bubble volumes."""
-    C = _core()
+    C = native()
     centre = np.asarray(cfg.initial_centre() if centre is None else centre, dtype=float)
     R = np.asarray(cfg.initial_rotation() if R is None else R, dtype=float)
     obj = make_object(cfg, centre, R)
@@ -216,7 +203,7 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
     report = solve(cfg, film)
     # Polish on the final mesh without upkeep, so every perturbed film shares its connectivity.
     tight = cfg.replace(grad_tol=min(cfg.grad_tol, 1e-10))
-    report = solve(tight, film, upkeep=False)
+    solve(tight, film, upkeep=False)
     forces = film.forces()
 
     def area_at(c, Rm):
@@ -234,6 +221,6 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
         e = np.zeros(3)
         e[k] = step
         F[k] = -(area_at(centre + e, R) - area_at(centre - e, R)) / (2 * step)
-        T[k] = -(area_at(centre, _axis_rotation(k, step) @ R) - area_at(centre, _axis_rotation(k, -step) @ R)) / (2 * step)
+        T[k] = -(area_at(centre, axis_rotation(k, step) @ R) - area_at(centre, axis_rotation(k, -step) @ R)) / (2 * step)
     return VirtualWork(force=F, torque=T, direct_force=forces["Fn"] + forces["Fp"],
                        direct_torque=forces["taun"] + forces["taup"], step=step)

@@ -1,4 +1,4 @@
-"""HDF5 files of trajectories (SPEC section 3): one row per iteration, flushed as it goes.
+"""HDF5 files of trajectories: one row per iteration, flushed as it goes (docs/model.md, "Run files").
 
 Layout (plain ``h5py``)::
 
@@ -28,7 +28,9 @@ from typing import Any, Mapping, Optional, Union
 import h5py
 import numpy as np
 
-__all__ = ["TrajectoryWriter", "load", "load_checkpoint", "FIELDS", "STATUSES"]
+from ..core.status import RunStatus, Status
+
+__all__ = ["TrajectoryWriter", "load", "load_checkpoint", "open_for_reading", "FIELDS"]
 
 #: The trajectory fields, in file order: name -> (dtype, shape of one row).
 FIELDS: dict = {
@@ -49,9 +51,6 @@ FIELDS: dict = {
     "n_vertices": (np.int64, ()),
     "solver_iterations": (np.int64, ()),
 }
-
-#: The final statuses accepted by :meth:`TrajectoryWriter.close` (besides ``failed: <reason>``).
-STATUSES = ("detached", "stopped", "completed")
 
 _CHUNK_ROWS = 256
 _EVENT_CHUNK = 64
@@ -92,7 +91,7 @@ class TrajectoryWriter:
     """
 
     def __init__(self, path: Union[str, Path], cfg: Any, kind: str = "probe") -> None:
-        from . import __version__
+        from .. import __version__
 
         if hasattr(cfg, "to_json"):
             config_json = cfg.to_json()
@@ -291,9 +290,10 @@ class TrajectoryWriter:
         and close the file. Closing a closed writer does nothing."""
         if self._file is None:
             return
-        status = _one_line(status)
-        if status not in STATUSES and not status.startswith("failed: "):
-            raise ValueError(f"status must be one of {', '.join(STATUSES)} or 'failed: <reason>', got {status!r}")
+        parsed = RunStatus.parse(status)  # ValueError for text that is not a status
+        if parsed.kind is Status.RUNNING:
+            raise ValueError("a closed trajectory file cannot have status 'running'")
+        status = parsed.text
         try:
             for ds in (self._datasets or {}).values():
                 ds.resize(self.n_rows, axis=0)  # drop the unused end of the last chunk
@@ -333,7 +333,8 @@ def _attr_str(value: Any) -> str:
     return str(value)
 
 
-def _open_for_reading(path: Union[str, Path]) -> h5py.File:
+def open_for_reading(path: Union[str, Path]) -> h5py.File:
+    """The HDF5 file at ``path`` open for reading, also while another process writes it."""
     try:
         return h5py.File(path, "r")
     except OSError as exc:
@@ -354,7 +355,7 @@ def load(path: Union[str, Path]) -> dict:
     returned (a row half-written when the process died is dropped). A file without rows
     gives zero-length arrays of the right shapes.
     """
-    with _open_for_reading(path) as f:
+    with open_for_reading(path) as f:
         attrs = f.attrs
         missing = [key for key in ("config", "status") if key not in attrs]
         if missing or "trajectory" not in f:
@@ -406,7 +407,7 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
         {"step": int, "state": str, "dp": float, "object_below": bool,
          "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}
     """
-    with _open_for_reading(path) as f:
+    with open_for_reading(path) as f:
         if "checkpoint" not in f:
             return None
         slots = []

@@ -1,9 +1,9 @@
-"""The paper's figures from our results (SPEC section 4): sweeps and single trajectories.
+"""The paper's figures from our results: sweeps and single trajectories.
 
 :func:`make_figures` draws, from
 
 * a sweep directory (``sweep.json`` + ``runs/<name>.h5`` + ``summary.csv``, see
-  :mod:`sqfilm.sweep`), the figures of its study (dispatch on the ``kind`` in ``sweep.json``):
+  :mod:`sqfilm.studies.sweep`), the figures of its study (dispatch on the ``kind`` in ``sweep.json``):
 
   - shape: Fn_z, Fp_z and film area versus z0, one line per lam (the paper's figure 2b, d, e);
     |Fn_z| just after attachment and just before detachment versus lam (figure 2c);
@@ -27,19 +27,19 @@ whose data is absent from a reduced sweep is skipped with a logged note (logger
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import re
 from pathlib import Path
-from typing import Dict, Iterable, List, Optional, Sequence, Union
+from typing import Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
+from ..core.status import RunStatus
 from .plotting import draw_film, new_figure, superquadric_outline, trajectory_figure
+from .rundata import RunData, Sweep, events_of, find_sweeps, load_trajectory, read_snapshots
 
-__all__ = ["make_figures", "Sweep", "RunData", "find_sweeps", "load_trajectory", "FIGSIZE", "DPI",
-           "figure_name", "folded"]
+__all__ = ["make_figures", "FIGSIZE", "DPI", "figure_name", "folded"]
 
 log = logging.getLogger("sqfilm.figures")
 
@@ -61,7 +61,6 @@ FIGSIZE: Dict[str, tuple] = {
 }
 
 PI = math.pi
-FINISHED = ("detached", "completed")
 
 
 def figure_name(path: Union[str, Path]) -> str:
@@ -77,179 +76,6 @@ def folded(alpha) -> np.ndarray:
     """alpha folded into [0, pi/2]: min(alpha, pi - alpha) (a cube looks the same upside down)."""
     a = np.asarray(alpha, dtype=float)
     return np.minimum(a, PI - a)
-
-
-# ---------------------------------------------------------------------- reading results
-def load_trajectory(path: Union[str, Path]) -> dict:
-    """:func:`sqfilm.h5io.load` without the snapshot meshes (only their steps, as
-    ``snapshot_steps``); ValueError for a file that is not an sqfilm trajectory."""
-    from .h5io import load
-
-    path = Path(path)
-    try:
-        data = load(path)
-    except OSError as exc:
-        raise ValueError(f"{path} is not an sqfilm trajectory file ({' '.join(str(exc).split())})") from None
-    except (KeyError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path} is not an sqfilm trajectory file ({exc})") from None
-    data["snapshot_steps"] = sorted(data.pop("snapshots", {}))
-    return data
-
-
-def read_snapshots(path: Union[str, Path], steps: Iterable[int]) -> Dict[int, tuple]:
-    """The film meshes ``{step: (vertices, faces)}`` of the given snapshot steps of a run file."""
-    from .h5io import _open_for_reading
-
-    out = {}
-    with _open_for_reading(path) as f:
-        for step in steps:
-            group = f["snapshots"][str(int(step))]
-            out[int(step)] = (np.asarray(group["vertices"][...], dtype=float),
-                              np.asarray(group["faces"][...], dtype=np.int64))
-    return out
-
-
-def _events(data: dict) -> dict:
-    return {kind: step for kind, step in data.get("events", [])}
-
-
-class RunData:
-    """One run of a sweep: name, labels, config (dict), its summary row and (lazily) trajectory."""
-
-    def __init__(self, sweep: "Sweep", name: str, labels: dict, config: dict):
-        self.sweep = sweep
-        self.name = name
-        self.labels = dict(labels or {})
-        self.config = dict(config or {})
-        self.path = sweep.directory / "runs" / f"{name}.h5"
-        self._data: Optional[dict] = None
-        self._row: Optional[dict] = None
-
-    @property
-    def exists(self) -> bool:
-        return self.path.is_file()
-
-    @property
-    def data(self) -> Optional[dict]:
-        """The loaded trajectory file (without snapshot meshes), or None if absent or unreadable."""
-        if self._data is None and self.exists:
-            try:
-                self._data = load_trajectory(self.path)
-            except ValueError as exc:
-                log.info("note: skipping %s: %s", self.path, exc)
-                self._data = None
-        return self._data
-
-    @property
-    def trajectory(self) -> Optional[dict]:
-        d = self.data
-        if d is None or len(d["trajectory"]["step"]) == 0:
-            return None
-        return d["trajectory"]
-
-    @property
-    def row(self) -> Optional[dict]:
-        """The summary row (from summary.csv, else computed from the trajectory file)."""
-        if self._row is None:
-            self._row = self.sweep.summary.get(self.name)
-            if self._row is None and self.data is not None:
-                from .studies import outcome
-
-                self._row = outcome(self.name, self.data)
-        return self._row
-
-    @property
-    def status(self) -> str:
-        row = self.row
-        return str(row["status"]) if row else "absent"
-
-    @property
-    def finished(self) -> bool:
-        return self.status in FINISHED
-
-    @property
-    def lam(self) -> int:
-        return int(self.config.get("lam", 10))
-
-    def value(self, key: str, default=float("nan")):
-        row = self.row
-        if not row or key not in row:
-            return default
-        return row[key]
-
-    def __repr__(self) -> str:
-        return f"<RunData {self.sweep.kind}/{self.name} {self.status}>"
-
-
-class Sweep:
-    """A sweep directory (see :mod:`sqfilm.sweep`), read without modifying it."""
-
-    def __init__(self, directory: Union[str, Path]):
-        self.directory = Path(directory)
-        manifest = self.directory / "sweep.json"
-        try:
-            doc = json.loads(manifest.read_text())
-        except OSError as exc:
-            raise ValueError(f"{self.directory} is not a sweep directory (no readable sweep.json: "
-                             f"{exc.strerror or exc})") from None
-        except ValueError as exc:
-            raise ValueError(f"{manifest} is not valid JSON ({exc})") from None
-        if not isinstance(doc, dict) or "kind" not in doc or not isinstance(doc.get("runs", []), list):
-            raise ValueError(f"{manifest} is not an sqfilm sweep manifest (needs 'kind' and 'runs')")
-        self.kind = str(doc["kind"])
-        self.base = dict(doc.get("base") or {})
-        self.summary: Dict[str, dict] = {}
-        if (self.directory / "summary.csv").is_file():
-            from .sweep import read_summary
-
-            try:
-                self.summary = {row["name"]: row for row in read_summary(self.directory)}
-            except (ValueError, KeyError, OSError) as exc:
-                log.info("note: %s/summary.csv unreadable (%s); rows computed from the run files",
-                         self.directory, exc)
-        self.runs: List[RunData] = [RunData(self, str(r["name"]), r.get("labels"), r.get("config"))
-                                    for r in doc.get("runs", []) if isinstance(r, dict) and "name" in r]
-
-    def run(self, name: str) -> Optional[RunData]:
-        for r in self.runs:
-            if r.name == name:
-                return r
-        return None
-
-    @property
-    def present(self) -> List[RunData]:
-        """The runs that have at least one trajectory row."""
-        return [r for r in self.runs if r.trajectory is not None]
-
-    def resolution(self) -> dict:
-        """edge, edge_far, epsilon of the base config (epsilon None -> 1/(400 bond))."""
-        b = self.base
-        eps = b.get("epsilon")
-        if eps is None and b.get("bond"):
-            eps = 1.0 / (400.0 * float(b["bond"]))
-        return {"edge": b.get("edge"), "edge_far": b.get("edge_far"), "epsilon": eps}
-
-    def __repr__(self) -> str:
-        return f"<Sweep {self.kind} {self.directory} ({len(self.runs)} runs)>"
-
-
-def find_sweeps(root: Union[str, Path]) -> List[Sweep]:
-    """``root`` itself if it is a sweep directory, else the sweep directories directly in it
-    (shape, orientation, position, random, then others; by name within a kind); ValueError if
-    there is none."""
-    root = Path(root)
-    if not root.is_dir():
-        raise ValueError(f"no such directory: {root}")
-    if (root / "sweep.json").is_file():
-        return [Sweep(root)]
-    from .studies import KINDS
-
-    sweeps = [Sweep(d) for d in sorted(root.iterdir()) if d.is_dir() and (d / "sweep.json").is_file()]
-    order = {k: i for i, k in enumerate(KINDS)}
-    sweeps.sort(key=lambda s: (order.get(s.kind, len(order)), s.directory.name))  # the paper's order
-    if not sweeps:
-        raise ValueError(f"{root} holds no sweep (no sweep.json in it or in its subdirectories)")
-    return sweeps
 
 
 # ---------------------------------------------------------------------- helpers
@@ -495,39 +321,28 @@ POSITION_TITLES = {
 }
 
 
-def _object_of(run: RunData) -> str:
-    return str(run.labels.get("object") or re.sub(r"_r[0-9.]+$", "", run.name))
-
-
-def _r_fraction_of(run: RunData) -> float:
-    if "r_fraction" in run.labels:
-        return float(run.labels["r_fraction"])
-    r_c = float(run.config.get("r_c", 4.0))
-    return math.hypot(float(run.config.get("x0", 0.0)), float(run.config.get("y0", 0.0))) / r_c
-
-
 def radial_figure(sweep: Sweep):
     runs = sweep.present
     if not runs:
         log.info("note: position: no run has trajectory rows; skipping the radial-position figure")
         return None
-    from .studies import POSITION_OBJECTS, RADIAL_FRACTIONS
+    from ..studies.catalogue import POSITION_OBJECTS, RADIAL_FRACTIONS
 
-    objects = [o for o in POSITION_OBJECTS if any(_object_of(r) == o for r in runs)]
-    objects += sorted({_object_of(r) for r in runs} - set(objects))
+    objects = [o for o in POSITION_OBJECTS if any(r.position_object == o for r in runs)]
+    objects += sorted({r.position_object for r in runs} - set(objects))
     fig = _figure("radial")
     axes = fig.subplots(2, 3).ravel()  # not shared: the panels in use show their own ticks
     from matplotlib import colormaps
 
     cmap = colormaps["viridis"]
-    fracs = sorted(set(RADIAL_FRACTIONS) | {_r_fraction_of(r) for r in runs})
+    fracs = sorted(set(RADIAL_FRACTIONS) | {r.r_fraction for r in runs})
     span = max(fracs) if fracs else 1.0
     for ax, obj in zip(axes, objects[:6]):
-        for r in sorted((r for r in runs if _object_of(r) == obj), key=_r_fraction_of):
+        for r in sorted((r for r in runs if r.position_object == obj), key=lambda run: run.r_fraction):
             t = r.trajectory
             c = np.asarray(t["centre"])
             r_c = float(r.config.get("r_c", 4.0))
-            frac = _r_fraction_of(r)
+            frac = r.r_fraction
             colour = cmap(0.9 * frac / span)
             ax.plot(c[:, 2], np.hypot(c[:, 0], c[:, 1]) / r_c, color=colour, lw=1.3,
                     label=rf"$r_{{xy}}/r_c = {frac:.3g}$")
@@ -558,11 +373,11 @@ def radial_figure(sweep: Sweep):
 
 # ---------------------------------------------------------------------- random
 def classes_figure(sweep: Sweep):
-    from .studies import class_fractions
+    from ..studies.outcomes import class_fractions
 
     rows = [r.row for r in sweep.runs if r.row is not None]
     fractions = class_fractions(rows)
-    n = sum(1 for r in rows if str(r.get("status")) in FINISHED)
+    n = sum(1 for r in rows if RunStatus.parse(r.get("status")).finished)
     if n == 0:
         log.info("note: random: no finished run; skipping the class histogram")
         return None
@@ -615,7 +430,7 @@ def films_figure(path: Union[str, Path], data: Optional[dict] = None, title: Opt
     outline. None (and a note) if the run has no snapshots."""
     path = Path(path)
     data = data if data is not None else load_trajectory(path)
-    chosen = _pick_snapshots(data.get("snapshot_steps", []), _events(data))
+    chosen = _pick_snapshots(data.get("snapshot_steps", []), events_of(data))
     if not chosen:
         log.info("note: %s has no film snapshots (run with --snapshot-every N); skipping its film figure", path)
         return None
@@ -630,7 +445,7 @@ def films_figure(path: Union[str, Path], data: Optional[dict] = None, title: Opt
     norm = Normalize(vmin=float(z_all.min()), vmax=float(max(z_all.max(), z_all.min() + 1e-6)))
     fig = _figure("films")
     surface = None
-    events = _events(data)
+    events = events_of(data)
     for k in range(3):
         ax = fig.add_axes([0.005 + 0.305 * k, 0.0, 0.30, 0.93], projection="3d", computed_zorder=False)
         if k >= len(chosen):

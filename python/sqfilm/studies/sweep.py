@@ -1,10 +1,10 @@
-"""Sweeps: many falls in parallel, one HDF5 file per run and a summary table (issue 6).
+"""Sweeps: many falls in parallel, one HDF5 file per run and a summary table.
 
 Layout of a sweep directory::
 
     DIR/sweep.json          the study, its base config and every run's name and config
     DIR/runs/<name>.h5      one trajectory per run (the layout of ``sqfilm run``)
-    DIR/summary.csv         one row per run (:data:`sqfilm.studies.SUMMARY_COLUMNS`)
+    DIR/summary.csv         one row per run (:data:`sqfilm.studies.outcomes.SUMMARY_COLUMNS`)
     DIR/summary.h5          the same table, one dataset per column
 
 Running a sweep again is safe and cheap: a run whose file holds a finished fall of the same
@@ -28,13 +28,13 @@ from typing import Callable, List, Optional, Sequence, Union
 
 import numpy as np
 
-from .config import Config
-from .simulate import reached_wall_or_base
-from .studies import SUMMARY_COLUMNS, Run, outcome
+from ..core.config import Config
+from ..core.status import RunStatus, Status
+from .catalogue import Run
+from .outcomes import SUMMARY_COLUMNS, outcome
 
-__all__ = ["run_sweep", "SweepResult", "execute_run", "read_summary", "write_summary", "plan"]
-
-FINISHED = ("detached", "completed")
+__all__ = ["run_sweep", "SweepResult", "execute_run", "read_summary", "write_summary", "plan",
+           "result_or_failure", "failed_row"]
 
 
 def _same_config(stored: dict, cfg: Config) -> bool:
@@ -46,7 +46,7 @@ def _same_config(stored: dict, cfg: Config) -> bool:
 
 def plan(run: Run, path: Path) -> str:
     """What a sweep does with ``run`` given its file: ``skip``, ``resume`` or ``start``."""
-    from .h5io import load
+    from ..io.h5io import load
 
     if not path.exists():
         return "start"
@@ -56,9 +56,10 @@ def plan(run: Run, path: Path) -> str:
         return "start"  # unreadable (killed while creating it): run it again
     if data.get("kind") != "run" or not _same_config(data["config"], run.cfg):
         return "start"
-    if data["status"] in FINISHED or reached_wall_or_base(data["status"]):
+    status = RunStatus.parse(data["status"])
+    if status.finished or status.kind is Status.REACHED_BOUNDARY:
         return "skip"  # done, or ended at the wall/base (deterministic: a retry ends there again)
-    if data["status"] in ("running", "stopped"):
+    if status.resumable:
         return "resume"
     return "start"  # failed: retry from the start
 
@@ -68,8 +69,8 @@ def execute_run(name: str, cfg_json: str, path: str) -> dict:
 
     Never raises: an exception becomes the row's status ``failed: <message>`` (and the file's,
     when the run got as far as writing one)."""
-    from .h5io import load
-    from .simulate import resume, simulate
+    from ..engine.fall import resume, simulate
+    from ..io.h5io import load
 
     p = Path(path)
     t0 = time.perf_counter()
@@ -83,9 +84,7 @@ def execute_run(name: str, cfg_json: str, path: str) -> dict:
             resume(p, progress=False)
         row = outcome(name, load(p))
     except Exception as exc:  # one failed run must not stop the sweep
-        row = {key: float("nan") for key in SUMMARY_COLUMNS}
-        row.update(name=name, status="failed: " + (" ".join(str(exc).split()) or type(exc).__name__),
-                   steps=0, attach_step=-1, detach_step=-1, class_start="", class_end="", seconds=0.0)
+        row = failed_row(name, str(exc) or type(exc).__name__)
         try:
             cfg_d = json.loads(cfg_json)
             row.update({k: cfg_d.get(k, row[k]) for k in ("lam", "phi0", "theta0", "psi0", "x0", "y0", "edge")})
@@ -105,8 +104,7 @@ class SweepResult:
     @property
     def failed(self) -> List[str]:
         """Runs that failed (solver failures; a run that ended at the wall or base is an outcome)."""
-        return [r["name"] for r in self.rows
-                if str(r["status"]).startswith("failed") and not reached_wall_or_base(r["status"])]
+        return [r["name"] for r in self.rows if RunStatus.parse(r["status"]).failed]
 
     def counts(self) -> dict:
         out = {"skip": 0, "resume": 0, "start": 0}
@@ -204,24 +202,29 @@ def _run_on_pool(tasks, workers: Optional[int], finished) -> None:
     try:
         futures = {pool.submit(execute_run, *task): task for task in tasks}
         for future in as_completed(futures):
-            finished(_result_or_failure(future, futures[future]))
+            finished(result_or_failure(future, futures[future]))
     except BaseException:  # Ctrl-C: drop the runs not started; the running ones stop with it
         pool.shutdown(wait=False, cancel_futures=True)
         raise
     pool.shutdown(wait=True)
 
 
-def _result_or_failure(future, task) -> dict:
+def failed_row(name: str, reason: str) -> dict:
+    """The summary row of a run that produced no trajectory to summarise."""
+    row = {key: float("nan") for key in SUMMARY_COLUMNS}
+    row.update(name=name, status=RunStatus(Status.FAILED, reason).text, steps=0, attach_step=-1, detach_step=-1,
+               class_start="", class_end="", seconds=0.0)
+    return row
+
+
+def result_or_failure(future, task) -> dict:
     """The run's summary row, or a failed row if its worker died (a crash in the core, the OOM
     killer): one lost worker must not stop the sweep, and a re-run retries the run."""
     try:
         return future.result()
     except Exception as exc:  # BrokenProcessPool, dask's KilledWorker, ...
-        name = task[0]
-        row = {key: float("nan") for key in SUMMARY_COLUMNS}
-        row.update(name=name, status="failed: worker died: " + (" ".join(str(exc).split()) or type(exc).__name__),
-                   steps=0, attach_step=-1, detach_step=-1, class_start="", class_end="", seconds=0.0,
-                   _action="start", _wall=0.0)
+        row = failed_row(task[0], "worker died: " + (str(exc) or type(exc).__name__))
+        row.update(_action="start", _wall=0.0)
         return row
 
 
@@ -236,7 +239,7 @@ def _run_on_dask(tasks, scheduler, finished) -> None:
         futures = client.map(execute_run, names, cfgs, paths, pure=False)
         task_of = {f.key: t for f, t in zip(futures, tasks)}
         for future in dask_completed(futures):
-            finished(_result_or_failure(future, task_of[future.key]))
+            finished(result_or_failure(future, task_of[future.key]))
     finally:
         if own:
             client.close()

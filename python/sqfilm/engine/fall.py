@@ -1,4 +1,4 @@
-"""The quasi-static fall (SPEC section 1, "Quasi-static fall"; issue 5).
+"""The quasi-static fall (docs/model.md, "The quasi-static fall").
 
 Each iteration equilibrates the film with the object fixed (the attach/slide/detach engine of
 :mod:`sqfilm.probe`), then moves the object by epsilon F and turns it by R_j = R_z(eps tau_z)
@@ -12,47 +12,24 @@ from typing import Optional
 
 import numpy as np
 
-from .config import Config
-from .probe import ABOVE, ATTACHED, BELOW, FilmTracker, Recorder, Trajectory
+from ..core.config import Config
+from ..core.equilibria import make_object
+from ..core.native import native
+from ..core.rotations import orthonormalize, rotation_step
+from ..core.status import BOUNDARY_REASON, RunStatus, Status
+from ..io.recorder import Recorder, Trajectory
+from .tracker import FilmState, FilmTracker
 
-__all__ = ["simulate", "resume", "rotation_step", "orthonormalize", "reached_wall_or_base"]
-
-#: How the status of a fall that brought the object to the wall or the base begins.
-REACHED = "failed: the object reached the "
-
-
-def reached_wall_or_base(status: str) -> bool:
-    """Whether a run ended because the object came within d_c of the tube wall or base: an end
-    of the model (SPEC section 1), not a solver failure; running it again gives the same end."""
-    return str(status).startswith(REACHED)
-
-
-def rotation_step(tau, eps: float) -> np.ndarray:
-    """R_j = R_z(eps tau_z) R_y(eps tau_y) R_x(eps tau_x) (the paper's product, right-hand rule)."""
-    from .config import _rx, _ry, _rz
-
-    t = eps * np.asarray(tau, dtype=float)
-    return _rz(t[2]) @ _ry(t[1]) @ _rx(t[0])
-
-
-def orthonormalize(R: np.ndarray) -> np.ndarray:
-    """The rotation nearest to R (polar decomposition): keeps the product of thousands of
-    steps orthonormal to machine precision instead of letting round-off accumulate."""
-    U, _, Vt = np.linalg.svd(R)
-    Q = U @ Vt
-    if np.linalg.det(Q) < 0:  # cannot happen for a product of rotations; kept as a guard
-        U[:, -1] = -U[:, -1]
-        Q = U @ Vt
-    return Q
+__all__ = ["simulate", "resume", "next_pose"]
 
 
 def simulate(cfg: Config, out=None, progress: bool = True, tracker: Optional[FilmTracker] = None) -> Trajectory:
     """Run the fall from ``cfg.initial_centre()`` / ``cfg.initial_rotation()``.
 
-    Returns the trajectory (rows as in :func:`sqfilm.probe.probe`) and writes it to HDF5 when
-    ``out`` is given, row by row. Status: ``detached`` (the normal end), ``completed`` (max_steps
-    reached first), ``stopped`` (interrupted) or ``failed: <reason>`` (the solver failed, or the
-    object reached the tube wall or base).
+    Returns the trajectory (rows as in :func:`sqfilm.engine.probe.probe`) and writes it to HDF5
+    when ``out`` is given, row by row. Status (:class:`~sqfilm.core.status.RunStatus`): detached
+    (the normal end), completed (max_steps reached first), stopped (interrupted), reached_boundary
+    (the object came within d_c of the tube wall or base) or failed (the solver failed).
     """
     cfg.check_fall_start()  # before any file is written
     tracker = tracker or FilmTracker(cfg)
@@ -60,12 +37,6 @@ def simulate(cfg: Config, out=None, progress: bool = True, tracker: Optional[Fil
                   checkpoint=True) as rec:
         _fall(cfg, tracker, rec, cfg.initial_centre().astype(float), cfg.initial_rotation(), first_step=0)
     return rec.traj
-
-
-#: Statuses of a run file that ``resume`` continues: interrupted (``stopped``) or killed (still
-#: ``running``); also ``failed: ...`` (retried from its last good step) and ``completed`` when
-#: ``max_steps`` is raised.
-RESUMABLE = ("running", "stopped")
 
 
 def resume(path, progress: bool = True, **overrides) -> Trajectory:
@@ -77,14 +48,16 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     file's checkpoint (the mesh after the last step; two slots rewritten in turn, each before its
     step's row), so the resumed run repeats the uninterrupted one to round-off. A file without a
     checkpoint of its last step (written by an older sqfilm, or damaged) has its film rebuilt from
-    scratch in the recorded contact state; equilibria do not
-    depend on the path to them beyond the discretisation (tests/test_probe.py), so that trajectory is
-    the same to that level. Returns the whole trajectory (the rows on disk and the new ones).
+    scratch in the recorded contact state; equilibria do not depend on the path to them beyond the
+    discretisation (docs/validation.md, path independence), so that trajectory is the same to that
+    level. Interrupted (stopped) and killed (running) runs resume; so do failed ones (retried from
+    their last good step) and completed ones when ``max_steps`` is raised. Returns the whole
+    trajectory (the rows on disk and the new ones).
     """
-    from .h5io import load, load_checkpoint
+    from ..io.h5io import load, load_checkpoint
 
     data = load(path)
-    status = data["status"]
+    status = RunStatus.parse(data["status"])
     if data["kind"] != "run":
         raise ValueError(f"{path} is a {data['kind'] or 'non-run'} file, not a run: only falls can be resumed")
     unknown = sorted(set(overrides) - {"max_steps", "max_solver_iterations"})
@@ -93,10 +66,10 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     cfg = Config.from_dict(data["config"]).replace(**overrides)
     rows = data["trajectory"]
     n = len(rows["step"])
-    extendable = status == "completed" and cfg.max_steps > n  # stopped at max_steps, now raised
-    if status not in RESUMABLE and not status.startswith("failed: ") and not extendable:
-        more = " (raise --max-steps to continue it)" if status == "completed" else ""
-        raise ValueError(f"{path} has status {status!r}: the run is finished, nothing to resume{more}")
+    extendable = status.kind is Status.COMPLETED and cfg.max_steps > n  # stopped at max_steps, now raised
+    if not (status.resumable or status.failed or extendable):
+        more = " (raise --max-steps to continue it)" if status.kind is Status.COMPLETED else ""
+        raise ValueError(f"{path} has status {status.text!r}: the run is finished, nothing to resume{more}")
     if n and cfg.max_steps <= int(rows["step"][-1]) + 1:
         raise ValueError(f"max_steps must be more than the {int(rows['step'][-1]) + 1} steps {path} already "
                          f"holds to resume it, got {cfg.max_steps}")
@@ -108,25 +81,25 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     with Recorder(cfg, "run", path, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
                   append=True, checkpoint=True) as rec:
         if any(kind == "detach" for kind, _ in rec.traj.events) or \
-                (checkpoint is not None and checkpoint["state"] == BELOW):
-            rec.traj.status = "detached"  # killed after recording its last (the detachment) step
+                (checkpoint is not None and checkpoint["state"] == FilmState.BELOW.value):
+            rec.traj.status = RunStatus(Status.DETACHED)  # killed after recording its last (the detachment) step
             return rec.traj
-        c, R = _next_pose(cfg, last)
+        c, R = next_pose(cfg, last)
         try:
             if checkpoint is not None and checkpoint["step"] == int(last["step"]):
                 # the film of the last step as it was: the resumed run continues the same mesh
                 tracker.restore_checkpoint(checkpoint, last["centre"], last["R"])
             else:  # a file without the film of its last step (older or damaged): rebuild it
-                tracker.restore(ATTACHED if bool(last["attached"]) else ABOVE, c, R)
+                tracker.restore(FilmState.ATTACHED if bool(last["attached"]) else FilmState.ABOVE, c, R)
         except ValueError as exc:
-            rec.traj.status = f"failed: step {int(last['step']) + 1} (z0 = {c[2]:.4f}): {exc}"
+            rec.traj.status = RunStatus.failure(f"step {int(last['step']) + 1} (z0 = {c[2]:.4f}): {exc}")
             return rec.traj
         _fall(cfg, tracker, rec, c, R, first_step=int(last["step"]) + 1)
     return rec.traj
 
 
-def _next_pose(cfg: Config, row) -> tuple:
-    """The pose after a recorded step: c + eps F and R_j R (SPEC section 1)."""
+def next_pose(cfg: Config, row) -> tuple:
+    """The pose after a recorded step: ``c + eps F`` and ``R_j R`` (docs/model.md)."""
     eps = cfg.epsilon_value
     force = np.array([0.0, 0.0, -cfg.weight]) + row["Fn"] + row["Fp"]
     c = np.asarray(row["centre"], float) + eps * force
@@ -135,32 +108,29 @@ def _next_pose(cfg: Config, row) -> tuple:
 
 
 def _fall(cfg: Config, tracker: FilmTracker, rec: Recorder, c, R, first_step: int) -> None:
-    from .equilibria import make_object
-
-    from .equilibria import _core
-
     for step in range(first_step, cfg.max_steps):
         # Closer than d_c the object touches the wall or the base (as it touches the film): the
         # model of a light object between two bubbles ends there (also if one step overshoots).
-        shape = _core().SuperQuadric(cfg.lam, cfg.r_s, np.asarray(c, float), np.asarray(R, float))
+        shape = native().SuperQuadric(cfg.lam, cfg.r_s, np.asarray(c, float), np.asarray(R, float))
         wall_gap, base_gap = cfg.r_c - shape.max_radius(), shape.z_min()
         if wall_gap < cfg.d_c or base_gap < cfg.d_c:
             where, gap = ("tube wall", wall_gap) if wall_gap < cfg.d_c else ("base", base_gap)
-            rec.traj.status = (f"{REACHED}{where} at step {step} (z0 = {c[2]:.4f}, "
-                               f"r_xy = {np.hypot(c[0], c[1]):.4f}; gap {gap:.4f} < d_c = {cfg.d_c:g})")
+            rec.traj.status = RunStatus(Status.REACHED_BOUNDARY,
+                                        f"{BOUNDARY_REASON}{where} at step {step} (z0 = {c[2]:.4f}, "
+                                        f"r_xy = {np.hypot(c[0], c[1]):.4f}; gap {gap:.4f} < d_c = {cfg.d_c:g})")
             return
         try:
             make_object(cfg, c, R)
         except ValueError as exc:
-            rec.traj.status = f"failed: step {step}: {exc}"
+            rec.traj.status = RunStatus.failure(f"step {step}: {exc}")
             return
         res = tracker.step(c, R)
         if not res.converged:
-            rec.traj.status = f"failed: step {step} (z0 = {c[2]:.4f}): {res.reason}"
+            rec.traj.status = RunStatus.failure(f"step {step} (z0 = {c[2]:.4f}): {res.reason}")
             return
         row = rec.record(step, c, R, res, tracker)
         if res.event == "detach":
-            rec.traj.status = "detached"
+            rec.traj.status = RunStatus(Status.DETACHED)
             return
-        c, R = _next_pose(cfg, row)
-    rec.traj.status = "completed"
+        c, R = next_pose(cfg, row)
+    rec.traj.status = RunStatus(Status.COMPLETED)

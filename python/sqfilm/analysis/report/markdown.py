@@ -1,0 +1,157 @@
+"""The reproduction report as markdown: a header with the resolution, the claims table, the figures."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Dict, List, Optional, Union
+
+from ..figures import make_figures
+from ..rundata import find_sweeps
+from .claims import evaluate
+from .notes import VALIDATION_SECTIONS, Note
+from .rules import VERDICTS, Results, sphere_run
+
+__all__ = ["write_report", "FIGURE_CAPTIONS"]
+
+
+def _cell(text: str) -> str:
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
+def _validation_link(out_dir: Path) -> str:
+    repo_doc = Path(__file__).resolve().parents[4] / "docs" / "validation.md"
+    if repo_doc.is_file():
+        return os.path.relpath(repo_doc, out_dir.resolve()).replace(os.sep, "/")
+    return "validation.md"
+
+
+def _note_text(note: Note, link: str) -> str:
+    """The note with links to the validation sections it cites."""
+    if not note.cites:
+        return note.text
+    cited = "; ".join(f"[{VALIDATION_SECTIONS[c]}]({link})" for c in note.cites)
+    return f"{note.text} (validation: {cited})"
+
+
+FIGURE_CAPTIONS = {
+    "shape_forces": "Shape: network drag, pressure drag and film area versus height, one line per λ (paper fig. 2b, d, e).",
+    "shape_attach_detach": "Shape: |Fn_z| just after attachment and just before detachment versus λ (fig. 2c).",
+    "shape_films": "Shape: the film around one object, coloured by height (fig. 2a).",
+    "orientation_stable_forces": "Orientation: drag on the flat, diagonal and rotated cubes and the sphere (fig. 4).",
+    "orientation_single_axis": "Orientation: α_2 versus height for the single-axis tilts (fig. 6a).",
+    "orientation_alpha_map": "Orientation: (α_2, α_3) start (empty), path (dashed), end (filled) of every run (fig. 6b).",
+    "orientation_films": "Orientation: the film around a tilted cube, coloured by height (fig. 7).",
+    "position_radial": "Position: radial position versus height for off-centre starts (fig. 9).",
+    "position_films": "Position: the film around an off-centre object (fig. 8).",
+    "random_classes": "Random orientations: final classes with 95 % Wilson intervals.",
+    "random_start_end": "Random orientations: folded angles at the start and end of each fall.",
+    "random_films": "Random orientations: the film around one cube.",
+}
+
+
+def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: Optional[Union[str, Path]] = None) -> Path:
+    """Write the reproduction report of the sweeps under ``root`` to ``out_md`` (figures into
+    ``figures_dir``, default ``figures/`` next to it, named ``reproduction_*``); returns its path.
+    ValueError if ``root`` holds no sweep."""
+    from ... import __version__
+
+    root = Path(root)
+    out_md = Path(out_md)
+    sweeps = find_sweeps(root)
+    res = Results(sweeps)
+    out_md.parent.mkdir(parents=True, exist_ok=True)
+    figures_dir = Path(figures_dir) if figures_dir is not None else out_md.parent / "figures"
+    sphere = sphere_run(res)
+    figures: Dict[str, List[Path]] = {}
+    for kind, s in res.by_kind.items():  # one sweep per kind: files reproduction_<kind>_<figure>
+        figures[kind] = make_figures(s.directory, figures_dir, prefix="reproduction_",
+                                     sphere=sphere.path if (kind == "orientation" and sphere is not None
+                                                            and sphere.exists) else None)
+    findings = evaluate(res)
+    link = _validation_link(out_md.parent)
+
+    lines: List[str] = []
+    lines.append("# Reproduction of the paper's results")
+    lines.append("")
+    lines.append(f"Written by `sqfilm report` (sqfilm {__version__}) from the sweeps in `{root}`. "
+                 "Every verdict below is computed from the sweep summaries and trajectories by the rule "
+                 "in its row (`sqfilm/analysis/report/rules.py`); re-running the report on other sweeps "
+                 "re-judges them.")
+    lines.append("")
+    lines.append("## Resolution")
+    lines.append("")
+    lines.append("| study | directory | runs with data / in the sweep | finished | edge | edge_far | epsilon | run files by |")
+    lines.append("|---|---|---|---|---|---|---|---|")
+    for s in sweeps:
+        present = s.present
+        finished = sum(1 for r in s.runs if r.finished)
+        res_ = s.resolution()
+        versions = sorted({r.data.get("sqfilm_version", "") for r in present if r.data} - {""})
+        lines.append("| " + " | ".join(_cell(x) for x in (
+            s.kind, s.directory.name, f"{len(present)} / {len(s.runs)}", str(finished),
+            _num(res_["edge"]), _num(res_["edge_far"]) if res_["edge_far"] is not None else "default (min(0.5, 5 edge))",
+            _num(res_["epsilon"]), ", ".join("sqfilm " + v for v in versions) or "—")) + " |")
+    lines.append("")
+    resolutions = {(_num(s.resolution()["edge"]), _num(s.resolution()["epsilon"])) for s in sweeps}
+    if len(resolutions) == 1:
+        edge, eps = resolutions.pop()
+        lines.append(f"All sweeps at edge {edge}, epsilon {eps} (the paper's: epsilon = 1/(400 Bo) = "
+                     f"{1 / (400 * 1.95):.5f}; our default edge 0.08).")
+    else:
+        lines.append("The sweeps differ in resolution (see the table).")
+    lines.append("")
+    absent = [k for k in ("shape", "orientation", "position", "random") if k not in res.by_kind]
+    if absent:
+        lines.append(f"Not swept: {', '.join(absent)} (their claims are marked *not run*).")
+        lines.append("")
+    counts = {v: sum(1 for _, f in findings if f.verdict == v) for v in VERDICTS}
+    lines.append("## Claims")
+    lines.append("")
+    lines.append(f"{len(findings)} claims of the paper's sections 3.1–3.3 and its conclusions (§4): "
+                 f"**{counts['agrees']} agree, {counts['differs']} differ, {counts['not run']} not run.** "
+                 f"Where we differ, the last column says why we believe our number; the checks it cites "
+                 f"are in [docs/validation.md]({link}).")
+    lines.append("")
+    lines.append("| # | § | paper's claim | rule | ours | verdict | why we believe ours |")
+    lines.append("|---|---|---|---|---|---|---|")
+    for claim, f in findings:
+        note = _note_text(claim.note, link) if f.verdict == "differs" else ""
+        lines.append("| " + " | ".join([_cell(claim.key), _cell(claim.section), _cell(claim.claim), _cell(claim.rule_text()),
+                                         _cell(f.measured), f"**{f.verdict}**", _cell(note)]) + " |")
+    lines.append("")
+    lines.append("## Figures")
+    lines.append("")
+    titles = {"shape": "Variation of shape (§3.1)", "orientation": "Variation of initial orientation (§3.2)",
+              "position": "Variation of initial position (§3.3)", "random": "Random orientations (Monte Carlo)"}
+    if not any(p.suffix == ".png" for ps in figures.values() for p in ps):
+        lines.append("No figure could be drawn (no run has trajectory rows yet).")
+        lines.append("")
+    for kind, paths in figures.items():
+        pngs = [p for p in paths if p.suffix == ".png"]
+        lines.append(f"### {titles.get(kind, kind)}")
+        lines.append("")
+        if not pngs:
+            lines.append("No figure: no run of this sweep has trajectory rows yet.")
+            lines.append("")
+        for p in pngs:
+            key = p.stem[len("reproduction_"):] if p.stem.startswith("reproduction_") else p.stem
+            caption = FIGURE_CAPTIONS.get(key, key.replace("_", " "))
+            rel = os.path.relpath(p.resolve(), out_md.parent.resolve()).replace(os.sep, "/")
+            lines.append(f"**{caption}** ([PDF]({rel[:-4]}.pdf))")
+            lines.append("")
+            lines.append(f"![{key}]({rel})")
+            lines.append("")
+    tmp = out_md.with_name(out_md.name + ".part")
+    tmp.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+    tmp.replace(out_md)
+    return out_md
+
+
+def _num(x) -> str:
+    if x is None:
+        return "—"
+    try:
+        return f"{float(x):g}"
+    except (TypeError, ValueError):
+        return str(x)

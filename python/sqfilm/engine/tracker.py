@@ -1,0 +1,165 @@
+"""The film carried from pose to pose: attach, slide, detach.
+
+:class:`FilmTracker` is the engine of both the prescribed descent (:mod:`sqfilm.engine.probe`) and
+the quasi-static fall (:mod:`sqfilm.engine.fall`): it warm-starts each equilibrium from the previous
+film and detects the two topological events:
+
+* attach: the free film is flat before contact, so the object is within ``d_c`` of it exactly when
+  ``z_min(object) - z_film < d_c``; the attached state is then built by continuation from a pose
+  that the rest plane cuts deeply (the main state, not the small-neck saddle);
+* detach: the contact loop shrinks over the top of the object until the solver reports it
+  collapsed (no attached equilibrium); the hole is closed and the free film re-equilibrated.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ..core import equilibria
+from ..core.config import Config
+from ..core.native import native
+
+__all__ = ["FilmState", "FilmTracker", "StepResult"]
+
+
+class FilmState(enum.Enum):
+    """Where the film is relative to the object (the value is what a checkpoint stores)."""
+
+    ABOVE = "above"  #: free and flat, the object above it (before attachment)
+    ATTACHED = "attached"  #: attached: a contact loop on the object
+    BELOW = "below"  #: free and flat again, the object in the lower bubble (after detachment)
+
+
+@dataclass
+class StepResult:
+    """The equilibrium of one step: its state, event (``"attach"``, ``"detach"`` or None),
+    scalars, forces and the solver's effort."""
+
+    attached: bool
+    event: Optional[str]  # "attach", "detach" or None
+    area: float
+    dp: float
+    volume_lower: float
+    forces: dict
+    iterations: int
+    seconds: float
+    converged: bool
+    reason: str
+    gradient_evaluations: int = 0
+
+
+class FilmTracker:
+    """One film carried through a sequence of object poses."""
+
+    def __init__(self, cfg: Config):
+        self.cfg = cfg
+        self.state = FilmState.ABOVE
+        self.film = None
+        self._C = native()
+
+    def solver_options(self, warm: bool = False):
+        """The solver options of a step: those of the config; a warm start from the previous
+        pose's film needs one averaging sweep instead of three."""
+        o = equilibria.solver_options(self.cfg)
+        if warm:
+            o.smooth_sweeps = 1
+        return o
+
+    def fixed_mesh_options(self, jiggle: float = 0.0, seed: int = 0):
+        """Solver options that equilibrate the film on its mesh as it stands (no upkeep, every
+        Newton iteration in one sweep), optionally from a random normal jiggle of ``jiggle``
+        local edge lengths."""
+        o = self.solver_options(warm=True)
+        o.upkeep = False
+        o.sweep_iterations = o.max_iterations
+        o.jiggle, o.seed = jiggle, seed
+        return o
+
+    def _free_film(self, obj, below: bool):
+        cfg = self.cfg
+        C = self._C
+        z = cfg.flat_height_below if below else cfg.flat_height_above
+        return C.Film.make_free(C.Cylinder(cfg.r_c, cfg.h), obj, z, cfg.target_volume, equilibria.sizing(cfg))
+
+    def restore(self, state: FilmState, centre, R) -> None:
+        """Start the tracker in ``state`` at a pose, with a film built from scratch (used to resume a
+        run from its last recorded step: the equilibrium does not depend on the path that led to it,
+        which tests/test_probe.py checks, so a rebuilt film continues the same trajectory)."""
+        if not isinstance(state, FilmState):
+            raise ValueError(f"state must be a FilmState, got {state!r}")
+        obj = equilibria.make_object(self.cfg, centre, R)
+        if state is FilmState.ATTACHED:
+            self.film, _ = equilibria.build_film(self.cfg, obj, attached=True)
+        else:
+            self.film = self._free_film(obj, below=state is FilmState.BELOW)
+        self.state = state
+
+    def restore_checkpoint(self, checkpoint: dict, centre, R) -> None:
+        """Continue from a film saved by :meth:`TrajectoryWriter.checkpoint` at the pose
+        (``centre``, ``R``) it was equilibrated for: the same mesh, so the same next steps."""
+        cfg, C = self.cfg, self._C
+        obj = equilibria.make_object(cfg, centre, R)
+        self.film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, checkpoint["vertices"],
+                                       checkpoint["faces"].astype(np.int32), checkpoint["tags"].astype(np.int32),
+                                       cfg.target_volume, equilibria.sizing(cfg), checkpoint["object_below"],
+                                       checkpoint["dp"])
+        self.state = FilmState(checkpoint["state"])
+
+    def step(self, centre, R) -> StepResult:
+        cfg, C = self.cfg, self._C
+        t0 = time.perf_counter()
+        obj = equilibria.make_object(cfg, centre, R)
+        event = None
+        iterations = 0
+        evaluations = 0
+        if self.state is FilmState.ABOVE:
+            if self.film is None:
+                if obj.z_min() <= cfg.flat_height_above:
+                    raise ValueError(f"the path starts with the object through the film (z_min = {obj.z_min():.4f})")
+                self.film = self._free_film(obj, below=False)
+            else:
+                self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
+            if obj.z_min() - cfg.flat_height_above < cfg.d_c:
+                self.film, cont = equilibria.build_film(cfg, obj, attached=True)
+                iterations += cont.iterations if cont is not None else 0
+                self.state = FilmState.ATTACHED
+                event = "attach"
+        else:
+            self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
+        report = self.film.equilibrate(self.solver_options(warm=event is None))
+        iterations += report.iterations
+        evaluations += report.gradient_evaluations
+        if self.state is FilmState.ATTACHED and report.status not in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
+            # Near detachment the contact loop runs fast over the object and the remeshing between
+            # sweeps can keep moving the discrete equilibrium by more than the sweep tolerance. The
+            # mesh is good (upkeep just ran); equilibrate on it as it stands.
+            report = self.film.equilibrate(self.fixed_mesh_options())
+            iterations += report.iterations
+            evaluations += report.gradient_evaluations
+        if self.state is FilmState.ATTACHED and report.status != C.SolveStatus.converged:
+            # No attached equilibrium near here: follow the descent (gradient flow) and see whether
+            # the loop collapses over the top of the object.
+            flow = self.solver_options()
+            flow.method = C.Method.gradient
+            flow.max_iterations = 2000
+            report = self.film.equilibrate(flow)
+            iterations += report.iterations
+            evaluations += report.gradient_evaluations
+        if self.state is FilmState.ATTACHED and report.status == C.SolveStatus.loop_collapsed:
+            self.film = self.film.closed()
+            self.state = FilmState.BELOW
+            event = "detach"
+            report = self.film.equilibrate(self.solver_options())
+            iterations += report.iterations
+            evaluations += report.gradient_evaluations
+        forces = self.film.forces()
+        return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=report.area, dp=report.dp,
+                          volume_lower=report.volume, forces=forces, iterations=iterations,
+                          seconds=time.perf_counter() - t0,
+                          converged=report.status == C.SolveStatus.converged, reason=report.reason,
+                          gradient_evaluations=evaluations)

@@ -11,7 +11,7 @@ SolverOptions), and prints one table.  The machine is shared and noisy, so every
 N or a median, and the table reports ratios measured in the same run (forces / area-gradient,
 evaluate / area-gradient, Python / C++ warm step, binding wall time / solver-reported time).
 
-Targets (issues 2 and 3): area+gradient <= 50 ns/face; warm re-equilibrium of a ~10k-face film
+Targets: area+gradient <= 50 ns/face; warm re-equilibrium of a ~10k-face film
 <= 20 ms; force/torque evaluation <= 10 % of one area-gradient evaluation.
 """
 

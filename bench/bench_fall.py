@@ -1,4 +1,4 @@
-"""Benchmark of whole falls (issue 5): wall time, steps, solver iterations and area-gradient
+"""Benchmark of whole falls: wall time, steps, solver iterations and area-gradient
 evaluations per step for the sphere and the flat lam = 10 cube, and how far the forces at the
 chosen edge length are from those of the next finer mesh (edge / 2).
 
@@ -6,7 +6,7 @@ chosen edge length are from those of the next finer mesh (edge / 2).
 
 One process, one core (the solver is single-threaded). Wall time depends on the machine and its
 load (this machine is shared: compare numbers from one run); gradient evaluations per step do not.
-Target (issue 5): the lam = 10 fall in <= 60 s at an edge whose forces are within 1 % of the next
+Target: the lam = 10 fall in <= 60 s at an edge whose forces are within 1 % of the next
 finer one's.
 """
 

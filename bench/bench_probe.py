@@ -1,10 +1,10 @@
-"""Benchmark of the prescribed descent (issue 4): mean wall time and mean number of area-gradient
+"""Benchmark of the prescribed descent: mean wall time and mean number of area-gradient
 evaluations per pose along z0 = 6.2 -> 2.5 (dz = 0.01) at the default edge.
 
     PYTHONPATH=python python bench/bench_probe.py [--lam 10] [--edge 0.08] [--dz 0.01]
 
 Wall time is machine-dependent (this machine is shared: compare within one run); the gradient
-evaluations per pose are the machine-independent figure. Targets (issue 4): <= 30 evaluations and
+evaluations per pose are the machine-independent figure. Targets: <= 30 evaluations and
 <= 25 ms per pose on one core.
 """
 

@@ -1,4 +1,4 @@
-"""How the prescribed descent's two path properties behave under mesh refinement (issue 4):
+"""How the prescribed descent's two path properties behave under mesh refinement:
 
 * area continuity: the per-step departure of A(z_k+1) - A(z_k) from the virtual-work law
   -(z_k+1 - z_k) mean(F_z), over attached steps, split into steps where the upkeep changed the

@@ -1,4 +1,4 @@
-"""Angle parsing and the validated Config (SPEC sections 1 and 3)."""
+"""Angle parsing and the validated Config."""
 
 import dataclasses
 import json

@@ -1,4 +1,4 @@
-"""Curvature-based sizing (issue 4): where the film is strongly curved its edges are limited to
+"""Curvature-based sizing: where the film is strongly curved its edges are limited to
 curvature_angle / kappa. The C++ kernel against its numpy twin on random and hand-made meshes, the
 curvature of a cylinder, and what it does to a film."""
 

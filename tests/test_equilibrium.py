@@ -1,4 +1,4 @@
-"""Physics of the static film (issue 2): closed forms, exact symmetric states, mesh refinement.
+"""Physics of the static film: closed forms, exact symmetric states, mesh refinement.
 
 Every test checks a fact that does not come from sqfilm itself: the flat film's height from the
 volume constraint alone, the sphere at mid-height (flat annulus, zero pressure jump), and
@@ -23,7 +23,7 @@ def _film(cfg, z0, attached=None, x0=0.0):
 
 @pytest.mark.parametrize("lam, height", [(2, 4.958333333), (10, 4.92365)])
 def test_free_film_above_the_object_is_flat_at_the_volume_height(lam, height):
-    """Object above the film: the film is the plane z = h/2 - V_obj/(2 pi r_c^2) (SPEC: 4.9583 for
+    """Object above the film: the film is the plane z = h/2 - V_obj/(2 pi r_c^2) (4.9583 for
     lam = 2, 4.9237 for lam = 10) to 1e-6, its area pi r_c^2 (the wall gap terms make the chord
     polygon exact, so 1e-10 relative), and the pressure jump vanishes (|dp| < 1e-8)."""
     cfg = sqfilm.Config(lam=lam)

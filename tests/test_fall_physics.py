@@ -1,11 +1,11 @@
-"""Fall physics (issue 5, acceptance): what the quasi-static fall of a lam = 10 cube does to its
+"""Fall physics: what the quasi-static fall of a lam = 10 cube does to its
 orientation and position, against the paper (section 3.2, "Variation of initial orientation", and
 3.3, "Variation of initial position"), and how little the result depends on the step factor eps.
 
 Every run is a full quasi-static fall at edge 0.2, the coarsest mesh that gives clear answers
 (the numbers at edge 0.16, and at 0.12 / 0.1 where stated, are in docs/validation.md, "Fall
-physics (issue 5)"); the runs are shared between tests through a module-scoped cache. Tipped
-cubes start higher than SPEC's z0 = 6.2, just clear of the film (as in tests/test_probe.py).
+physics"); the runs are shared between tests through a module-scoped cache. Tipped
+cubes start higher than the default z0 = 6.2, just clear of the film (as in tests/test_probe.py).
 The whole file takes about 2 min 15 s (13 tests, 12 falls); ``-s`` prints the measured numbers.
 """
 
@@ -21,7 +21,7 @@ from sqfilm.engine.fall import simulate
 pytestmark = pytest.mark.slow
 
 EDGE = 0.2
-EPS = 1.0 / (400.0 * 1.95)  # SPEC's eps = 1/(400 Bo)
+EPS = 1.0 / (400.0 * 1.95)  # the paper's eps = 1/(400 Bo)
 DIAGONAL = dict(phi0=math.pi / 4)
 ROTATED = dict(phi0=math.pi / 4, theta0=-math.atan(1.0 / math.sqrt(2.0)))
 #: the centred flat lam = 10 cube detaches at z0 = 2.935 (edge 0.2 and 0.16); this many steps
@@ -30,7 +30,7 @@ OFF_CENTRE_STEPS = 560
 
 
 def start_height(cfg):
-    """6.2 (SPEC's default start), or higher where the object reaches further below its centre:
+    """6.2 (the default start), or higher where the object reaches further below its centre:
     the fall must start with the object clear of the film (same rule as tests/test_probe.py)."""
     obj = equilibria.make_object(cfg, [cfg.x0, cfg.y0, 6.2], cfg.initial_rotation())
     return max(6.2, cfg.flat_height_above + (6.2 - obj.z_min()) + 2 * cfg.d_c)
@@ -125,7 +125,7 @@ def test_diagonal_cube_keeps_its_orientation(fall):
     """The diagonal lam = 10 cube dropped centrally keeps its orientation up to mesh noise that
     the film amplifies: max |delta alpha| <= 3e-3 rad.
 
-    The issue asked for 1e-3; that bound is NOT met at any edge tried: 1.11e-3 (edge 0.2),
+    A bound of 1e-3 is not met at any edge tried: 1.11e-3 (edge 0.2),
     1.01e-3 (0.16), 2.55e-3 (0.12, drifting the other way). The diagonal orientation is an
     equilibrium by symmetry but unstable over the lower half of the fall (static torques at
     phi = pi/4 +- 0.03, edge 0.12: restoring, -8 per rad, at z0 = 5.0; destabilising, +18, +8 and

@@ -1,4 +1,4 @@
-"""Forces and torques of the film on the object (issue 3), checked by symmetry, by virtual work
+"""Forces and torques of the film on the object, checked by symmetry, by virtual work
 (-dA/dpose at fixed volumes, an estimate that never looks at the contact line), by the paper's
 observation on the pressure force, and by convergence under refinement."""
 

@@ -1,4 +1,4 @@
-"""Prescribed motion through the film (issue 4): attach, slide, detach, for shapes, orientations
+"""Prescribed motion through the film: attach, slide, detach, for shapes, orientations
 and off-centre positions; mesh validity at every pose; area continuity by virtual work along the
 path; warm films against from-scratch equilibria; the HDF5 record of a probe."""
 
@@ -31,7 +31,7 @@ DESCENTS = {
 
 
 def start_height(cfg):
-    """6.2 (SPEC's default start), or higher where the object reaches further below its centre
+    """6.2 (the default start), or higher where the object reaches further below its centre
     (diagonal, rotated, tilted cubes): the path must start with the object clear of the film."""
     obj = equilibria.make_object(cfg, [cfg.x0, cfg.y0, 6.2], cfg.initial_rotation())
     return max(6.2, cfg.flat_height_above + (6.2 - obj.z_min()) + 2 * cfg.d_c)
@@ -167,7 +167,7 @@ def test_a_solve_depends_only_on_its_input_film():
 
 
 def test_probe_writes_the_run_layout(tmp_path):
-    """sqfilm.probe writes every pose to HDF5 (SPEC section 3 layout) with the attach event."""
+    """sqfilm.probe writes every pose to HDF5 (the run-file layout) with the attach event."""
     cfg = sqfilm.Config(lam=2, edge=0.16)
     out = tmp_path / "probe.h5"
     traj = probe(cfg, descent_poses(cfg, 6.1, 5.5, 0.05), out=out)

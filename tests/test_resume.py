@@ -1,4 +1,4 @@
-"""Robustness of a fall (issue 5): Ctrl-C and kill leave a valid file with every finished step,
+"""Robustness of a fall: Ctrl-C and kill leave a valid file with every finished step,
 `sqfilm run --resume` continues it into the trajectory of an uninterrupted run, and a solver failure
 ends the run with status `failed: <reason>`, its data kept and a non-zero exit code."""
 

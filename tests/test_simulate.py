@@ -1,4 +1,4 @@
-"""The quasi-static fall (issue 5, first part): the sphere's drag history, the orientation
+"""The quasi-static fall: the sphere's drag history, the orientation
 product, and the run command's HDF5 file and figure."""
 
 import math

@@ -1,4 +1,4 @@
-"""Sweeps (issue 6): the studies' run lists, the uniform orientation sample and its classes, and
+"""Sweeps: the studies' run lists, the uniform orientation sample and its classes, and
 the sweep machinery — the same summary on a real Dask LocalCluster and on the process pool,
 skipping finished runs, completing a killed sweep, surviving a failed run."""
 
@@ -279,7 +279,7 @@ def test_sweep_command_prints_the_random_classes(tmp_path):
 
 
 def test_a_run_that_reaches_the_wall_is_an_outcome_not_a_failure(tmp_path):
-    """An object within d_c of the wall ends its fall at once with a status saying so (SPEC: an
+    """An object within d_c of the wall ends its fall at once with a status saying so (an
     end of the model, reported as such); the sweep counts it as done and does not retry it."""
     from sqfilm.engine.fall import simulate
 

@@ -1,4 +1,4 @@
-"""The parameters of a simulation: one frozen, validated dataclass (SPEC section 1)."""
+"""The parameters of a simulation: one frozen, validated dataclass."""
 
 from __future__ import annotations
 
@@ -82,7 +82,7 @@ def read_toml(path: Union[str, Path]) -> dict:
 
 @dataclass(frozen=True)
 class Config:
-    """Every parameter of a run (SPEC section 1), validated on construction.
+    """Every parameter of a run, validated on construction.
 
     Lengths are in units of the object radius scale of the paper (``r_s = 1``); angles in
     radians (angle fields also accept strings such as ``"0.3pi"`` or ``"pi/4"``). Any invalid

@@ -1,4 +1,4 @@
-"""The equilibrated film for one fixed pose of the object (SPEC section 3).
+"""The equilibrated film for one fixed pose of the object.
 
 This is the thin layer between :class:`~sqfilm.Config` and the C++ core: it builds the constraint
 surfaces and the initial film, reaches attached states by continuation from a piercing pose, runs

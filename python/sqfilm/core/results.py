@@ -10,7 +10,7 @@ import numpy as np
 
 __all__ = ["EquilibriumResult", "EQUILIBRIUM_KEYS"]
 
-#: The keys of ``sqfilm equilibrium --json`` (SPEC section 3, then the solver status).
+#: The keys of ``sqfilm equilibrium --json`` (the result fields, then the solver status).
 EQUILIBRIUM_KEYS = (
     "area",
     "dp",

@@ -1,6 +1,6 @@
 """Mesh export of a trajectory snapshot, for ParaView and other viewers (``sqfilm export``).
 
-A trajectory file (SPEC section 3, :mod:`sqfilm.h5io`) may hold the film mesh of some steps in
+A trajectory file (:mod:`sqfilm.io.h5io`) may hold the film mesh of some steps in
 ``snapshots/<step>`` (``vertices`` N x 3, ``faces`` M x 3, written with ``snapshot_every``).
 :func:`export_snapshot` writes one of them with meshio as
 

@@ -292,6 +292,16 @@ def test_a_run_that_reaches_the_wall_is_an_outcome_not_a_failure(tmp_path):
     assert plan(run, tmp_path / "runs" / "near_wall.h5") == "skip"
 
 
+def test_a_failed_row_without_a_config_goes_into_the_summary(tmp_path):
+    """The row of a run that died before anything could be read (no config) still writes into the
+    summary table and reads back: integer columns get -1, not NaN."""
+    from sqfilm.studies.sweep import failed_row, write_summary
+
+    write_summary(tmp_path, [failed_row("lost", "worker died: killed")])
+    (row,) = read_summary(tmp_path)
+    assert row["name"] == "lost" and row["lam"] == -1 and row["status"] == "failed: worker died: killed"
+
+
 def test_a_dead_worker_becomes_a_failed_row():
     """A worker that dies (a crash in the core, the OOM killer) gives its run a `failed: worker
     died` row instead of stopping the sweep; the next sweep retries it."""
@@ -302,6 +312,7 @@ def test_a_dead_worker_becomes_a_failed_row():
 
     future = Future()
     future.set_exception(BrokenProcessPool("a child process terminated abruptly"))
-    row = result_or_failure(future, ("lam10", "{}", "/nowhere/lam10.h5"))
+    row = result_or_failure(future, ("lam10", '{"lam": 10, "x0": 0.5}', "/nowhere/lam10.h5"))
     assert row["name"] == "lam10" and row["status"].startswith("failed: worker died: ")
     assert "\n" not in row["status"] and row["_action"] == "start"
+    assert row["lam"] == 10 and row["x0"] == 0.5  # from the run's config, so the table can hold it

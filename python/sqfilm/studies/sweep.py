@@ -84,12 +84,7 @@ def execute_run(name: str, cfg_json: str, path: str) -> dict:
             resume(p, progress=False)
         row = outcome(name, load(p))
     except Exception as exc:  # one failed run must not stop the sweep
-        row = failed_row(name, str(exc) or type(exc).__name__)
-        try:
-            cfg_d = json.loads(cfg_json)
-            row.update({k: cfg_d.get(k, row[k]) for k in ("lam", "phi0", "theta0", "psi0", "x0", "y0", "edge")})
-        except ValueError:
-            pass
+        row = failed_row(name, str(exc) or type(exc).__name__, cfg_json)
     row["_action"] = action
     row["_wall"] = time.perf_counter() - t0
     return row
@@ -209,11 +204,18 @@ def _run_on_pool(tasks, workers: Optional[int], finished) -> None:
     pool.shutdown(wait=True)
 
 
-def failed_row(name: str, reason: str) -> dict:
-    """The summary row of a run that produced no trajectory to summarise."""
+def failed_row(name: str, reason: str, cfg_json: Optional[str] = None) -> dict:
+    """The summary row of a run that produced no trajectory to summarise (its config columns from
+    ``cfg_json`` where it can be read)."""
     row = {key: float("nan") for key in SUMMARY_COLUMNS}
-    row.update(name=name, status=RunStatus(Status.FAILED, reason).text, steps=0, attach_step=-1, detach_step=-1,
-               class_start="", class_end="", seconds=0.0)
+    row.update(name=name, status=RunStatus(Status.FAILED, reason).text, lam=-1, steps=0, attach_step=-1,
+               detach_step=-1, class_start="", class_end="", seconds=0.0)
+    try:
+        cfg = json.loads(cfg_json) if cfg_json is not None else {}
+    except ValueError:
+        cfg = {}
+    if isinstance(cfg, dict):
+        row.update({k: cfg[k] for k in ("lam", "phi0", "theta0", "psi0", "x0", "y0", "edge") if k in cfg})
     return row
 
 
@@ -223,7 +225,7 @@ def result_or_failure(future, task) -> dict:
     try:
         return future.result()
     except Exception as exc:  # BrokenProcessPool, dask's KilledWorker, ...
-        row = failed_row(task[0], "worker died: " + (str(exc) or type(exc).__name__))
+        row = failed_row(task[0], "worker died: " + (str(exc) or type(exc).__name__), task[1])
         row.update(_action="start", _wall=0.0)
         return row
 

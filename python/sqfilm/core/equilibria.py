@@ -15,11 +15,11 @@ import numpy as np
 
 from .config import SIZING_GROWTH, Config
 from .native import native
-from .results import EquilibriumResult
+from .results import EquilibriumResult, FilmForces
 from .rotations import axis_rotation
 
 __all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
-           "build_film", "solve", "sizing", "pierces"]
+           "build_film", "solve", "sizing", "pierces", "film_forces"]
 
 # How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
 # attached state (a shallower hole can fall onto the small-neck saddle and close again).
@@ -125,18 +125,32 @@ def solve(cfg: Config, film, upkeep: bool = True):
     return film.equilibrate(solver_options(cfg, upkeep=upkeep))
 
 
-def _result(film, report, iterations: int, seconds: float) -> EquilibriumResult:
-    forces = film.forces()
+def film_forces(cfg: Config, film) -> FilmForces:
+    """The forces and torques of ``film`` (a core Film at equilibrium) in the units of
+    docs/model.md.
+
+    The core works with the tension 2γ = 1 (its energy is the film area); every force, torque and
+    pressure scales with the tension, so they are multiplied by 2γ here, in one place.
+    """
+    tension = 2.0 * cfg.gamma
+    f = film.forces()
+    return FilmForces(Fn=tension * np.asarray(f["Fn"]), Fp=tension * np.asarray(f["Fp"]),
+                      taun=tension * np.asarray(f["taun"]), taup=tension * np.asarray(f["taup"]),
+                      dp=tension * film.dp, contact_length=f["contact_length"])
+
+
+def _result(cfg: Config, film, report, iterations: int, seconds: float) -> EquilibriumResult:
+    forces = film_forces(cfg, film)
     C = native()
     return EquilibriumResult(
         area=report.area,
-        dp=report.dp,
-        Fn=forces["Fn"],
-        Fp=forces["Fp"],
-        taun=forces["taun"],
-        taup=forces["taup"],
+        dp=forces.dp,
+        Fn=forces.Fn,
+        Fp=forces.Fp,
+        taun=forces.taun,
+        taup=forces.taup,
         volume_lower=report.volume,
-        contact_length=forces["contact_length"],
+        contact_length=forces.contact_length,
         n_vertices=film.n_vertices,
         n_faces=film.n_faces,
         iterations=iterations,
@@ -164,14 +178,14 @@ def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = Non
     if report.status == native().SolveStatus.loop_collapsed:
         raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the contact loop collapsed")
     iterations = report.iterations + (cont.iterations if cont is not None else 0)
-    return _result(film, report, iterations, report.seconds)
+    return _result(cfg, film, report, iterations, report.seconds)
 
 
 @dataclass(frozen=True)
 class VirtualWork:
     """Film force and torque from virtual work, next to the ones from the contact line.
 
-    ``force`` = -dA/dc and ``torque`` = -dA/d(rotation angle about x, y, z), by central
+    ``force`` = -2γ dA/dc and ``torque`` = -2γ dA/d(rotation angle about x, y, z), by central
     differences of equilibria at fixed volumes (same mesh, no remeshing, so that the discrete
     area is a smooth function of the pose). ``direct_force`` = Fn + Fp and ``direct_torque`` =
     taun + taup of the base equilibrium.
@@ -193,18 +207,19 @@ class VirtualWork:
 
 
 def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = None,
-                 step: float = 2e-3, base: Optional[EquilibriumResult] = None) -> VirtualWork:
-    """Independent estimate of the film's force and torque: -dA/dpose at fixed bubble volumes."""
+                 step: float = 2e-3) -> VirtualWork:
+    """Independent estimate of the film's force and torque: -2γ dA/dpose at fixed bubble volumes."""
     C = native()
     centre = np.asarray(cfg.initial_centre() if centre is None else centre, dtype=float)
     R = np.asarray(cfg.initial_rotation() if R is None else R, dtype=float)
     obj = make_object(cfg, centre, R)
     film, _ = build_film(cfg, obj, attached)
-    report = solve(cfg, film)
+    solve(cfg, film)
     # Polish on the final mesh without upkeep, so every perturbed film shares its connectivity.
     tight = cfg.replace(grad_tol=min(cfg.grad_tol, 1e-10))
     solve(tight, film, upkeep=False)
-    forces = film.forces()
+    forces = film_forces(cfg, film)
+    tension = 2.0 * cfg.gamma
 
     def area_at(c, Rm):
         g = film.copy()
@@ -220,7 +235,7 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
     for k in range(3):
         e = np.zeros(3)
         e[k] = step
-        F[k] = -(area_at(centre + e, R) - area_at(centre - e, R)) / (2 * step)
-        T[k] = -(area_at(centre, axis_rotation(k, step) @ R) - area_at(centre, axis_rotation(k, -step) @ R)) / (2 * step)
-    return VirtualWork(force=F, torque=T, direct_force=forces["Fn"] + forces["Fp"],
-                       direct_torque=forces["taun"] + forces["taup"], step=step)
+        F[k] = -tension * (area_at(centre + e, R) - area_at(centre - e, R)) / (2 * step)
+        T[k] = -tension * (area_at(centre, axis_rotation(k, step) @ R)
+                           - area_at(centre, axis_rotation(k, -step) @ R)) / (2 * step)
+    return VirtualWork(force=F, torque=T, direct_force=forces.force, direct_torque=forces.torque, step=step)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EquilibriumResult", "EQUILIBRIUM_KEYS"]
+__all__ = ["EquilibriumResult", "EQUILIBRIUM_KEYS", "FilmForces"]
 
 #: The keys of ``sqfilm equilibrium --json`` (the result fields, then the solver status).
 EQUILIBRIUM_KEYS = (
@@ -50,10 +50,45 @@ def _plain_float(value: float) -> float | None:
 
 
 @dataclass(frozen=True, eq=False)
+class FilmForces:
+    """What the film and the bubbles exert on the object (docs/model.md, "Forces and torques").
+
+    ``Fn``/``taun``: network force and torque (the contact line's pull); ``Fp``/``taup``: pressure
+    force and torque; (3,) float64, world frame, torques about the object's centre; forces in units
+    of γ r_s, torques of γ r_s². ``dp`` = p_lower − p_upper in units of γ / r_s;
+    ``contact_length`` in r_s (0 when the film is free).
+    """
+
+    Fn: np.ndarray
+    Fp: np.ndarray
+    taun: np.ndarray
+    taup: np.ndarray
+    dp: float
+    contact_length: float
+
+    def __post_init__(self) -> None:
+        for name in ("Fn", "Fp", "taun", "taup"):
+            object.__setattr__(self, name, _readonly(getattr(self, name), np.float64, "(3,)", name))
+        object.__setattr__(self, "dp", float(self.dp))
+        object.__setattr__(self, "contact_length", float(self.contact_length))
+
+    @property
+    def force(self) -> np.ndarray:
+        """Fn + Fp: the film's force on the object (without the weight)."""
+        return self.Fn + self.Fp
+
+    @property
+    def torque(self) -> np.ndarray:
+        """taun + taup: the film's torque on the object about its centre."""
+        return self.taun + self.taup
+
+
+@dataclass(frozen=True, eq=False)
 class EquilibriumResult:
     """The equilibrated film for one fixed pose of the object.
 
-    Vectors are (3,) float64 in world coordinates; ``vertices`` is (N, 3) float64 and
+    Units as in :class:`FilmForces`: ``area`` in r_s², ``dp`` in γ / r_s, forces in γ r_s,
+    torques in γ r_s². Vectors are (3,) float64 in world coordinates; ``vertices`` is (N, 3) float64 and
     ``faces`` (M, 3) int64 (indices into ``vertices``). Arrays are read-only views.
     ``Fn``/``taun`` are the network force/torque, ``Fp``/``taup`` the pressure force/torque
     (what the film and bubbles exert on the object; torques about the object's centre).

@@ -23,6 +23,7 @@ import numpy as np
 from ..core import equilibria
 from ..core.config import Config
 from ..core.native import native
+from ..core.results import FilmForces
 
 __all__ = ["FilmState", "FilmTracker", "StepResult"]
 
@@ -45,7 +46,7 @@ class StepResult:
     area: float
     dp: float
     volume_lower: float
-    forces: dict
+    forces: FilmForces
     iterations: int
     seconds: float
     converged: bool
@@ -157,8 +158,8 @@ class FilmTracker:
             report = self.film.equilibrate(self.solver_options())
             iterations += report.iterations
             evaluations += report.gradient_evaluations
-        forces = self.film.forces()
-        return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=report.area, dp=report.dp,
+        forces = equilibria.film_forces(cfg, self.film)
+        return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=report.area, dp=forces.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,
                           converged=report.status == C.SolveStatus.converged, reason=report.reason,

@@ -88,9 +88,9 @@ class Recorder:
         film at the pose (``centre``, ``R``); returns the row."""
         f = res.forces
         row = dict(step=step, centre=np.array(centre, float), R=np.array(R, float),
-                   alpha=orientation_angles(R), Fn=f["Fn"], Fp=f["Fp"], taun=f["taun"], taup=f["taup"],
+                   alpha=orientation_angles(R), Fn=f.Fn, Fp=f.Fp, taun=f.taun, taup=f.taup,
                    area=res.area, dp=res.dp, volume_lower=res.volume_lower,
-                   contact_length=f["contact_length"], attached=res.attached,
+                   contact_length=f.contact_length, attached=res.attached,
                    n_vertices=tracker.film.n_vertices, solver_iterations=res.iterations,
                    seconds=res.seconds)
         self.traj.rows.append(row)
@@ -112,7 +112,7 @@ class Recorder:
                 self.writer.append(row)
         if self.bar is not None:
             self.bar.update(1)
-            self.bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state.value, Fnz=f"{f['Fn'][2]:+.3f}")
+            self.bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state.value, Fnz=f"{f.Fn[2]:+.3f}")
         return row
 
     def __enter__(self) -> "Recorder":

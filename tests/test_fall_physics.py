@@ -254,7 +254,7 @@ def test_off_centre_flat_cube_drifts_towards_the_nearer_wall(fall):
     assert f.events.get("attach") is not None
     k = np.flatnonzero(f.attached)
     r = np.hypot(f.centre[:, 0], f.centre[:, 1])
-    print(f"\noff-centre: r_xy at z0 = 5.0, 4.0, 3.5: "
+    print("\noff-centre: r_xy at z0 = 5.0, 4.0, 3.5: "
           + ", ".join(f"{f.at(zq, r):.4f}" for zq in (5.0, 4.0, 3.5))
           + f"; last attached pose z0 = {f.z[k[-1]]:.4f}, r_xy = {r[k[-1]]:.4f}, R[0,2] = {f.R[k[-1], 0, 2]:+.4f}; "
           f"max |y| = {np.abs(f.centre[:, 1]).max():.1e}; status {f.status}")

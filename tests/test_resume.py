@@ -2,7 +2,6 @@
 `sqfilm run --resume` continues it into the trajectory of an uninterrupted run, and a solver failure
 ends the run with status `failed: <reason>`, its data kept and a non-zero exit code."""
 
-import os
 import signal
 import subprocess
 import sys

@@ -129,7 +129,20 @@ def test_wilson_interval_matches_the_textbook_values():
     rows.append({"status": "failed: x", "class_end": "flat"})  # failed runs are not counted
     frac = class_fractions(rows)
     assert frac["flat"][0] == 7 and frac["flat"][1] == pytest.approx(0.7)
-    assert sum(v[0] for v in frac.values()) == 10
+    assert sum(v[0] for v in frac.classes.values()) == 10 and frac.n == 10
+
+
+def test_runs_stopped_at_max_steps_are_left_out_of_the_class_statistics():
+    """A run that reached max_steps before detaching (status completed) has no final orientation:
+    it is not in the sample of the fractions and intervals, and the result says how many were
+    left out and why."""
+    rows = [{"status": "detached", "class_end": c} for c in ["flat"] * 6 + ["other"] * 2]
+    rows += [{"status": "completed", "class_end": "flat"}] * 3 + [{"status": "failed: x", "class_end": ""}]
+    frac = class_fractions(rows)
+    assert frac.n == 8 and frac["flat"][:2] == (6, 0.75)
+    assert frac["flat"][2] == pytest.approx(wilson_interval(6, 8))
+    assert frac.left_out == {"completed": 3, "failed": 1}
+    assert frac.left_out_text() == "3 completed, 1 failed left out"
 
 
 def test_select_names_a_pattern_that_matches_nothing():

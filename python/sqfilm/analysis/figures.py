@@ -35,7 +35,6 @@ from typing import Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
-from ..core.status import RunStatus
 from .plotting import draw_film, new_figure, superquadric_outline, trajectory_figure
 from .rundata import RunData, Sweep, events_of, find_sweeps, load_trajectory, read_snapshots
 
@@ -377,11 +376,11 @@ def classes_figure(sweep: Sweep):
 
     rows = [r.row for r in sweep.runs if r.row is not None]
     fractions = class_fractions(rows)
-    n = sum(1 for r in rows if RunStatus.parse(r.get("status")).finished)
+    n = fractions.n
     if n == 0:
-        log.info("note: random: no finished run; skipping the class histogram")
+        log.info("note: random: no detached run; skipping the class histogram")
         return None
-    names = list(fractions)
+    names = list(fractions.classes)
     frac = np.array([fractions[k][1] for k in names])
     lo = np.array([fractions[k][2][0] for k in names])
     hi = np.array([fractions[k][2][1] for k in names])
@@ -394,8 +393,9 @@ def classes_figure(sweep: Sweep):
                     ha="center", fontsize=9)
     ax.set_ylim(0.0, 1.1)
     ax.set_ylabel("fraction of runs")
+    left_out = fractions.left_out_text()
     ax.set_title(f"Final orientation of {n} cubes dropped centrally in uniformly random orientations\n"
-                 "(error bars: 95 % Wilson intervals)", fontsize=10)
+                 f"(error bars: 95 % Wilson intervals{'; ' + left_out if left_out else ''})", fontsize=10)
     ax.grid(alpha=0.3, axis="y")
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.09, top=0.87)
     return fig

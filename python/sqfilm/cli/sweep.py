@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..core.status import RunStatus
 from .options import InputError, add_config_options, add_fall_options, config_from_args, parse_int
 
 __all__ = ['add_parser', 'run']
@@ -47,9 +46,12 @@ def run(args: argparse.Namespace) -> int:
           f"resumed, {counts['skip']} already done); {len(result.failed)} failed"
           + (f": {', '.join(result.failed)}" if result.failed else ""))
     if args.study == "random":
-        n = sum(1 for r in result.rows if RunStatus.parse(r["status"]).finished)
-        for name, (k, frac, (lo, hi)) in class_fractions(result.rows).items():
-            print(f"  {name:9s} {k:4d} / {n}  = {frac:.3f}  (95% CI {lo:.3f} .. {hi:.3f})")
+        fractions = class_fractions(result.rows)
+        for name, (k, frac, (lo, hi)) in fractions.classes.items():
+            print(f"  {name:9s} {k:4d} / {fractions.n}  = {frac:.3f}  (95% CI {lo:.3f} .. {hi:.3f})")
+        if fractions.left_out:
+            print(f"  of {len(result.rows)} runs, {fractions.n} detached; {fractions.left_out_text()} "
+                  "(no final orientation)")
     print(f"summary: {out / 'summary.csv'}, {out / 'summary.h5'}")
     return 1 if result.failed else 0
 

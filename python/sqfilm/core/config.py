@@ -332,18 +332,9 @@ class Config:
 
     def to_toml(self) -> str:
         """The fields as TOML text readable by :meth:`from_toml` (unset optional fields omitted)."""
-        lines = []
-        for name, value in self.to_dict().items():
-            if value is None:
-                continue
-            if isinstance(value, str):
-                text = json.dumps(value)
-            elif isinstance(value, float):
-                text = repr(value)
-            else:
-                text = str(value)
-            lines.append(f"{name} = {text}")
-        return "\n".join(lines) + "\n"
+        import tomli_w
+
+        return tomli_w.dumps({name: value for name, value in self.to_dict().items() if value is not None})
 
     def replace(self, **changes: Any) -> "Config":
         """A copy with some fields changed, validated like a new Config."""

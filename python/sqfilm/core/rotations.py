@@ -1,4 +1,4 @@
-"""Rotations of the object: the one set of helpers every layer uses.
+"""Rotations of the object: the one set of helpers every layer uses (on scipy's Rotation).
 
 Conventions (docs/model.md): ``R``'s columns are the body axes N_1, N_2, N_3 in world coordinates;
 the initial orientation is ``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``; a step of the fall turns the object
@@ -7,49 +7,52 @@ by ``R_j = R_z(ε τ_z) R_y(ε τ_y) R_x(ε τ_x)`` about its centre (right-hand
 
 from __future__ import annotations
 
-import math
+import warnings
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 __all__ = ["rotation_x", "rotation_y", "rotation_z", "axis_rotation", "rotation_zyx", "euler_angles",
            "rotation_step", "orthonormalize", "orientation_angles", "uniform_rotations"]
 
+#: R = R_z(psi) R_y(theta) R_x(phi) is scipy's intrinsic "ZYX" sequence with angles (psi, theta, phi).
+_SEQUENCE = "ZYX"
+
+
+def axis_rotation(axis: int, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` (rad, right-hand rule) about world axis ``axis`` (0 = x, 1 = y, 2 = z)."""
+    rotvec = np.zeros(3)
+    rotvec[axis] = angle
+    return Rotation.from_rotvec(rotvec).as_matrix()
+
 
 def rotation_x(angle: float) -> np.ndarray:
     """Rotation by ``angle`` (rad) about the x axis, (3, 3)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    return axis_rotation(0, angle)
 
 
 def rotation_y(angle: float) -> np.ndarray:
     """Rotation by ``angle`` (rad) about the y axis, (3, 3)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return axis_rotation(1, angle)
 
 
 def rotation_z(angle: float) -> np.ndarray:
     """Rotation by ``angle`` (rad) about the z axis, (3, 3)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def axis_rotation(axis: int, angle: float) -> np.ndarray:
-    """Rotation by ``angle`` about world axis ``axis`` (0 = x, 1 = y, 2 = z)."""
-    return (rotation_x, rotation_y, rotation_z)[axis](angle)
+    return axis_rotation(2, angle)
 
 
 def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     """``R_z(psi) R_y(theta) R_x(phi)``: the initial orientation from the three angles."""
-    return rotation_z(psi) @ rotation_y(theta) @ rotation_x(phi)
+    return Rotation.from_euler(_SEQUENCE, [psi, theta, phi]).as_matrix()
 
 
 def euler_angles(R) -> tuple:
-    """``(phi, theta, psi)`` with ``R = R_z(psi) R_y(theta) R_x(phi)``, theta in [-pi/2, pi/2]."""
-    R = np.asarray(R, dtype=float)
-    theta = -math.asin(max(-1.0, min(1.0, R[2, 0])))
-    phi = math.atan2(R[2, 1], R[2, 2])
-    psi = math.atan2(R[1, 0], R[0, 0])
-    return phi, theta, psi
+    """``(phi, theta, psi)`` with ``R = R_z(psi) R_y(theta) R_x(phi)``, theta in [-pi/2, pi/2]
+    (at theta = ±pi/2 only phi ± psi is defined; then psi = 0)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Gimbal lock detected")
+        psi, theta, phi = Rotation.from_matrix(np.asarray(R, dtype=float)).as_euler(_SEQUENCE)
+    return float(phi), float(theta), float(psi)
 
 
 def rotation_step(tau, eps: float) -> np.ndarray:
@@ -59,14 +62,9 @@ def rotation_step(tau, eps: float) -> np.ndarray:
 
 
 def orthonormalize(R) -> np.ndarray:
-    """The rotation nearest to ``R`` (polar decomposition): keeps the product of thousands of
+    """The rotation nearest to ``R`` (in the Frobenius norm): keeps the product of thousands of
     steps orthonormal to machine precision instead of letting round-off accumulate."""
-    U, _, Vt = np.linalg.svd(np.asarray(R, dtype=float))
-    Q = U @ Vt
-    if np.linalg.det(Q) < 0:  # not a product of rotations: the nearest proper rotation instead
-        U[:, -1] = -U[:, -1]
-        Q = U @ Vt
-    return Q
+    return Rotation.from_matrix(np.asarray(R, dtype=float)).as_matrix()
 
 
 def orientation_angles(R) -> np.ndarray:
@@ -75,14 +73,6 @@ def orientation_angles(R) -> np.ndarray:
 
 
 def uniform_rotations(n: int, seed: int) -> np.ndarray:
-    """``n`` rotation matrices uniform on SO(3) (Haar measure): unit quaternions from normalised
-    4D Gaussians, seeded. (n, 3, 3)."""
-    rng = np.random.default_rng(seed)
-    q = rng.standard_normal((n, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
-    ], axis=1)
+    """``n`` rotation matrices uniform on SO(3) (Haar measure), seeded; (n, 3, 3). The first
+    ``m`` of a sample of ``n`` are the sample of ``m`` for the same seed."""
+    return Rotation.random(n, random_state=np.random.default_rng(seed)).as_matrix().reshape(n, 3, 3)

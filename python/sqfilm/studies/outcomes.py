@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import math
-from typing import Dict, Sequence
+from dataclasses import dataclass, field
+from typing import Dict, Sequence, Tuple
 
 import numpy as np
+from scipy.stats import binomtest
 
 from ..core.config import default_epsilon
-from ..core.status import RunStatus
+from ..core.status import RunStatus, Status
 
-__all__ = ["ORIENTATIONS", "CLASS_TOL", "classify", "class_fractions", "wilson_interval", "SUMMARY_COLUMNS",
+__all__ = ["ORIENTATIONS", "CLASS_TOL", "classify", "ClassFractions", "class_fractions", "wilson_interval", "SUMMARY_COLUMNS",
            "outcome"]
 
 PI = math.pi
@@ -38,26 +40,52 @@ def classify(alpha, tol: float = CLASS_TOL) -> str:
     return "other"
 
 
-def class_fractions(rows: Sequence[dict], column: str = "class_end") -> Dict[str, tuple]:
-    """For the finished runs among ``rows``: class -> (count, fraction, (low, high)) with the 95 %
-    Wilson interval of the fraction; every named orientation and "other" is listed."""
-    done = [r for r in rows if RunStatus.parse(r.get("status")).finished]
+@dataclass(frozen=True)
+class ClassFractions:
+    """The final orientation classes of a sample of falls.
+
+    The sample is the runs that detached: a run stopped at ``max_steps`` (``completed``) has no
+    final orientation yet, and failed or interrupted runs none at all, so they are left out and
+    counted in ``left_out`` (status kind -> number of runs). ``classes``: class -> (count,
+    fraction, (low, high)) with the 95 % Wilson interval; every named orientation and "other" is
+    listed.
+    """
+
+    n: int
+    classes: Dict[str, Tuple[int, float, Tuple[float, float]]]
+    left_out: Dict[str, int] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> Tuple[int, float, Tuple[float, float]]:
+        return self.classes[name]
+
+    def left_out_text(self) -> str:
+        """``"2 completed, 1 failed left out"``, or ``""`` if none was."""
+        parts = [f"{k} {name}" for name, k in sorted(self.left_out.items()) if k]
+        return (", ".join(parts) + " left out") if parts else ""
+
+
+def class_fractions(rows: Sequence[dict], column: str = "class_end") -> ClassFractions:
+    """The classes of the detached runs among the summary ``rows`` (see :class:`ClassFractions`)."""
+    statuses = [RunStatus.parse(r.get("status")) for r in rows]
+    done = [r for r, st in zip(rows, statuses) if st.kind is Status.DETACHED]
+    left_out: Dict[str, int] = {}
+    for st in statuses:
+        if st.kind is not Status.DETACHED:
+            left_out[st.kind.value] = left_out.get(st.kind.value, 0) + 1
     n = len(done)
-    out = {}
+    classes = {}
     for name in (*ORIENTATIONS, "other"):
         k = sum(1 for r in done if r.get(column) == name)
-        out[name] = (k, k / n if n else float("nan"), wilson_interval(k, n))
-    return out
+        classes[name] = (k, k / n if n else float("nan"), wilson_interval(k, n))
+    return ClassFractions(n, classes, left_out)
 
 
-def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple:
-    """The Wilson score interval of a binomial proportion k / n (95 % by default)."""
+def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple:
+    """The Wilson score interval of a binomial proportion k / n (95 % by default); (0, 1) for n = 0."""
     if n <= 0:
         return (0.0, 1.0)
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 SUMMARY_COLUMNS = (

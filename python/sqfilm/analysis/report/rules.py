@@ -14,7 +14,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ...core.status import RunStatus
+from ...core.status import Status
 from ..rundata import RunData, Sweep
 from .tolerances import Tolerances
 
@@ -426,12 +426,14 @@ def _exact_named(r) -> bool:
 
 def check_grid_to_flat(res: Results, tol: Tolerances) -> Finding:
     s = res.sweep("orientation")
-    runs = [r for r in s.runs if r.labels.get("group") in ("grid", "single_axis") and r.row is not None and r.finished]
+    # only runs that detached have a final orientation (a run stopped at max_steps has not)
+    runs = [r for r in s.runs if r.labels.get("group") in ("grid", "single_axis") and r.row is not None
+            and r.run_status.kind is Status.DETACHED]
     # named: starts that ARE a named orientation (to 1e-6 rad); a start merely near one is "other"
     named = [r for r in runs if _exact_named(r)]
     other = [r for r in runs if not _exact_named(r)]
     if not other:
-        raise NotRun("no finished grid or single-axis run that starts off the named orientations")
+        raise NotRun("no detached grid or single-axis run that starts off the named orientations")
     k = sum(1 for r in other if r.value("class_end", "") == "flat")
     text, (lo, _) = _wilson_text(k, len(other))
     kept = sum(1 for r in named if r.value("class_end") == r.value("class_start"))
@@ -609,10 +611,12 @@ def check_random_flat(res: Results, tol: Tolerances) -> Finding:
     s = res.sweep("random")
     rows = [r.row for r in s.runs if r.row is not None]
     frac = class_fractions(rows)
-    n = sum(1 for r in rows if RunStatus.parse(r.get("status")).finished)
+    n = frac.n
     if n == 0:
-        raise NotRun("no finished random run")
-    text = "; ".join(f"{k} {_wilson_text(v[0], n)[0]}" for k, v in frac.items())
+        raise NotRun("no detached random run")
+    text = "; ".join(f"{k} {_wilson_text(v[0], n)[0]}" for k, v in frac.classes.items())
+    if frac.left_out:
+        text += f" ({frac.left_out_text()}: no final orientation)"
     return Finding(text, _verdict(frac["flat"][2][0] > tol.likely))
 
 

@@ -43,15 +43,6 @@ def find_bin_dir(explicit: str | None) -> Path:
     if os.environ.get("SQFILM_BENCH_DIR"):
         candidates.append(Path(os.environ["SQFILM_BENCH_DIR"]))
     candidates.append(ROOT / "build" / "dev")
-    try:
-        import importlib.util
-
-        spec = importlib.util.find_spec("sqfilm")
-        if spec and spec.submodule_search_locations:
-            for loc in spec.submodule_search_locations:
-                candidates.append(Path(loc) / "bin")
-    except Exception:  # noqa: BLE001 - a broken install only removes a candidate
-        pass
     for d in candidates:
         if all((d / e).is_file() and os.access(d / e, os.X_OK) for e in EXES):
             return d

@@ -262,14 +262,48 @@ def test_sqfilm_plot_and_report(root, tmp_path):
     assert [Path(p).name for p in printed] == ["lam02_fall.png", "lam02_fall.pdf", "lam02_films.png", "lam02_films.pdf"]
     assert all(Path(p).is_file() for p in printed)
 
+    # The default report goes into the sweeps' directory, never into a docs/ of the working directory
+    # (which in a source checkout would be the repository's own report).
     (tmp_path / "docs").mkdir()
-    proc = run_sqfilm(["report", str(root)], tmp_path)  # default --out docs/reproduction.md
+    sentinel = tmp_path / "docs" / "reproduction.md"
+    sentinel.write_text("the repository's report")
+    study = tmp_path / "study"
+    shutil.copytree(root, study)
+    proc = run_sqfilm(["report", str(study)], tmp_path)
     assert proc.returncode == 0, proc.stderr
-    md = tmp_path / "docs" / "reproduction.md"
-    assert proc.stdout.strip() == "docs/reproduction.md" and md.is_file()
-    pngs = sorted((tmp_path / "docs" / "figures").glob("reproduction_*.png"))
+    md = study / "reproduction.md"
+    assert proc.stdout.strip() == str(md) and md.is_file()
+    assert sentinel.read_text() == "the repository's report"
+    pngs = sorted((study / "figures").glob("reproduction_*.png"))
     assert {p.stem[len("reproduction_"):] for p in pngs} == EXPECTED
     assert len(_table(md.read_text())) == len(report.CLAIMS)
+    _check_links(md)
+    # moved elsewhere with its directory, the report's links still hold
+    moved = tmp_path / "elsewhere" / "study"
+    shutil.move(str(study), str(moved))
+    _check_links(moved / "reproduction.md")
+
+
+def _check_links(md: Path) -> None:
+    """Every link and image of the markdown file resolves to a file next to it (relative links),
+    the validation document it cites included."""
+    text = md.read_text()
+    targets = re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text)
+    assert "validation.md" in targets
+    for rel in set(targets):
+        assert not rel.startswith("/") and (md.parent / rel).is_file(), rel
+
+
+def test_report_keeps_a_validation_md_it_did_not_write(root, tmp_path):
+    """A validation.md of the user's own next to the report is never overwritten."""
+    study = tmp_path / "study"
+    shutil.copytree(root, study)
+    (study / "validation.md").write_text("my notes")
+    report.write_report(study, study / "reproduction.md")
+    assert (study / "validation.md").read_text() == "my notes"
+    (study / "validation.md").unlink()
+    report.write_report(study, study / "reproduction.md")  # now a copy of ours, refreshed by the next report
+    assert (study / "validation.md").read_text().startswith("<!-- copied here by sqfilm report")
 
 
 def test_sqfilm_plot_and_report_bad_input(root, tmp_path, assert_one_line_error):

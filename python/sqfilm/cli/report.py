@@ -17,7 +17,7 @@ def run(args: argparse.Namespace) -> int:
     if not root.is_dir():
         raise InputError(f"no such directory: {args.root}" if not root.exists() else
                          f"the report needs a directory of sweeps, got the file {args.root}")
-    out = Path(args.out)
+    out = Path(args.out) if args.out is not None else root / "reproduction.md"
     if out.is_dir():
         raise InputError(f"--out must be a markdown file, got the directory {args.out}")
     if not out.parent.exists():
@@ -39,12 +39,13 @@ def add_parser(subparsers) -> None:
     """The ``report`` subcommand."""
     p = subparsers.add_parser(
         "report",
-        help="write docs/reproduction.md: the paper's claims judged against the sweeps, with figures",
+        help="write DIR/reproduction.md: the paper's claims judged against the sweeps, with figures",
         description="Judge every claim of the paper's results and conclusions against the sweeps in DIR "
                     "(sweep directories shape, orientation, position, random; any subset) and write a "
-                    "markdown report with the figures (in figures/ next to it, reproduction_*.png).",
+                    "markdown report with the figures (in figures/ next to it, reproduction_*.png) and "
+                    "the validation document its notes cite (validation.md next to it).",
     )
     p.add_argument("root", metavar="DIR", help="a directory of sweep directories (or one sweep directory)")
-    p.add_argument("--out", default="docs/reproduction.md", metavar="FILE.md",
-                   help="the markdown file to write (default docs/reproduction.md)")
+    p.add_argument("--out", default=None, metavar="FILE.md",
+                   help="the markdown file to write (default DIR/reproduction.md)")
     p.set_defaults(handler=run)

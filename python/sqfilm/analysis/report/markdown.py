@@ -12,17 +12,49 @@ from .claims import evaluate
 from .notes import VALIDATION_SECTIONS, Note
 from .rules import VERDICTS, Results, sphere_run
 
-__all__ = ["write_report", "FIGURE_CAPTIONS"]
+__all__ = ["write_report", "FIGURE_CAPTIONS", "place_validation", "validation_source"]
 
 
 def _cell(text: str) -> str:
     return " ".join(str(text).split()).replace("|", "\\|")
 
 
-def _validation_link(out_dir: Path) -> str:
-    repo_doc = Path(__file__).resolve().parents[4] / "docs" / "validation.md"
-    if repo_doc.is_file():
-        return os.path.relpath(repo_doc, out_dir.resolve()).replace(os.sep, "/")
+#: The first line of a copy of validation.md made by the report (so a later report may refresh it).
+COPY_MARK = "<!-- copied here by sqfilm report: the validation the report's notes cite -->"
+
+
+def validation_source() -> Optional[Path]:
+    """docs/validation.md as shipped: the package's copy, else the source tree's (a development
+    checkout); None if neither is there."""
+    package = Path(__file__).resolve().parents[2]
+    for candidate in (package / "docs" / "validation.md", package.parents[1] / "docs" / "validation.md"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def place_validation(out_dir: Path) -> str:
+    """Make the validation document the report links to reachable from ``out_dir`` and return the
+    link: ``validation.md`` next to the report, copied there unless it is already the source itself
+    (the repository's docs/) or a file the user put there (left alone); a copy made by an earlier
+    report is refreshed."""
+    target = out_dir / "validation.md"
+    source = validation_source()
+    if source is None:
+        return "validation.md"
+    if target.exists():
+        if target.resolve() == source.resolve():
+            return "validation.md"
+        try:
+            ours = target.read_text(encoding="utf-8").startswith(COPY_MARK)
+        except (OSError, UnicodeDecodeError):
+            ours = False
+        if not ours:
+            return "validation.md"  # the user's own file of that name: never overwritten
+    text = COPY_MARK + "\n\n" + source.read_text(encoding="utf-8")
+    tmp = target.with_name(target.name + ".part")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(target)
     return "validation.md"
 
 
@@ -69,7 +101,7 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
                                      sphere=sphere.path if (kind == "orientation" and sphere is not None
                                                             and sphere.exists) else None)
     findings = evaluate(res)
-    link = _validation_link(out_md.parent)
+    link = place_validation(out_md.parent)
 
     lines: List[str] = []
     lines.append("# Reproduction of the paper's results")
@@ -111,7 +143,7 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
     lines.append(f"{len(findings)} claims of the paper's sections 3.1–3.3 and its conclusions (§4): "
                  f"**{counts['agrees']} agree, {counts['differs']} differ, {counts['not run']} not run.** "
                  f"Where we differ, the last column says why we believe our number; the checks it cites "
-                 f"are in [docs/validation.md]({link}).")
+                 f"are in [validation.md]({link}).")
     lines.append("")
     lines.append("| # | § | paper's claim | rule | ours | verdict | why we believe ours |")
     lines.append("|---|---|---|---|---|---|---|")

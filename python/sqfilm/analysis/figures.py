@@ -474,6 +474,8 @@ def films_figure(path: Union[str, Path], data: Optional[dict] = None, title: Opt
 
 
 def fall_figure(path: Union[str, Path], data: Optional[dict] = None):
+    """A run file's fall at a glance (forces, area, orientation, radial position versus z0, with its
+    events), or None if it has fewer than two rows: the figure of ``sqfilm run`` and ``sqfilm plot``."""
     path = Path(path)
     data = data if data is not None else load_trajectory(path)
     t = data["trajectory"]

@@ -7,7 +7,7 @@ from typing import Optional, Sequence, Union
 
 import numpy as np
 
-__all__ = ["plot_film", "plot_trajectory", "superquadric_outline", "draw_film", "trajectory_figure",
+__all__ = ["plot_film", "superquadric_outline", "draw_film", "trajectory_figure",
            "new_figure"]
 
 
@@ -117,8 +117,11 @@ def plot_film(
 
 def trajectory_figure(trajectory: dict, title: Optional[str] = None, events: Sequence = (),
                       figsize: Sequence[float] = (10.0, 7.0), dpi: float = 100):
-    """The Figure of :func:`plot_trajectory` (not saved): Fn_z, Fp_z; area; alpha_k; r_xy versus
-    z0. ``events``: optional ``(kind, z)`` pairs drawn as dotted vertical lines (attach, detach)."""
+    """A fall (or probe) at a glance versus the centre height z0 (decreasing to the right, as the
+    object falls): network and pressure drag Fn_z, Fp_z; film area; orientation angles alpha_k;
+    distance from the axis r_xy. ``trajectory``: the ``trajectory`` dict of
+    :func:`sqfilm.io.h5io.load`; ``events``: optional ``(kind, z)`` pairs drawn as dotted vertical
+    lines (attach, detach). Returns the Figure (Agg canvas, not saved)."""
     z = np.asarray(trajectory["centre"])[:, 2]
     if len(z) < 2:
         raise ValueError("the trajectory needs at least two rows to plot")
@@ -128,41 +131,29 @@ def trajectory_figure(trajectory: dict, title: Optional[str] = None, events: Seq
     ax.plot(z, np.asarray(trajectory["Fn"])[:, 2], label=r"$F^n_z$")
     ax.plot(z, np.asarray(trajectory["Fp"])[:, 2], label=r"$F^p_z$")
     ax.axhline(0.0, color="0.6", lw=0.8)
-    ax.set_ylabel("drag force")
+    ax.set_ylabel(r"vertical force on the object [$\gamma\, r_s$]")
     ax.legend()
     axes[0, 1].plot(z, trajectory["area"])
-    axes[0, 1].set_ylabel("film area")
+    axes[0, 1].set_ylabel(r"film area [$r_s^2$]")
     alpha = np.asarray(trajectory["alpha"])
     for k in range(3):
         axes[1, 0].plot(z, alpha[:, k] / np.pi, label=rf"$\alpha_{k + 1}$")
-    axes[1, 0].set_ylabel(r"$\alpha_k / \pi$")
+    axes[1, 0].set_ylabel(r"angle of $N_k$ with $z$, $\alpha_k / \pi$")
     axes[1, 0].legend()
     c = np.asarray(trajectory["centre"])
     axes[1, 1].plot(z, np.hypot(c[:, 0], c[:, 1]))
-    axes[1, 1].set_ylabel(r"$r_{xy}$")
+    axes[1, 1].set_ylabel(r"distance from the axis $r_{xy}$ [$r_s$]")
     for a in axes[1]:
-        a.set_xlabel(r"$z_0$")
+        a.set_xlabel(r"height of the centre $z_0$ [$r_s$]")
     for kind, z_event in events:
         for a in axes.ravel():
             a.axvline(z_event, color="0.4", lw=0.8, ls=":")
         axes[0, 0].annotate(kind, (z_event, 1.0), xycoords=("data", "axes fraction"), fontsize=8,
                             ha="left", va="top", rotation=90, color="0.3")
-    for a in axes.ravel():
-        a.invert_xaxis()  # the object falls: time runs left to right
+    # The object falls: time runs left to right. The axes share x, so one inversion inverts them
+    # all (inverting each would toggle the shared axis back and forth).
+    axes[0, 0].invert_xaxis()
     if title:
         fig.suptitle(title)
     fig.tight_layout()
     return fig
-
-
-def plot_trajectory(trajectory: dict, path: Union[str, Path], title: Optional[str] = None) -> Path:
-    """The fall (or probe) at a glance, versus the centre height z0: network and pressure drag
-    Fn_z, Fp_z; film area; orientation angles alpha_k; radial position r_xy / r_c.
-
-    trajectory: the ``trajectory`` dict of :func:`sqfilm.h5io.load` (arrays ``centre``, ``Fn``,
-    ``Fp``, ``area``, ``alpha``); writes a PNG (Agg) to ``path`` and returns it.
-    """
-    path = Path(path)
-    fig = trajectory_figure(trajectory, title=title)
-    fig.savefig(path)
-    return path

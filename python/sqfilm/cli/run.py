@@ -57,10 +57,9 @@ def run(args: argparse.Namespace) -> int:
                                 f"continue with: sqfilm run --resume {out}") from None
     figure = out.with_suffix(".png")
     if len(traj.rows) >= 2:
-        from ..analysis.plotting import plot_trajectory
-        from ..io.h5io import load
+        from ..analysis.figures import fall_figure
 
-        plot_trajectory(load(out)["trajectory"], figure, title=f"lam = {cfg.lam}: fall from z0 = {cfg.z0:g}")
+        fall_figure(out).savefig(figure)  # the figure `sqfilm plot RUN.h5` draws
     events = list(traj.events)
     print(f"fall of lam = {cfg.lam} from z0 = {cfg.z0:g}: {len(traj.rows)} steps; attached at step "
           f"{steps_text(events, 'attach')}, detached at step {steps_text(events, 'detach')}; status "

@@ -33,7 +33,7 @@ def simulate(cfg: Config, out=None, progress: bool = True, tracker: Optional[Fil
     """
     cfg.check_fall_start()  # before any file is written
     tracker = tracker or FilmTracker(cfg)
-    with Recorder(cfg, "run", out, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
+    with Recorder(cfg, "run", out, progress, total=None, snapshot_every=cfg.snapshot_every,
                   checkpoint=True) as rec:
         _fall(cfg, tracker, rec, cfg.initial_centre().astype(float), cfg.initial_rotation(), first_step=0)
     return rec.traj
@@ -78,7 +78,7 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     last = {name: rows[name][-1] for name in rows}
     tracker = FilmTracker(cfg)
     checkpoint = load_checkpoint(path, step=int(rows["step"][-1]))
-    with Recorder(cfg, "run", path, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
+    with Recorder(cfg, "run", path, progress, total=None, snapshot_every=cfg.snapshot_every,
                   append=True, checkpoint=True) as rec:
         if any(kind == "detach" for kind, _ in rec.traj.events) or \
                 (checkpoint is not None and checkpoint["state"] == FilmState.BELOW.value):

@@ -63,6 +63,8 @@ class Recorder:
         self.checkpoint = checkpoint
         self.writer = None
         self.bar = None
+        # A fall's length is not known in advance (it ends when the film detaches): its bar counts
+        # steps and shows z0, without a total or an estimate of the time left.
         if progress:  # before the file: nothing can fail between opening the file and __enter__
             from tqdm import tqdm
 

@@ -13,16 +13,19 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
 
 # The static core: the Python module, the benchmarks and any C++ test link this one library.
+# Layers, each using only the ones above it: mesh (connectivity and the data that follows it),
+# geometry (the constraint surfaces and the film's functionals), film (the film and its upkeep),
+# solver (the constrained minimiser).
 add_library(sqfilm_core STATIC
-  cpp/src/surfaces.cpp
-  cpp/src/mesh.cpp
-  cpp/src/functionals.cpp
-  cpp/src/contact.cpp
-  cpp/src/film.cpp
-  cpp/src/initial_mesh.cpp
-  cpp/src/upkeep.cpp
-  cpp/src/minimizer.cpp
-  cpp/src/quality.cpp
+  cpp/src/mesh/halfedge_mesh.cpp
+  cpp/src/geometry/surfaces.cpp
+  cpp/src/geometry/functionals.cpp
+  cpp/src/geometry/contact.cpp
+  cpp/src/film/film.cpp
+  cpp/src/film/initial_mesh.cpp
+  cpp/src/film/upkeep.cpp
+  cpp/src/film/quality.cpp
+  cpp/src/solver/minimizer.cpp
 )
 target_include_directories(sqfilm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(sqfilm_core PUBLIC Eigen3::Eigen CGAL::CGAL)

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "sqfilm/initial_mesh.hpp"
-#include "sqfilm/minimizer.hpp"
+#include "sqfilm/film/initial_mesh.hpp"
+#include "sqfilm/solver/minimizer.hpp"
 
 namespace bench {
 

@@ -3,9 +3,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include "sqfilm/initial_mesh.hpp"
-#include "sqfilm/minimizer.hpp"
-#include "sqfilm/quality.hpp"
+#include "sqfilm/film/initial_mesh.hpp"
+#include "sqfilm/solver/minimizer.hpp"
+#include "sqfilm/film/quality.hpp"
 
 namespace py = pybind11;
 using namespace sqfilm;

@@ -3,9 +3,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include "sqfilm/contact.hpp"
-#include "sqfilm/functionals.hpp"
-#include "sqfilm/surfaces.hpp"
+#include "sqfilm/geometry/contact.hpp"
+#include "sqfilm/geometry/functionals.hpp"
+#include "sqfilm/geometry/surfaces.hpp"
 
 namespace py = pybind11;
 using namespace sqfilm;

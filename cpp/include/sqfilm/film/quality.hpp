@@ -1,7 +1,7 @@
 // Mesh quality figures (angles, edge lengths relative to the sizing field) and the CGAL
 // self-intersection test.
 #pragma once
-#include "sqfilm/film.hpp"
+#include "sqfilm/film/film.hpp"
 
 namespace sqfilm {
 

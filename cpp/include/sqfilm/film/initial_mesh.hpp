@@ -2,7 +2,7 @@
 // the free disk spanning the tube, or the annulus whose inner loop is the cut of the object by
 // the plane (the static attached state of any pose that pierces the plane).
 #pragma once
-#include "sqfilm/film.hpp"
+#include "sqfilm/film/film.hpp"
 
 namespace sqfilm {
 

@@ -1,4 +1,4 @@
-#include "sqfilm/functionals.hpp"
+#include "sqfilm/geometry/functionals.hpp"
 
 #include <cmath>
 

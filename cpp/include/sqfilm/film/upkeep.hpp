@@ -2,7 +2,7 @@
 // tangential vertex averaging.  Every operation keeps boundary vertices on their exact surfaces
 // and refuses changes that would fold the film (pmp-library style is_*_ok guards).
 #pragma once
-#include "sqfilm/film.hpp"
+#include "sqfilm/film/film.hpp"
 
 namespace sqfilm {
 

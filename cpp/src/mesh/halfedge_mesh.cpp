@@ -1,4 +1,4 @@
-#include "sqfilm/mesh.hpp"
+#include "sqfilm/mesh/halfedge_mesh.hpp"
 
 #include <algorithm>
 #include <unordered_map>

@@ -4,10 +4,10 @@
 #pragma once
 #include <vector>
 
-#include "sqfilm/contact.hpp"
-#include "sqfilm/functionals.hpp"
-#include "sqfilm/mesh.hpp"
-#include "sqfilm/surfaces.hpp"
+#include "sqfilm/geometry/contact.hpp"
+#include "sqfilm/geometry/functionals.hpp"
+#include "sqfilm/mesh/halfedge_mesh.hpp"
+#include "sqfilm/geometry/surfaces.hpp"
 
 namespace sqfilm {
 

@@ -1,5 +1,5 @@
-#include "sqfilm/minimizer.hpp"
-#include "sqfilm/quality.hpp"
+#include "sqfilm/solver/minimizer.hpp"
+#include "sqfilm/film/quality.hpp"
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>

@@ -10,8 +10,8 @@
 #include <cstdint>
 #include <string>
 
-#include "sqfilm/film.hpp"
-#include "sqfilm/upkeep.hpp"
+#include "sqfilm/film/film.hpp"
+#include "sqfilm/film/upkeep.hpp"
 
 namespace sqfilm {
 

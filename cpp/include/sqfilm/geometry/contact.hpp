@@ -15,7 +15,7 @@
 // Gauss rule split where the integration path crosses the cube's diagonal planes |p_i| = |p_j|
 // (where the integrand of a large-lam object changes fast); its gradient is a 1D chord integral.
 #pragma once
-#include "sqfilm/surfaces.hpp"
+#include "sqfilm/geometry/surfaces.hpp"
 
 namespace sqfilm {
 

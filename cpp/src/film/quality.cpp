@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "sqfilm/quality.hpp"
+#include "sqfilm/film/quality.hpp"
 
 namespace sqfilm {
 

@@ -1,4 +1,4 @@
-#include "sqfilm/initial_mesh.hpp"
+#include "sqfilm/film/initial_mesh.hpp"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_mesh_face_base_2.h>

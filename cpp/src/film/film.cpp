@@ -1,4 +1,4 @@
-#include "sqfilm/film.hpp"
+#include "sqfilm/film/film.hpp"
 
 #include <algorithm>
 #include <cmath>

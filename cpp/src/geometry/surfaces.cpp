@@ -1,4 +1,4 @@
-#include "sqfilm/surfaces.hpp"
+#include "sqfilm/geometry/surfaces.hpp"
 
 #include <algorithm>
 #include <cmath>

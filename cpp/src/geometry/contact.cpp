@@ -1,4 +1,4 @@
-#include "sqfilm/contact.hpp"
+#include "sqfilm/geometry/contact.hpp"
 
 #include <algorithm>
 #include <array>

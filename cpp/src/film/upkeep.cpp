@@ -1,4 +1,4 @@
-#include "sqfilm/upkeep.hpp"
+#include "sqfilm/film/upkeep.hpp"
 
 #include <algorithm>
 #include <cmath>

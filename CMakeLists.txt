@@ -18,11 +18,15 @@ find_package(CGAL REQUIRED)
 # solver (the constrained minimiser).
 add_library(sqfilm_core STATIC
   cpp/src/mesh/halfedge_mesh.cpp
+  cpp/src/mesh/mesh_data.cpp
   cpp/src/geometry/surfaces.cpp
   cpp/src/geometry/functionals.cpp
   cpp/src/geometry/contact.cpp
+  cpp/src/film/sizing.cpp
   cpp/src/film/film.cpp
   cpp/src/film/initial_mesh.cpp
+  cpp/src/film/curvature_sizing.cpp
+  cpp/src/film/vertex_average.cpp
   cpp/src/film/upkeep.cpp
   cpp/src/film/quality.cpp
   cpp/src/solver/minimizer.cpp

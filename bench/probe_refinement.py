@@ -36,7 +36,7 @@ def main() -> None:
         for c, R in descent_poses(cfg, 6.2, 2.5, 0.01):
             faces_before = tracker.film.n_faces if tracker.film is not None else -1
             res = tracker.step(c, R)
-            Fz = res.forces["Fn"][2] + res.forces["Fp"][2]
+            Fz = res.forces.Fn[2] + res.forces.Fp[2]
             rows.append((c[2], res.area, Fz, res.attached, tracker.film.n_faces != faces_before))
             for zs in samples:
                 if abs(c[2] - zs) < 1e-9:

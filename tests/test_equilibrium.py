@@ -57,7 +57,7 @@ def test_sphere_at_mid_height_gives_the_flat_annulus():
     assert abs(film.dp) < 1e-8
     f = film.forces()
     for key in ("Fn", "Fp", "taun", "taup"):
-        assert np.abs(f[key]).max() < 1e-8, key
+        assert np.abs(getattr(f, key)).max() < 1e-8, key
     loop = X[film.object_loop][:, :2]
     nxt = np.roll(loop, -1, axis=0)
     cross = loop[:, 0] * nxt[:, 1] - loop[:, 1] * nxt[:, 0]

@@ -49,7 +49,7 @@ def _descend(cfg, dz=0.01, check_every=1, z_to=2.5):
             assert not film.self_intersects(), f"pose {k}: the film intersects itself"
         if res.event:
             events.append((res.event, k))
-        rows.append((c[2], res.area, res.forces["Fn"][2] + res.forces["Fp"][2], res.attached))
+        rows.append((c[2], res.area, res.forces.Fn[2] + res.forces.Fp[2], res.attached))
     return tracker, np.array(rows), events, min_angle
 
 

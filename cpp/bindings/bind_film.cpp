@@ -3,6 +3,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "sqfilm/film/curvature_sizing.hpp"
 #include "sqfilm/film/initial_mesh.hpp"
 #include "sqfilm/solver/minimizer.hpp"
 #include "sqfilm/film/quality.hpp"
@@ -81,6 +82,33 @@ void bind_film(py::module_& m) {
       .def_readonly("min_edge_ratio", &MeshQuality::min_edge_ratio)
       .def_readonly("max_edge_ratio", &MeshQuality::max_edge_ratio);
 
+  py::class_<Forces>(m, "Forces", "Film force and torque on the object, 2 gamma = 1 (see Film.forces).")
+      .def(py::init<>())
+      .def_property_readonly("Fn", [](const Forces& f) { return Vec3(f.Fn); }, "(3,) network force: tension along the contact line")
+      .def_property_readonly("Fp", [](const Forces& f) { return Vec3(f.Fp); }, "(3,) pressure force: -dp times the wetted vector area")
+      .def_property_readonly("taun", [](const Forces& f) { return Vec3(f.taun); }, "(3,) network torque about the object's centre")
+      .def_property_readonly("taup", [](const Forces& f) { return Vec3(f.taup); }, "(3,) pressure torque about the object's centre")
+      .def_readonly("contact_length", &Forces::contact_length, "length of the contact loop")
+      .def("__repr__", [](const Forces& f) {
+        auto v = [](const Vec3& x) {
+          return "[" + std::to_string(x.x()) + ", " + std::to_string(x.y()) + ", " + std::to_string(x.z()) + "]";
+        };
+        return "Forces(Fn=" + v(f.Fn) + ", Fp=" + v(f.Fp) + ", taun=" + v(f.taun) + ", taup=" + v(f.taup) +
+               ", contact_length=" + std::to_string(f.contact_length) + ")";
+      })
+      .def(py::pickle(
+          [](const Forces& f) { return py::make_tuple(f.Fn, f.Fp, f.taun, f.taup, f.contact_length); },
+          [](const py::tuple& t) {
+            if (t.size() != 5) throw Error("Forces: a pickled Forces has 5 fields");
+            Forces f;
+            f.Fn = t[0].cast<Vec3>();
+            f.Fp = t[1].cast<Vec3>();
+            f.taun = t[2].cast<Vec3>();
+            f.taup = t[3].cast<Vec3>();
+            f.contact_length = t[4].cast<double>();
+            return f;
+          }));
+
   py::class_<Film>(m, "Film", "A film mesh in the tube with its constraint surfaces and volume target.")
       .def_static("make_free", [](const Cylinder& wall, const SuperQuadric& obj, double z, double vt, const Sizing& s) {
                     return make_free_film(wall, obj, z, vt, s);
@@ -111,7 +139,7 @@ void bind_film(py::module_& m) {
       .def_property_readonly("faces", [](const Film& f) { return f.faces(); }, "(m, 3) int32 (copy)")
       .def_property_readonly("tags", [](const Film& f) {
         Eigen::VectorXi t(f.n_vertices());
-        for (int v = 0; v < f.n_vertices(); ++v) t[v] = static_cast<int>(f.tags()[v]);
+        for (Vertex v : f.mesh().vertices()) t[v.idx()] = static_cast<int>(f.tag(v));
         return t;
       }, "(n,) 0 interior, 1 wall, 2 object")
       .def_property_readonly("object_loop", &Film::object_loop)
@@ -134,19 +162,12 @@ void bind_film(py::module_& m) {
         return py::make_tuple(e.area, e.volume, e.grad_area, e.grad_volume);
       }, "-> (area, volume, grad_area (n,3), grad_volume (n,3))")
       .def("set_vertices", [](Film& f, const Eigen::Ref<const RowMatX3d>& X) {
-        if (X.rows() != f.n_vertices()) throw Error("set_vertices: wrong number of rows");
-        f.X_mut() = X;
-      })
-      .def("forces", [](const Film& f) {
-        const Forces F = f.forces();
-        py::dict d;
-        d["Fn"] = F.Fn;
-        d["Fp"] = F.Fp;
-        d["taun"] = F.taun;
-        d["taup"] = F.taup;
-        d["contact_length"] = F.contact_length;
-        return d;
-      })
+        if (X.rows() != f.n_vertices())
+          throw Error("set_vertices: vertices must have " + std::to_string(f.n_vertices()) + " rows, got " +
+                      std::to_string(X.rows()));
+        f.set_positions(X);
+      }, py::arg("vertices"), "vertices: (n, 3) float64, the same connectivity")
+      .def("forces", &Film::forces, "the film's force and torque on the object (zero when free)")
       .def("set_object_pose", &Film::set_object_pose, py::arg("centre"), py::arg("R"))
       .def("project_boundary", &Film::project_boundary)
       .def("equilibrate", [](Film& f, const SolverOptions& o) {

@@ -133,12 +133,12 @@ def _result(film, report, iterations: int, seconds: float) -> EquilibriumResult:
     return EquilibriumResult(
         area=report.area,
         dp=report.dp,
-        Fn=forces["Fn"],
-        Fp=forces["Fp"],
-        taun=forces["taun"],
-        taup=forces["taup"],
+        Fn=forces.Fn,
+        Fp=forces.Fp,
+        taun=forces.taun,
+        taup=forces.taup,
         volume_lower=report.volume,
-        contact_length=forces["contact_length"],
+        contact_length=forces.contact_length,
         n_vertices=film.n_vertices,
         n_faces=film.n_faces,
         iterations=iterations,
@@ -235,5 +235,5 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
         e[k] = step
         F[k] = -(area_at(centre + e, R) - area_at(centre - e, R)) / (2 * step)
         T[k] = -(area_at(centre, _axis_rotation(k, step) @ R) - area_at(centre, _axis_rotation(k, -step) @ R)) / (2 * step)
-    return VirtualWork(force=F, torque=T, direct_force=forces["Fn"] + forces["Fp"],
-                       direct_torque=forces["taun"] + forces["taup"], step=step)
+    return VirtualWork(force=F, torque=T, direct_force=forces.Fn + forces.Fp,
+                       direct_torque=forces.taun + forces.taup, step=step)

@@ -18,12 +18,15 @@ import signal
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import equilibria
 from .config import Config
+
+if TYPE_CHECKING:
+    from ._core import Forces
 
 __all__ = ["descent_poses", "FilmTracker", "StepResult", "Trajectory", "Recorder", "probe", "orientation_angles"]
 
@@ -57,7 +60,7 @@ class StepResult:
     area: float
     dp: float
     volume_lower: float
-    forces: dict
+    forces: Forces
     iterations: int
     seconds: float
     converged: bool
@@ -243,9 +246,9 @@ class Recorder:
     def record(self, step: int, centre, R, res: StepResult, tracker: "FilmTracker") -> dict:
         f = res.forces
         row = dict(step=step, centre=np.array(centre, float), R=np.array(R, float),
-                   alpha=orientation_angles(R), Fn=f["Fn"], Fp=f["Fp"], taun=f["taun"], taup=f["taup"],
+                   alpha=orientation_angles(R), Fn=f.Fn, Fp=f.Fp, taun=f.taun, taup=f.taup,
                    area=res.area, dp=res.dp, volume_lower=res.volume_lower,
-                   contact_length=f["contact_length"], attached=res.attached,
+                   contact_length=f.contact_length, attached=res.attached,
                    n_vertices=tracker.film.n_vertices, solver_iterations=res.iterations,
                    seconds=res.seconds)
         self.traj.rows.append(row)

@@ -5,41 +5,50 @@
 
 namespace sqfilm {
 
-double Sizing::at(const Vec3& x, const SuperQuadric& sq) const {
-  const double d = std::max(0.0, sq.distance_estimate(x));
-  return std::clamp(edge_near + growth * d, edge_near, edge_far);
+namespace {
+RowMatX3d same_size(const HalfedgeMesh& mesh, RowMatX3d X, const std::vector<VertexTag>& tags) {
+  if (mesh.n_vertices_capacity() != X.rows() || static_cast<Eigen::Index>(tags.size()) != X.rows())
+    throw Error("Film: positions, tags and mesh disagree in size");
+  return X;
 }
+}  // namespace
 
 Film::Film(HalfedgeMesh mesh, RowMatX3d X, std::vector<VertexTag> tags, const Cylinder& wall,
            const SuperQuadric& object, double target_volume, const Sizing& sizing)
     : mesh_(std::move(mesh)),
-      X_(std::move(X)),
-      tags_(std::move(tags)),
+      X_(mesh_, same_size(mesh_, std::move(X), tags)),
+      tags_(mesh_, std::move(tags)),
       wall_(wall),
       object_(object),
       target_volume_(target_volume),
       sizing_(sizing) {
-  if (static_cast<int>(tags_.size()) != X_.rows() || mesh_.n_vertices_capacity() != X_.rows())
-    throw Error("Film: positions, tags and mesh disagree in size");
   refresh_topology();
 }
 
+Film::Film(const Film& o)
+    : mesh_(o.mesh_),
+      X_(mesh_, o.X_),
+      tags_(mesh_, o.tags_),
+      wall_(o.wall_),
+      object_(o.object_),
+      target_volume_(o.target_volume_),
+      sizing_(o.sizing_),
+      dp_(o.dp_),
+      object_below_(o.object_below_),
+      faces_(o.faces_),
+      object_loop_(o.object_loop_),
+      wall_loop_(o.wall_loop_),
+      wall_edges_(o.wall_edges_),
+      cone_ref_(o.cone_ref_) {}
+
+Film& Film::operator=(const Film& o) {
+  if (this != &o) *this = Film(o);
+  return *this;
+}
+
 void Film::refresh_topology() {
-  const std::vector<int> vmap = mesh_.compress();
-  int nv = 0;
-  for (int v : vmap) nv += v >= 0;
-  if (nv != static_cast<int>(vmap.size())) {
-    RowMatX3d X(nv, 3);
-    std::vector<VertexTag> tags(nv);
-    for (size_t v = 0; v < vmap.size(); ++v) {
-      if (vmap[v] < 0) continue;
-      X.row(vmap[v]) = X_.row(v);
-      tags[vmap[v]] = tags_[v];
-    }
-    X_.swap(X);
-    tags_.swap(tags);
-  }
-  faces_ = mesh_.faces();
+  mesh_.compress();  // X_ and tags_ are permuted along
+  faces_ = mesh_.to_face_array();
   object_loop_.clear();
   wall_loop_.clear();
   for (const auto& loop : mesh_.boundary_loops()) {
@@ -47,7 +56,7 @@ void Film::refresh_topology() {
     std::vector<int>& dst = (t == VertexTag::Object) ? object_loop_ : wall_loop_;
     if (t == VertexTag::Interior) throw Error("Film: a boundary loop has an interior-tagged vertex");
     if (!dst.empty()) throw Error("Film: more than one boundary loop on the same surface");
-    for (int h : loop) dst.push_back(mesh_.tail(h));
+    for (Halfedge h : loop) dst.push_back(mesh_.tail(h).idx());
   }
   wall_edges_.resize(static_cast<Eigen::Index>(wall_loop_.size()), 2);
   for (size_t i = 0; i < wall_loop_.size(); ++i) {
@@ -58,7 +67,8 @@ void Film::refresh_topology() {
 
 RowMatX3d Film::object_loop_points() const {
   RowMatX3d P(static_cast<Eigen::Index>(object_loop_.size()), 3);
-  for (size_t i = 0; i < object_loop_.size(); ++i) P.row(i) = X_.row(object_loop_[i]);
+  const RowMatX3d& X = this->X();
+  for (size_t i = 0; i < object_loop_.size(); ++i) P.row(i) = X.row(object_loop_[i]);
   return P;
 }
 
@@ -91,9 +101,10 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
 FilmEval Film::evaluate(bool gradients, bool with_volume) const {
   FilmEval e;
   RowMatX3d ga_gap, gv_gap;
-  e.area = film_area(X_, faces_, gradients ? &e.grad_area : nullptr);
-  e.volume = with_volume ? film_column_volume(X_, faces_, gradients ? &e.grad_volume : nullptr) : 0.0;
-  const GapTerms gap = wall_gap(X_, wall_edges_, wall_.radius, gradients ? &ga_gap : nullptr,
+  const RowMatX3d& X = this->X();
+  e.area = film_area(X, faces_, gradients ? &e.grad_area : nullptr);
+  e.volume = with_volume ? film_column_volume(X, faces_, gradients ? &e.grad_volume : nullptr) : 0.0;
+  const GapTerms gap = wall_gap(X, wall_edges_, wall_.radius, gradients ? &ga_gap : nullptr,
                                 gradients ? &gv_gap : nullptr);
   e.area += gap.area;
   e.volume += gap.volume;
@@ -133,14 +144,13 @@ void Film::set_object_pose(const Vec3& centre, const Mat3& R) {
   const Vec3 c0 = object_.centre();
   const Mat3 dR = R * object_.rotation().transpose();
   object_ = SuperQuadric(object_.lam(), object_.r_s(), centre, R);
-  for (int v = 0; v < n_vertices(); ++v) {
+  for (Vertex v : mesh_.vertices()) {
     if (tags_[v] != VertexTag::Object) continue;
-    const Vec3 x = X_.row(v).transpose();
-    X_.row(v) = object_.project(centre + dR * (x - c0)).transpose();
+    X_.set(v, object_.project(centre + dR * (X_[v] - c0)));
   }
 }
 
-Vec3 Film::project(int v, const Vec3& x) const {
+Vec3 Film::project(Vertex v, const Vec3& x) const {
   switch (tags_[v]) {
     case VertexTag::Wall: return wall_.project(x);
     case VertexTag::Object: return object_.project(x);
@@ -148,7 +158,7 @@ Vec3 Film::project(int v, const Vec3& x) const {
   }
 }
 
-Vec3 Film::surface_normal(int v, const Vec3& x) const {
+Vec3 Film::surface_normal(Vertex v, const Vec3& x) const {
   switch (tags_[v]) {
     case VertexTag::Wall: return wall_.normal(x);
     case VertexTag::Object: return object_.normal(x);
@@ -156,7 +166,7 @@ Vec3 Film::surface_normal(int v, const Vec3& x) const {
   }
 }
 
-double Film::surface_curvature(int v, const Vec3& x, const Vec3& d) const {
+double Film::surface_curvature(Vertex v, const Vec3& x, const Vec3& d) const {
   switch (tags_[v]) {
     case VertexTag::Wall: return wall_.normal_curvature(x, d);
     case VertexTag::Object: return object_.normal_curvature(x, d);
@@ -165,14 +175,15 @@ double Film::surface_curvature(int v, const Vec3& x, const Vec3& d) const {
 }
 
 void Film::project_boundary() {
-  for (int v = 0; v < n_vertices(); ++v)
-    if (tags_[v] != VertexTag::Interior) X_.row(v) = project(v, X_.row(v).transpose()).transpose();
+  for (Vertex v : mesh_.vertices())
+    if (tags_[v] != VertexTag::Interior) X_.set(v, project(v, X_[v]));
 }
 
 RowMatX3d Film::vertex_normals() const {
-  RowMatX3d N = RowMatX3d::Zero(X_.rows(), 3);
+  const RowMatX3d& X = this->X();
+  RowMatX3d N = RowMatX3d::Zero(X.rows(), 3);
   for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
-    const Vec3 a = X_.row(faces_(k, 0)), b = X_.row(faces_(k, 1)), c = X_.row(faces_(k, 2));
+    const Vec3 a = X.row(faces_(k, 0)), b = X.row(faces_(k, 1)), c = X.row(faces_(k, 2));
     const Vec3 u = (b - a).cross(c - a);
     for (int j = 0; j < 3; ++j) N.row(faces_(k, j)) += u.transpose();
   }
@@ -184,9 +195,10 @@ RowMatX3d Film::vertex_normals() const {
 }
 
 VecXd Film::vertex_areas() const {
-  VecXd M = VecXd::Zero(X_.rows());
+  const RowMatX3d& X = this->X();
+  VecXd M = VecXd::Zero(X.rows());
   for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
-    const Vec3 a = X_.row(faces_(k, 0)), b = X_.row(faces_(k, 1)), c = X_.row(faces_(k, 2));
+    const Vec3 a = X.row(faces_(k, 0)), b = X.row(faces_(k, 1)), c = X.row(faces_(k, 2));
     const double A = 0.5 * (b - a).cross(c - a).norm();
     for (int j = 0; j < 3; ++j) M[faces_(k, j)] += A / 3.0;
   }
@@ -195,22 +207,24 @@ VecXd Film::vertex_areas() const {
 
 void Film::validate(double tol) const {
   mesh_.validate();
-  for (int v = 0; v < n_vertices(); ++v) {
-    const bool bd = mesh_.is_boundary_vertex(v);
+  if (!mesh_.is_compact()) throw Error("film invalid: the mesh has tombstones");
+  const RowMatX3d& X = this->X();
+  for (Vertex v : mesh_.vertices()) {
+    const std::string name = std::to_string(v.idx());
+    const bool bd = mesh_.is_boundary(v);
     const VertexTag t = tags_[v];
     if (bd != (t != VertexTag::Interior))
-      throw Error("film invalid: vertex " + std::to_string(v) + " tag disagrees with the boundary");
-    const Vec3 x = X_.row(v).transpose();
-    if (!x.allFinite()) throw Error("film invalid: vertex " + std::to_string(v) + " is not finite");
+      throw Error("film invalid: vertex " + name + " tag disagrees with the boundary");
+    const Vec3 x = X_[v];
+    if (!x.allFinite()) throw Error("film invalid: vertex " + name + " is not finite");
     if (t == VertexTag::Wall && std::abs(wall_.level(x)) > tol * wall_.radius)
-      throw Error("film invalid: wall vertex " + std::to_string(v) + " is off the wall by " +
-                  std::to_string(wall_.level(x)));
+      throw Error("film invalid: wall vertex " + name + " is off the wall by " + std::to_string(wall_.level(x)));
     if (t == VertexTag::Object && std::abs(object_.level(x)) > tol * object_.r_s())
-      throw Error("film invalid: contact vertex " + std::to_string(v) + " is off the object by " +
+      throw Error("film invalid: contact vertex " + name + " is off the object by " +
                   std::to_string(object_.level(x)));
   }
   for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
-    const Vec3 a = X_.row(faces_(k, 0)), b = X_.row(faces_(k, 1)), c = X_.row(faces_(k, 2));
+    const Vec3 a = X.row(faces_(k, 0)), b = X.row(faces_(k, 1)), c = X.row(faces_(k, 2));
     if (!((b - a).cross(c - a).norm() > 0.0))
       throw Error("film invalid: face " + std::to_string(k) + " is degenerate");
   }
@@ -225,7 +239,7 @@ Film close_contact_hole(const Film& f) {
   Vec3 c = Vec3::Zero();
   for (int v : loop) c += f.X().row(v).transpose();
   X.row(n) = (c / m).transpose();
-  std::vector<VertexTag> tags = f.tags();
+  std::vector<VertexTag> tags = f.tags().values();
   for (int v : loop) tags[v] = VertexTag::Interior;
   tags.push_back(VertexTag::Interior);
   const RowMatX3i& F0 = f.faces();

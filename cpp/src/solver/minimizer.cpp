@@ -26,9 +26,9 @@ bool debug_enabled() {
 RowMatX3d normal_directions(const Film& f) {
   RowMatX3d D = f.vertex_normals();
   for (int v = 0; v < f.n_vertices(); ++v) {
-    if (f.tags()[v] == VertexTag::Interior) continue;
+    if (f.tag(Vertex(v)) == VertexTag::Interior) continue;
     const Vec3 x = f.X().row(v).transpose();
-    const Vec3 s = f.surface_normal(v, x);
+    const Vec3 s = f.surface_normal(Vertex(v), x);
     Vec3 t = D.row(v).transpose();
     t -= t.dot(s) * s;
     const double n = t.norm();
@@ -41,10 +41,9 @@ RowMatX3d normal_directions(const Film& f) {
 }
 
 void displace(Film& f, const RowMatX3d& X0, const RowMatX3d& D, const VecXd& t) {
-  RowMatX3d& X = f.X_mut();
   for (int v = 0; v < f.n_vertices(); ++v) {
     const Vec3 x = X0.row(v).transpose() + t[v] * D.row(v).transpose();
-    X.row(v) = f.project(v, x).transpose();
+    f.set_position(Vertex(v), f.project(Vertex(v), x));
   }
 }
 
@@ -154,12 +153,12 @@ SpMat assemble_hessian(const Film& f, const FilmEval& e, const Reduced& red, dou
   }
   // Constraint curvature: x(t) = P(x + t d) bends by -kappa t^2 s, adding -kappa (G_L . s).
   for (int v = 0; v < f.n_vertices(); ++v) {
-    if (f.tags()[v] == VertexTag::Interior) continue;
+    if (f.tag(Vertex(v)) == VertexTag::Interior) continue;
     const Vec3 x = X.row(v).transpose();
     const Vec3 d = D.row(v).transpose();
-    const Vec3 s = f.surface_normal(v, x);
+    const Vec3 s = f.surface_normal(Vertex(v), x);
     const Vec3 GL = (e.grad_area.row(v) - mu * e.grad_volume.row(v)).transpose();
-    trip.emplace_back(v, v, -f.surface_curvature(v, x, d) * GL.dot(s));
+    trip.emplace_back(v, v, -f.surface_curvature(Vertex(v), x, d) * GL.dot(s));
   }
   SpMat H(f.n_vertices(), f.n_vertices());
   H.setFromTriplets(trip.begin(), trip.end());
@@ -217,7 +216,7 @@ double line_search(Film& f, const RowMatX3d& X0, const Reduced& red, const VecXd
     if (A <= A0 + offset + 1e-4 * alpha * slope || std::abs(A - A0 - offset) <= 1e-13 * std::abs(A0)) return alpha;
     alpha *= 0.5;
   }
-  f.X_mut() = X0;
+  f.set_positions(X0);
   return 0.0;
 }
 

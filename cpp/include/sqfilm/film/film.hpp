@@ -1,29 +1,22 @@
-// The film: connectivity, vertex positions and tags, the two constraint surfaces and the volume
-// target.  Evaluation of the constrained energy (area + wall gaps) and of the lower-bubble volume
-// lives here so that the minimiser, the upkeep and the bindings share one definition.
+// The film: connectivity with its per-vertex positions and tags, the two constraint surfaces and
+// the volume target.  The constrained energy (area + wall gaps) and the lower-bubble volume are
+// evaluated here so that the minimiser, the upkeep and the bindings share one definition.
+//
+// The positions and tags are MeshData of the film's mesh: they follow every split, collapse and
+// compress.  Between operations the film is compact, so X() is the dense (n, 3) array of its
+// vertices and faces() the dense face array; both, the boundary loops and the wall edges are
+// rebuilt by edit_topology() after every change of the connectivity.
 #pragma once
 #include <vector>
 
+#include "sqfilm/film/sizing.hpp"
 #include "sqfilm/geometry/contact.hpp"
 #include "sqfilm/geometry/functionals.hpp"
-#include "sqfilm/mesh/halfedge_mesh.hpp"
 #include "sqfilm/geometry/surfaces.hpp"
+#include "sqfilm/mesh/halfedge_mesh.hpp"
+#include "sqfilm/mesh/mesh_data.hpp"
 
 namespace sqfilm {
-
-// Target edge length: edge_near at the object, growing linearly with the distance from it, capped
-// at edge_far; and, where the film is strongly curved, no longer than curvature_angle / kappa (an
-// edge spans at most that angle of the surface's turning; 0 switches it off), but not below
-// edge_min (0: edge_near / 2), which bounds the cost of a thin neck.
-struct Sizing {
-  double edge_near = 0.08;
-  double edge_far = 0.4;
-  double growth = 0.3;
-  double curvature_angle = 0.0;
-  double edge_min = 0.0;
-  double at(const Vec3& x, const SuperQuadric& sq) const;
-  double min_edge() const { return edge_min > 0 ? edge_min : 0.5 * edge_near; }
-};
 
 struct FilmEval {
   double area = 0.0;  // film triangles + wall gaps (the energy, 2 gamma = 1)
@@ -36,17 +29,29 @@ struct Forces {
   double contact_length = 0.0;
 };
 
+using EdgeArray = Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>;
+
 class Film {
  public:
+  // mesh: the connectivity; X: one row per vertex of mesh; tags: one per vertex.  Vertices that
+  // no face uses are dropped.
   Film(HalfedgeMesh mesh, RowMatX3d X, std::vector<VertexTag> tags, const Cylinder& wall,
        const SuperQuadric& object, double target_volume, const Sizing& sizing);
+  Film(const Film& other);
+  Film& operator=(const Film& other);
+  Film(Film&&) noexcept = default;
+  Film& operator=(Film&&) noexcept = default;
 
   const HalfedgeMesh& mesh() const { return mesh_; }
-  HalfedgeMesh& mesh_mut() { return mesh_; }
-  const RowMatX3d& X() const { return X_; }
-  RowMatX3d& X_mut() { return X_; }
-  const std::vector<VertexTag>& tags() const { return tags_; }
-  std::vector<VertexTag>& tags_mut() { return tags_; }
+  int n_vertices() const { return static_cast<int>(X_.size()); }
+  // (n, 3) vertex positions, row v for Vertex(v).
+  const RowMatX3d& X() const { return X_.dense(); }
+  Vec3 position(Vertex v) const { return X_[v]; }
+  void set_position(Vertex v, const Vec3& x) { X_.set(v, x); }
+  void set_positions(const Eigen::Ref<const RowMatX3d>& X) { X_.assign(X); }
+  const VertexData<VertexTag>& tags() const { return tags_; }
+  VertexTag tag(Vertex v) const { return tags_[v]; }
+
   const Cylinder& wall() const { return wall_; }
   const SuperQuadric& object() const { return object_; }
   double target_volume() const { return target_volume_; }
@@ -55,19 +60,31 @@ class Film {
   double pressure_jump() const { return dp_; }
   void set_pressure_jump(double dp) { dp_ = dp; }
 
-  int n_vertices() const { return static_cast<int>(X_.rows()); }
+  // (m, 3) vertex indices of the faces, counter-clockwise seen from the upper bubble.
   const RowMatX3i& faces() const { return faces_; }
   bool attached() const { return !object_loop_.empty(); }
   // A free film with the object in the lower bubble (after detachment): its volume is excluded.
   bool object_below() const { return object_below_; }
   void set_object_below(bool below) { object_below_ = below; }
-  // Loops as vertex lists in boundary-halfedge order.
+  // The boundary loops as vertex indices in boundary-halfedge order.
   const std::vector<int>& object_loop() const { return object_loop_; }
   const std::vector<int>& wall_loop() const { return wall_loop_; }
-  const Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>& wall_edges() const { return wall_edges_; }
+  // Consecutive wall-loop vertices, (k, 2).
+  const EdgeArray& wall_edges() const { return wall_edges_; }
 
-  // Must be called after any topology change (compresses the mesh, refreshes faces and loops).
-  void refresh_topology();
+  // What an edit of the connectivity may change: the mesh and the per-vertex data that follows
+  // it.  The film's own surfaces and sizing stay readable through the film.
+  struct TopologyEdit {
+    HalfedgeMesh& mesh;
+    VertexPositions& X;
+    VertexData<VertexTag>& tags;
+  };
+  // Runs fn(TopologyEdit&), then compresses the mesh and rebuilds the faces, loops and wall
+  // edges from it (also when fn throws), so that they cannot be left out of step.  While fn
+  // runs, faces(), the loops and the wall edges are empty, and X() throws once the mesh has new
+  // or deleted vertices.
+  template <class Fn>
+  void edit_topology(Fn&& fn);
 
   FilmEval evaluate(bool gradients, bool with_volume = true) const;
   double area() const { return evaluate(false, false).area; }
@@ -87,9 +104,10 @@ class Film {
 
   // Project every boundary vertex onto its surface.
   void project_boundary();
-  Vec3 project(int v, const Vec3& x) const;
-  Vec3 surface_normal(int v, const Vec3& x) const;  // outward normal of v's constraint surface
-  double surface_curvature(int v, const Vec3& x, const Vec3& d) const;
+  // x projected onto the constraint surface of v (x itself for an interior vertex).
+  Vec3 project(Vertex v, const Vec3& x) const;
+  Vec3 surface_normal(Vertex v, const Vec3& x) const;  // outward normal of v's constraint surface
+  double surface_curvature(Vertex v, const Vec3& x, const Vec3& d) const;
 
   // Unit vertex normals (area weighted), (n, 3).
   RowMatX3d vertex_normals() const;
@@ -101,9 +119,11 @@ class Film {
   void validate(double tol = 1e-12) const;
 
  private:
+  void refresh_topology();
+
   HalfedgeMesh mesh_;
-  RowMatX3d X_;
-  std::vector<VertexTag> tags_;
+  VertexPositions X_;
+  VertexData<VertexTag> tags_;
   Cylinder wall_;
   SuperQuadric object_;
   double target_volume_;
@@ -112,7 +132,7 @@ class Film {
   bool object_below_ = false;
   RowMatX3i faces_;
   std::vector<int> object_loop_, wall_loop_;
-  Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> wall_edges_;
+  EdgeArray wall_edges_;
   struct ConeReference {
     bool valid = false;
     Vec3 centre = Vec3::Zero();
@@ -123,6 +143,22 @@ class Film {
   mutable ConeReference cone_ref_;
   double cone_volume_lower(const RowMatX3d& loop) const;
 };
+
+template <class Fn>
+void Film::edit_topology(Fn&& fn) {
+  faces_.resize(0, 3);
+  object_loop_.clear();
+  wall_loop_.clear();
+  wall_edges_.resize(0, 2);
+  TopologyEdit edit{mesh_, X_, tags_};
+  try {
+    fn(edit);
+  } catch (...) {
+    refresh_topology();
+    throw;
+  }
+  refresh_topology();
+}
 
 // Detachment: the film with its contact hole closed by a fan around a new vertex at the loop's
 // centroid (every former contact vertex becomes interior), the object now in the lower bubble.

@@ -1,6 +1,7 @@
-// Mesh upkeep between solves: edge split / collapse / flip against the sizing field, and
+// Mesh upkeep between solves: edge split / collapse / flip against the sizing field, then
 // tangential vertex averaging.  Every operation keeps boundary vertices on their exact surfaces
-// and refuses changes that would fold the film (pmp-library style is_*_ok guards).
+// (free slip: a boundary vertex moves along its wall or object) and refuses changes that would
+// fold the film, with the mesh's flip_ok / collapse_ok guards first.
 #pragma once
 #include "sqfilm/film/film.hpp"
 
@@ -21,15 +22,12 @@ struct UpkeepReport {
   bool topology_changed() const { return splits + collapses + flips > 0; }
 };
 
+// In order: split the long edges (longest first), collapse the short ones (shortest first),
+// flip towards Delaunay, then, with smooth_passes > 0, average and flip again.
 UpkeepReport upkeep(Film& film, const UpkeepOptions& opt);
 
-// Per-vertex edge-length limit from the film's curvature (Sizing::curvature_angle / kappa_v, with
-// kappa_v the largest dihedral turning per unit length over the vertex's edges, clamped below at
-// Sizing::min_edge()); +inf everywhere when curvature sizing is off.
-std::vector<double> curvature_sizes(const Film& film);
-// The same for a bare mesh: limit angle / kappa_v, at least min_edge; +inf where kappa_v = 0.
-std::vector<double> curvature_sizes(const HalfedgeMesh& m, const RowMatX3d& X, double angle, double min_edge);
+// Flips interior edges whose opposite angles sum beyond pi (up to max_passes passes, while any
+// edge flips); returns the number of flips.
 int equiangulate(Film& film, int max_passes = 6);
-void vertex_average(Film& film, int passes, double relax);
 
 }  // namespace sqfilm

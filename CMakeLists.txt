@@ -38,6 +38,13 @@ target_compile_definitions(sqfilm_core PUBLIC CGAL_DISABLE_ROUNDING_MATH_CHECK)
 
 option(SQFILM_BUILD_PYTHON "Build the pybind11 module" ON)
 option(SQFILM_BUILD_BENCH "Build the C++ benchmark executables" ON)
+# The unit tests need Catch2 (Debian's catch2); the wheel build (scikit-build-core) leaves them out.
+if(SKBUILD)
+  set(_sqfilm_tests_default OFF)
+else()
+  set(_sqfilm_tests_default ON)
+endif()
+option(SQFILM_BUILD_TESTS "Build the C++ unit tests (Catch2), run by ctest" ${_sqfilm_tests_default})
 
 if(SQFILM_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
@@ -59,4 +66,18 @@ if(SQFILM_BUILD_BENCH)
       install(TARGETS ${b} DESTINATION sqfilm/bin)
     endif()
   endforeach()
+endif()
+
+if(SQFILM_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  enable_testing()
+  include(Catch)
+  add_executable(sqfilm_tests
+    cpp/tests/test_main.cpp
+    cpp/tests/test_halfedge_mesh.cpp
+    cpp/tests/test_mesh_data.cpp
+    cpp/tests/test_film.cpp)
+  target_link_libraries(sqfilm_tests PRIVATE sqfilm_core Catch2::Catch2)
+  target_compile_options(sqfilm_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  catch_discover_tests(sqfilm_tests)
 endif()

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Everything sqfilm needs on a fresh Debian 12 machine: the system libraries (Eigen 3.4, CGAL 5.5,
-# a C++ toolchain), then a virtual environment .venv with sqfilm and its test dependencies.
+# a C++ toolchain, Catch2 for the C++ unit tests), then a virtual environment .venv with sqfilm and its test dependencies.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-PKGS="build-essential cmake ninja-build libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev"
+PKGS="build-essential cmake ninja-build libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev catch2"
 if ! python3 -c "import venv, ensurepip" >/dev/null 2>&1; then PKGS="$PKGS python3-venv python3-dev"; fi
 missing=""
 for p in $PKGS; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done

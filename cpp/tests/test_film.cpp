@@ -1,0 +1,147 @@
+// Film invariants: the derived arrays (faces, loops, wall edges) in step with the mesh after every
+// topology edit, boundary vertices on their surfaces after the upkeep, copies independent.
+#include <catch2/catch.hpp>
+
+#include "fixtures.hpp"
+#include "sqfilm/film/initial_mesh.hpp"
+#include "sqfilm/film/upkeep.hpp"
+#include "sqfilm/solver/minimizer.hpp"
+
+using namespace sqfilm;
+
+namespace {
+
+// The film's derived arrays, rebuilt from scratch from its mesh and tags.
+void check_in_step(const Film& f) {
+  const HalfedgeMesh& m = f.mesh();
+  REQUIRE(m.is_compact());
+  REQUIRE(f.X().rows() == m.n_vertices());
+  REQUIRE(f.faces() == m.to_face_array());
+  size_t object = 0, wall = 0;
+  for (Vertex v : m.vertices()) {
+    object += f.tag(v) == VertexTag::Object;
+    wall += f.tag(v) == VertexTag::Wall;
+  }
+  REQUIRE(f.object_loop().size() == object);
+  REQUIRE(f.wall_loop().size() == wall);
+  for (int v : f.object_loop()) REQUIRE(f.tag(Vertex(v)) == VertexTag::Object);
+  for (int v : f.wall_loop()) REQUIRE(f.tag(Vertex(v)) == VertexTag::Wall);
+  REQUIRE(f.wall_edges().rows() == static_cast<Eigen::Index>(wall));
+  for (Eigen::Index k = 0; k < f.wall_edges().rows(); ++k)
+    REQUIRE(m.find_halfedge(Vertex(f.wall_edges()(k, 0)), Vertex(f.wall_edges()(k, 1))).is_valid());
+}
+
+int euler(const HalfedgeMesh& m) { return m.n_vertices() - m.n_edges() + m.n_faces(); }
+
+}  // namespace
+
+TEST_CASE("a film built from the fixtures is valid and in step", "[film]") {
+  for (int lam : {2, 10}) {
+    const Film f = fixtures::attached_film(lam, 24, 6);
+    REQUIRE_NOTHROW(f.validate(1e-14));
+    check_in_step(f);
+    CHECK(f.attached());
+    CHECK(f.object_loop().size() == 24);
+    CHECK(f.wall_loop().size() == 24);
+  }
+  const Film d = fixtures::free_film(12, 4);
+  REQUIRE_NOTHROW(d.validate(1e-14));
+  check_in_step(d);
+  CHECK(!d.attached());
+}
+
+TEST_CASE("the upkeep keeps boundary vertices on their surfaces and the film in step", "[film][upkeep]") {
+  // The coarse fixtures (rings 0.75 apart, N = 16: wall edges 1.57 long) are far from the sizing
+  // (edge_near 0.3 at the object, at most 0.6): the upkeep splits many edges.
+  // Every boundary vertex must end on its exact surface (validate's tolerance 1e-12 of the
+  // surface's size: projections are exact to round-off) and the topology must be kept.
+  for (int lam : {2, 10}) {
+    Film f = fixtures::attached_film(lam, 16, 5);
+    const UpkeepReport rep = upkeep(f, UpkeepOptions());
+    CHECK(rep.splits > 50);
+    REQUIRE_NOTHROW(f.validate(1e-12));
+    check_in_step(f);
+    CHECK(euler(f.mesh()) == 0);
+    CHECK(f.mesh().boundary_loops().size() == 2);
+    // A second upkeep on the refined film has less to do but keeps every invariant too.
+    const UpkeepReport again = upkeep(f, UpkeepOptions());
+    CHECK(again.splits < rep.splits);
+    REQUIRE_NOTHROW(f.validate(1e-12));
+    check_in_step(f);
+  }
+}
+
+TEST_CASE("an equilibrated CGAL film passes every check after its last upkeep", "[film][upkeep]") {
+  // The initial attached film of the cube (lam = 10) at z0 = 4.5 with edge 0.16, equilibrated with
+  // the default options (upkeep between Newton sweeps): valid, boundary on its surfaces to 1e-12.
+  const Cylinder wall{4.0, 10.0};
+  const SuperQuadric obj(10, 1.0, Vec3(0.0, 0.0, 4.5), Mat3::Identity());
+  Film f = make_attached_film(wall, obj, 5.0, fixtures::target_volume(obj), Sizing{0.16, 0.4, 0.3});
+  REQUIRE_NOTHROW(f.validate(1e-12));
+  CHECK(euler(f.mesh()) == 0);
+  const SolveReport rep = equilibrate(f, SolverOptions());
+  CHECK(rep.status == SolveStatus::Converged);
+  REQUIRE_NOTHROW(f.validate(1e-12));
+  check_in_step(f);
+  const Film closed = close_contact_hole(f);
+  REQUIRE_NOTHROW(closed.validate(1e-12));
+  check_in_step(closed);
+  CHECK(euler(closed.mesh()) == 1);
+  CHECK(closed.n_vertices() == f.n_vertices() + 1);
+}
+
+TEST_CASE("edit_topology rebuilds the derived arrays, also when the edit throws", "[film]") {
+  Film f = fixtures::attached_film(2, 12, 3);
+  const int v0 = f.n_vertices();
+  f.edit_topology([](Film::TopologyEdit& e) {
+    const Halfedge h = e.mesh.find_halfedge(Vertex(12), Vertex(24));
+    REQUIRE(h.is_valid());
+    const Vec3 mid = 0.5 * (e.X[Vertex(12)] + e.X[Vertex(24)]);
+    const Vertex v = e.mesh.split_edge(h);
+    e.X.set(v, mid);
+    e.tags[v] = VertexTag::Interior;
+  });
+  CHECK(f.n_vertices() == v0 + 1);
+  REQUIRE_NOTHROW(f.validate(1e-14));
+  check_in_step(f);
+
+  const int v1 = f.n_vertices();
+  CHECK_THROWS_AS(f.edit_topology([](Film::TopologyEdit& e) {
+    const Halfedge h = e.mesh.find_halfedge(Vertex(13), Vertex(25));
+    const Vertex v = e.mesh.split_edge(h);
+    e.X.set(v, 0.5 * (e.X[Vertex(13)] + e.X[Vertex(25)]));
+    e.tags[v] = VertexTag::Interior;
+    throw Error("interrupted edit");
+  }), Error);
+  CHECK(f.n_vertices() == v1 + 1);  // the split happened before the throw; the film follows it
+  REQUIRE_NOTHROW(f.validate(1e-14));
+  check_in_step(f);
+}
+
+TEST_CASE("a film copy is independent of the original", "[film]") {
+  const Film f = fixtures::attached_film(10, 16, 4);
+  Film g = f;
+  upkeep(g, UpkeepOptions());
+  REQUIRE(g.n_vertices() != f.n_vertices());
+  REQUIRE_NOTHROW(f.validate(1e-14));
+  REQUIRE_NOTHROW(g.validate(1e-12));
+  check_in_step(f);
+  check_in_step(g);
+  Film h = fixtures::free_film(6, 2);
+  h = g;  // copy assignment onto a film with data of its own
+  REQUIRE(h.n_vertices() == g.n_vertices());
+  upkeep(h, UpkeepOptions());
+  REQUIRE_NOTHROW(g.validate(1e-12));
+  REQUIRE_NOTHROW(h.validate(1e-12));
+  check_in_step(h);
+  check_in_step(g);
+}
+
+TEST_CASE("set_positions refuses a wrong number of rows", "[film]") {
+  Film f = fixtures::free_film(6, 2);
+  CHECK_THROWS_AS(f.set_positions(RowMatX3d::Zero(f.n_vertices() + 1, 3)), Error);
+  RowMatX3d X = f.X();
+  X.col(2).array() += 0.25;
+  f.set_positions(X);
+  CHECK(f.X() == X);
+}

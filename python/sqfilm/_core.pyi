@@ -1,0 +1,325 @@
+"""Type stubs of sqfilm._core, the C++ core (pybind11).
+
+Arrays: float64 and int32, C order; shapes in the docstrings ("(n, 3) float64"). Arguments marked
+C-contiguous are taken by reference without a copy and must have exactly that dtype.
+"""
+
+from typing import Any, ClassVar, Dict, List, Tuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int32]
+
+class CoreError(RuntimeError): ...
+
+# --- geometry ---------------------------------------------------------------------------------
+
+class Cylinder:
+    """Tube wall x^2 + y^2 = radius^2, 0 <= z <= height."""
+
+    def __init__(self, radius: float, height: float) -> None: ...
+    @property
+    def radius(self) -> float: ...
+    @property
+    def height(self) -> float: ...
+    def project(self, X: FloatArray, /) -> FloatArray:
+        """X: (n, 3) float64 C-contiguous -> (n, 3) closest points on the wall."""
+
+class SuperQuadric:
+    """||R^T (x - c)||_lam = r_s, lam even."""
+
+    def __init__(self, lam: int, r_s: float, centre: ArrayLike, R: ArrayLike) -> None:
+        """centre: (3,), R: (3, 3) rotation."""
+    @property
+    def lam(self) -> int: ...
+    @property
+    def r_s(self) -> float: ...
+    @property
+    def centre(self) -> FloatArray:
+        """(3,)"""
+    @property
+    def R(self) -> FloatArray:
+        """(3, 3)"""
+    def level(self, X: FloatArray, /) -> FloatArray:
+        """X: (n, 3) -> (n,) phi = ||p||_lam - r_s."""
+    def gradient(self, X: FloatArray, /) -> FloatArray:
+        """X: (n, 3) -> (n, 3) grad phi."""
+    def normal(self, X: FloatArray, /) -> FloatArray:
+        """X: (n, 3) -> (n, 3) unit outward normals."""
+    def project(self, X: FloatArray, /) -> FloatArray:
+        """X: (n, 3) -> (n, 3) points on the surface (Newton along the normal)."""
+    def project_radial(self, X: FloatArray, /) -> FloatArray:
+        """X: (n, 3) -> (n, 3) points on the surface along the ray from the centre."""
+    def hessian(self, x: ArrayLike, /) -> FloatArray:
+        """x: (3,) -> (3, 3) Hessian of phi."""
+    def volume(self) -> float: ...
+    def z_min(self) -> float: ...
+    def z_max(self) -> float: ...
+    def max_radius(self) -> float: ...
+    def support(self, v: ArrayLike, /) -> float:
+        """max over the object of v . (x - c), v: (3,)."""
+
+def superquadric_volume(lam: int, r_s: float) -> float: ...
+def rotation_zyx(phi: float, theta: float, psi: float) -> FloatArray:
+    """R = R_z(psi) R_y(theta) R_x(phi), (3, 3)."""
+
+def film_area(X: FloatArray, F: IntArray) -> float:
+    """X: (n, 3) float64, F: (m, 3) int32, both C-contiguous -> area."""
+
+def film_area_gradient(X: FloatArray, F: IntArray) -> FloatArray:
+    """-> (n, 3)"""
+
+def film_column_volume(X: FloatArray, F: IntArray) -> float: ...
+def film_column_volume_gradient(X: FloatArray, F: IntArray) -> FloatArray:
+    """-> (n, 3)"""
+
+def triangle_area_hessian(x1: ArrayLike, x2: ArrayLike, x3: ArrayLike, /) -> FloatArray:
+    """(9, 9), vertex-major xyz blocks."""
+
+def triangle_column_volume_hessian(x1: ArrayLike, x2: ArrayLike, x3: ArrayLike, /) -> FloatArray:
+    """(9, 9), vertex-major xyz blocks."""
+
+def wall_gap(X: FloatArray, E: ArrayLike, r: float) -> Tuple[float, float, FloatArray, FloatArray]:
+    """E: (k, 2) wall edges -> (area, volume, grad_area (n, 3), grad_volume (n, 3))."""
+
+class ConeQuadrature:
+    """Quadrature of the cone volume."""
+
+    edge_points: int
+    panel_points: int
+    first_panel: float
+    growth: float
+    chord_points: int
+    strip_spacing: float
+    def __init__(self) -> None: ...
+    @staticmethod
+    def reference_fan() -> ConeQuadrature:
+        """The rule of the fan a Film adds its cone-volume strips to."""
+
+def loop_integrals(
+    object: SuperQuadric, loop: FloatArray, gradients: bool = False, quadrature: ConeQuadrature = ...
+) -> Dict[str, Any]:
+    """loop: (m, 3) points on the object, counter-clockwise seen from the upper side. Keys: length,
+    cap_column_volume, cone_volume_lower, sliver_area (float), vector_area_lower, moment_lower,
+    network_force, network_torque ((3,)), and with gradients grad_cap_column_volume,
+    grad_cone_volume_lower, grad_sliver_area ((m, 3))."""
+
+def cone_volume_change(object: SuperQuadric, ref: FloatArray, loop: FloatArray, quadrature: ConeQuadrature = ...) -> float:
+    """cone_volume_lower(loop) - cone_volume_lower(ref), from the strip between the two (m, 3) loops."""
+
+# --- film, upkeep, solver ---------------------------------------------------------------------
+
+class Sizing:
+    """Target edge length: edge_near at the object, + growth * distance, <= edge_far."""
+
+    edge_near: float
+    edge_far: float
+    growth: float
+    curvature_angle: float
+    edge_min: float
+    def __init__(
+        self, edge_near: float, edge_far: float, growth: float = 0.3, curvature_angle: float = 0.0, edge_min: float = 0.0
+    ) -> None: ...
+
+class UpkeepOptions:
+    split: bool
+    collapse: bool
+    flip: bool
+    smooth_passes: int
+    smooth_relax: float
+    split_ratio: float
+    collapse_ratio: float
+    def __init__(self) -> None: ...
+
+class UpkeepReport:
+    @property
+    def splits(self) -> int: ...
+    @property
+    def collapses(self) -> int: ...
+    @property
+    def flips(self) -> int: ...
+
+class Method:
+    __members__: ClassVar[Dict[str, Method]]
+    newton: ClassVar[Method]
+    gradient: ClassVar[Method]
+    def __init__(self, value: int) -> None: ...
+    def __int__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __ne__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+
+class SolveStatus:
+    __members__: ClassVar[Dict[str, SolveStatus]]
+    converged: ClassVar[SolveStatus]
+    max_iterations: ClassVar[SolveStatus]
+    loop_collapsed: ClassVar[SolveStatus]
+    stalled: ClassVar[SolveStatus]
+    def __init__(self, value: int) -> None: ...
+    def __int__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __ne__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+
+class SolverOptions:
+    method: Method
+    tol_area_rel: float
+    tol_grad: float
+    max_iterations: int
+    max_sweeps: int
+    sweep_iterations: int
+    smooth_sweeps: int
+    smooth_below_deg: float
+    max_smoothings: int
+    jiggle: float
+    seed: int
+    upkeep: bool
+    upkeep_options: UpkeepOptions
+    collapse_length_factor: float
+    def __init__(self) -> None: ...
+
+class SolveReport:
+    @property
+    def status(self) -> SolveStatus: ...
+    @property
+    def reason(self) -> str: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def gradient_evaluations(self) -> int: ...
+    @property
+    def sweeps(self) -> int: ...
+    @property
+    def area(self) -> float: ...
+    @property
+    def volume(self) -> float: ...
+    @property
+    def dp(self) -> float: ...
+    @property
+    def residual(self) -> float: ...
+    @property
+    def seconds(self) -> float: ...
+    @property
+    def converged(self) -> bool: ...
+
+class MeshQuality:
+    @property
+    def min_angle_deg(self) -> float: ...
+    @property
+    def max_angle_deg(self) -> float: ...
+    @property
+    def min_edge_ratio(self) -> float: ...
+    @property
+    def max_edge_ratio(self) -> float: ...
+
+class Forces:
+    """Film force and torque on the object, 2 gamma = 1. Each vector attribute is a new (3,) array."""
+
+    def __init__(self) -> None: ...
+    @property
+    def Fn(self) -> FloatArray:
+        """(3,) network force: tension along the contact line."""
+    @property
+    def Fp(self) -> FloatArray:
+        """(3,) pressure force."""
+    @property
+    def taun(self) -> FloatArray:
+        """(3,) network torque about the object's centre."""
+    @property
+    def taup(self) -> FloatArray:
+        """(3,) pressure torque about the object's centre."""
+    @property
+    def contact_length(self) -> float: ...
+    def __getstate__(self) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray, float]: ...
+    def __setstate__(self, state: Tuple[Any, ...], /) -> None: ...
+
+class Film:
+    """A film mesh in the tube with its constraint surfaces and volume target."""
+
+    object_below: bool
+    sizing: Sizing
+    dp: float
+    @staticmethod
+    def make_free(wall: Cylinder, object: SuperQuadric, z_plane: float, target_volume: float, sizing: Sizing) -> Film: ...
+    @staticmethod
+    def make_attached(wall: Cylinder, object: SuperQuadric, z_plane: float, target_volume: float, sizing: Sizing) -> Film: ...
+    @staticmethod
+    def from_arrays(
+        wall: Cylinder,
+        object: SuperQuadric,
+        vertices: ArrayLike,
+        faces: ArrayLike,
+        tags: ArrayLike,
+        target_volume: float,
+        sizing: Sizing,
+        object_below: bool,
+        dp: float,
+    ) -> Film:
+        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film."""
+    @property
+    def vertices(self) -> FloatArray:
+        """(n, 3) float64 (copy)."""
+    @property
+    def faces(self) -> IntArray:
+        """(m, 3) int32 (copy)."""
+    @property
+    def tags(self) -> IntArray:
+        """(n,) 0 interior, 1 wall, 2 object."""
+    @property
+    def object_loop(self) -> List[int]: ...
+    @property
+    def wall_loop(self) -> List[int]: ...
+    @property
+    def attached(self) -> bool: ...
+    @property
+    def n_vertices(self) -> int: ...
+    @property
+    def n_faces(self) -> int: ...
+    @property
+    def target_volume(self) -> float: ...
+    @property
+    def object(self) -> SuperQuadric: ...
+    @property
+    def wall(self) -> Cylinder: ...
+    def area(self) -> float:
+        """Film triangles + wall gaps."""
+    def reset_cone_reference(self) -> None: ...
+    def volume_lower(self) -> float: ...
+    def evaluate(self) -> Tuple[float, float, FloatArray, FloatArray]:
+        """-> (area, volume, grad_area (n, 3), grad_volume (n, 3))."""
+    def set_vertices(self, vertices: FloatArray) -> None:
+        """vertices: (n, 3) float64, the same connectivity."""
+    def forces(self) -> Forces: ...
+    def set_object_pose(self, centre: ArrayLike, R: ArrayLike) -> None: ...
+    def project_boundary(self) -> None: ...
+    def equilibrate(self, options: SolverOptions) -> SolveReport: ...
+    def upkeep(self, options: UpkeepOptions) -> UpkeepReport: ...
+    def validate(self, tol: float = 1e-12) -> None: ...
+    def quality(self) -> MeshQuality: ...
+    def self_intersects(self) -> bool: ...
+    def copy(self) -> Film: ...
+    def closed(self) -> Film:
+        """Detachment: the film with its contact hole closed."""
+
+def curvature_sizes(film: Film) -> List[float]: ...
+def curvature_sizes_of(vertices: ArrayLike, faces: ArrayLike, angle: float, min_edge: float) -> List[float]: ...
+def newton_directions(film: Film) -> FloatArray:
+    """(n, 3)"""
+
+def newton_hessian(film: Film, mu: float) -> FloatArray:
+    """(n, n) dense reduced Hessian of A - mu V along newton_directions (small films only)."""
+
+def plane_section(object: SuperQuadric, z_plane: float, spacing: float) -> FloatArray:
+    """(m, 3)"""

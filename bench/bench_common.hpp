@@ -1,9 +1,9 @@
 // Shared helpers of the sqfilm benchmark executables (header only; no target of its own).
 //
-// The benchmark films are the acceptance cases of issues 2 and 3: the object (the sphere lam = 2
-// or the flat lam = 10 cube, r_s = 1) centred on the axis at z0 = 4.5 in the tube r_c = 4,
-// h = 10, pierced by the initial attached film at the rest plane z = 5, with the volume target
-// V_t = (pi r_c^2 h - V_obj) / 2 and the sizing Sizing{edge, edge_far = 0.4, growth = 0.3}.
+// The benchmark films: the object (the sphere lam = 2 or the flat lam = 10 cube, r_s = 1) centred
+// on the axis at z0 = 4.5 in the tube r_c = 4, h = 10, pierced by the initial attached film at the
+// rest plane z = 5, with the volume target V_t = (pi r_c^2 h - V_obj) / 2 and the sizing
+// Sizing{edge, edge_far = 0.4, growth = 0.3}.
 #pragma once
 #include <algorithm>
 #include <chrono>

@@ -6,7 +6,7 @@
 //   warm  from that equilibrium, --warm consecutive steps of: move the object down by 0.005
 //         (film.set_object_pose(c - 0.005 e_z, R)) and equilibrate again; mean, median and min
 //         per step (the mean is what a fall pays, the min is the noise-free estimate).
-// Issue 2's target: warm re-equilibrium of a ~10k-face film <= 20 ms.  With edge_far = 0.4 the
+// Target: warm re-equilibrium of a ~10k-face film <= 20 ms.  With edge_far = 0.4 the
 // default edges 0.16 / 0.08 / 0.04 give 1.3k - 3.3k faces; the extended set (--edges ...,0.02,0.0125)
 // reaches ~10k faces (the table prints the face counts).
 //
@@ -153,6 +153,6 @@ int main(int argc, char** argv) {
                 r.shape.c_str(), r.edge, r.cold_faces, 1e3 * r.build_s, 1e3 * r.cold_s, r.cold_iter, r.cold_evals,
                 r.cold_ok ? "yes" : "NO", 1e3 * r.warm_mean_s, 1e3 * r.warm_median_s, 1e3 * r.warm_min_s,
                 r.warm_iter, r.warm_evals, r.warm_sweeps, r.warm_failed);
-  std::printf("target: warm re-equilibrium of a ~10k-face film <= 20 ms (issue 2)\n");
+  std::printf("target: warm re-equilibrium of a ~10k-face film <= 20 ms\n");
   return 0;
 }

@@ -11,7 +11,7 @@
 //   loop+grad   loop_integrals with gradients                      (% of one area+grad)
 //   evaluate    film.evaluate(true): area + volume + gradients + wall gaps + cone quadrature
 //               (ratio to one area+grad)
-// Issue 3's target: forces <= 10 % of one area+grad evaluation.
+// Targets: area+grad <= 50 ns/face; forces <= 10 % of one area+grad evaluation.
 //
 // Usage: bench_kernels [--csv] [--quick] [--lams 2,10] [--edges 0.16,0.08,0.04] [--edge-far 0.4|auto] [--repeats N] [--min-time S]
 #include <cstdio>
@@ -117,6 +117,6 @@ int main(int argc, char** argv) {
   }
   std::printf("columns: ns/face for area..hess; forces, loop+grad, evaluate per call; %%AG and xAG relative to one\n"
               "area+grad call on the same film; ns/lv = forces per contact-loop vertex\n");
-  std::printf("targets: area+grad <= 50 ns/face (issue 2); forces <= 10%% of one area+grad (issue 3)\n");
+  std::printf("targets: area+grad <= 50 ns/face; forces <= 10%% of one area+grad\n");
   return 0;
 }

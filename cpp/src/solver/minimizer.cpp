@@ -413,7 +413,7 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
     const double A = f.area();
     if (st == SolveStatus::Converged) {
       const bool stable = std::isfinite(prev_area) && std::abs(A - prev_area) <= o.tol_area_rel * A;
-      // SPEC's criterion: converged Newton sweep and an area that moved by less than tol_area_rel
+      // The convergence criterion: a converged Newton sweep and an area that moved by less than tol_area_rel
       // since the previous sweep (whatever the upkeep did in between).
       if (!o.upkeep || stable) break;
     }

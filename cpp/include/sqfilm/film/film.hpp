@@ -24,8 +24,11 @@ struct FilmEval {
   RowMatX3d grad_area, grad_volume;  // Cartesian, (n, 3)
 };
 
+// The film's force and torque on the object (2 gamma = 1), torques about the object's centre.
 struct Forces {
-  Vec3 Fn = Vec3::Zero(), Fp = Vec3::Zero(), taun = Vec3::Zero(), taup = Vec3::Zero();
+  Vec3 Fn = Vec3::Zero();  // network: the tension pulling along the contact line
+  Vec3 Fp = Vec3::Zero();  // pressure: -dp times the vector area of the object below the line
+  Vec3 taun = Vec3::Zero(), taup = Vec3::Zero();
   double contact_length = 0.0;
 };
 

@@ -108,8 +108,8 @@ template <class T>
 using FaceData = MeshData<Face, T>;
 
 // Vertex points, stored as the rows of one row-major matrix so that the live vertices of a compact
-// mesh are a dense (n, 3) RowMatX3d: what the functionals read, and what numpy maps without a
-// copy.  Between a split and the next compress() the matrix keeps spare rows (it grows
+// mesh are a dense (n, 3) RowMatX3d: what the functionals read, and what the bindings hand to
+// numpy in one block.  Between a split and the next compress() the matrix keeps spare rows (it grows
 // geometrically, so that a pass of splits costs O(n) and not O(n) per split); dense() refuses
 // to hand it out until the mesh is compact again.  New vertices start at NaN, so that a point
 // never set cannot pass for a position.

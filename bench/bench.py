@@ -11,7 +11,7 @@ SolverOptions), and prints one table.  The machine is shared and noisy, so every
 N or a median, and the table reports ratios measured in the same run (forces / area-gradient,
 evaluate / area-gradient, Python / C++ warm step, binding wall time / solver-reported time).
 
-Targets (issues 2 and 3): area+gradient <= 50 ns/face; warm re-equilibrium of a ~10k-face film
+Targets: area+gradient <= 50 ns/face; warm re-equilibrium of a ~10k-face film
 <= 20 ms; force/torque evaluation <= 10 % of one area-gradient evaluation.
 """
 
@@ -80,7 +80,7 @@ def python_timings(lams, edges, warm: int, cold_repeats: int) -> dict:
     wall = core.Cylinder(R_C, H)
     opts = core.SolverOptions()
     warm_opts = core.SolverOptions()
-    warm_opts.smooth_sweeps = 1  # the production warm path (sqfilm.probe.FilmTracker), as in C++
+    warm_opts.smooth_sweeps = 1  # the production warm path (sqfilm.engine.tracker.FilmTracker), as in C++
     out = {}
     for lam in lams:
         vt = 0.5 * (math.pi * R_C**2 * H - core.superquadric_volume(lam, R_S))

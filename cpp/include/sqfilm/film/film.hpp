@@ -124,6 +124,7 @@ class Film {
  private:
   void refresh_topology();
 
+  // The mesh before the data attached to it: members are built, and moved, in this order.
   HalfedgeMesh mesh_;
   VertexPositions X_;
   VertexData<VertexTag> tags_;

@@ -134,9 +134,8 @@ def film_forces(cfg: Config, film) -> FilmForces:
     """
     tension = 2.0 * cfg.gamma
     f = film.forces()
-    return FilmForces(Fn=tension * np.asarray(f["Fn"]), Fp=tension * np.asarray(f["Fp"]),
-                      taun=tension * np.asarray(f["taun"]), taup=tension * np.asarray(f["taup"]),
-                      dp=tension * film.dp, contact_length=f["contact_length"])
+    return FilmForces(Fn=tension * f.Fn, Fp=tension * f.Fp, taun=tension * f.taun, taup=tension * f.taup,
+                      dp=tension * film.dp, contact_length=f.contact_length)
 
 
 def _result(cfg: Config, film, report, iterations: int, seconds: float) -> EquilibriumResult:

@@ -1,0 +1,207 @@
+#include "sqfilm/film/upkeep.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "sqfilm/film/curvature_sizing.hpp"
+#include "sqfilm/film/vertex_average.hpp"
+
+namespace sqfilm {
+
+namespace {
+
+// The edit of one upkeep: the film's mesh with its positions and tags, the film's surfaces and
+// sizing, and the curvature limit of the edge length at each vertex (measured once per upkeep;
+// a new vertex inherits the smaller limit of the edge it splits).
+struct Remesher {
+  const Film& film;
+  HalfedgeMesh& m;
+  VertexPositions& X;
+  VertexData<VertexTag>& tags;
+  VertexData<double> curv;
+
+  Remesher(const Film& f, Film::TopologyEdit& edit, std::vector<double> curvature)
+      : film(f), m(edit.mesh), X(edit.X), tags(edit.tags), curv(edit.mesh, std::move(curvature)) {}
+
+  Vec3 project(VertexTag t, const Vec3& x) const {
+    if (t == VertexTag::Wall) return film.wall().project(x);
+    if (t == VertexTag::Object) return film.object().project(x);
+    return x;
+  }
+  // Target length of the edge (a, b), or of an edge from a to a point x.
+  double target(Vertex a, Vertex b) const {
+    return std::min({film.sizing().at(0.5 * (X[a] + X[b]), film.object()), curv[a], curv[b]});
+  }
+  double target(Vertex a, const Vec3& x) const {
+    return std::min(film.sizing().at(0.5 * (X[a] + x), film.object()), curv[a]);
+  }
+  bool interior(Vertex v) const { return tags[v] == VertexTag::Interior; }
+};
+
+Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) { return (b - a).cross(c - a); }
+
+double angle_at(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 u = a - p, v = b - p;
+  return std::atan2(u.cross(v).norm(), u.dot(v));
+}
+
+// Splits every edge longer than split_ratio times its target, longest (relative) first, and every
+// interior edge joining two boundary vertices (such an edge would keep a face from relaxing).  A
+// boundary edge splits at its midpoint projected onto its surface.
+int split_long_edges(Remesher& r, const UpkeepOptions& opt) {
+  HalfedgeMesh& m = r.m;
+  std::vector<std::pair<double, Edge>> cand;
+  for (Edge e : m.edges()) {
+    const Halfedge h = HalfedgeMesh::halfedge(e);
+    const Vertex a = m.tail(h), b = m.head(h);
+    const double len = (r.X[a] - r.X[b]).norm();
+    const bool bridge = !m.is_boundary(e) && !r.interior(a) && !r.interior(b);
+    const double t = r.target(a, b);
+    if (len > opt.split_ratio * t || bridge) cand.emplace_back(len / t, e);
+  }
+  std::sort(cand.rbegin(), cand.rend());
+  int n = 0;
+  for (const auto& [ratio, e] : cand) {
+    const Halfedge h = HalfedgeMesh::halfedge(e);
+    const Vertex a = m.tail(h), b = m.head(h);
+    const bool boundary = m.is_boundary(e);
+    if (boundary && r.tags[a] != r.tags[b]) continue;
+    const VertexTag t = boundary ? r.tags[a] : VertexTag::Interior;
+    const Vec3 mid = r.project(t, 0.5 * (r.X[a] + r.X[b]));
+    const Vertex v = m.split_edge(h);
+    r.X.set(v, mid);
+    r.tags[v] = t;
+    r.curv[v] = std::min(r.curv[a], r.curv[b]);
+    ++n;
+  }
+  return n;
+}
+
+// True if moving the vertices a and b of an edge to `keep` folds no face around them (a face
+// normal turning by 60 degrees or more) and makes no edge longer than the split threshold.
+bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& keep, const UpkeepOptions& opt,
+                          std::vector<Halfedge>& ring) {
+  const HalfedgeMesh& m = r.m;
+  for (Vertex v : {a, b}) {
+    m.outgoing(v, ring);
+    for (Halfedge g : ring) {
+      const Vertex x = m.head(g);
+      if (x == a || x == b) continue;
+      if ((r.X[x] - keep).norm() > opt.split_ratio * std::min(r.target(x, keep), r.curv[a])) return false;
+      if (m.is_boundary(g)) continue;
+      const std::array<Vertex, 3> f = m.face_vertices(m.face(g));
+      const bool has_a = f[0] == a || f[1] == a || f[2] == a;
+      const bool has_b = f[0] == b || f[1] == b || f[2] == b;
+      if (has_a && has_b) continue;  // a face that vanishes with the edge
+      Vec3 p[3] = {r.X[f[0]], r.X[f[1]], r.X[f[2]]};
+      const Vec3 n0 = face_normal(p[0], p[1], p[2]);
+      for (int k = 0; k < 3; ++k)
+        if (f[k] == v) p[k] = keep;
+      const Vec3 n1 = face_normal(p[0], p[1], p[2]);
+      if (n1.dot(n0) <= 0.5 * n0.norm() * n1.norm()) return false;
+    }
+  }
+  return true;
+}
+
+// Collapses every edge shorter than collapse_ratio times its target, shortest (relative) first.
+// The interior end goes (boundary vertices stay on their surfaces); an edge of two boundary
+// vertices collapses only along its own loop, to its midpoint projected onto the surface; an edge
+// of two interior vertices collapses to its midpoint.
+int collapse_short_edges(Remesher& r, const UpkeepOptions& opt) {
+  HalfedgeMesh& m = r.m;
+  std::vector<std::pair<double, Edge>> cand;
+  for (Edge e : m.edges()) {
+    const Halfedge h = HalfedgeMesh::halfedge(e);
+    const Vertex a = m.tail(h), b = m.head(h);
+    const double len = (r.X[a] - r.X[b]).norm();
+    const double t = r.target(a, b);
+    if (len < opt.collapse_ratio * t) cand.emplace_back(len / t, e);
+  }
+  std::sort(cand.begin(), cand.end());
+  int n = 0;
+  std::vector<Halfedge> ring;
+  for (const auto& [ratio, e] : cand) {
+    if (!m.is_alive(e)) continue;
+    Halfedge h = HalfedgeMesh::halfedge(e);
+    Vertex a = m.tail(h), b = m.head(h);
+    if ((r.X[a] - r.X[b]).norm() >= opt.collapse_ratio * r.target(a, b)) continue;
+    if (!r.interior(b) && r.interior(a)) {
+      h = HalfedgeMesh::twin(h);
+      std::swap(a, b);
+    }
+    if (!r.interior(a) && !r.interior(b) && (r.tags[a] != r.tags[b] || !m.is_boundary(e))) continue;
+    if (!m.collapse_ok(h)) continue;
+    Vec3 keep = r.X[a];
+    if (r.interior(a)) keep = 0.5 * (r.X[a] + r.X[b]);
+    else if (!r.interior(b)) keep = r.project(r.tags[a], 0.5 * (r.X[a] + r.X[b]));
+    if (!collapse_keeps_shape(r, a, b, keep, opt, ring)) continue;
+    m.collapse_edge(h);
+    r.X.set(a, keep);
+    r.curv[a] = std::min(r.curv[a], r.curv[b]);
+    ++n;
+  }
+  return n;
+}
+
+// One pass of Delaunay flips over the interior edges (not between two boundary vertices, and only
+// if both new faces keep the orientation of the old pair).
+int flip_pass(HalfedgeMesh& m, const VertexPositions& X, const VertexData<VertexTag>& tags) {
+  int n = 0;
+  for (Edge e : m.edges()) {
+    if (m.is_boundary(e)) continue;
+    const Halfedge h = HalfedgeMesh::halfedge(e, 0), t = HalfedgeMesh::halfedge(e, 1);
+    const Vertex a = m.tail(h), b = m.head(h);
+    const Vertex c = m.tail(m.prev(h)), d = m.tail(m.prev(t));
+    const Vec3 xa = X[a], xb = X[b], xc = X[c], xd = X[d];
+    const double alpha = angle_at(xc, xa, xb);
+    const double beta = angle_at(xd, xa, xb);
+    if (alpha + beta <= M_PI + 1e-9) continue;
+    if (tags[c] != VertexTag::Interior && tags[d] != VertexTag::Interior) continue;
+    if (!m.flip_ok(e)) continue;
+    // The new faces (a, d, c) and (d, b, c) must face the way the old pair did.
+    const Vec3 n0 = face_normal(xa, xb, xc).normalized() + face_normal(xb, xa, xd).normalized();
+    const Vec3 n1 = face_normal(xa, xd, xc), n2 = face_normal(xd, xb, xc);
+    if (n1.dot(n0) <= 0 || n2.dot(n0) <= 0) continue;
+    m.flip_edge(e);
+    ++n;
+  }
+  return n;
+}
+
+int flip_passes(HalfedgeMesh& m, const VertexPositions& X, const VertexData<VertexTag>& tags, int max_passes) {
+  int total = 0;
+  for (int p = 0; p < max_passes; ++p) {
+    const int n = flip_pass(m, X, tags);
+    total += n;
+    if (n == 0) break;
+  }
+  return total;
+}
+
+}  // namespace
+
+int equiangulate(Film& film, int max_passes) {
+  int total = 0;
+  film.edit_topology([&](Film::TopologyEdit& edit) { total = flip_passes(edit.mesh, edit.X, edit.tags, max_passes); });
+  return total;
+}
+
+UpkeepReport upkeep(Film& film, const UpkeepOptions& opt) {
+  UpkeepReport rep;
+  std::vector<double> curv = curvature_sizes(film);
+  film.edit_topology([&](Film::TopologyEdit& edit) {
+    Remesher r(film, edit, std::move(curv));
+    if (opt.split) rep.splits = split_long_edges(r, opt);
+    if (opt.collapse) rep.collapses = collapse_short_edges(r, opt);
+    if (opt.flip) rep.flips = flip_passes(r.m, r.X, r.tags, 6);
+  });
+  if (opt.smooth_passes > 0) {
+    vertex_average(film, VertexAverageOptions{opt.smooth_passes, opt.smooth_relax});
+    if (opt.flip) rep.flips += equiangulate(film);
+  }
+  return rep;
+}
+
+}  // namespace sqfilm

@@ -9,11 +9,12 @@ import numbers
 import sys
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Mapping, Optional, Union
+from typing import Any, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
 from .angles import parse_angle
+from .foam import START_ABOVE_REST, FilmSpec, film_specs
 from .rotations import rotation_zyx
 
 if sys.version_info >= (3, 11):
@@ -21,12 +22,15 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python < 3.11 only
     import tomli as tomllib
 
-__all__ = ["Config", "METHODS", "ANGLE_FIELDS", "read_toml", "default_epsilon", "default_edge_far", "SIZING_GROWTH"]
+__all__ = ["Config", "METHODS", "ANGLE_FIELDS", "MAX_FILMS", "read_toml", "default_epsilon", "default_edge_far",
+           "SIZING_GROWTH"]
 
 #: Minimisation methods of the core.
 METHODS = ("newton", "gradient")
 #: Fields that may be given as angle strings (``"0.3pi"``, ``"pi/4"``).
 ANGLE_FIELDS = ("phi0", "theta0", "psi0")
+#: The most films a tube may hold.
+MAX_FILMS = 50
 #: Growth of the target edge length with the distance from the object (per unit length).
 SIZING_GROWTH = 0.3
 
@@ -94,6 +98,8 @@ class Config:
     r_s: float = 1.0
     r_c: float = 4.0
     h: float = 10.0
+    films: int = 1
+    bubble_length: Optional[float] = None
     bond: float = 1.95
     gamma: float = 0.5
     epsilon: Optional[float] = None
@@ -193,6 +199,11 @@ class Config:
                 raise ValueError(f"{name} must be {what}, got {_fmt(getattr(self, name))}")
             put(name, value)
 
+        films = _integer("films", self.films, f"an integer between 1 and {MAX_FILMS}")
+        if not 1 <= films <= MAX_FILMS:
+            raise ValueError(f"films must be an integer between 1 and {MAX_FILMS}, got {_fmt(self.films)}")
+        put("films", films)
+
         if not isinstance(self.method, str) or self.method not in METHODS:
             choices = ", ".join(repr(m) for m in METHODS)
             raise ValueError(f"method must be one of {choices}, got {_fmt(self.method)}")
@@ -205,6 +216,20 @@ class Config:
             )
         if not self.h > 4.0 * self.r_s:
             raise ValueError(f"h must be greater than 4 r_s = {4.0 * self.r_s!r}, got {self.h!r}")
+        if self.bubble_length is not None:
+            what = f"a number between 2 r_s = {2.0 * self.r_s!r} and h = {self.h!r}, or None (= h/(films + 1))"
+            length = _real("bubble_length", self.bubble_length, what)
+            if not 2.0 * self.r_s <= length <= self.h:
+                raise ValueError(f"bubble_length must be {what}, got {_fmt(self.bubble_length)}")
+            tube = (self.films + 1) * length
+            if abs(tube - self.h) > 1e-9 * self.h:
+                raise ValueError(f"h must be (films + 1) bubble_length = {tube!r} for {self.films} film(s) of "
+                                 f"bubble_length {length!r}, got {self.h!r} (leave bubble_length unset for "
+                                 f"h/(films + 1))")
+            put("bubble_length", length)
+        elif not self.bubble_length_value >= 2.0 * self.r_s:
+            raise ValueError(f"h/(films + 1) = {self.bubble_length_value!r}, the bubble length, must be at least "
+                             f"2 r_s = {2.0 * self.r_s!r}: raise h or lower films = {self.films}")
         if not self.d_c < self.r_s:
             raise ValueError(f"d_c must be a positive number less than r_s = {self.r_s!r}, got {self.d_c!r}")
         if self.edge_far is not None:
@@ -241,6 +266,17 @@ class Config:
         return self.edge_far if self.edge_far is not None else default_edge_far(self.edge)
 
     @property
+    def bubble_length_value(self) -> float:
+        """The length L of each of the films + 1 bubbles: ``h / (films + 1)``."""
+        return self.h / (self.films + 1)
+
+    @property
+    def film_specs(self) -> Tuple[FilmSpec, ...]:
+        """The films of the tube, top first: rest plane, gas below, flat heights
+        (:mod:`sqfilm.core.foam`)."""
+        return film_specs(self.films, self.h, self.r_c, self.object_volume)
+
+    @property
     def object_volume(self) -> float:
         """``V_obj = 8 Γ(1+1/λ)³ / Γ(1+3/λ) r_s³``."""
         lam = self.lam
@@ -254,18 +290,21 @@ class Config:
 
     @property
     def target_volume(self) -> float:
-        """``V_t = ½ (π r_c² h − V_obj)``, the volume of each bubble."""
-        return 0.5 * (math.pi * self.r_c**2 * self.h - self.object_volume)
+        """The gas volume of each bubble, ``(π r_c² h − V_obj) / (films + 1)``: ``V_t = ½ (π r_c² h −
+        V_obj)`` for one film, the gas below it."""
+        return self.film_specs[-1].target_volume
 
     @property
     def flat_height_above(self) -> float:
-        """Height of the flat film while the whole object is in the upper bubble."""
-        return self.h / 2.0 - self.object_volume / (2.0 * math.pi * self.r_c**2)
+        """Height of the top film while flat with the whole object above it (for one film: the
+        flat film before contact, ``h/2 − V_obj/(2π r_c²)``)."""
+        return self.film_specs[0].flat_above
 
     @property
     def flat_height_below(self) -> float:
-        """Height of the flat film once the whole object is in the lower bubble."""
-        return self.h / 2.0 + self.object_volume / (2.0 * math.pi * self.r_c**2)
+        """Height of the lowest film when flat with the whole object below it (for one film: the
+        flat film after detachment, ``h/2 + V_obj/(2π r_c²)``)."""
+        return self.film_specs[-1].flat_below
 
     @property
     def weight(self) -> float:
@@ -280,14 +319,35 @@ class Config:
         half = self.r_s * float(np.sum(u**q) ** (1.0 / q))
         return self.z0 - half, self.z0 + half
 
+    def films_above_start(self) -> Tuple[bool, ...]:
+        """For each film (top first): whether the object starts entirely below it. ValueError naming
+        z0 if the object starts across a free film (a fall and a probe start clear of every film)."""
+        z_min, z_max = self.initial_z_extent()
+        below = []
+        for spec in self.film_specs:
+            if z_min > spec.flat_above:
+                below.append(False)
+            elif z_max < spec.flat_below:
+                below.append(True)
+            else:
+                what = "the film" if self.films == 1 else f"film {spec.index}"
+                raise ValueError(f"z0 must be > {self.z0 - z_min + spec.flat_above:.6g} (or < "
+                                 f"{self.z0 - z_max + spec.flat_below:.6g}) for the object to start clear of "
+                                 f"{what} at z = {spec.flat_above:.6g} (its bottom is at {z_min:.6g}, its top at "
+                                 f"{z_max:.6g}), got {_fmt(self.z0)}")
+        return tuple(below)
+
     def check_fall_start(self) -> None:
-        """A fall must start with the whole object above the free film (ValueError naming z0)."""
+        """A fall must start with the whole object above the free film, or for a foam clear of every
+        film and above the lowest (ValueError naming z0)."""
         z_min, _ = self.initial_z_extent()
-        film = self.flat_height_above
+        film = self.film_specs[-1].flat_above if self.films > 1 else self.flat_height_above
         if not z_min > film:
             need = self.z0 - z_min + film
-            raise ValueError(f"z0 must be > {need:.6g} for a fall (the object must start above the film at "
+            where = "the film" if self.films == 1 else "the lowest film"
+            raise ValueError(f"z0 must be > {need:.6g} for a fall (the object must start above {where} at "
                              f"z = {film:.6g}; its bottom is at {z_min:.6g}), got {_fmt(self.z0)}")
+        self.films_above_start()
 
     def initial_rotation(self) -> np.ndarray:
         """``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``, (3, 3) float64; its columns are the body axes."""
@@ -306,7 +366,11 @@ class Config:
     def from_dict(cls, data: Mapping[str, Any]) -> "Config":
         """A Config from a mapping of field names; unknown keys raise ``ValueError``.
 
-        Angle fields may be strings (``"0.3pi"``, ``"pi/4"``).
+        Angle fields may be strings (``"0.3pi"``, ``"pi/4"``). Two fields absent from ``data``
+        follow from the others (as a TOML file or the command line give them): ``h`` is
+        ``(films + 1) bubble_length`` when ``bubble_length`` is given, and ``z0`` starts the object
+        :data:`~sqfilm.core.foam.START_ABOVE_REST` above the top film's rest plane (6.2 for the
+        default tube) when the tube is not the default one.
         """
         if not isinstance(data, Mapping):
             raise ValueError(f"a config must be a table of parameters, got {type(data).__name__}")
@@ -315,7 +379,19 @@ class Config:
         if unknown:
             names = ", ".join(repr(k) for k in unknown)
             raise ValueError(f"unknown config key(s) {names}; known keys: {', '.join(cls.field_names())}")
-        return cls(**dict(data))
+        values = dict(data)
+        films = values.get("films", 1)
+        length = values.get("bubble_length")
+        numbers_given = isinstance(films, numbers.Integral) and not isinstance(films, bool) and \
+            isinstance(length, numbers.Real) and not isinstance(length, bool)
+        if "h" not in values and length is not None and numbers_given:
+            values["h"] = (films + 1) * float(length)
+        tube_given = any(key in values for key in ("h", "films", "bubble_length"))
+        if "z0" not in values and tube_given and isinstance(films, numbers.Integral) and not isinstance(films, bool):
+            h = values.get("h", cls.h)
+            if isinstance(h, numbers.Real) and not isinstance(h, bool) and films >= 1:
+                values["z0"] = films * (float(h) / (films + 1)) + START_ABOVE_REST
+        return cls(**values)
 
     @classmethod
     def from_toml(cls, path: Union[str, Path]) -> "Config":

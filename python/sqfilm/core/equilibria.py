@@ -9,17 +9,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence, Union
 
 import numpy as np
 
 from .config import SIZING_GROWTH, Config
+from .foam import FilmSpec
 from .native import native
 from .results import EquilibriumResult, FilmForces
 from .rotations import axis_rotation
 
 __all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
-           "build_film", "solve", "sizing", "pierces", "film_forces"]
+           "build_film", "solve", "sizing", "pierces", "film_forces", "film_spec", "films_virtual_work"]
 
 # How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
 # attached state (a shallower hole can fall onto the small-neck saddle and close again).
@@ -65,36 +66,61 @@ def sizing(cfg: Config):
     return native().Sizing(cfg.edge, cfg.edge_far_value, SIZING_GROWTH, cfg.curvature_angle)
 
 
-def pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
-    """Whether the rest plane z = h/2 cuts the object ``obj``, at least ``margin`` deep."""
-    plane = 0.5 * cfg.h
+def film_spec(cfg: Config, film: Union[int, FilmSpec, None] = None, obj=None) -> FilmSpec:
+    """The film ``film`` of the tube (an index, top first, or a FilmSpec). None: the one film of a
+    one-film tube; in a foam the film whose rest plane cuts ``obj`` deepest, else the first film
+    below it, else the lowest."""
+    specs = cfg.film_specs
+    if isinstance(film, FilmSpec):
+        return film
+    if film is not None:
+        if isinstance(film, bool) or not isinstance(film, (int, np.integer)) or not 0 <= film < len(specs):
+            raise ValueError(f"film must be an integer between 0 and {len(specs) - 1} (top first), got {film!r}")
+        return specs[int(film)]
+    if len(specs) == 1 or obj is None:
+        return specs[0]
+    zlo, zhi = obj.z_min(), obj.z_max()
+    depth = [min(s.rest_height - zlo, zhi - s.rest_height) for s in specs]
+    k = int(np.argmax(depth))
+    if depth[k] > 0:
+        return specs[k]
+    below = [s for s in specs if s.rest_height < zlo]
+    return below[0] if below else specs[-1]
+
+
+def pierces(cfg: Config, obj, margin: float = 0.0, film: Union[int, FilmSpec, None] = None) -> bool:
+    """Whether the rest plane of ``film`` (z = h/2 for one film) cuts the object ``obj``, at least
+    ``margin`` deep."""
+    plane = film_spec(cfg, film, obj).rest_height
     return obj.z_min() + margin < plane < obj.z_max() - margin
 
 
-def build_film(cfg: Config, obj, attached: Optional[bool] = None):
+def build_film(cfg: Config, obj, attached: Optional[bool] = None, film: Union[int, FilmSpec, None] = None):
     """An initial film for the pose of ``obj`` (not yet equilibrated except along a continuation).
 
-    ``attached=None``: attached iff the object crosses the rest plane z = h/2. ``True``: the
-    attached state, reached by continuation from a pose whose cut by the rest plane is deep
-    enough. ``False``: the free flat film (above or below the object).
+    ``film``: which film of the tube (:func:`film_spec`). ``attached=None``: attached iff the
+    object crosses its rest plane (z = h/2 for one film). ``True``: the attached state, reached by
+    continuation from a pose whose cut by the rest plane is deep enough. ``False``: the free flat
+    film (above or below the object).
     Returns ``(film, report)`` with the last solver report of the continuation (or None).
     """
     C = native()
+    spec = film_spec(cfg, film, obj)
     wall = C.Cylinder(cfg.r_c, cfg.h)
-    plane = 0.5 * cfg.h
+    plane = spec.rest_height
     if attached is None:
-        attached = pierces(cfg, obj)
+        attached = pierces(cfg, obj, film=spec)
     if not attached:
         # The free film is flat at the height the volumes give: lower if the object is above it,
         # higher if the object sits in the lower bubble.
-        if obj.z_min() > cfg.flat_height_above:
-            z_film = cfg.flat_height_above
-        elif obj.z_max() < cfg.flat_height_below:
-            z_film = cfg.flat_height_below
+        if obj.z_min() > spec.flat_above:
+            z_film = spec.flat_above
+        elif obj.z_max() < spec.flat_below:
+            z_film = spec.flat_below
         else:
             raise ValueError(f"attached=False: the object at z0 = {obj.centre[2]:g} crosses the free "
-                             f"film (z = {cfg.flat_height_above:.4f} above it, {cfg.flat_height_below:.4f} below)")
-        return C.Film.make_free(wall, obj, z_film, cfg.target_volume, sizing(cfg)), None
+                             f"film (z = {spec.flat_above:.4f} above it, {spec.flat_below:.4f} below)")
+        return C.Film.make_free(wall, obj, z_film, spec.target_volume, sizing(cfg)), None
 
     # Attached: start where the rest plane cuts the object at least _CUT_MARGIN deep, then move the
     # object back to the requested height in small steps, re-equilibrating each time.
@@ -104,7 +130,7 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     m = _CUT_MARGIN * cfg.r_s
     z_start = min(max(c[2], plane - above + m), plane + below - m)
     start_obj = C.SuperQuadric(cfg.lam, cfg.r_s, np.array([c[0], c[1], z_start]), obj.R)
-    film = C.Film.make_attached(wall, start_obj, plane, cfg.target_volume, sizing(cfg))
+    film = C.Film.make_attached(wall, start_obj, plane, spec.target_volume, sizing(cfg))
     if z_start == c[2]:
         return film, None
     report = None
@@ -162,17 +188,19 @@ def _result(cfg: Config, film, report, iterations: int, seconds: float) -> Equil
     )
 
 
-def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = None) -> EquilibriumResult:
+def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = None,
+                film: Union[int, FilmSpec, None] = None) -> EquilibriumResult:
     """The equilibrated film for the object at ``centre`` with orientation ``R``.
 
-    ``centre`` defaults to ``cfg.initial_centre()``, ``R`` to ``cfg.initial_rotation()``.
+    ``centre`` defaults to ``cfg.initial_centre()``, ``R`` to ``cfg.initial_rotation()``; ``film``
+    picks a film of a foam (:func:`film_spec`: by default the one the object crosses).
     Raises ValueError for a pose outside the tube (or a free film through the object) and
     RuntimeError when an attached state was asked for where none exists.
     """
     centre = cfg.initial_centre() if centre is None else centre
     R = cfg.initial_rotation() if R is None else R
     obj = make_object(cfg, centre, R)
-    film, cont = build_film(cfg, obj, attached)
+    film, cont = build_film(cfg, obj, attached, film)
     report = solve(cfg, film)
     if report.status == native().SolveStatus.loop_collapsed:
         raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the contact loop collapsed")
@@ -206,35 +234,57 @@ class VirtualWork:
 
 
 def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = None,
-                 step: float = 2e-3) -> VirtualWork:
-    """Independent estimate of the film's force and torque: -2γ dA/dpose at fixed bubble volumes."""
-    C = native()
+                 step: float = 2e-3, film: Union[int, FilmSpec, None] = None) -> VirtualWork:
+    """Independent estimate of the film's force and torque: -2γ dA/dpose at fixed bubble volumes
+    (``film``: which film of a foam, as in :func:`equilibrium`)."""
     centre = np.asarray(cfg.initial_centre() if centre is None else centre, dtype=float)
     R = np.asarray(cfg.initial_rotation() if R is None else R, dtype=float)
     obj = make_object(cfg, centre, R)
-    film, _ = build_film(cfg, obj, attached)
-    solve(cfg, film)
-    # Polish on the final mesh without upkeep, so every perturbed film shares its connectivity.
+    core_film, _ = build_film(cfg, obj, attached, film)
+    solve(cfg, core_film)
+    return films_virtual_work(cfg, [core_film], centre, R, step)
+
+
+def films_virtual_work(cfg: Config, films: Sequence, centre, R, step: float = 2e-3) -> VirtualWork:
+    """-2γ d(Σ_k A_k)/dpose over the core films ``films`` of one tube, all at the pose (``centre``,
+    ``R``), next to the sum of their contact-line and pressure forces and torques.
+
+    Each film holds its own gas volume below it, so for a fixed pose the films are independent
+    equilibria and the total area is the sum of theirs: the derivative is taken film by film, by
+    central differences of equilibria at fixed volumes on each film's final mesh (polished without
+    upkeep so that the discrete area is a smooth function of the pose). The films are copied, not
+    changed.
+    """
+    C = native()
+    centre = np.asarray(centre, dtype=float)
+    R = np.asarray(R, dtype=float)
     tight = cfg.replace(grad_tol=min(cfg.grad_tol, 1e-10))
-    solve(tight, film, upkeep=False)
-    forces = film_forces(cfg, film)
     tension = 2.0 * cfg.gamma
-
-    def area_at(c, Rm):
-        g = film.copy()
-        g.set_object_pose(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float))
-        r = solve(tight, g, upkeep=False)
-        if r.status != C.SolveStatus.converged:
-            raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason}, "
-                               f"residual {r.residual:.2e})")
-        return r.area
-
     F = np.zeros(3)
     T = np.zeros(3)
-    for k in range(3):
-        e = np.zeros(3)
-        e[k] = step
-        F[k] = -tension * (area_at(centre + e, R) - area_at(centre - e, R)) / (2 * step)
-        T[k] = -tension * (area_at(centre, axis_rotation(k, step) @ R)
-                           - area_at(centre, axis_rotation(k, -step) @ R)) / (2 * step)
-    return VirtualWork(force=F, torque=T, direct_force=forces.force, direct_torque=forces.torque, step=step)
+    direct_force = np.zeros(3)
+    direct_torque = np.zeros(3)
+    for given in films:
+        film = given.copy()
+        film.set_object_pose(centre, R)
+        solve(tight, film, upkeep=False)
+        forces = film_forces(cfg, film)
+        direct_force += forces.force
+        direct_torque += forces.torque
+
+        def area_at(c, Rm, film=film):
+            g = film.copy()
+            g.set_object_pose(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float))
+            r = solve(tight, g, upkeep=False)
+            if r.status != C.SolveStatus.converged:
+                raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason}, "
+                                   f"residual {r.residual:.2e})")
+            return r.area
+
+        for k in range(3):
+            e = np.zeros(3)
+            e[k] = step
+            F[k] -= tension * (area_at(centre + e, R) - area_at(centre - e, R)) / (2 * step)
+            T[k] -= tension * (area_at(centre, axis_rotation(k, step) @ R)
+                               - area_at(centre, axis_rotation(k, -step) @ R)) / (2 * step)
+    return VirtualWork(force=F, torque=T, direct_force=direct_force, direct_torque=direct_torque, step=step)

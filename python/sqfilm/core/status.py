@@ -26,13 +26,14 @@ class Status(enum.Enum):
     STOPPED = "stopped"  #: interrupted (Ctrl-C); resumable
     COMPLETED = "completed"  #: reached max_steps (a probe: its last pose) before detaching
     DETACHED = "detached"  #: the normal end of a fall: the film detached and is flat again
+    RESTED = "rested"  #: the object came to rest on the base, held there by a film it had not left
     REACHED_BOUNDARY = "reached_boundary"  #: the object came within d_c of the tube wall or base
     FAILED = "failed"  #: the solver failed, or the run could not go on
 
     @property
     def finished(self) -> bool:
         """A run that ended on its own with usable data (detached, or ran to its last step)."""
-        return self in (Status.DETACHED, Status.COMPLETED)
+        return self in (Status.DETACHED, Status.COMPLETED, Status.RESTED)
 
     @property
     def resumable(self) -> bool:
@@ -72,10 +73,11 @@ class RunStatus:
         text = " ".join(str(text).split())
         if text.startswith("failed: "):
             return cls.failure(text[len("failed: "):])
-        for kind in (Status.RUNNING, Status.STOPPED, Status.COMPLETED, Status.DETACHED):
+        for kind in (Status.RUNNING, Status.STOPPED, Status.COMPLETED, Status.DETACHED, Status.RESTED):
             if text == kind.value:
                 return cls(kind)
-        raise ValueError(f"{text!r} is not a run status (running, stopped, completed, detached or failed: <reason>)")
+        raise ValueError(f"{text!r} is not a run status (running, stopped, completed, detached, rested or "
+                         "failed: <reason>)")
 
     @property
     def text(self) -> str:

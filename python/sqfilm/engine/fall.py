@@ -1,41 +1,61 @@
 """The quasi-static fall (docs/model.md, "The quasi-static fall").
 
-Each iteration equilibrates the film with the object fixed (the attach/slide/detach engine of
-:mod:`sqfilm.probe`), then moves the object by epsilon F and turns it by R_j = R_z(eps tau_z)
-R_y(eps tau_y) R_x(eps tau_x) about its centre. The run ends after detachment (the film has then
-re-equilibrated flat), at ``max_steps``, or when the object would leave the tube.
+Each iteration equilibrates the films with the object fixed (the attach/slide/detach engine of
+:mod:`sqfilm.engine.foam`), then moves the object by epsilon F and turns it by R_j = R_z(eps
+tau_z) R_y(eps tau_y) R_x(eps tau_x) about its centre; a step that would bring the object closer
+than d_c to the tube's wall or base slides along it instead (:mod:`sqfilm.engine.contact`). The run
+ends when the object has left the last film (the film has then re-equilibrated flat), when it has
+come to rest on the base, or at ``max_steps``.
 """
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
 from ..core.config import Config
 from ..core.equilibria import make_object
-from ..core.native import native
+from ..core.foam import FILM_STATE_CODES
 from ..core.rotations import orthonormalize, rotation_step
-from ..core.status import BOUNDARY_REASON, RunStatus, Status
+from ..core.status import RunStatus, Status
 from ..io.recorder import Recorder, Trajectory
+from .contact import CONTACT_KINDS, ContactOptions, constrained_step
+from .foam import FoamTracker
 from .tracker import FilmState, FilmTracker
 
-__all__ = ["simulate", "resume", "next_pose"]
+__all__ = ["simulate", "resume", "next_pose", "REST_FRACTION"]
+
+#: The object rests on the base when a step, held off the tube, moves it (and turns it, times r_s)
+#: by less than this fraction of the step of its free fall, eps W.
+REST_FRACTION = 1e-3
 
 
-def simulate(cfg: Config, out=None, progress: bool = True, tracker: Optional[FilmTracker] = None) -> Trajectory:
+def _foam_tracker(cfg: Config, tracker) -> FoamTracker:
+    if tracker is None:
+        return FoamTracker(cfg)
+    if isinstance(tracker, FilmTracker):  # one film's tracker (one that counts its work, say)
+        return FoamTracker(cfg, [tracker])
+    return tracker
+
+
+def simulate(cfg: Config, out=None, progress: bool = True, tracker=None) -> Trajectory:
     """Run the fall from ``cfg.initial_centre()`` / ``cfg.initial_rotation()``.
 
     Returns the trajectory (rows as in :func:`sqfilm.engine.probe.probe`) and writes it to HDF5
     when ``out`` is given, row by row. Status (:class:`~sqfilm.core.status.RunStatus`): detached
-    (the normal end), completed (max_steps reached first), stopped (interrupted), reached_boundary
-    (the object came within d_c of the tube wall or base) or failed (the solver failed).
+    (the normal end: the object has left the last film), rested (it came to rest on the base, a
+    film still holding it), completed (max_steps reached first), stopped (interrupted) or failed
+    (the solver failed). ``tracker``: a :class:`~sqfilm.engine.foam.FoamTracker`, or for a
+    one-film tube a :class:`~sqfilm.engine.tracker.FilmTracker` (default: a new one).
     """
     cfg.check_fall_start()  # before any file is written
-    tracker = tracker or FilmTracker(cfg)
+    tracker = _foam_tracker(cfg, tracker)
+    c, R = cfg.initial_centre().astype(float), cfg.initial_rotation()
+    tracker.start(c, R)
     with Recorder(cfg, "run", out, progress, total=None, snapshot_every=cfg.snapshot_every,
                   checkpoint=True) as rec:
-        _fall(cfg, tracker, rec, cfg.initial_centre().astype(float), cfg.initial_rotation(), first_step=0)
+        _fall(cfg, tracker, rec, c, R, first_step=0)
     return rec.traj
 
 
@@ -76,49 +96,75 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     if n == 0:  # killed before its first step: start again
         return simulate(cfg, out=path, progress=progress)
     last = {name: rows[name][-1] for name in rows}
-    tracker = FilmTracker(cfg)
+    tracker = FoamTracker(cfg)
     checkpoint = load_checkpoint(path, step=int(rows["step"][-1]))
+    states = [_STATE_OF_CODE[int(code)] for code in last["film_state"]]
     with Recorder(cfg, "run", path, progress, total=None, snapshot_every=cfg.snapshot_every,
                   append=True, checkpoint=True) as rec:
-        if any(kind == "detach" for kind, _ in rec.traj.events) or \
-                (checkpoint is not None and checkpoint["state"] == FilmState.BELOW.value):
-            rec.traj.status = RunStatus(Status.DETACHED)  # killed after recording its last (the detachment) step
+        if all(state is FilmState.BELOW for state in states) or status.kind is Status.RESTED:
+            # killed after recording its last step (the last detachment, or the object at rest)
+            rec.traj.status = RunStatus(Status.RESTED if status.kind is Status.RESTED else Status.DETACHED)
             return rec.traj
         c, R = next_pose(cfg, last)
         try:
             if checkpoint is not None and checkpoint["step"] == int(last["step"]):
-                # the film of the last step as it was: the resumed run continues the same mesh
-                tracker.restore_checkpoint(checkpoint, last["centre"], last["R"])
-            else:  # a file without the film of its last step (older or damaged): rebuild it
-                tracker.restore(FilmState.ATTACHED if bool(last["attached"]) else FilmState.ABOVE, c, R)
+                # the films of the last step as they were: the resumed run continues the same meshes
+                tracker.restore_checkpoints(checkpoint["films"], last["centre"], last["R"])
+            else:  # a file without the films of its last step (older or damaged): rebuild them
+                tracker.restore(states, c, R)
         except ValueError as exc:
             rec.traj.status = RunStatus.failure(f"step {int(last['step']) + 1} (z0 = {c[2]:.4f}): {exc}")
             return rec.traj
-        _fall(cfg, tracker, rec, c, R, first_step=int(last["step"]) + 1)
+        in_contact = {kind: float(last[f"{kind}_reaction"]) > 0.0 for kind in CONTACT_KINDS}
+        _fall(cfg, tracker, rec, c, R, first_step=int(last["step"]) + 1, in_contact=in_contact)
     return rec.traj
 
 
-def next_pose(cfg: Config, row) -> tuple:
-    """The pose after a recorded step: ``c + eps F`` and ``R_j R`` (docs/model.md)."""
+_STATE_OF_CODE = {code: FilmState(name) for name, code in FILM_STATE_CODES.items()}
+
+
+def pose_after(cfg: Config, centre, R, force, torque) -> Tuple[np.ndarray, np.ndarray]:
+    """The pose after one step from (``centre``, ``R``) under ``force`` and ``torque`` (the weight
+    included): ``c + eps F`` and ``R_j R`` (docs/model.md)."""
     eps = cfg.epsilon_value
+    c = np.asarray(centre, float) + eps * np.asarray(force, float)
+    return c, orthonormalize(rotation_step(np.asarray(torque, float), eps) @ np.asarray(R, float))
+
+
+def next_pose(cfg: Config, row) -> tuple:
+    """The pose after a recorded step: ``c + eps F`` and ``R_j R`` with F and τ the film's force
+    and torque, the weight, and the tube's reaction (``Fc``, ``tauc``) where it pushed."""
     force = np.array([0.0, 0.0, -cfg.weight]) + row["Fn"] + row["Fp"]
-    c = np.asarray(row["centre"], float) + eps * force
-    R = orthonormalize(rotation_step(np.asarray(row["taun"]) + np.asarray(row["taup"]), eps) @ np.asarray(row["R"]))
-    return c, R
+    torque = np.asarray(row["taun"]) + np.asarray(row["taup"])
+    Fc, tauc = row.get("Fc"), row.get("tauc")
+    if Fc is not None and (np.any(Fc) or np.any(tauc)):
+        force = force + Fc
+        torque = torque + tauc
+    return pose_after(cfg, row["centre"], row["R"], force, torque)
 
 
-def _fall(cfg: Config, tracker: FilmTracker, rec: Recorder, c, R, first_step: int) -> None:
+def _contact(cfg: Config, c, R, res):
+    """The tube's reaction during the step after ``res`` (a dict of the run-file fields)."""
+    force = np.array([0.0, 0.0, -cfg.weight]) + res.forces.Fn + res.forces.Fp
+    torque = res.forces.taun + res.forces.taup
+    step = constrained_step(cfg.lam, cfg.r_s, cfg.r_c, c, R, force, torque, cfg.epsilon_value,
+                            lambda F, T: pose_after(cfg, c, R, F, T), ContactOptions(cfg.d_c))
+    return {"Fc": step.force, "tauc": step.torque, "wall_reaction": step.wall, "base_reaction": step.base}
+
+
+def _at_rest(cfg: Config, c, R, row) -> bool:
+    """Whether the object sits on the base and the step after ``row`` hardly moves it."""
+    if not row["base_reaction"] > 0.0:
+        return False
+    c1, R1 = next_pose(cfg, row)
+    turn = np.linalg.norm(R1 - R) / np.sqrt(2.0)  # ~ the angle turned
+    return np.linalg.norm(c1 - c) + cfg.r_s * turn < REST_FRACTION * cfg.epsilon_value * cfg.weight
+
+
+def _fall(cfg: Config, tracker: FoamTracker, rec: Recorder, c, R, first_step: int,
+          in_contact: Optional[dict] = None) -> None:
+    in_contact = dict(in_contact or {kind: False for kind in CONTACT_KINDS})
     for step in range(first_step, cfg.max_steps):
-        # Closer than d_c the object touches the wall or the base (as it touches the film): the
-        # model of a light object between two bubbles ends there (also if one step overshoots).
-        shape = native().SuperQuadric(cfg.lam, cfg.r_s, np.asarray(c, float), np.asarray(R, float))
-        wall_gap, base_gap = cfg.r_c - shape.max_radius(), shape.z_min()
-        if wall_gap < cfg.d_c or base_gap < cfg.d_c:
-            where, gap = ("tube wall", wall_gap) if wall_gap < cfg.d_c else ("base", base_gap)
-            rec.traj.status = RunStatus(Status.REACHED_BOUNDARY,
-                                        f"{BOUNDARY_REASON}{where} at step {step} (z0 = {c[2]:.4f}, "
-                                        f"r_xy = {np.hypot(c[0], c[1]):.4f}; gap {gap:.4f} < d_c = {cfg.d_c:g})")
-            return
         try:
             make_object(cfg, c, R)
         except ValueError as exc:
@@ -128,9 +174,26 @@ def _fall(cfg: Config, tracker: FilmTracker, rec: Recorder, c, R, first_step: in
         if not res.converged:
             rec.traj.status = RunStatus.failure(f"step {step} (z0 = {c[2]:.4f}): {res.reason}")
             return
-        row = rec.record(step, c, R, res, tracker)
-        if res.event == "detach":
+        done = tracker.finished and any(kind == "detach" for kind, _ in res.events)
+        contact = None
+        if not done:
+            try:
+                contact = _contact(cfg, c, R, res)
+            except RuntimeError as exc:
+                rec.traj.status = RunStatus.failure(f"step {step} (z0 = {c[2]:.4f}): {exc}")
+                return
+        events = []
+        if contact is not None:  # the last step has no move after it, so no contact to begin or end
+            pushing = {kind: contact[f"{kind}_reaction"] > 0.0 for kind in CONTACT_KINDS}
+            events = [f"{kind}_{'contact' if pushing[kind] else 'release'}" for kind in CONTACT_KINDS
+                      if pushing[kind] != in_contact[kind]]
+            in_contact = pushing
+        row = rec.record(step, c, R, res, tracker, contact, events)
+        if done:
             rec.traj.status = RunStatus(Status.DETACHED)
+            return
+        if _at_rest(cfg, c, R, row):
+            rec.traj.status = RunStatus(Status.RESTED)
             return
         c, R = next_pose(cfg, row)
     rec.traj.status = RunStatus(Status.COMPLETED)

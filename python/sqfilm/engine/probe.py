@@ -11,7 +11,8 @@ from ..core import equilibria
 from ..core.config import Config
 from ..core.status import RunStatus, Status
 from ..io.recorder import Recorder, Trajectory
-from .tracker import FilmState, FilmTracker
+from .foam import FoamTracker
+from .tracker import FilmTracker
 
 __all__ = ["descent_poses", "probe"]
 
@@ -32,7 +33,7 @@ def descent_poses(cfg: Config, z_from: float, z_to: float, dz: float) -> List[Tu
 
 
 def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapshot_every: int = 0,
-          tracker: Optional[FilmTracker] = None) -> Trajectory:
+          tracker=None) -> Trajectory:
     """Move the object along ``poses`` [(centre, R), ...], equilibrating the film at each pose.
 
     Records area, dp, forces and torques per pose (and writes them to HDF5 when ``out`` is given,
@@ -41,12 +42,20 @@ def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapsh
     """
     if len(poses) == 0:
         raise ValueError("poses must hold at least one pose")
-    tracker = tracker or FilmTracker(cfg)
-    if tracker.film is None:  # the first pose is checked before any file is written
+    if tracker is None or isinstance(tracker, FilmTracker):
+        tracker = FoamTracker(cfg, None if tracker is None else [tracker])
+    if all(t.film is None for t in tracker.trackers):  # the first pose is checked before any file is written
         obj = equilibria.make_object(cfg, *poses[0])
-        if obj.z_min() <= cfg.flat_height_above:
-            raise ValueError(f"the path must start with the object above the film (z = {cfg.flat_height_above:.6g}); "
+        lowest = cfg.film_specs[-1].flat_above
+        if obj.z_min() <= lowest:
+            where = "the film" if cfg.films == 1 else "the lowest film"
+            raise ValueError(f"the path must start with the object above {where} (z = {lowest:.6g}); "
                              f"its first pose has the object's bottom at z = {obj.z_min():.6g}")
+        for spec in cfg.film_specs:
+            if obj.z_min() <= spec.flat_above and obj.z_max() >= spec.flat_below:
+                raise ValueError(f"the path must start with the object clear of every film; its first pose "
+                                 f"crosses film {spec.index} (z = {spec.flat_above:.6g})")
+        tracker.start(*poses[0])
     with Recorder(cfg, "probe", out, progress, total=len(poses), snapshot_every=snapshot_every) as rec:
         for k, (centre, R) in enumerate(poses):
             res = tracker.step(centre, R)
@@ -55,5 +64,5 @@ def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapsh
                 break
             rec.record(k, centre, R, res, tracker)
         else:
-            rec.traj.status = RunStatus(Status.DETACHED if tracker.state is FilmState.BELOW else Status.COMPLETED)
+            rec.traj.status = RunStatus(Status.DETACHED if tracker.finished else Status.COMPLETED)
     return rec.traj

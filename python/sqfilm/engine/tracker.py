@@ -16,12 +16,13 @@ from __future__ import annotations
 import enum
 import time
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Union
 
 import numpy as np
 
 from ..core import equilibria
 from ..core.config import Config
+from ..core.foam import FilmSpec
 from ..core.native import native
 from ..core.results import FilmForces
 
@@ -55,10 +56,12 @@ class StepResult:
 
 
 class FilmTracker:
-    """One film carried through a sequence of object poses."""
+    """One film carried through a sequence of object poses: the one film of the tube, or film
+    ``film`` (an index, top first, or a :class:`~sqfilm.core.foam.FilmSpec`) of a foam."""
 
-    def __init__(self, cfg: Config):
+    def __init__(self, cfg: Config, film: Union[int, FilmSpec, None] = None):
         self.cfg = cfg
+        self.spec = equilibria.film_spec(cfg, 0 if film is None else film)
         self.state = FilmState.ABOVE
         self.film = None
         self._C = native()
@@ -84,8 +87,8 @@ class FilmTracker:
     def _free_film(self, obj, below: bool):
         cfg = self.cfg
         C = self._C
-        z = cfg.flat_height_below if below else cfg.flat_height_above
-        return C.Film.make_free(C.Cylinder(cfg.r_c, cfg.h), obj, z, cfg.target_volume, equilibria.sizing(cfg))
+        z = self.spec.flat_below if below else self.spec.flat_above
+        return C.Film.make_free(C.Cylinder(cfg.r_c, cfg.h), obj, z, self.spec.target_volume, equilibria.sizing(cfg))
 
     def restore(self, state: FilmState, centre, R) -> None:
         """Start the tracker in ``state`` at a pose, with a film built from scratch (used to resume a
@@ -95,7 +98,7 @@ class FilmTracker:
             raise ValueError(f"state must be a FilmState, got {state!r}")
         obj = equilibria.make_object(self.cfg, centre, R)
         if state is FilmState.ATTACHED:
-            self.film, _ = equilibria.build_film(self.cfg, obj, attached=True)
+            self.film, _ = equilibria.build_film(self.cfg, obj, attached=True, film=self.spec)
         else:
             self.film = self._free_film(obj, below=state is FilmState.BELOW)
         self.state = state
@@ -107,7 +110,7 @@ class FilmTracker:
         obj = equilibria.make_object(cfg, centre, R)
         self.film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, checkpoint["vertices"],
                                        checkpoint["faces"].astype(np.int32), checkpoint["tags"].astype(np.int32),
-                                       cfg.target_volume, equilibria.sizing(cfg), checkpoint["object_below"],
+                                       self.spec.target_volume, equilibria.sizing(cfg), checkpoint["object_below"],
                                        checkpoint["dp"])
         self.state = FilmState(checkpoint["state"])
 
@@ -120,13 +123,13 @@ class FilmTracker:
         evaluations = 0
         if self.state is FilmState.ABOVE:
             if self.film is None:
-                if obj.z_min() <= cfg.flat_height_above:
+                if obj.z_min() <= self.spec.flat_above:
                     raise ValueError(f"the path starts with the object through the film (z_min = {obj.z_min():.4f})")
                 self.film = self._free_film(obj, below=False)
             else:
                 self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
-            if obj.z_min() - cfg.flat_height_above < cfg.d_c:
-                self.film, cont = equilibria.build_film(cfg, obj, attached=True)
+            if obj.z_min() - self.spec.flat_above < cfg.d_c:
+                self.film, cont = equilibria.build_film(cfg, obj, attached=True, film=self.spec)
                 iterations += cont.iterations if cont is not None else 0
                 self.state = FilmState.ATTACHED
                 event = "attach"

@@ -6,11 +6,14 @@ Layout (plain ``h5py``)::
     /trajectory/<field>    one chunked dataset per field, extendable along axis 0; attrs n_rows
                            = the complete rows (while a file is written, or after a kill, the
                            datasets may run up to one chunk past it; closing trims them)
-    /events/kind, step     attach / detach events (variable-length str, int64)
+                           per-film fields (film_*) have one column per film, top film first
+    /events/kind, step, film   attach / detach events (film: its index) and wall_contact /
+                           wall_release / base_contact / base_release (film -1)
     /snapshots/<step>/     vertices (N, 3) float64, faces (M, 3) int64   (optional)
-/checkpoint/slot0|1/    the film after the last two steps, in turn: vertices, faces, tags (0 interior,
-                       1 wall, 2 object); attrs step (-1 while written), state, dp, object_below
-                       (runs only; what ``--resume`` restarts from)
+    /checkpoint/slot0|1/film<k>/   the films after the last two steps, in turn: vertices, faces,
+                           tags (0 interior, 1 wall, 2 object); attrs state, dp, object_below;
+                           the slot's attr step (-1 while written) (runs only; what ``--resume``
+                           restarts from)
 
 ``status`` is ``running`` while a writer has the file open, then ``detached``, ``stopped``,
 ``completed`` or ``failed: <reason>``. Every row, event and snapshot is flushed to disk as
@@ -23,16 +26,18 @@ from __future__ import annotations
 import json
 import numbers
 from pathlib import Path
-from typing import Any, Mapping, Optional, Union
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import h5py
 import numpy as np
 
+from ..core.foam import FILM_STATE_CODES
 from ..core.status import RunStatus, Status
 
-__all__ = ["TrajectoryWriter", "load", "load_checkpoint", "open_for_reading", "FIELDS"]
+__all__ = ["TrajectoryWriter", "load", "load_checkpoint", "open_for_reading", "FIELDS", "FILM_FIELDS",
+           "fields_for", "FILM_STATE_CODES"]
 
-#: The trajectory fields, in file order: name -> (dtype, shape of one row).
+#: The trajectory fields of every run, in file order: name -> (dtype, shape of one row).
 FIELDS: dict = {
     "step": (np.int64, ()),
     "centre": (np.float64, (3,)),
@@ -50,7 +55,40 @@ FIELDS: dict = {
     "attached": (np.bool_, ()),
     "n_vertices": (np.int64, ()),
     "solver_iterations": (np.int64, ()),
+    "Fc": (np.float64, (3,)),
+    "tauc": (np.float64, (3,)),
+    "wall_reaction": (np.float64, ()),
+    "base_reaction": (np.float64, ()),
 }
+
+#: The per-film fields: name -> (dtype, shape per film); a row holds one per film, (films,) + shape.
+FILM_FIELDS: dict = {
+    "film_state": (np.int8, ()),
+    "film_height": (np.float64, ()),
+    "film_area": (np.float64, ()),
+    "film_dp": (np.float64, ()),
+    "film_volume": (np.float64, ()),
+    "film_contact_length": (np.float64, ()),
+    "film_Fn": (np.float64, (3,)),
+    "film_Fp": (np.float64, (3,)),
+}
+
+
+
+def fields_for(films: int) -> dict:
+    """Every trajectory field of a run of a tube of ``films`` films: name -> (dtype, row shape)."""
+    out = dict(FIELDS)
+    out.update({name: (dtype, (int(films),) + shape) for name, (dtype, shape) in FILM_FIELDS.items()})
+    return out
+
+
+def _films_of(config: Mapping) -> int:
+    films = config.get("films", 1) if isinstance(config, Mapping) else 1
+    return int(films) if isinstance(films, numbers.Integral) and not isinstance(films, bool) and films >= 1 else 1
+
+#: The fields of files from before foams and wall contact; a file lacking one of these has no full row.
+_ORIGINAL_FIELDS = ("step", "centre", "R", "alpha", "Fn", "Fp", "taun", "taup", "area", "dp", "volume_lower",
+                    "contact_length", "seconds", "attached", "n_vertices", "solver_iterations")
 
 _CHUNK_ROWS = 256
 _EVENT_CHUNK = 64
@@ -60,15 +98,15 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
-def _row_value(name: str, value: Any) -> np.ndarray:
+def _row_value(name: str, value: Any, fields: Mapping = FIELDS) -> np.ndarray:
     """``value`` as the field's dtype and shape, or ValueError naming the field."""
-    dtype, shape = FIELDS[name]
+    dtype, shape = fields[name]
     if dtype is np.bool_:
         if not isinstance(value, (bool, np.bool_)):
             raise ValueError(f"row field {name!r} must be a bool, got {value!r}")
         return np.asarray(bool(value))
     a = np.asarray(value)
-    if dtype is np.int64:
+    if dtype is np.int64 or dtype is np.int8:
         if a.dtype == np.bool_ or not np.issubdtype(a.dtype, np.integer):
             raise ValueError(f"row field {name!r} must be an integer, got {value!r}")
     else:
@@ -100,6 +138,7 @@ class TrajectoryWriter:
         else:
             raise TypeError(f"cfg must be a sqfilm.Config or a mapping, got {type(cfg).__name__}")
         self.path = Path(path)
+        self.fields = fields_for(_films_of(json.loads(config_json)))
         self.kind = str(kind)
         self.n_rows = 0
         self.status = "running"
@@ -116,8 +155,8 @@ class TrajectoryWriter:
             events = f.create_group("events")
             events.create_dataset("kind", shape=(0,), maxshape=(None,), chunks=(_EVENT_CHUNK,),
                                   dtype=h5py.string_dtype())
-            events.create_dataset("step", shape=(0,), maxshape=(None,), chunks=(_EVENT_CHUNK,),
-                                  dtype=np.int64)
+            for name in ("step", "film"):
+                events.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(_EVENT_CHUNK,), dtype=np.int64)
             f.flush()
         except BaseException:
             self._file.close()
@@ -139,6 +178,7 @@ class TrajectoryWriter:
         self = cls.__new__(cls)
         self.path = path
         self.kind = data["kind"]
+        self.fields = fields_for(_films_of(data["config"]))
         self.n_rows = n = len(data["trajectory"]["step"])
         last_step = int(data["trajectory"]["step"][-1]) if n else -1
         self.status = "running"
@@ -147,16 +187,23 @@ class TrajectoryWriter:
         try:
             f = self._file
             traj = f["trajectory"]
-            for name in FIELDS:
+            for name, (dtype, shape) in self.fields.items():
                 if name in traj and traj[name].shape[0] != n:
                     traj[name].resize(n, axis=0)
+                elif name not in traj and n:  # a file from before the field: the values load() gives
+                    traj.create_dataset(name, data=data["trajectory"][name], maxshape=(None,) + shape,
+                                        chunks=(_CHUNK_ROWS,) + shape, dtype=dtype)
             traj.attrs["n_rows"] = np.int64(n)
-            kept = [(k, s) for k, s in data["events"] if s <= last_step]
-            for name in ("kind", "step"):
+            kept = [(k, s, film) for (k, s), film in zip(data["events"], data["event_films"]) if s <= last_step]
+            if "film" not in f["events"]:
+                f["events"].create_dataset("film", shape=(0,), maxshape=(None,), chunks=(_EVENT_CHUNK,),
+                                           dtype=np.int64)
+            for name in ("kind", "step", "film"):
                 f["events"][name].resize(len(kept), axis=0)
             if kept:
-                f["events"]["kind"][:] = [k for k, _ in kept]
-                f["events"]["step"][:] = np.array([s for _, s in kept], dtype=np.int64)
+                f["events"]["kind"][:] = [k for k, _, _ in kept]
+                f["events"]["step"][:] = np.array([s for _, s, _ in kept], dtype=np.int64)
+                f["events"]["film"][:] = np.array([film for _, _, film in kept], dtype=np.int64)
             if "snapshots" in f:
                 for name in list(f["snapshots"]):
                     if int(name) > last_step:
@@ -183,20 +230,21 @@ class TrajectoryWriter:
 
     # ------------------------------------------------------------------ writing
     def append(self, row: Mapping[str, Any]) -> None:
-        """Write one row (keys exactly :data:`FIELDS`) and flush. The row is checked in full
-        before anything is written, so a bad row leaves the file unchanged."""
+        """Write one row (keys exactly those of :func:`fields_for` the tube's films) and flush. The
+        row is checked in full before anything is written, so a bad row leaves the file unchanged."""
         f = self._open_file()
         keys = set(row)
-        if keys != set(FIELDS):
-            missing = sorted(set(FIELDS) - keys)
-            extra = sorted(str(k) for k in keys - set(FIELDS))
+        fields = self.fields
+        if keys != set(fields):
+            missing = sorted(set(fields) - keys)
+            extra = sorted(str(k) for k in keys - set(fields))
             parts = []
             if missing:
                 parts.append(f"missing {', '.join(missing)}")
             if extra:
                 parts.append(f"unknown {', '.join(extra)}")
-            raise ValueError(f"a trajectory row needs exactly the fields {', '.join(FIELDS)}: {'; '.join(parts)}")
-        values = {name: _row_value(name, row[name]) for name in FIELDS}
+            raise ValueError(f"a trajectory row needs exactly the fields {', '.join(fields)}: {'; '.join(parts)}")
+        values = {name: _row_value(name, row[name], fields) for name in fields}
         traj = f["trajectory"]
         n = self.n_rows
         datasets = self._row_datasets(traj)
@@ -215,24 +263,29 @@ class TrajectoryWriter:
         """The trajectory datasets by name, created on the first row and kept (an h5py lookup by
         name costs more than the write of a row)."""
         if self._datasets is None:
-            for name, (dtype, shape) in FIELDS.items():
+            for name, (dtype, shape) in self.fields.items():
                 if name not in traj:
                     traj.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
                                         chunks=(_CHUNK_ROWS,) + shape, dtype=dtype)
-            self._datasets = {name: traj[name] for name in FIELDS}
+            self._datasets = {name: traj[name] for name in self.fields}
         return self._datasets
 
-    def event(self, kind: str, step: int) -> None:
-        """Record an event (``"attach"``, ``"detach"``, ...) at ``step`` and flush."""
+    def event(self, kind: str, step: int, film: int = 0) -> None:
+        """Record an event (``"attach"``, ``"detach"``, ``"wall_contact"``, ...) at ``step`` and
+        flush; ``film``: the index of the film it happened to (-1 for the wall and the base)."""
         f = self._open_file()
         if not isinstance(kind, str) or not kind:
             raise ValueError(f"an event kind must be a non-empty string, got {kind!r}")
         if isinstance(step, bool) or not isinstance(step, numbers.Integral):
             raise ValueError(f"an event step must be an integer, got {step!r}")
+        if isinstance(film, bool) or not isinstance(film, numbers.Integral) or film < -1:
+            raise ValueError(f"an event's film must be an index >= 0, or -1, got {film!r}")
         events = f["events"]
-        n = min(events["kind"].shape[0], events["step"].shape[0])
+        n = min(events[name].shape[0] for name in ("kind", "step", "film"))
         events["step"].resize(n + 1, axis=0)
         events["step"][n] = int(step)
+        events["film"].resize(n + 1, axis=0)
+        events["film"][n] = int(film)
         events["kind"].resize(n + 1, axis=0)
         events["kind"][n] = kind
         f.flush()
@@ -257,32 +310,36 @@ class TrajectoryWriter:
         group.create_dataset("faces", data=t.astype(np.int64))
         f.flush()
 
-    def checkpoint(self, step: int, state: str, vertices: Any, faces: Any, tags: Any, dp: float,
-                   object_below: bool) -> None:
-        """Save the film after ``step`` (what ``--resume`` restarts from) in ``checkpoint/slot<step % 2>``.
+    def checkpoint(self, step: int, films: Sequence[Mapping[str, Any]]) -> None:
+        """Save the films after ``step`` (what ``--resume`` restarts from) in ``checkpoint/slot<step % 2>``,
+        one subgroup ``film<k>`` per film (top first); each of ``films`` holds ``state``,
+        ``vertices``, ``faces``, ``tags``, ``dp`` and ``object_below``.
 
         Two slots, rewritten in place in turn (resizable datasets: the file does not grow with the
         steps). A slot is marked invalid (step -1) while it is written, so a process killed at any
         moment leaves the other slot intact: written before a step's row, the checkpoint of the
         last complete row is always on disk."""
         f = self._open_file()
-        group = f.require_group("checkpoint").require_group(f"slot{int(step) % 2}")
-        group.attrs["step"] = np.int64(-1)
+        slot = f.require_group("checkpoint").require_group(f"slot{int(step) % 2}")
+        slot.attrs["step"] = np.int64(-1)
         f.flush()
-        arrays = {"vertices": np.asarray(vertices, dtype=np.float64), "faces": np.asarray(faces, dtype=np.int64),
-                  "tags": np.asarray(tags, dtype=np.int8)}
-        for name, a in arrays.items():
-            if name not in group:
-                group.create_dataset(name, shape=(0,) + a.shape[1:], maxshape=(None,) + a.shape[1:],
-                                     chunks=(1024,) + a.shape[1:], dtype=a.dtype)
-            ds = group[name]
-            ds.resize(a.shape[0], axis=0)
-            ds[...] = a
-        group.attrs["state"] = str(state)
-        group.attrs["dp"] = float(dp)
-        group.attrs["object_below"] = bool(object_below)
+        for k, film in enumerate(films):
+            group = slot.require_group(f"film{k}")
+            arrays = {"vertices": np.asarray(film["vertices"], dtype=np.float64),
+                      "faces": np.asarray(film["faces"], dtype=np.int64),
+                      "tags": np.asarray(film["tags"], dtype=np.int8)}
+            for name, a in arrays.items():
+                if name not in group:
+                    group.create_dataset(name, shape=(0,) + a.shape[1:], maxshape=(None,) + a.shape[1:],
+                                         chunks=(1024,) + a.shape[1:], dtype=a.dtype)
+                ds = group[name]
+                ds.resize(a.shape[0], axis=0)
+                ds[...] = a
+            group.attrs["state"] = str(film["state"])
+            group.attrs["dp"] = float(film["dp"])
+            group.attrs["object_below"] = bool(film["object_below"])
         f.flush()
-        group.attrs["step"] = np.int64(step)
+        slot.attrs["step"] = np.int64(step)
         f.flush()
 
     def close(self, status: str) -> None:
@@ -344,16 +401,39 @@ def open_for_reading(path: Union[str, Path]) -> h5py.File:
         return h5py.File(path, "r", locking=False)
 
 
+def _derived_column(name: str, trajectory: dict, events, n: int, films: int) -> np.ndarray:
+    """A field a file written before it lacks, from what the file has: no contact reaction, and
+    for the one film of such a file its values are the run's (its height is not known: NaN; its
+    state from the attach and detach events)."""
+    dtype, shape = fields_for(films)[name]
+    if name in FIELDS or films != 1:
+        return np.zeros((n,) + shape, dtype=dtype)
+    if name == "film_state":
+        steps = trajectory["step"]
+        state = np.where(trajectory["attached"], FILM_STATE_CODES["attached"], FILM_STATE_CODES["above"])
+        for kind, step in events:
+            if kind == "detach":
+                state[steps >= step] = FILM_STATE_CODES["below"]
+        return state.astype(dtype).reshape((n,) + shape)
+    source = {"film_area": "area", "film_dp": "dp", "film_volume": "volume_lower",
+              "film_contact_length": "contact_length", "film_Fn": "Fn", "film_Fp": "Fp"}.get(name)
+    if source is None:
+        return np.full((n,) + shape, np.nan, dtype=dtype)
+    return np.asarray(trajectory[source], dtype=dtype).reshape((n,) + shape)
+
+
 def load(path: Union[str, Path]) -> dict:
     """Everything in a trajectory file as plain Python / numpy values::
 
         {"config": dict, "status": str, "kind": str, "sqfilm_version": str,
-         "trajectory": {field: array}, "events": [(kind, step), ...],
+         "trajectory": {field: array}, "events": [(kind, step), ...], "event_films": [film, ...],
          "snapshots": {step: (vertices, faces)}}
 
-    Works on a file whose writer was killed (status ``running``): only complete rows are
-    returned (a row half-written when the process died is dropped). A file without rows
-    gives zero-length arrays of the right shapes.
+    ``event_films`` has the film index of each event (-1 for the wall and the base). Works on a
+    file whose writer was killed (status ``running``): only complete rows are returned (a row
+    half-written when the process died is dropped). A file without rows gives zero-length arrays
+    of the right shapes; a file written before a field existed gets the value it implies
+    (no contact reaction; a one-film tube's film values are the run's).
     """
     with open_for_reading(path) as f:
         attrs = f.attrs
@@ -366,30 +446,43 @@ def load(path: Union[str, Path]) -> dict:
             "kind": _attr_str(attrs["kind"]) if "kind" in attrs else "",
             "sqfilm_version": _attr_str(attrs["sqfilm_version"]) if "sqfilm_version" in attrs else "",
         }
+        films = _films_of(out["config"])
+        fields = fields_for(films)
+
+        events = []
+        event_films = []
+        if "events" in f and "kind" in f["events"] and "step" in f["events"]:
+            kinds = f["events"]["kind"].asstr()[...]
+            steps = f["events"]["step"][...]
+            m = min(len(kinds), len(steps))
+            film_of = f["events"]["film"][...] if "film" in f["events"] else None
+            if film_of is not None:
+                m = min(m, len(film_of))
+            events = [(str(kinds[i]), int(steps[i])) for i in range(m)]
+            event_films = [int(film_of[i]) if film_of is not None else (0 if kinds[i] in ("attach", "detach") else -1)
+                           for i in range(m)]
+        out["events"] = events
+        out["event_films"] = event_films
 
         traj = f["trajectory"]
-        lengths = [traj[name].shape[0] for name in FIELDS if name in traj]
-        if len(lengths) < len(FIELDS):
+        present = [name for name in fields if name in traj]
+        lengths = [traj[name].shape[0] for name in present]
+        if any(name not in traj for name in FIELDS if name in _ORIGINAL_FIELDS):
             n = 0  # datasets are created together on the first row: a partial set has no full row
         else:
             n = min(lengths)
             if "n_rows" in traj.attrs:
                 n = min(n, int(traj.attrs["n_rows"]))
         trajectory = {}
-        for name, (dtype, shape) in FIELDS.items():
+        for name, (dtype, shape) in fields.items():
             if n and name in traj:
                 trajectory[name] = np.asarray(traj[name][:n], dtype=dtype)
-            else:
+            elif not n:
                 trajectory[name] = np.zeros((0,) + shape, dtype=dtype)
-        out["trajectory"] = trajectory
-
-        events = []
-        if "events" in f and "kind" in f["events"] and "step" in f["events"]:
-            kinds = f["events"]["kind"].asstr()[...]
-            steps = f["events"]["step"][...]
-            m = min(len(kinds), len(steps))
-            events = [(str(kinds[i]), int(steps[i])) for i in range(m)]
-        out["events"] = events
+        for name in fields:
+            if name not in trajectory:
+                trajectory[name] = _derived_column(name, trajectory, events, n, films)
+        out["trajectory"] = {name: trajectory[name] for name in fields}
 
         snapshots = {}
         if "snapshots" in f:
@@ -401,27 +494,40 @@ def load(path: Union[str, Path]) -> dict:
     return out
 
 
-def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optional[dict]:
-    """The film saved after ``step`` (default: the latest saved), or None if there is none::
+def _film_checkpoint(g) -> dict:
+    return {"state": _attr_str(g.attrs["state"]), "dp": float(g.attrs["dp"]),
+            "object_below": bool(g.attrs["object_below"]),
+            "vertices": np.asarray(g["vertices"][...], dtype=np.float64),
+            "faces": np.asarray(g["faces"][...], dtype=np.int64),
+            "tags": np.asarray(g["tags"][...], dtype=np.int64)}
 
-        {"step": int, "state": str, "dp": float, "object_below": bool,
-         "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}
+
+def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optional[dict]:
+    """The films saved after ``step`` (default: the latest saved), or None if there is none::
+
+        {"step": int, "films": [{"state": str, "dp": float, "object_below": bool,
+                                 "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}, ...]}
+
+    one entry per film, top first (a file from before foams holds its one film in the slot itself).
     """
     with open_for_reading(path) as f:
         if "checkpoint" not in f:
             return None
         slots = []
         for g in f["checkpoint"].values():
-            if isinstance(g, h5py.Group) and all(n in g for n in ("vertices", "faces", "tags")) \
-                    and int(g.attrs.get("step", -1)) >= 0:
-                slots.append(g)
+            if not isinstance(g, h5py.Group) or int(g.attrs.get("step", -1)) < 0:
+                continue
+            if all(n in g for n in ("vertices", "faces", "tags")):
+                slots.append((g, [g]))
+            else:
+                films = []
+                while f"film{len(films)}" in g:
+                    films.append(g[f"film{len(films)}"])
+                if films and all(all(n in h for n in ("vertices", "faces", "tags")) for h in films):
+                    slots.append((g, films))
         if step is not None:
-            slots = [g for g in slots if int(g.attrs["step"]) == int(step)]
+            slots = [(g, films) for g, films in slots if int(g.attrs["step"]) == int(step)]
         if not slots:
             return None
-        g = max(slots, key=lambda g: int(g.attrs["step"]))
-        return {"step": int(g.attrs["step"]), "state": _attr_str(g.attrs["state"]), "dp": float(g.attrs["dp"]),
-                "object_below": bool(g.attrs["object_below"]),
-                "vertices": np.asarray(g["vertices"][...], dtype=np.float64),
-                "faces": np.asarray(g["faces"][...], dtype=np.int64),
-                "tags": np.asarray(g["tags"][...], dtype=np.int64)}
+        g, films = max(slots, key=lambda slot: int(slot[0].attrs["step"]))
+        return {"step": int(g.attrs["step"]), "films": [_film_checkpoint(h) for h in films]}

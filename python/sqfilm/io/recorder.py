@@ -6,15 +6,16 @@ import contextlib
 import signal
 import threading
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from ..core.config import Config
 from ..core.rotations import orientation_angles
+from ..core.foam import FILM_STATE_CODES
 from ..core.status import RunStatus, Status
 
-__all__ = ["Recorder", "Trajectory", "sigint_deferred"]
+__all__ = ["Recorder", "Trajectory", "sigint_deferred", "NO_CONTACT"]
 
 
 @contextlib.contextmanager
@@ -41,11 +42,17 @@ def sigint_deferred():
 
 @dataclass
 class Trajectory:
-    """A probe's or a fall's status, events [(kind, step)] and rows (dicts of the run-file fields)."""
+    """A probe's or a fall's status, events [(kind, step)] with the film of each (``event_films``:
+    its index, -1 for the wall and the base) and rows (dicts of the run-file fields)."""
 
     status: RunStatus = field(default_factory=lambda: RunStatus(Status.RUNNING))
     events: List[Tuple[str, int]] = field(default_factory=list)
     rows: List[dict] = field(default_factory=list)
+    event_films: List[int] = field(default_factory=list)
+
+
+#: What a step records when the tube did not push on the object.
+NO_CONTACT = {"Fc": np.zeros(3), "tauc": np.zeros(3), "wall_reaction": 0.0, "base_reaction": 0.0}
 
 
 class Recorder:
@@ -78,39 +85,56 @@ class Recorder:
                 rows = data["trajectory"]
                 self.traj.rows = [{name: rows[name][i] for name in rows} for i in range(len(rows["step"]))]
                 last = int(rows["step"][-1]) if len(rows["step"]) else -1
-                self.traj.events = [(k, s) for k, s in data["events"] if s <= last]
+                kept = [(e, film) for e, film in zip(data["events"], data["event_films"]) if e[1] <= last]
+                self.traj.events = [e for e, _ in kept]
+                self.traj.event_films = [film for _, film in kept]
                 self.writer = TrajectoryWriter.reopen(out, cfg)
             else:
                 self.writer = TrajectoryWriter(out, cfg, kind=kind)
         if self.bar is not None and self.traj.rows:
             self.bar.update(len(self.traj.rows))
 
-    def record(self, step: int, centre, R, res, tracker) -> dict:
-        """Record the step ``res`` (a :class:`~sqfilm.engine.tracker.StepResult`) of ``tracker``'s
-        film at the pose (``centre``, ``R``); returns the row."""
+    def record(self, step: int, centre, R, res, tracker, contact: Optional[dict] = None,
+               contact_events: Sequence[str] = ()) -> dict:
+        """Record the step ``res`` (a :class:`~sqfilm.engine.foam.FoamStep`) of ``tracker``'s films
+        (a :class:`~sqfilm.engine.foam.FoamTracker`) at the pose (``centre``, ``R``); ``contact``:
+        the tube's reaction during the step after it (keys of :data:`NO_CONTACT`), with the events
+        ``contact_events`` (``wall_contact``, ...); returns the row."""
         f = res.forces
+        films = res.films
         row = dict(step=step, centre=np.array(centre, float), R=np.array(R, float),
                    alpha=orientation_angles(R), Fn=f.Fn, Fp=f.Fp, taun=f.taun, taup=f.taup,
                    area=res.area, dp=res.dp, volume_lower=res.volume_lower,
                    contact_length=f.contact_length, attached=res.attached,
-                   n_vertices=tracker.film.n_vertices, solver_iterations=res.iterations,
-                   seconds=res.seconds)
+                   n_vertices=tracker.n_vertices, solver_iterations=res.iterations,
+                   seconds=res.seconds, **(contact or NO_CONTACT),
+                   film_state=np.array([FILM_STATE_CODES[r.state.value] for r in films], dtype=np.int8),
+                   film_height=np.array([r.height for r in films], float),
+                   film_area=np.array([r.result.area for r in films], float),
+                   film_dp=np.array([r.result.dp for r in films], float),
+                   film_volume=np.array([r.result.volume_lower for r in films], float),
+                   film_contact_length=np.array([r.result.forces.contact_length for r in films], float),
+                   film_Fn=np.array([r.result.forces.Fn for r in films], float).reshape(len(films), 3),
+                   film_Fp=np.array([r.result.forces.Fp for r in films], float).reshape(len(films), 3))
+        events = list(res.events) + [(kind, -1) for kind in contact_events]
         self.traj.rows.append(row)
-        if res.event:
-            self.traj.events.append((res.event, step))
+        for kind, film in events:
+            self.traj.events.append((kind, step))
+            self.traj.event_films.append(film)
         if self.writer is not None:
             with sigint_deferred():  # a step's row, event and checkpoint land together or not at all
                 # Everything of a step before its row: a kill in between leaves the previous step
                 # complete (reopen drops events and snapshots newer than the last row, and the
-                # other checkpoint slot still holds the previous film).
+                # other checkpoint slot still holds the previous films).
                 if self.checkpoint:
-                    film = tracker.film
-                    self.writer.checkpoint(step, tracker.state.value, film.vertices, film.faces, film.tags, film.dp,
-                                           film.object_below)
-                if res.event:
-                    self.writer.event(res.event, step)
+                    self.writer.checkpoint(step, [dict(state=t.state.value, vertices=t.film.vertices,
+                                                       faces=t.film.faces, tags=t.film.tags, dp=t.film.dp,
+                                                       object_below=t.film.object_below)
+                                                  for t in tracker.trackers])
+                for kind, film in events:
+                    self.writer.event(kind, step, film)
                 if self.snapshot_every and step % self.snapshot_every == 0:
-                    self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
+                    self.writer.snapshot(step, *tracker.mesh())
                 self.writer.append(row)
         if self.bar is not None:
             self.bar.update(1)

@@ -1,0 +1,221 @@
+"""The films of a foam carried together from pose to pose.
+
+:class:`FoamTracker` holds one :class:`~sqfilm.engine.tracker.FilmTracker` per film of the tube
+(one for the paper's tube). For a fixed pose of the object the films are independent problems
+(each holds the gas below it: :mod:`sqfilm.core.foam`), so each film attaches, slides and detaches
+on its own, and what the object feels is the sum over the films: forces, torques and the total
+area (the energy). Two films may hold the object at once when the bubbles are short.
+
+A free film far from the object is exactly flat at the height its gas gives and its mesh has
+nothing to adapt to (the target edge length is the far one all over it), so it is not solved
+again until the object comes within reach of it: a foam costs what its attached films cost.
+"""
+
+from __future__ import annotations
+
+import functools
+import operator
+import time
+from dataclasses import dataclass, replace
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ..core import equilibria
+from ..core.config import SIZING_GROWTH, Config
+from ..core.results import FilmForces
+from .tracker import FilmState, FilmTracker, StepResult
+
+__all__ = ["FoamTracker", "FoamStep", "FilmRecord", "current_film"]
+
+
+@dataclass
+class FilmRecord:
+    """One film's part of a step: its state after the step, height at the wall, the equilibrium
+    (``result``) and whether it was solved this step (False: a far free film, left as it was)."""
+
+    index: int
+    state: FilmState
+    height: float
+    result: StepResult
+    solved: bool
+
+
+@dataclass
+class FoamStep:
+    """The equilibria of all films at one pose, and what the object feels from them.
+
+    ``forces``: Fn, Fp, taun, taup summed over the films; its ``dp`` is that of the current film
+    (:func:`current_film`) and its ``contact_length`` the sum. ``area``: the total film area.
+    ``events``: (kind, film index) of the attach and detach events of the step, in film order.
+    """
+
+    films: List[FilmRecord]
+    events: List[Tuple[str, int]]
+    attached: bool
+    area: float
+    dp: float
+    volume_lower: float
+    forces: FilmForces
+    iterations: int
+    seconds: float
+    converged: bool
+    reason: str
+    gradient_evaluations: int = 0
+    current: int = 0
+
+    @property
+    def event(self) -> Optional[str]:
+        """The kind of the step's first event (None if none)."""
+        return self.events[0][0] if self.events else None
+
+
+def current_film(states: Sequence[FilmState]) -> int:
+    """The film the object is at: the lowest attached film, else the first one still below the
+    object (the next it meets), else the lowest."""
+    attached = [k for k, s in enumerate(states) if s is FilmState.ATTACHED]
+    if attached:
+        return attached[-1]
+    ahead = [k for k, s in enumerate(states) if s is FilmState.ABOVE]
+    return ahead[0] if ahead else len(states) - 1
+
+
+def _sum(values):
+    """The sum of one or more arrays or numbers, adding from the first (one film's value is kept
+    as it is, signed zeros included)."""
+    return functools.reduce(operator.add, values)
+
+
+def film_height(film) -> float:
+    """Mean height of a core film where it meets the wall."""
+    loop = film.wall_loop
+    return float(np.mean(film.vertices[loop, 2])) if len(loop) else float("nan")
+
+
+class FoamTracker:
+    """The films of the tube carried through a sequence of object poses (top film first).
+
+    ``trackers``: the per-film trackers to use (default one :class:`FilmTracker` per film of
+    ``cfg``); a single tracker of a one-film tube may be given, e.g. one that counts its work.
+    """
+
+    def __init__(self, cfg: Config, trackers: Optional[Sequence[FilmTracker]] = None):
+        self.cfg = cfg
+        self.trackers = list(trackers) if trackers is not None else [FilmTracker(cfg, k) for k in range(cfg.films)]
+        if len(self.trackers) != cfg.films:
+            raise ValueError(f"a tube of {cfg.films} film(s) needs as many trackers, got {len(self.trackers)}")
+        # How far from a free film the object must be for the film's mesh to have nothing to adapt
+        # to: where the target edge length has grown to the far one, and two far edges more.
+        far = cfg.edge_far_value
+        self.reach = (far - cfg.edge) / SIZING_GROWTH + 2.0 * far
+        self._last: List[Optional[FilmRecord]] = [None] * cfg.films
+        self._far: List[bool] = [False] * cfg.films
+
+    @property
+    def states(self) -> List[FilmState]:
+        return [t.state for t in self.trackers]
+
+    @property
+    def current(self) -> int:
+        return current_film(self.states)
+
+    @property
+    def state(self) -> FilmState:
+        """The state of the current film (:func:`current_film`)."""
+        return self.trackers[self.current].state
+
+    @property
+    def film(self):
+        """The core film of the current film."""
+        return self.trackers[self.current].film
+
+    @property
+    def n_vertices(self) -> int:
+        return sum(t.film.n_vertices for t in self.trackers if t.film is not None)
+
+    @property
+    def finished(self) -> bool:
+        """Whether the object has passed every film (all free with the object below them)."""
+        return all(s is FilmState.BELOW for s in self.states)
+
+    def start(self, centre, R) -> None:
+        """Put every film the object starts below into the state below (its free film built flat):
+        a fall or a probe may start between the films of a foam. The others start above."""
+        obj = equilibria.make_object(self.cfg, centre, R)
+        for t in self.trackers:
+            if t.film is None and obj.z_max() < t.spec.flat_below and obj.z_min() <= t.spec.flat_above:
+                t.restore(FilmState.BELOW, centre, R)
+
+    def _distance(self, tracker: FilmTracker, obj) -> float:
+        """Distance between the object and a free film's plane (inf for a film still to build)."""
+        if tracker.film is None:
+            return float("inf")
+        if tracker.state is FilmState.ABOVE:
+            return obj.z_min() - tracker.spec.flat_above
+        return tracker.spec.flat_below - obj.z_max()
+
+    def step(self, centre, R) -> FoamStep:
+        t0 = time.perf_counter()
+        obj = equilibria.make_object(self.cfg, centre, R)
+        records: List[FilmRecord] = []
+        events: List[Tuple[str, int]] = []
+        for k, t in enumerate(self.trackers):
+            far = t.state is not FilmState.ATTACHED and self._distance(t, obj) > self.reach
+            last = self._last[k]
+            if far and self._far[k] and last is not None and last.state is t.state:
+                res = replace(last.result, event=None, iterations=0, seconds=0.0, gradient_evaluations=0)
+                records.append(FilmRecord(k, t.state, last.height, res, solved=False))
+                continue
+            res = t.step(centre, R)
+            rec = FilmRecord(k, t.state, film_height(t.film), res, solved=True)
+            records.append(rec)
+            self._last[k] = rec
+            self._far[k] = far and t.state is not FilmState.ATTACHED
+            if res.event:
+                events.append((res.event, k))
+        return self._combine(records, events, time.perf_counter() - t0)
+
+    def _combine(self, records: List[FilmRecord], events, seconds: float) -> FoamStep:
+        results = [r.result for r in records]
+        current = current_film([r.state for r in records])
+        forces = FilmForces(Fn=_sum([r.forces.Fn for r in results]), Fp=_sum([r.forces.Fp for r in results]),
+                            taun=_sum([r.forces.taun for r in results]), taup=_sum([r.forces.taup for r in results]),
+                            dp=results[current].forces.dp,
+                            contact_length=_sum([r.forces.contact_length for r in results]))
+        failed = [r for r in records if not r.result.converged]
+        if len(records) == 1:
+            reason = results[0].reason
+            seconds = results[0].seconds
+        else:
+            reason = "; ".join(f"film {r.index}: {r.result.reason}" for r in failed) if failed else results[current].reason
+        return FoamStep(films=records, events=events, attached=any(r.attached for r in results),
+                        area=_sum([r.area for r in results]), dp=results[current].dp,
+                        volume_lower=results[current].volume_lower, forces=forces,
+                        iterations=_sum([r.iterations for r in results]), seconds=seconds,
+                        converged=not failed, reason=reason,
+                        gradient_evaluations=_sum([r.gradient_evaluations for r in results]), current=current)
+
+    def mesh(self):
+        """``(vertices, faces)`` of all films as one mesh (the films' vertices in film order)."""
+        vertices, faces, offset = [], [], 0
+        for t in self.trackers:
+            if t.film is None:
+                continue
+            vertices.append(t.film.vertices)
+            faces.append(t.film.faces.astype(np.int64) + offset)
+            offset += t.film.n_vertices
+        return np.concatenate(vertices), np.concatenate(faces)
+
+    # ------------------------------------------------------------------ resuming
+    def restore(self, states: Sequence[FilmState], centre, R) -> None:
+        """Every film rebuilt from scratch in its recorded state at a pose (see
+        :meth:`FilmTracker.restore`)."""
+        for t, s in zip(self.trackers, states):
+            t.restore(s, centre, R)
+
+    def restore_checkpoints(self, checkpoints: Sequence[dict], centre, R) -> None:
+        """Every film from its saved mesh (see :meth:`FilmTracker.restore_checkpoint`)."""
+        if len(checkpoints) != len(self.trackers):
+            raise ValueError(f"the checkpoint holds {len(checkpoints)} film(s), the tube {len(self.trackers)}")
+        for t, ck in zip(self.trackers, checkpoints):
+            t.restore_checkpoint(ck, centre, R)

@@ -13,6 +13,10 @@
   - position: r_xy / r_c versus z0, one panel per object, one line per start (figure 9);
   - random: the final classes with 95 % Wilson intervals, and the start -> end map of the folded
     angles;
+  - tube: the largest network drag versus the tube radius, per object and bubble length;
+  - foam: r_xy / r_c versus z0 through the films (off-centre starts, with the first wall
+    contact), the fraction flat after each film (random orientations, Wilson intervals), and the
+    vertical force of each film and of all together with short bubbles;
   - for every study, the film of one run with snapshots at three moments (attach, mid, just
     before detachment), coloured by height (the paper's surface plots);
 
@@ -55,6 +59,10 @@ FIGSIZE: Dict[str, tuple] = {
     "radial": (13.0, 7.6),          # position: r_xy / r_c vs z0 per object
     "classes": (6.4, 4.8),          # random: final classes with Wilson intervals
     "start_end": (6.6, 6.2),        # random: folded (beta_2, beta_3) start -> end
+    "tube_forces": (11.0, 4.6),     # tube: max Fn_z and its height versus r_c, per object and bubble length
+    "foam_radial": (12.0, 5.0),     # foam: r_xy / r_c versus z0 through six films, off-centre starts
+    "foam_flat": (6.8, 4.8),        # foam: fraction flat after each film, random orientations
+    "foam_short": (12.0, 4.8),      # foam: per-film and total vertical force with short bubbles
     "films": (15.0, 5.4),           # three film snapshots of one run
     "fall": (10.0, 7.0),            # one trajectory at a glance
 }
@@ -345,8 +353,11 @@ def radial_figure(sweep: Sweep):
             colour = cmap(0.9 * frac / span)
             ax.plot(c[:, 2], np.hypot(c[:, 0], c[:, 1]) / r_c, color=colour, lw=1.3,
                     label=rf"$r_{{xy}}/r_c = {frac:.3g}$")
-            if not r.finished:  # a run that stopped before detaching (e.g. the solver gave up near the wall)
+            if not r.detached:  # a run that stopped before detaching (e.g. the solver gave up near the wall)
                 ax.plot(c[-1, 2], math.hypot(c[-1, 0], c[-1, 1]) / r_c, "x", color=colour, ms=7, mew=1.5)
+            wall = np.flatnonzero(np.asarray(t["wall_reaction"]) > 0)
+            if len(wall):  # where the object slid along the wall
+                ax.plot(c[wall, 2], np.hypot(c[wall, 0], c[wall, 1]) / r_c, ".", color=colour, ms=3)
         ax.set_title(POSITION_TITLES.get(obj, obj), fontsize=10)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
@@ -364,8 +375,8 @@ def radial_figure(sweep: Sweep):
         ax.set_ylabel(r"$r_{xy} / r_c$")
     if len(objects) > 6:
         log.info("note: position: %d objects, only the first six drawn", len(objects))
-    fig.suptitle("Radial position versus height for off-centre starts (x marks a run that stopped before "
-                 "detaching)", fontsize=11)
+    fig.suptitle("Radial position versus height for off-centre starts (dots: sliding along the wall; x marks a "
+                 "run that stopped before detaching)", fontsize=11)
     fig.subplots_adjust(left=0.06, right=0.98, bottom=0.08, top=0.9, wspace=0.22, hspace=0.32)
     return fig
 
@@ -408,6 +419,138 @@ def start_end_figure(sweep: Sweep):
         return None
     return _start_end_map("start_end", runs, fold=True,
                           title=r"folded angles $\beta_k = \min(\alpha_k, \pi - \alpha_k)$: start $\to$ end")
+
+
+# ---------------------------------------------------------------------- tube and foam
+def tube_forces_figure(sweep: Sweep):
+    from .foam import tube_table
+
+    table = tube_table(sweep)
+    if not table:
+        log.info("note: tube: no finished run; skipping the tube-size figure")
+        return None
+    fig = _figure("tube_forces")
+    axes = fig.subplots(1, 2)
+    markers = {"sphere": "o", "flat10": "s"}
+    for obj, values in sorted(table.items()):
+        for k, length in enumerate(sorted({L for _, L in values})):
+            pts = sorted((r_c, v) for (r_c, L), v in values.items() if L == length)
+            r_c, v = np.array(pts).T
+            label = f"{obj}, bubble length {length:g}"
+            axes[0].plot(r_c, v, marker=markers.get(obj, "^"), ls="-" if k == 0 else "--", label=label)
+            axes[1].plot(r_c, v / v[np.argmin(np.abs(r_c - 4.0))], marker=markers.get(obj, "^"),
+                         ls="-" if k == 0 else "--", label=label)
+    axes[0].set_ylabel(r"max $F^n_z$ over the fall")
+    axes[1].set_ylabel(r"max $F^n_z$ / its value at $r_c = 4$")
+    axes[1].axhspan(0.95, 1.05, color="0.85", zorder=0, label="±5 %")
+    for ax in axes:
+        ax.set_xlabel(r"tube radius $r_c$")
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=8)
+    fig.suptitle("Bubble size: the largest network drag of the centred sphere and flat cube in tubes of radius "
+                 r"$r_c$ and bubble length $L$ ($h = 2L$)", fontsize=10)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.88, wspace=0.25)
+    return fig
+
+
+def foam_radial_figure(sweep: Sweep):
+    from .foam import group_runs, wall_contact
+
+    runs = group_runs(sweep, "offcentre")
+    if not runs:
+        log.info("note: foam: no off-centre run has trajectory rows; skipping the radial figure")
+        return None
+    fig = _figure("foam_radial")
+    ax = fig.add_subplot()
+    objects = sorted({r.position_object for r in runs})
+    styles = {o: ls for o, ls in zip(objects, ("-", "--", ":", "-."))}
+    fracs = sorted({r.r_fraction for r in runs})
+    colours = {f: f"C{i}" for i, f in enumerate(fracs)}
+    for r in runs:
+        t = r.trajectory
+        c = np.asarray(t["centre"])
+        r_c = float(r.config.get("r_c", 4.0))
+        ax.plot(c[:, 2], np.hypot(c[:, 0], c[:, 1]) / r_c, ls=styles[r.position_object],
+                color=colours[r.r_fraction], lw=1.2, label=f"{r.position_object}, start {r.r_fraction:g}")
+        wall = wall_contact(r)
+        if wall is not None:
+            ax.plot(wall["z0"], wall["r_xy"] / r_c, "o", mfc="none", color=colours[r.r_fraction], ms=8)
+    specs = runs[0].config
+    films, h = int(specs.get("films", 1)), float(specs.get("h", 10.0))
+    for k in range(films):
+        ax.axvline((films - k) * h / (films + 1), color="0.6", lw=0.8, ls="--")
+    ax.set_xlim(ax.get_xlim()[::-1] if ax.get_xlim()[0] < ax.get_xlim()[1] else ax.get_xlim())
+    ax.set_xlabel(r"$z_0$ (dashed: the films' rest planes)")
+    ax.set_ylabel(r"$r_{xy} / r_c$")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    fig.suptitle("Off-centre objects through a bamboo foam: radial position versus height (circles: first "
+                 "contact with the wall)", fontsize=10)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.9)
+    return fig
+
+
+def foam_flat_figure(sweep: Sweep):
+    from .foam import flat_after_each_film
+
+    fractions = flat_after_each_film(sweep)
+    if not fractions or not any(n for _, n, _ in fractions):
+        log.info("note: foam: no random-orientation run passed a film; skipping the flat-fraction figure")
+        return None
+    fig = _figure("foam_flat")
+    ax = fig.add_subplot()
+    k = np.arange(1, len(fractions) + 1)
+    frac = np.array([f / n if n else np.nan for f, n, _ in fractions])
+    lo = np.array([ci[0] for _, _, ci in fractions])
+    hi = np.array([ci[1] for _, _, ci in fractions])
+    ax.errorbar(k, frac, yerr=np.vstack([frac - lo, hi - frac]), fmt="o-", capsize=5)
+    for x, (f, n, _), top in zip(k, fractions, hi):
+        ax.annotate(f"{f}/{n}", (x, top), textcoords="offset points", xytext=(0, 4), ha="center", fontsize=9)
+    ax.set_xticks(k)
+    ax.set_xlabel("films passed")
+    ax.set_ylabel("fraction flat")
+    ax.set_ylim(0.0, 1.1)
+    ax.grid(alpha=0.3)
+    ax.set_title("Cubes in uniformly random orientations through a foam: fraction flat after each film
+"
+                 "(error bars: 95 % Wilson intervals)", fontsize=10)
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.86)
+    return fig
+
+
+def foam_short_figure(sweep: Sweep):
+    from .foam import group_runs
+
+    runs = group_runs(sweep, "short")
+    if not runs:
+        log.info("note: foam: no short-bubble run has trajectory rows; skipping its force figure")
+        return None
+    fig = _figure("foam_short")
+    axes = fig.subplots(1, len(runs), squeeze=False)[0]
+    for ax, r in zip(axes, runs):
+        t = r.trajectory
+        z = _z(t)
+        fz = np.asarray(t["film_Fn"])[:, :, 2] + np.asarray(t["film_Fp"])[:, :, 2]
+        state = np.asarray(t["film_state"])
+        for k in range(fz.shape[1]):
+            on = state[:, k] == 1
+            ax.plot(np.where(on, z, np.nan), np.where(on, fz[:, k], np.nan), lw=1.0, label=f"film {k}")
+        ax.plot(z, fz.sum(axis=1), color="k", lw=1.6, label="all films")
+        both = (state == 1).sum(axis=1) >= 2
+        if both.any():
+            ax.fill_between(z, 0, 1, where=both, color="0.85", transform=ax.get_xaxis_transform(), zorder=0,
+                            label="two films attached")
+        ax.axhline(0.0, color="0.6", lw=0.8)
+        ax.invert_xaxis()
+        ax.set_xlabel(r"$z_0$")
+        ax.set_ylabel(r"$F^n_z + F^p_z$")
+        ax.set_title(f"{r.position_object}: bubbles of length {float(r.config.get('bubble_length') or 0):g}",
+                     fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Short bubbles: the vertical force of each film and of all films together", fontsize=10)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.88, wspace=0.22)
+    return fig
 
 
 # ---------------------------------------------------------------------- film snapshots
@@ -494,6 +637,8 @@ FILM_PREFERENCE = {
     "orientation": ("tilt_x_0.20pi", "tilt_x_0.30pi", "rotated"),  # the paper's figure 7: alpha_2 = 0.3 pi
     "position": ("flat10_r0.250", "sphere_r0.250"),  # the paper's figure 8
     "random": (),
+    "tube": ("flat10_rc4_L5",),
+    "foam": ("short_flat10", "offcentre_flat10_r0.250"),
 }
 
 
@@ -526,6 +671,10 @@ def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunD
         "position": [("radial", lambda: radial_figure(sweep))],
         "random": [("classes", lambda: classes_figure(sweep)),
                    ("start_end", lambda: start_end_figure(sweep))],
+        "tube": [("tube_forces", lambda: tube_forces_figure(sweep))],
+        "foam": [("foam_radial", lambda: foam_radial_figure(sweep)),
+                 ("foam_flat", lambda: foam_flat_figure(sweep)),
+                 ("foam_short", lambda: foam_short_figure(sweep))],
     }
     if kind not in makers:
         log.info("note: %s: unknown sweep kind %r; drawing only its film snapshots", sweep.directory, kind)

@@ -12,7 +12,7 @@ from typing import Dict, Iterable, List, Optional, Union
 import numpy as np
 
 from ..core.config import default_epsilon
-from ..core.status import RunStatus
+from ..core.status import RunStatus, Status
 
 __all__ = ["RunData", "Sweep", "find_sweeps", "load_trajectory", "read_snapshots", "events_of"]
 
@@ -114,6 +114,12 @@ class RunData:
     def finished(self) -> bool:
         status = self.run_status
         return status is not None and status.finished
+
+    @property
+    def detached(self) -> bool:
+        """Whether the run ended with the object past every film (it then falls straight on)."""
+        status = self.run_status
+        return status is not None and status.kind is Status.DETACHED
 
     @property
     def lam(self) -> int:

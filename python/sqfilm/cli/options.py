@@ -67,7 +67,13 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
     add_option(model, "--lam", "lam", parse_int, "shape exponent λ, even, 2..40 (default 10)")
     add_option(model, "--r-s", "r_s", parse_float, "object radius (default 1)")
     add_option(model, "--r-c", "r_c", parse_float, "tube radius (default 4)")
-    add_option(model, "--h", "h", parse_float, "tube height (default 10)")
+    add_option(model, "--h", "h", parse_float,
+               "tube height (default 10; (films + 1) bubble length when --bubble-length is given)")
+    add_option(model, "--films", "films", parse_int,
+               "films of the bamboo foam, 1..50, spaced by the bubble length (default 1)", metavar="N")
+    add_option(model, "--bubble-length", "bubble_length", parse_float,
+               "length of each of the films + 1 bubbles, >= 2 r_s; sets h = (films + 1) L (default h/(films + 1)); "
+               "unless --z0 is given the fall starts above the top film", metavar="L")
     add_option(model, "--bond", "bond", parse_float, "Bond number (default 1.95)")
     add_option(model, "--gamma", "gamma", parse_float, "surface tension (default 0.5)")
     add_option(model, "--d-c", "d_c", parse_float, "critical separation for attachment (default 0.05)")

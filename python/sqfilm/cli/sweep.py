@@ -45,6 +45,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"sweep {args.study}: {len(result.rows)} runs in {out} ({counts['start']} run, {counts['resume']} "
           f"resumed, {counts['skip']} already done); {len(result.failed)} failed"
           + (f": {', '.join(result.failed)}" if result.failed else ""))
+    if args.study == "foam":
+        from ..analysis.foam import flat_after_each_film
+
+        for film, (k, n, (lo, hi)) in enumerate(flat_after_each_film(out)):
+            print(f"  random orientations flat after film {film}: {k:4d} / {n} (95% CI {lo:.3f} .. {hi:.3f})")
     if args.study == "random":
         fractions = class_fractions(result.rows)
         for name, (k, frac, (lo, hi)) in fractions.classes.items():
@@ -64,9 +69,11 @@ def add_parser(subparsers) -> None:
         "sweep",
         help="run one of the paper's studies (or a Monte Carlo over orientations) in parallel",
         description="Run a study: shape (lam = 2..20), orientation (named, single-axis, 6x6 grid), "
-                    "position (24 off-centre runs) or random (N orientations uniform on SO(3)). One HDF5 "
-                    "file per run and a summary table in --out. Running it again skips finished runs, "
-                    "resumes interrupted ones and retries failed ones.",
+                    "position (24 off-centre runs), random (N orientations uniform on SO(3)), tube (the "
+                    "sphere and the flat lam = 10 cube in tubes of r_c = 3..6 and two bubble lengths) or foam "
+                    "(off-centre objects through 6 films, N random orientations through 4 films, and a foam "
+                    "of short bubbles). One HDF5 file per run and a summary table in --out. Running it again "
+                    "skips finished runs, resumes interrupted ones and retries failed ones.",
     )
     p.add_argument("study", choices=KINDS, help="which study")
     p.add_argument("--out", required=True, metavar="DIR", help="the sweep directory")
@@ -75,9 +82,10 @@ def add_parser(subparsers) -> None:
     sweep = p.add_argument_group("the sweep")
     sweep.add_argument("--select", nargs="+", metavar="PATTERN", default=None,
                        help="only the runs whose names match these glob patterns (e.g. 'lam1*' grid_*)")
-    sweep.add_argument("--n", type=parse_int, default=100, metavar="N", help="random: how many orientations (default 100)")
+    sweep.add_argument("--n", type=parse_int, default=100, metavar="N",
+                       help="random, foam: how many random orientations (default 100)")
     sweep.add_argument("--sample-seed", type=parse_int, default=0, metavar="S",
-                       help="random: seed of the orientation sample (default 0)")
+                       help="random, foam: seed of the orientation sample (default 0)")
     sweep.add_argument("--workers", type=parse_int, default=None, metavar="N",
                        help="local worker processes (default: the number of cores)")
     sweep.add_argument("--scheduler", metavar="ADDRESS", default=None,

@@ -14,7 +14,7 @@ from typing import Any, Mapping, Optional, Tuple, Union
 import numpy as np
 
 from .angles import parse_angle
-from .foam import START_ABOVE_REST, FilmSpec, film_specs
+from .foam import START_ABOVE_REST, FilmSpec, default_start, film_specs
 from .rotations import rotation_zyx
 
 if sys.version_info >= (3, 11):
@@ -369,8 +369,8 @@ class Config:
         Angle fields may be strings (``"0.3pi"``, ``"pi/4"``). Two fields absent from ``data``
         follow from the others (as a TOML file or the command line give them): ``h`` is
         ``(films + 1) bubble_length`` when ``bubble_length`` is given, and ``z0`` starts the object
-        :data:`~sqfilm.core.foam.START_ABOVE_REST` above the top film's rest plane (6.2 for the
-        default tube) when the tube is not the default one.
+        above the top film (:func:`~sqfilm.core.foam.default_start`: 6.2 for the default tube) when
+        any of ``h``, ``films``, ``bubble_length`` is given.
         """
         if not isinstance(data, Mapping):
             raise ValueError(f"a config must be a table of parameters, got {type(data).__name__}")
@@ -387,10 +387,11 @@ class Config:
         if "h" not in values and length is not None and numbers_given:
             values["h"] = (films + 1) * float(length)
         tube_given = any(key in values for key in ("h", "films", "bubble_length"))
-        if "z0" not in values and tube_given and isinstance(films, numbers.Integral) and not isinstance(films, bool):
-            h = values.get("h", cls.h)
-            if isinstance(h, numbers.Real) and not isinstance(h, bool) and films >= 1:
-                values["z0"] = films * (float(h) / (films + 1)) + START_ABOVE_REST
+        if "z0" not in values and tube_given:
+            h, lam, r_s = values.get("h", cls.h), values.get("lam", cls.lam), values.get("r_s", cls.r_s)
+            plain = [isinstance(v, numbers.Real) and not isinstance(v, bool) for v in (films, h, lam, r_s)]
+            if all(plain) and isinstance(films, numbers.Integral) and films >= 1 and lam > 1:
+                values["z0"] = default_start(films, float(h), float(r_s) * 3.0 ** (0.5 - 1.0 / float(lam)))
         return cls(**values)
 
     @classmethod

@@ -24,11 +24,18 @@ import math
 from dataclasses import dataclass
 from typing import Tuple
 
-__all__ = ["FilmSpec", "film_specs", "START_ABOVE_REST", "FILM_STATE_CODES"]
+__all__ = ["FilmSpec", "film_specs", "default_start", "START_ABOVE_REST", "FILM_STATE_CODES"]
 
 #: The default start of a fall is this far above the rest plane of the top film (6.2 for the
 #: paper's film at z = 5).
 START_ABOVE_REST = 1.2
+
+def default_start(films: int, h: float, reach: float) -> float:
+    """The default start height of a fall: :data:`START_ABOVE_REST` above the top film's rest plane,
+    or lower where the top bubble is short, as high as the tube's lid allows an object reaching
+    ``reach`` from its centre (in any orientation), less a margin of 1e-3."""
+    return min(films * (h / (films + 1)) + START_ABOVE_REST, h - reach - 1e-3)
+
 
 #: How a run file codes the state of each film (``film_state``): free with the object above it,
 #: attached to it, free with the object below it.

@@ -84,6 +84,13 @@ class FilmTracker:
         o.jiggle, o.seed = jiggle, seed
         return o
 
+    def _flow_options(self):
+        """Solver options of the gradient flow that follows the descent where Newton cannot."""
+        o = self.solver_options()
+        o.method = self._C.Method.gradient
+        o.max_iterations = 2000
+        return o
+
     def _free_film(self, obj, below: bool):
         cfg = self.cfg
         C = self._C
@@ -148,10 +155,7 @@ class FilmTracker:
         if self.state is FilmState.ATTACHED and report.status != C.SolveStatus.converged:
             # No attached equilibrium near here: follow the descent (gradient flow) and see whether
             # the loop collapses over the top of the object.
-            flow = self.solver_options()
-            flow.method = C.Method.gradient
-            flow.max_iterations = 2000
-            report = self.film.equilibrate(flow)
+            report = self.film.equilibrate(self._flow_options())
             iterations += report.iterations
             evaluations += report.gradient_evaluations
         if self.state is FilmState.ATTACHED and report.status == C.SolveStatus.loop_collapsed:
@@ -161,6 +165,14 @@ class FilmTracker:
             report = self.film.equilibrate(self.solver_options())
             iterations += report.iterations
             evaluations += report.gradient_evaluations
+            if report.status != C.SolveStatus.converged:
+                # The closed film starts far from flat (hung over the object, and pinched between it
+                # and the wall when the object touches the wall), where Newton can stall: descend
+                # by the gradient flow first, then finish with Newton.
+                for options in (self._flow_options(), self.solver_options()):
+                    report = self.film.equilibrate(options)
+                    iterations += report.iterations
+                    evaluations += report.gradient_evaluations
         forces = equilibria.film_forces(cfg, self.film)
         return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=report.area, dp=forces.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,

@@ -15,12 +15,15 @@ from typing import Dict, List, Optional, Sequence
 
 
 from ..core.config import Config
+from ..core.foam import default_start
 from ..core.rotations import euler_angles, uniform_rotations
 
 __all__ = ["Run", "KINDS", "NAMED", "POSITION_OBJECTS", "RADIAL_FRACTIONS", "ROTATED_THETA0", "START_CLEARANCE",
-           "runs_of", "select", "start_above_film"]
+           "TUBE_OBJECTS", "TUBE_RADII", "TUBE_BUBBLES", "FOAM_OBJECTS", "FOAM_FRACTIONS", "FOAM_FILMS",
+           "FOAM_RANDOM_FILMS", "FOAM_BUBBLE", "FOAM_SHORT_BUBBLE", "FOAM_SHORT_FILMS", "runs_of", "select",
+           "start_above_film", "tube"]
 
-KINDS = ("shape", "orientation", "position", "random")
+KINDS = ("shape", "orientation", "position", "random", "tube", "foam")
 
 PI = math.pi
 #: The rotated orientation (a body diagonal vertical): phi0 = pi/4, theta0 = -arctan(1/sqrt 2).
@@ -40,11 +43,14 @@ START_CLEARANCE = 0.1
 
 
 def start_above_film(cfg: Config) -> Config:
-    """``cfg`` with z0 raised, if needed, so the object starts START_CLEARANCE above the free film
-    (a tilted cube reaches lower than a flat one, and a study uses one base z0 for all)."""
+    """``cfg`` with z0 raised, if needed, so the object starts START_CLEARANCE above the free (top)
+    film (a tilted cube reaches lower than a flat one, and a study uses one base z0 for all), or
+    as high as the tube's lid allows where the top bubble is short."""
     z_min, _ = cfg.initial_z_extent()
     need = cfg.flat_height_above + START_CLEARANCE + (cfg.z0 - z_min)
-    return cfg if cfg.z0 >= need else cfg.replace(z0=round(need, 6))
+    if cfg.z0 >= need:
+        return cfg
+    return cfg.replace(z0=round(min(need, cfg.h - cfg.object_reach - 1e-3), 6))
 
 
 @dataclass(frozen=True)
@@ -122,9 +128,80 @@ def random_runs(base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     return runs
 
 
+#: The tube study: the objects (lam, phi0, theta0), the tube radii and the bubble lengths.
+TUBE_OBJECTS = {"sphere": (2, 0.0, 0.0), "flat10": (10, 0.0, 0.0)}
+TUBE_RADII = (3.0, 4.0, 5.0, 6.0)
+TUBE_BUBBLES = (5.0, 8.0)
+
+
+def tube(base: Config, r_c: float, bubble_length: float, films: int = 1) -> Config:
+    """``base`` in a tube of radius ``r_c`` holding ``films`` films spaced by ``bubble_length``,
+    started above the top film (:func:`~sqfilm.core.foam.default_start`)."""
+    h = (films + 1) * bubble_length
+    return base.replace(r_c=r_c, films=films, bubble_length=bubble_length, h=h,
+                        z0=round(default_start(films, h, base.object_reach), 6))
+
+
+def tube_runs(base: Config) -> List[Run]:
+    """The sphere and the flat lam = 10 cube, centred, in tubes of r_c = 3, 4, 5, 6 and one film
+    between bubbles of length 5 (the paper's) and 8: does the size of the bubbles change the
+    forces? 16 runs."""
+    runs = []
+    for name, (lam, phi0, theta0) in TUBE_OBJECTS.items():
+        for r_c in TUBE_RADII:
+            for length in TUBE_BUBBLES:
+                cfg = tube(base.replace(lam=lam, phi0=phi0, theta0=theta0, psi0=0.0, x0=0.0, y0=0.0), r_c, length)
+                runs.append(Run(f"{name}_rc{r_c:g}_L{length:g}", cfg,
+                                {"object": name, "r_c": r_c, "bubble_length": length}))
+    return runs
+
+
+#: The foam study: films and bubble lengths of its three parts.
+FOAM_FILMS = 6
+FOAM_RANDOM_FILMS = 4
+FOAM_BUBBLE = 5.0
+#: The short bubbles, about 2.5 r_s: the object reaches the next film before it leaves the last.
+FOAM_SHORT_BUBBLE = 2.5
+FOAM_SHORT_FILMS = 4
+FOAM_OBJECTS = {"sphere": (2, 0.0, 0.0), "flat06": (6, 0.0, 0.0), "flat10": (10, 0.0, 0.0)}
+FOAM_FRACTIONS = (0.125, 0.25)
+
+
+def foam_runs(base: Config, n: int = 100, seed: int = 0) -> List[Run]:
+    """Beyond the paper, falls through a bamboo foam of films spaced by bubbles:
+
+    * ``offcentre``: the sphere and the flat lam = 6 and 10 cubes from r_xy/r_c = 0.125 and 0.25
+      through 6 films (bubbles of length 5): where after each film, and where it meets the wall;
+    * ``random``: ``n`` lam = 10 cubes in orientations uniform on SO(3), centred, through 4 films:
+      the orientation after each film;
+    * ``short``: the sphere and the flat lam = 10 cube, centred, through 4 films spaced by 2.5 r_s,
+      where two films hold the object at once.
+    """
+    runs = []
+    centred = base.replace(x0=0.0, y0=0.0, psi0=0.0)
+    for name, (lam, phi0, theta0) in FOAM_OBJECTS.items():
+        for frac in FOAM_FRACTIONS:
+            cfg = tube(centred.replace(lam=lam, phi0=phi0, theta0=theta0), base.r_c, FOAM_BUBBLE, FOAM_FILMS)
+            runs.append(Run(f"offcentre_{name}_r{frac:.3f}", cfg.replace(x0=frac * base.r_c),
+                            {"group": "offcentre", "object": name, "r_fraction": frac}))
+    for k, R in enumerate(uniform_rotations(n, seed)):
+        phi0, theta0, psi0 = euler_angles(R)
+        cfg = tube(base.replace(lam=10, x0=0.0, y0=0.0), base.r_c, FOAM_BUBBLE, FOAM_RANDOM_FILMS)
+        runs.append(Run(f"random_{k:04d}", cfg.replace(phi0=phi0, theta0=theta0, psi0=psi0),
+                        {"group": "random", "sample": k, "sample_seed": seed}))
+    for name in ("sphere", "flat10"):
+        lam, phi0, theta0 = FOAM_OBJECTS[name]
+        cfg = tube(centred.replace(lam=lam, phi0=phi0, theta0=theta0), base.r_c, FOAM_SHORT_BUBBLE, FOAM_SHORT_FILMS)
+        runs.append(Run(f"short_{name}", cfg, {"group": "short", "object": name}))
+    return runs
+
+
 def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     """The runs of study ``kind`` (one of :data:`KINDS`) on top of ``base``; each starts at the
-    base's z0 or, if its object would reach into the film there, just above the film."""
+    base's z0 (the tube and foam studies: above their top film) or, if its object would reach into
+    the film there, just above the film."""
+    if kind in ("random", "foam") and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
+        raise ValueError(f"n must be an integer >= 1 (the number of random orientations), got {n!r}")
     if kind == "shape":
         runs = shape_runs(base)
     elif kind == "orientation":
@@ -132,9 +209,11 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     elif kind == "position":
         runs = position_runs(base)
     elif kind == "random":
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise ValueError(f"n must be an integer >= 1 (the number of random orientations), got {n!r}")
         runs = random_runs(base, n, seed)
+    elif kind == "tube":
+        runs = tube_runs(base)
+    elif kind == "foam":
+        runs = foam_runs(base, n, seed)
     else:
         raise ValueError(f"the study must be one of {', '.join(KINDS)}, got {kind!r}")
     return [Run(r.name, start_above_film(r.cfg), r.labels) for r in runs]

@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Dict, Sequence, Tuple
+from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 from scipy.stats import binomtest
 
 from ..core.config import default_epsilon
+from ..core.foam import FILM_STATE_CODES
 from ..core.status import RunStatus, Status
 
 __all__ = ["ORIENTATIONS", "CLASS_TOL", "classify", "ClassFractions", "class_fractions", "wilson_interval", "SUMMARY_COLUMNS",
-           "outcome"]
+           "outcome", "film_passages"]
 
 PI = math.pi
 
@@ -93,8 +94,39 @@ SUMMARY_COLUMNS = (
     "attach_step", "attach_z", "detach_step", "detach_z",
     "Fnz_min", "Fnz_max", "Fpz_min", "Fpz_max", "Fnz_after_attach", "Fnz_before_detach",
     "area_max", "alpha1_start", "alpha2_start", "alpha3_start", "alpha1_end", "alpha2_end", "alpha3_end",
-    "class_start", "class_end", "r_xy_start", "r_xy_end", "drift", "seconds",
+    "class_start", "class_end", "r_xy_start", "r_xy_end", "drift", "r_c", "h", "films", "films_passed",
+    "double_attached_steps", "wall_contact_step", "wall_contact_z", "wall_contact_r_xy", "wall_reaction_max",
+    "seconds",
 )
+
+
+def film_passages(data: dict) -> List[dict]:
+    """One entry per film of a loaded run, top first: ``film``, ``attach_step`` / ``detach_step``
+    (-1 if it never happened), ``attach_z`` / ``detach_z``, and at the detachment (after the
+    object has passed the film) ``r_xy``, ``alpha`` (3,) and the orientation ``class`` (NaN / None /
+    "" before it)."""
+    cfg = data["config"]
+    t = data["trajectory"]
+    films = int(cfg.get("films", 1))
+    step_index = {int(s): i for i, s in enumerate(t["step"])}
+    film_of = data.get("event_films") or [0 if k in ("attach", "detach") else -1 for k, _ in data["events"]]
+    out = []
+    for k in range(films):
+        entry = {"film": k, "attach_step": -1, "detach_step": -1, "attach_z": float("nan"),
+                 "detach_z": float("nan"), "r_xy": float("nan"), "alpha": None, "class": ""}
+        for (kind, step), film in zip(data["events"], film_of):
+            if film != k or step not in step_index:
+                continue
+            i = step_index[step]
+            if kind == "attach" and entry["attach_step"] < 0:
+                entry.update(attach_step=int(step), attach_z=float(t["centre"][i, 2]))
+            elif kind == "detach":
+                alpha = np.asarray(t["alpha"][i], float)
+                entry.update(detach_step=int(step), detach_z=float(t["centre"][i, 2]),
+                             r_xy=float(np.hypot(*t["centre"][i, :2])), alpha=alpha,
+                             **{"class": "sphere" if int(cfg["lam"]) == 2 else classify(alpha)})
+        out.append(entry)
+    return out
 
 
 def outcome(name: str, data: dict) -> dict:
@@ -107,20 +139,33 @@ def outcome(name: str, data: dict) -> dict:
     row.update(name=name, status=data["status"], lam=int(cfg["lam"]), phi0=cfg["phi0"], theta0=cfg["theta0"],
                psi0=cfg["psi0"], x0=cfg["x0"], y0=cfg["y0"], edge=cfg["edge"],
                epsilon=cfg["epsilon"] if cfg.get("epsilon") is not None else default_epsilon(cfg["bond"]),
-               steps=n, attach_step=-1, detach_step=-1, class_start="", class_end="", seconds=0.0)
+               r_c=float(cfg.get("r_c", 4.0)), h=float(cfg.get("h", 10.0)), films=int(cfg.get("films", 1)),
+               steps=n, attach_step=-1, detach_step=-1, class_start="", class_end="", seconds=0.0,
+               films_passed=0, double_attached_steps=0, wall_contact_step=-1)
     if n == 0:
         return row
     z = t["centre"][:, 2]
-    events = dict((kind, step) for kind, step in data["events"])
     step_index = {int(s): i for i, s in enumerate(t["step"])}
-    if "attach" in events and events["attach"] in step_index:
-        i = step_index[events["attach"]]
-        row.update(attach_step=int(events["attach"]), attach_z=float(z[i]), Fnz_after_attach=float(t["Fn"][i, 2]))
-    if "detach" in events and events["detach"] in step_index:
-        i = step_index[events["detach"]]
-        row.update(detach_step=int(events["detach"]), detach_z=float(z[i]))
+    attaches = [step for kind, step in data["events"] if kind == "attach" and step in step_index]
+    detaches = [step for kind, step in data["events"] if kind == "detach" and step in step_index]
+    if attaches:  # the first attachment (of the top film)
+        i = step_index[attaches[0]]
+        row.update(attach_step=int(attaches[0]), attach_z=float(z[i]), Fnz_after_attach=float(t["Fn"][i, 2]))
+    if detaches:  # the last detachment (from the lowest film it left)
+        i = step_index[detaches[-1]]
+        row.update(detach_step=int(detaches[-1]), detach_z=float(z[i]))
         if i > 0:
             row["Fnz_before_detach"] = float(t["Fn"][i - 1, 2])
+    row["films_passed"] = len(detaches)
+    if "film_state" in t:
+        row["double_attached_steps"] = int(np.sum(np.sum(t["film_state"] == FILM_STATE_CODES["attached"], axis=1) >= 2))
+    contacts = [step for kind, step in data["events"] if kind == "wall_contact" and step in step_index]
+    if contacts:
+        i = step_index[contacts[0]]
+        row.update(wall_contact_step=int(contacts[0]), wall_contact_z=float(z[i]),
+                   wall_contact_r_xy=float(np.hypot(*t["centre"][i, :2])))
+    if "wall_reaction" in t:
+        row["wall_reaction_max"] = float(np.max(t["wall_reaction"]))
     att = t["attached"]
     if att.any():
         row.update(Fnz_min=float(t["Fn"][att, 2].min()), Fnz_max=float(t["Fn"][att, 2].max()),

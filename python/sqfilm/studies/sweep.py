@@ -209,13 +209,15 @@ def failed_row(name: str, reason: str, cfg_json: Optional[str] = None) -> dict:
     ``cfg_json`` where it can be read)."""
     row = {key: float("nan") for key in SUMMARY_COLUMNS}
     row.update(name=name, status=RunStatus(Status.FAILED, reason).text, lam=-1, steps=0, attach_step=-1,
-               detach_step=-1, class_start="", class_end="", seconds=0.0)
+               detach_step=-1, class_start="", class_end="", seconds=0.0, films=-1, films_passed=0,
+               double_attached_steps=0, wall_contact_step=-1)
     try:
         cfg = json.loads(cfg_json) if cfg_json is not None else {}
     except ValueError:
         cfg = {}
     if isinstance(cfg, dict):
-        row.update({k: cfg[k] for k in ("lam", "phi0", "theta0", "psi0", "x0", "y0", "edge") if k in cfg})
+        row.update({k: cfg[k] for k in ("lam", "phi0", "theta0", "psi0", "x0", "y0", "edge", "r_c", "h", "films")
+                    if k in cfg})
     return row
 
 
@@ -248,7 +250,8 @@ def _run_on_dask(tasks, scheduler, finished) -> None:
 
 
 # ---------------------------------------------------------------------- the summary table
-_INT_COLUMNS = ("lam", "steps", "attach_step", "detach_step")
+_INT_COLUMNS = ("lam", "steps", "attach_step", "detach_step", "films", "films_passed", "double_attached_steps",
+                "wall_contact_step")
 _STR_COLUMNS = ("name", "status", "class_start", "class_end")
 
 

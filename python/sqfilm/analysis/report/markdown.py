@@ -10,6 +10,7 @@ from ..figures import make_figures
 from ..rundata import find_sweeps
 from .claims import evaluate
 from .notes import VALIDATION_SECTIONS, Note
+from .beyond import beyond_lines
 from .rules import VERDICTS, Results, sphere_run
 
 __all__ = ["write_report", "FIGURE_CAPTIONS", "place_validation", "validation_source"]
@@ -79,6 +80,14 @@ FIGURE_CAPTIONS = {
     "random_classes": "Random orientations: final classes with 95 % Wilson intervals.",
     "random_start_end": "Random orientations: folded angles at the start and end of each fall.",
     "random_films": "Random orientations: the film around one cube.",
+    "tube_tube_forces": "Tubes: the largest network drag versus the tube radius, per object and bubble length.",
+    "tube_films": "Tubes: the film around one object.",
+    "foam_foam_radial": "Foam: radial position versus height of off-centre starts through six films "
+                        "(circles: first contact with the wall).",
+    "foam_foam_flat": "Foam: fraction of random orientations flat after each film, with 95 % Wilson intervals.",
+    "foam_foam_short": "Foam of short bubbles: the vertical force of each film and of all films together "
+                       "(shaded: two films attached).",
+    "foam_films": "Foam: the films around one object.",
 }
 
 
@@ -133,7 +142,7 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
     else:
         lines.append("The sweeps differ in resolution (see the table).")
     lines.append("")
-    absent = [k for k in ("shape", "orientation", "position", "random") if k not in res.by_kind]
+    absent = [k for k in ("shape", "orientation", "position", "random", "tube") if k not in res.by_kind]
     if absent:
         lines.append(f"Not swept: {', '.join(absent)} (their claims are marked *not run*).")
         lines.append("")
@@ -152,10 +161,12 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
         lines.append("| " + " | ".join([_cell(claim.key), _cell(claim.section), _cell(claim.claim), _cell(claim.rule_text()),
                                          _cell(f.measured), f"**{f.verdict}**", _cell(note)]) + " |")
     lines.append("")
+    lines += beyond_lines(res)
     lines.append("## Figures")
     lines.append("")
     titles = {"shape": "Variation of shape (§3.1)", "orientation": "Variation of initial orientation (§3.2)",
-              "position": "Variation of initial position (§3.3)", "random": "Random orientations (Monte Carlo)"}
+              "position": "Variation of initial position (§3.3)", "random": "Random orientations (Monte Carlo)",
+              "tube": "Tubes of other sizes (beyond the paper)", "foam": "Bamboo foams (beyond the paper)"}
     if not any(p.suffix == ".png" for ps in figures.values() for p in ps):
         lines.append("No figure could be drawn (no run has trajectory rows yet).")
         lines.append("")

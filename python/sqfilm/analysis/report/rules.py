@@ -463,9 +463,9 @@ def _r_xy(r: RunData) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def _common_height(runs: Sequence[RunData]) -> float:
-    """The lowest z0 every run reaches: a finished run has detached and falls straight on (no
-    film, no horizontal force), so it reaches every height; an unfinished one stops at its last."""
-    lows = [float(r.trajectory["centre"][-1, 2]) for r in runs if not r.finished]
+    """The lowest z0 every run reaches: a detached run falls straight on (no film, no horizontal
+    force), so it reaches every height; any other stops at its last."""
+    lows = [float(r.trajectory["centre"][-1, 2]) for r in runs if not r.detached]
     return max(lows) if lows else -math.inf
 
 
@@ -478,14 +478,14 @@ def _drift_at(r: RunData, z_ref: float) -> float:
 
 def _drifts(groups: Dict[str, List[RunData]], objects: Sequence[str]) -> Tuple[Dict[str, float], str]:
     """Mean outward drift of each object, and how it was measured: over the starts (r_xy/r_c) at
-    which every object's run finished (the whole drift), else, for all runs, up to the lowest
+    which every object's run detached (the whole drift), else, for all runs, up to the lowest
     height every run reaches (a run that stopped early cannot be followed further)."""
 
-    done = [{round(r.r_fraction, 6): r for r in groups[o] if r.finished} for o in objects]
+    done = [{round(r.r_fraction, 6): r for r in groups[o] if r.detached} for o in objects]
     common = sorted(set.intersection(*(set(d) for d in done))) if done else []
     if common:
         mean = {o: float(np.mean([_drift_at(d[f], -math.inf) for f in common])) for o, d in zip(objects, done)}
-        return mean, "over the starts all finished (r_xy/r_c = " + ", ".join(f"{f:g}" for f in common) + ")"
+        return mean, "over the starts all detached (r_xy/r_c = " + ", ".join(f"{f:g}" for f in common) + ")"
     runs = [r for o in objects for r in groups[o]]
     z_ref = _common_height(runs)
     mean = {o: float(np.mean([_drift_at(r, z_ref) for r in groups[o]])) for o in objects}
@@ -501,8 +501,10 @@ def check_drift_outward(res: Results, tol: Tolerances) -> Finding:
     runs = [r for v in groups.values() for r in v]
     drifts = [_drift_at(r, -math.inf) for r in runs]
     out = sum(1 for d in drifts if d > 0)
-    unfinished = sum(1 for r in runs if not r.finished)
+    unfinished = sum(1 for r in runs if not r.detached)
+    touched = sum(1 for r in runs if int(r.value("wall_contact_step", -1)) >= 0)
     return Finding(f"{out}/{len(runs)} runs end further out; Δr_xy from {min(drifts):+.3f} to {max(drifts):+.3f}"
+                   + (f"; {touched} met the wall and slid along it" if touched else "")
                    + (f" ({unfinished} stopped before detaching: drift up to their last step)" if unfinished else ""),
                    _verdict(out == len(runs)))
 
@@ -621,8 +623,10 @@ def check_random_flat(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_bubble_size(res: Results, tol: Tolerances) -> Finding:
-    runs = [r for r in res.all_runs("shape", "orientation") if r.row is not None and r.finished
-            and _finite(r.value("Fnz_max"))]
+    runs = [r for r in res.all_runs("tube", "shape", "orientation") if r.row is not None
+            and r.run_status is not None and r.run_status.kind is Status.DETACHED and _finite(r.value("Fnz_max"))
+            and float(r.config.get("x0", 0)) == 0 and float(r.config.get("y0", 0)) == 0
+            and int(r.config.get("films", 1)) == 1]
     groups: Dict[tuple, Dict[tuple, float]] = {}
     for r in runs:
         c = r.config
@@ -630,9 +634,28 @@ def check_bubble_size(res: Results, tol: Tolerances) -> Finding:
         groups.setdefault(pose, {})[(float(c.get("r_c", 4.0)), float(c.get("h", 10.0)))] = float(r.value("Fnz_max"))
     varied = {p: g for p, g in groups.items() if len(g) >= 2}
     if not varied:
-        raise NotRun("no sweep varies the tube radius r_c or height h")
-    worst = max((max(g.values()) - min(g.values())) / max(abs(v) for v in g.values()) for g in varied.values())
-    return Finding(f"max Fn_z varies by up to {worst:.1%} across tube sizes", _verdict(worst <= tol.bubble_rtol))
+        raise NotRun("no sweep varies the tube radius r_c or height h (sqfilm sweep tube)")
+
+    def spread(values):
+        values = list(values)
+        return (max(values) - min(values)) / max(abs(v) for v in values) if len(values) >= 2 else 0.0
+
+    parts, worst = [], 0.0
+    for (lam, phi0, theta0), g in sorted(varied.items()):
+        by_h: Dict[float, list] = {}
+        by_rc: Dict[float, list] = {}
+        for (r_c, h), v in g.items():
+            by_h.setdefault(h, []).append(v)
+            by_rc.setdefault(r_c, []).append(v)
+        across_rc = max((spread(v) for v in by_h.values()), default=0.0)
+        across_h = max((spread(v) for v in by_rc.values()), default=0.0)
+        radii = sorted({r_c for r_c, _ in g})
+        lo, hi = min(g.values()), max(g.values())
+        what = "sphere" if lam == 2 else f"λ={lam}"
+        parts.append(f"{what}: max Fn_z {_f(lo)}–{_f(hi)} over r_c = {', '.join(f'{x:g}' for x in radii)} "
+                     f"({across_rc:.1%} across r_c, {across_h:.1%} across h at one r_c)")
+        worst = max(worst, spread(g.values()))
+    return Finding("; ".join(parts) + f"; largest spread {worst:.1%}", _verdict(worst <= tol.bubble_rtol))
 
 
 def _rotation_below_mid(r: RunData) -> float:

@@ -22,6 +22,8 @@ OUT_OF_RANGE = {
     "r_s": ["0", "-1", "2"],                  # r_s must be < r_c/2
     "r_c": ["0", "1.9"],                      # r_c must be > 2 r_s
     "h": ["0", "4"],                          # h must be > 4 r_s
+    "films": ["0", "51", "1.5"],              # 1..50 films
+    "bubble_length": ["1.5", "-2", "0"],      # at least 2 r_s
     "bond": ["0", "-1.95", "nan"],
     "gamma": ["0", "-0.5", "inf"],
     "epsilon": ["0", "-1e-3", "nan"],

@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import operator
 import time
+import uuid
 from dataclasses import dataclass, replace
 from typing import List, Optional, Sequence, Tuple
 
@@ -110,6 +111,13 @@ class FoamTracker:
         self.reach = (far - cfg.edge) / SIZING_GROWTH + 2.0 * far
         self._last: List[Optional[FilmRecord]] = [None] * cfg.films
         self._far: List[bool] = [False] * cfg.films
+        # what a checkpoint needs to tell a changed film from one left alone
+        self._token = uuid.uuid4().hex
+        self._changes = [0] * cfg.films
+
+    def versions(self) -> List[str]:
+        """For each film, a text that changes whenever its film does (it is solved or rebuilt)."""
+        return [f"{self._token}:{n}" for n in self._changes]
 
     @property
     def states(self) -> List[FilmState]:
@@ -143,7 +151,7 @@ class FoamTracker:
         a fall or a probe may start between the films of a foam. The others start above."""
         obj = equilibria.make_object(self.cfg, centre, R)
         for t in self.trackers:
-            if t.film is None and obj.z_max() < t.spec.flat_below and obj.z_min() <= t.spec.flat_above:
+            if t.film is None and obj.z_max() < t.spec.flat_below:
                 t.restore(FilmState.BELOW, centre, R)
 
     def _distance(self, tracker: FilmTracker, obj) -> float:
@@ -167,6 +175,7 @@ class FoamTracker:
                 records.append(FilmRecord(k, t.state, last.height, res, solved=False))
                 continue
             res = t.step(centre, R)
+            self._changes[k] += 1
             rec = FilmRecord(k, t.state, film_height(t.film), res, solved=True)
             records.append(rec)
             self._last[k] = rec
@@ -210,12 +219,14 @@ class FoamTracker:
     def restore(self, states: Sequence[FilmState], centre, R) -> None:
         """Every film rebuilt from scratch in its recorded state at a pose (see
         :meth:`FilmTracker.restore`)."""
-        for t, s in zip(self.trackers, states):
+        for k, (t, s) in enumerate(zip(self.trackers, states)):
             t.restore(s, centre, R)
+            self._changes[k] += 1
 
     def restore_checkpoints(self, checkpoints: Sequence[dict], centre, R) -> None:
         """Every film from its saved mesh (see :meth:`FilmTracker.restore_checkpoint`)."""
         if len(checkpoints) != len(self.trackers):
             raise ValueError(f"the checkpoint holds {len(checkpoints)} film(s), the tube {len(self.trackers)}")
-        for t, ck in zip(self.trackers, checkpoints):
+        for k, (t, ck) in enumerate(zip(self.trackers, checkpoints)):
             t.restore_checkpoint(ck, centre, R)
+            self._changes[k] += 1

@@ -313,7 +313,9 @@ class TrajectoryWriter:
     def checkpoint(self, step: int, films: Sequence[Mapping[str, Any]]) -> None:
         """Save the films after ``step`` (what ``--resume`` restarts from) in ``checkpoint/slot<step % 2>``,
         one subgroup ``film<k>`` per film (top first); each of ``films`` holds ``state``,
-        ``vertices``, ``faces``, ``tags``, ``dp`` and ``object_below``.
+        ``vertices``, ``faces``, ``tags``, ``dp`` and ``object_below``, and optionally ``version``:
+        a text that changes whenever the film does, so that a film the slot already holds as it is
+        is not written again.
 
         Two slots, rewritten in place in turn (resizable datasets: the file does not grow with the
         steps). A slot is marked invalid (step -1) while it is written, so a process killed at any
@@ -325,6 +327,11 @@ class TrajectoryWriter:
         f.flush()
         for k, film in enumerate(films):
             group = slot.require_group(f"film{k}")
+            version = film.get("version")
+            if version is not None and group.attrs.get("version") == version:
+                continue  # this slot holds this film as it is (a free film left alone since)
+            if "version" in group.attrs:
+                del group.attrs["version"]
             arrays = {"vertices": np.asarray(film["vertices"], dtype=np.float64),
                       "faces": np.asarray(film["faces"], dtype=np.int64),
                       "tags": np.asarray(film["tags"], dtype=np.int8)}
@@ -338,6 +345,8 @@ class TrajectoryWriter:
             group.attrs["state"] = str(film["state"])
             group.attrs["dp"] = float(film["dp"])
             group.attrs["object_below"] = bool(film["object_below"])
+            if version is not None:
+                group.attrs["version"] = str(version)
         f.flush()
         slot.attrs["step"] = np.int64(step)
         f.flush()

@@ -129,8 +129,8 @@ class Recorder:
                 if self.checkpoint:
                     self.writer.checkpoint(step, [dict(state=t.state.value, vertices=t.film.vertices,
                                                        faces=t.film.faces, tags=t.film.tags, dp=t.film.dp,
-                                                       object_below=t.film.object_below)
-                                                  for t in tracker.trackers])
+                                                       object_below=t.film.object_below, version=v)
+                                                  for t, v in zip(tracker.trackers, tracker.versions())])
                 for kind, film in events:
                     self.writer.event(kind, step, film)
                 if self.snapshot_every and step % self.snapshot_every == 0:

@@ -106,7 +106,7 @@ def test_films_far_apart_each_act_as_a_one_film_tube(far_apart):
     for spec in cfg.film_specs:
         k = spec.index
         h1 = (2 * spec.target_volume + V) / (math.pi * cfg.r_c**2)
-        single = cfg.replace(films=1, bubble_length=None, h=h1)
+        single = cfg.replace(films=1, bubble_length=None, h=h1, z0=h1 / 2 + 1.0)
         assert single.target_volume == pytest.approx(spec.target_volume, rel=1e-14)
         touched = np.flatnonzero(state[:, k] != ABOVE)
         first, last = touched[0] - 2, np.flatnonzero(state[:, k] == ATTACHED)[-1] + 2

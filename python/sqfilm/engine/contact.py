@@ -122,17 +122,21 @@ def _reach(lam: int, r_s: float, c, R, azimuths) -> np.ndarray:
 
 
 def _refine(lam: int, r_s: float, c, R, a: float, b: float) -> Tuple[float, float]:
-    """(azimuth, reach) of the largest reach in [a, b] (golden section)."""
-    ratio = 0.5 * (np.sqrt(5.0) - 1.0)
-    for _ in range(60):
-        x1, x2 = b - ratio * (b - a), a + ratio * (b - a)
-        f1, f2 = _reach(lam, r_s, c, R, [x1, x2])
-        if f1 > f2:
-            b = x2
-        else:
-            a = x1
-    mid = 0.5 * (a + b)
-    return mid, float(_reach(lam, r_s, c, R, [mid])[0])
+    """(azimuth, reach) of the largest reach in [a, b]: a grid of 33 azimuths, zoomed in four times
+    on its best point (the maximum is quadratic, so the reach is exact to round-off once the
+    azimuth is within 1e-8)."""
+    for _ in range(4):
+        grid = np.linspace(a, b, 33)
+        values = _reach(lam, r_s, c, R, grid)
+        i = int(np.argmax(values))
+        step = grid[1] - grid[0]
+        a, b = grid[max(i - 1, 0)], grid[min(i + 1, 32)]
+        if i in (0, 32):  # at the window's edge: keep its width so the caller can move on
+            a, b = grid[i] - step, grid[i] + step
+    grid = np.linspace(a, b, 33)
+    values = _reach(lam, r_s, c, R, grid)
+    i = int(np.argmax(values))
+    return float(grid[i]), float(values[i])
 
 
 def _wall_point(lam: int, r_s: float, r_c: float, c, R, azimuth: float, gap: float) -> TubeContact:

@@ -1,0 +1,165 @@
+"""The object against the tube: closest points, the frictionless unilateral step, and a fall that
+slides along the wall and detaches.
+
+The geometry is checked against facts independent of the step's algorithm: the core's own gap
+functions (max radius, z_min), the Lagrange condition at a closest point (the object's normal is
+the tube's there) and, for a sphere, closed forms.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import sqfilm
+from sqfilm.core.native import native
+from sqfilm.core.rotations import orthonormalize, rotation_step, rotation_zyx
+from sqfilm.engine.contact import (ContactOptions, base_contact, constrained_step, support_point, wall_contact,
+                                   wall_contacts)
+from sqfilm.engine.fall import simulate
+
+EPS = 1.0 / (400 * 1.95)
+D_C = 0.05
+
+
+def _poses(n, seed=3):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        lam = int(rng.choice([2, 4, 10, 20]))
+        R = rotation_zyx(*rng.uniform(-math.pi, math.pi, 3))
+        a = rng.uniform(0, 2 * math.pi)
+        r = rng.uniform(1.5, 2.3)
+        yield lam, np.array([r * math.cos(a), r * math.sin(a), rng.uniform(1.6, 3.0)]), R
+
+
+def test_support_point_is_on_the_surface_and_gives_the_cores_support():
+    """h(v) = max v.(x - c) equals the core's support function to 1e-13 and is reached at a point
+    of the surface (level 0 to 1e-12) whose normal is v (the supporting plane)."""
+    C = native()
+    rng = np.random.default_rng(0)
+    for lam, c, R in _poses(20):
+        obj = C.SuperQuadric(lam, 1.0, c, R)
+        v = rng.normal(size=3)
+        v /= np.linalg.norm(v)
+        h, p = support_point(lam, 1.0, R, v)
+        assert h == pytest.approx(obj.support(v), abs=1e-13)
+        x = (c + p)[None]
+        assert abs(obj.level(x)[0]) < 1e-12
+        assert np.allclose(obj.normal(x)[0], v, atol=1e-6)
+
+
+def test_closest_points_to_the_wall_and_the_base():
+    """The wall gap is r_c minus the core's max radius and the base gap its z_min; the closest point
+    lies on the object with its normal along the tube's (radial at the wall, -e_z at the base): the
+    Lagrange condition of the closest point, to 1e-6. A sphere's point is its centre plus r_s along
+    the radial direction of its centre."""
+    C = native()
+    for lam, c, R in _poses(20):
+        obj = C.SuperQuadric(lam, 1.0, c, R)
+        w, b = wall_contact(lam, 1.0, 4.0, c, R), base_contact(lam, 1.0, c, R)
+        assert w.gap == pytest.approx(4.0 - obj.max_radius(), abs=1e-12) and b.gap == obj.z_min()
+        for ct in (w, b):
+            x = ct.point[None]
+            assert abs(obj.level(x)[0]) < 1e-12
+            assert np.allclose(obj.normal(x)[0], ct.normal, atol=1e-6)
+        assert np.hypot(*w.point[:2]) == pytest.approx(obj.max_radius(), abs=1e-12)
+        assert b.point[2] == pytest.approx(obj.z_min(), abs=1e-12)
+    c = np.array([1.2, -2.1, 3.0])
+    w = wall_contact(2, 1.0, 4.0, c, np.eye(3))
+    radial = np.array([c[0], c[1], 0.0]) / np.hypot(c[0], c[1])
+    assert np.allclose(w.point, c + radial, atol=1e-7) and w.gap == pytest.approx(3.0 - np.hypot(c[0], c[1]))
+
+
+def test_a_flat_cube_leans_on_the_round_wall_with_two_corners():
+    """A flat lam = 10 cube tilted about y with its centre on the x axis touches the round wall at
+    two corners, mirror images in y (y -> -y), at the same gap to 1e-12; a sphere at one point."""
+    R = rotation_zyx(0.0, 0.45, 0.0)
+    points = wall_contacts(10, 1.0, 4.0, np.array([2.6, 0.0, 1.7]), R, within=1e-9)
+    assert len(points) == 2
+    assert points[0].gap == pytest.approx(points[1].gap, abs=1e-12)
+    assert points[0].point[1] == pytest.approx(-points[1].point[1], abs=1e-7)
+    assert len(wall_contacts(2, 1.0, 4.0, np.array([2.6, 0.0, 1.7]), np.eye(3), within=0.01)) == 1
+
+
+def _pose_after(c, R, eps=EPS):
+    return lambda F, T: (c + eps * F, orthonormalize(rotation_step(T, eps) @ R))
+
+
+def test_a_free_step_gets_no_reaction():
+    """A step that keeps both gaps >= d_c is left exactly as it is (reaction 0.0, not small)."""
+    c, R = np.array([1.0, 0.0, 4.0]), np.eye(3)
+    st = constrained_step(10, 1.0, 4.0, c, R, np.array([0.5, 0.2, -7.0]), np.array([0.1, 0.0, 0.3]), EPS,
+                          _pose_after(c, R), ContactOptions(D_C))
+    assert st.wall == 0.0 and st.base == 0.0 and not np.any(st.force) and not np.any(st.torque)
+
+
+@pytest.mark.parametrize("lam, c, R", list(_poses(12, seed=11)))
+def test_a_step_into_the_tube_slides_along_it(lam, c, R):
+    """Forces and torques that would push the object into the wall and the base (from gaps of 0.06,
+    a step of 0.03 outwards and down, and a twist of 0.004 rad, the size of a fall's steps at the
+    wall): after the step with the reaction, both gaps are >= d_c and those of the pushing contacts
+    within 2e-12 above it; each reaction is >= 0 (the twist may turn the object off one of them) and
+    the reaction points into the tube."""
+    C = native()
+    radial = np.array([c[0], c[1], 0.0]) / np.hypot(c[0], c[1])
+    obj = C.SuperQuadric(lam, 1.0, c, R)
+    c = c + (4.0 - obj.max_radius() - 0.06) * radial  # both gaps 0.06
+    c[2] += 0.06 - obj.z_min()
+    F = (0.03 / EPS) * (radial - np.array([0.0, 0.0, 1.0]))
+    T = np.array([1.0, -2.0, 0.5]) * (0.004 / (EPS * math.sqrt(5.25)))
+    st = constrained_step(lam, 1.0, 4.0, c, R, F, T, EPS, _pose_after(c, R), ContactOptions(D_C))
+    c1, R1 = _pose_after(c, R)(F + st.force, T + st.torque)
+    obj1 = C.SuperQuadric(lam, 1.0, c1, R1)
+    assert st.wall >= 0 and st.base >= 0 and st.wall + st.base > 0
+    for reaction, gap in ((st.wall, 4.0 - obj1.max_radius()), (st.base, obj1.z_min())):
+        assert gap >= D_C
+        if reaction > 0:
+            assert gap <= D_C + 2e-12
+    assert st.force[2] >= 0 and st.force @ radial <= 0  # up from the base, in from the wall
+
+
+def test_a_sphere_pressed_on_the_wall_keeps_its_fall():
+    """A sphere pressed radially onto the wall: its centre's normal push goes through the centre,
+    so the reaction is radial, no torque; the vertical and tangential moves are those of the free
+    step exactly, and the gap after it is d_c."""
+    c, R = np.array([2.9, 0.0, 5.0]), np.eye(3)
+    F = np.array([80.0, 3.0, -4.0])
+    st = constrained_step(2, 1.0, 4.0, c, R, F, np.zeros(3), EPS, _pose_after(c, R), ContactOptions(D_C))
+    c1, _ = _pose_after(c, R)(F + st.force, st.torque)
+    assert np.linalg.norm(st.torque) < 1e-6 * st.wall
+    assert st.force[2] == 0.0
+    assert c1[2] == pytest.approx(c[2] + EPS * F[2], abs=1e-15)
+    assert 4.0 - 1.0 - np.hypot(c1[0], c1[1]) == pytest.approx(D_C, abs=2e-12)
+
+
+@pytest.fixture(scope="module")
+def wall_fall():
+    """The flat lam = 10 cube from x0 = 1 (r_xy/r_c = 0.25): without the contact its fall ended at
+    the wall (status 'failed: the object reached the tube wall', gap 0.047 at z0 = 1.71, edge 0.2).
+    Edge 0.2 and twice the paper's step factor, to keep it short."""
+    cfg = sqfilm.Config(lam=10, x0=1.0, edge=0.2, epsilon=2 * EPS)
+    return cfg, simulate(cfg, progress=False)
+
+
+def test_an_off_centre_cube_slides_down_the_wall_and_detaches(wall_fall):
+    """The cube meets the wall, slides down it, and the film detaches: status detached, a
+    wall_contact event before the detach; the wall's reaction >= 0 on every step and > 0 while in
+    contact; the object never closer than d_c to the wall or the base (the core's gaps); the wall's
+    force horizontal and pointing in (the base not reached)."""
+    cfg, traj = wall_fall
+    C = native()
+    assert traj.status.text == "detached", traj.status.text
+    kinds = [k for k, _ in traj.events]
+    assert "wall_contact" in kinds and kinds.index("wall_contact") < kinds.index("detach")
+    reaction = np.array([r["wall_reaction"] for r in traj.rows])
+    assert reaction.min() >= 0.0 and (reaction > 0).sum() >= 3
+    for r in traj.rows:
+        obj = C.SuperQuadric(cfg.lam, cfg.r_s, r["centre"], r["R"])
+        assert cfg.r_c - obj.max_radius() >= cfg.d_c and obj.z_min() >= cfg.d_c
+        if r["wall_reaction"] > 0:
+            assert r["Fc"][2] == 0.0 and r["Fc"][:2] @ r["centre"][:2] < 0
+    i = int(np.argmax(reaction > 0))
+    row = traj.rows[i]
+    print(f"wall contact at step {row['step']} (z0 = {row['centre'][2]:.3f}, r_xy = "
+          f"{np.hypot(*row['centre'][:2]):.3f}), {int((reaction > 0).sum())} steps at the wall, largest "
+          f"reaction {reaction.max():.3f}; detached at z0 = {traj.rows[-1]['centre'][2]:.3f}")

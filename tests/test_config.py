@@ -158,6 +158,8 @@ BAD_VALUES = [
     ("jiggle", -0.1), ("jiggle", NAN), ("jiggle", INF), ("jiggle", "0"),
     ("method", "bfgs"), ("method", "Newton"), ("method", 1), ("method", None),
     ("snapshot_every", -1), ("snapshot_every", 1.5), ("snapshot_every", True),
+    ("films", 0), ("films", 51), ("films", 1.5), ("films", True), ("films", 6),  # 6 films in h = 10: bubbles < 2
+    ("bubble_length", 1.0), ("bubble_length", 4.0), ("bubble_length", NAN), ("bubble_length", "5"),
 ]
 
 

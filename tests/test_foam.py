@@ -124,7 +124,8 @@ def test_films_far_apart_each_act_as_a_one_film_tube(far_apart):
 def test_free_films_follow_the_volume_bookkeeping(far_apart):
     """Every film not attached is flat at the height its gas gives (object above or below it) to
     1e-9 (measured 2e-12: a film re-equilibrated after its detachment is flat to the solver's
-    tolerance), and every film keeps the gas below it to 1e-12 relative."""
+    tolerance), and every film keeps the gas below it to 1e-9 relative (measured 3e-11, the
+    solver's tolerance on the volume of an attached film; 2e-15 for the free ones)."""
     cfg, _, traj = far_apart
     state = np.array([r["film_state"] for r in traj.rows])
     height = np.array([r["film_height"] for r in traj.rows])
@@ -133,7 +134,7 @@ def test_free_films_follow_the_volume_bookkeeping(far_apart):
         k = s.index
         assert np.abs(height[state[:, k] == ABOVE, k] - s.flat_above).max() < 1e-9
         assert np.abs(height[state[:, k] == BELOW, k] - s.flat_below).max() < 1e-9
-        assert np.abs(volume[:, k] / s.target_volume - 1).max() < 1e-12
+        assert np.abs(volume[:, k] / s.target_volume - 1).max() < 1e-9
     # the film forces add up to the object's
     rows = traj.rows
     assert np.allclose([r["Fn"] for r in rows], [r["film_Fn"].sum(axis=0) for r in rows], rtol=0, atol=1e-12)

@@ -15,7 +15,10 @@ import sqfilm
 from sqfilm import cli
 from sqfilm.core.config import Config
 from sqfilm.core.status import RunStatus
-from sqfilm.io.h5io import FIELDS, TrajectoryWriter, load
+from sqfilm.io.h5io import FIELDS, TrajectoryWriter, fields_for, load, load_checkpoint
+
+#: The fields of a run of the paper's one-film tube.
+ONE = fields_for(1)
 
 PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
 
@@ -50,11 +53,23 @@ def make_row(i, attached=None):
         "attached": bool(i % 2) if attached is None else attached,
         "n_vertices": 1000 + i,
         "solver_iterations": 7 + i,
+        "Fc": rng.normal(size=3),
+        "tauc": rng.normal(size=3),
+        "wall_reaction": abs(rng.normal()),
+        "base_reaction": 0.0,
+        "film_state": np.array([i % 3], dtype=np.int8),
+        "film_height": rng.normal(size=1),
+        "film_area": rng.normal(size=1),
+        "film_dp": rng.normal(size=1),
+        "film_volume": rng.normal(size=1),
+        "film_contact_length": rng.normal(size=1),
+        "film_Fn": rng.normal(size=(1, 3)),
+        "film_Fp": rng.normal(size=(1, 3)),
     }
 
 
-def assert_rows_equal(trajectory, rows):
-    for name, (dtype, shape) in FIELDS.items():
+def assert_rows_equal(trajectory, rows, fields=ONE):
+    for name, (dtype, shape) in fields.items():
         got = trajectory[name]
         assert got.dtype == dtype, name
         assert got.shape == (len(rows),) + shape, name
@@ -80,7 +95,7 @@ def test_rows_round_trip(tmp_path):
     assert data["sqfilm_version"] == sqfilm.__version__
     assert data["config"] == cfg.to_dict()
     assert Config.from_dict(data["config"]) == cfg
-    assert set(data["trajectory"]) == set(FIELDS)
+    assert set(data["trajectory"]) == set(ONE)
     assert_rows_equal(data["trajectory"], rows)
     assert data["events"] == []
     assert data["snapshots"] == {}
@@ -114,7 +129,7 @@ def test_datasets_are_chunked_and_extendable(tmp_path):
         writer.append(make_row(1))
         writer.event("attach", 1)
     with h5py.File(path, "r") as f:
-        for name, (dtype, shape) in FIELDS.items():
+        for name, (dtype, shape) in ONE.items():
             ds = f["trajectory"][name]
             assert ds.chunks is not None, name
             assert ds.maxshape[0] is None, name
@@ -134,7 +149,7 @@ def test_empty_file_loads_as_zero_rows(tmp_path):
     TrajectoryWriter(path, Config()).close("stopped")
     data = load(path)
     assert data["status"] == "stopped"
-    for name, (dtype, shape) in FIELDS.items():
+    for name, (dtype, shape) in ONE.items():
         assert data["trajectory"][name].shape == (0,) + shape
         assert data["trajectory"][name].dtype == dtype
 
@@ -148,6 +163,89 @@ def test_events_round_trip(tmp_path):
         writer.event("detach", 3)
         writer.close("detached")
     assert load(path)["events"] == [("attach", 1), ("detach", 3)]
+    assert load(path)["event_films"] == [0, 0]
+
+
+def test_a_foam_run_file_has_a_column_per_film_and_events_with_their_film(tmp_path):
+    """Three films: every per-film field has one column per film (top first); the events carry
+    the index of their film (-1 for the wall)."""
+    cfg = Config(films=3, bubble_length=4.0, h=16.0, z0=13.2)
+    fields = fields_for(3)
+    rng = np.random.default_rng(5)
+
+    def row(i):
+        r = {k: v for k, v in make_row(i).items() if not k.startswith("film_")}
+        r.update({name: rng.normal(size=shape).astype(dtype) if dtype is np.float64 else np.full(shape, i % 3, dtype)
+                  for name, (dtype, shape) in fields.items() if name.startswith("film_")})
+        return r
+
+    rows = [row(i) for i in range(3)]
+    path = tmp_path / "foam.h5"
+    with TrajectoryWriter(path, cfg, kind="run") as writer:
+        for r in rows:
+            writer.append(r)
+        with pytest.raises(ValueError, match="film_state"):
+            writer.append({**row(3), "film_state": np.zeros(2, np.int8)})  # one column short
+        writer.event("attach", 0, 0)
+        writer.event("wall_contact", 1, -1)
+        writer.event("attach", 2, 2)
+    data = load(path)
+    assert data["trajectory"]["film_Fn"].shape == (3, 3, 3)
+    assert_rows_equal(data["trajectory"], rows, fields)
+    assert data["events"] == [("attach", 0), ("wall_contact", 1), ("attach", 2)]
+    assert data["event_films"] == [0, -1, 2]
+
+
+def test_a_file_from_before_foams_reads_as_one_film(tmp_path):
+    """A file without the contact and per-film datasets (written before they existed) loads with
+    no reaction and its one film's columns those of the run (state from the events: above, then
+    attached, then below after the detach), and events of film 0; it can be appended to."""
+    path = tmp_path / "old.h5"
+    rows = [make_row(i, attached=i in (1, 2)) for i in range(4)]
+    with TrajectoryWriter(path, Config()) as writer:
+        for r in rows:
+            writer.append(r)
+        writer.event("attach", 1)
+        writer.event("detach", 3)
+        writer.close("detached")
+    with h5py.File(path, "a") as f:
+        for name in set(ONE) - set(FIELDS) | {"Fc", "tauc", "wall_reaction", "base_reaction"}:
+            del f["trajectory"][name]
+        del f["events"]["film"]
+    data = load(path)
+    t = data["trajectory"]
+    assert set(t) == set(ONE) and len(t["step"]) == 4
+    assert not t["Fc"].any() and not t["wall_reaction"].any()
+    assert t["film_state"][:, 0].tolist() == [0, 1, 1, 2]
+    np.testing.assert_array_equal(t["film_Fn"][:, 0], t["Fn"])
+    assert np.isnan(t["film_height"]).all()
+    assert data["event_films"] == [0, 0]
+    writer = TrajectoryWriter.reopen(path)
+    writer.append(make_row(4))
+    writer.close("detached")
+    assert len(load(path)["trajectory"]["Fc"]) == 5
+
+
+def test_checkpoints_keep_every_film_and_skip_unchanged_ones(tmp_path):
+    """A checkpoint holds every film in its slot; a film given with the version it had when the
+    slot last took it is not written again (and reads back as it was)."""
+    path = tmp_path / "t.h5"
+    rng = np.random.default_rng(2)
+
+    def film(n, version):
+        return dict(state="above", vertices=rng.normal(size=(n, 3)), faces=rng.integers(0, n, size=(n, 3)),
+                    tags=np.zeros(n, np.int8), dp=0.5, object_below=False, version=version)
+
+    with TrajectoryWriter(path, Config(films=2, bubble_length=5.0, h=15.0, z0=11.2), kind="run") as writer:
+        first = [film(5, "a:1"), film(6, "b:1")]
+        writer.checkpoint(0, first)
+        writer.checkpoint(1, [film(5, "a:2"), film(6, "b:1")])
+        again = [film(7, "a:3"), film(9, "b:1")]  # film 1 the same as when slot 0 took it
+        writer.checkpoint(2, again)
+    ck = load_checkpoint(path, step=2)
+    assert ck["step"] == 2 and len(ck["films"]) == 2
+    np.testing.assert_array_equal(ck["films"][0]["vertices"], again[0]["vertices"])
+    np.testing.assert_array_equal(ck["films"][1]["vertices"], first[1]["vertices"])
 
 
 def test_snapshots_round_trip(tmp_path):
@@ -254,7 +352,7 @@ def test_bad_rows_are_rejected_and_write_nothing(tmp_path, change, match):
     data = load(path)
     assert_rows_equal(data["trajectory"], [make_row(0)])
     with h5py.File(path, "r") as f:
-        assert all(f["trajectory"][name].shape[0] == 1 for name in FIELDS)
+        assert all(f["trajectory"][name].shape[0] == 1 for name in ONE)
 
 
 def test_bad_status_and_use_after_close(tmp_path):

@@ -511,8 +511,7 @@ def foam_flat_figure(sweep: Sweep):
     ax.set_ylabel("fraction flat")
     ax.set_ylim(0.0, 1.1)
     ax.grid(alpha=0.3)
-    ax.set_title("Cubes in uniformly random orientations through a foam: fraction flat after each film
-"
+    ax.set_title("Cubes in uniformly random orientations through a foam: fraction flat after each film\n"
                  "(error bars: 95 % Wilson intervals)", fontsize=10)
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.86)
     return fig

@@ -214,13 +214,14 @@ class Config:
                 f"r_s must be less than r_c/2 so the object fits in the tube with room, "
                 f"got r_s = {self.r_s!r}, r_c = {self.r_c!r}"
             )
+        if self.bubble_length is not None:
+            what = f"a number of at least 2 r_s = {2.0 * self.r_s!r}, or None (= h/(films + 1))"
+            length = _real("bubble_length", self.bubble_length, what)
+            if not 2.0 * self.r_s <= length:
+                raise ValueError(f"bubble_length must be {what}, got {_fmt(self.bubble_length)}")
         if not self.h > 4.0 * self.r_s:
             raise ValueError(f"h must be greater than 4 r_s = {4.0 * self.r_s!r}, got {self.h!r}")
         if self.bubble_length is not None:
-            what = f"a number between 2 r_s = {2.0 * self.r_s!r} and h = {self.h!r}, or None (= h/(films + 1))"
-            length = _real("bubble_length", self.bubble_length, what)
-            if not 2.0 * self.r_s <= length <= self.h:
-                raise ValueError(f"bubble_length must be {what}, got {_fmt(self.bubble_length)}")
             tube = (self.films + 1) * length
             if abs(tube - self.h) > 1e-9 * self.h:
                 raise ValueError(f"h must be (films + 1) bubble_length = {tube!r} for {self.films} film(s) of "
@@ -384,7 +385,7 @@ class Config:
         length = values.get("bubble_length")
         numbers_given = isinstance(films, numbers.Integral) and not isinstance(films, bool) and \
             isinstance(length, numbers.Real) and not isinstance(length, bool)
-        if "h" not in values and length is not None and numbers_given:
+        if "h" not in values and length is not None and numbers_given and math.isfinite(length) and length > 0:
             values["h"] = (films + 1) * float(length)
         tube_given = any(key in values for key in ("h", "films", "bubble_length"))
         if "z0" not in values and tube_given:

@@ -244,11 +244,11 @@ def test_off_centre_flat_cube_drifts_towards_the_nearer_wall(fall):
     (bound > 0.08). y stays 0 by the y-mirror symmetry: measured max |y| = 9e-4 (bound 5e-3, 2 %
     of the x drift).
 
-    The run is cut at 560 steps because, unlike the paper's cubes, this one does not detach: left
-    to fall it keeps being pulled and tipped towards the wall (r_xy = 2.29, tilt 0.35 rad at
-    z0 = 2.0) until the film between it and the wall stops converging (z0 = 1.67 at edge 0.16,
-    gap to the wall 0.006) -- the same path at edges 0.2, 0.16 and 0.1. Both ends (still attached, or detached before
-    560 steps once that changes) are accepted here."""
+    The run is cut at 560 steps because, unlike the paper's cubes, this one does not detach there:
+    left to fall it keeps being pulled and tipped towards the wall (r_xy = 2.29, tilt 0.35 rad at
+    z0 = 2.0) -- the same path at edges 0.2, 0.16 and 0.1 -- until it meets the wall (gap d_c at
+    z0 = 1.71, edge 0.2), slides down it and detaches at z0 = 1.66 (tests/test_contact.py). Both
+    ends (still attached, or detached before 560 steps) are accepted here."""
     f = fall(x0=1.0, max_steps=OFF_CENTRE_STEPS)
     assert f.status in ("completed", "detached"), f.status
     assert f.events.get("attach") is not None

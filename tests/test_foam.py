@@ -167,9 +167,10 @@ def test_two_films_attached_at_once_obey_virtual_work():
     """At z0 = 3.8 both films hold the cube of the previous test (each reached by continuation from
     a deep cut by its rest plane, as the fall reaches it). The summed film force and torque equal
     -2γ d(A_0 + A_1)/dpose at fixed volumes (each film its own gas; central differences on each
-    film's mesh): |ΔF| / |F| and |Δτ| / |τ| below 1 %. Measured 0.8 % and 0.3 % at edge 0.12, 2.2 %
-    and 1.0 % at 0.2 (second order: the upper film, stretched over the top edges, carries most of
-    it, and the two films' vertical forces, +5.3 and -2.5, partly cancel); at edge 0.1 here."""
+    film's mesh): |ΔF| / |F| and |Δτ| / |τ| below 1 %, measured 0.42 % and 0.25 % at the edge 0.1
+    used here (0.8 % and 0.3 % at 0.12, 2.2 % and 1.0 % at 0.2: second order; the upper film,
+    stretched over the top edges, carries most of it, and the two films' vertical forces, +5.3 and
+    -2.5, partly cancel)."""
     from sqfilm.core import equilibria
 
     cfg = sqfilm.Config.from_dict(dict(SHORT, edge=0.1))
@@ -192,11 +193,11 @@ def test_two_films_attached_at_once_obey_virtual_work():
 
 # ---------------------------------------------------------------------- run files
 def test_a_foam_run_records_its_films_and_resumes(tmp_path):
-    """A fall through two films spaced by 4 (sphere, edge 0.3): the run file holds one column per
+    """A fall through two films spaced by 4 (flat lam = 10 cube, edge 0.3): the run file holds one column per
     film (state, height, area, Δp, gas, contact length, forces), the events carry their film, the
     checkpoint every film; cut after the first film and resumed, the run repeats the uninterrupted
     one to round-off (positions to 1e-9)."""
-    cfg = sqfilm.Config.from_dict(dict(lam=2, edge=0.3, films=2, bubble_length=4.0, max_steps=1400))
+    cfg = sqfilm.Config.from_dict(dict(lam=10, edge=0.3, films=2, bubble_length=4.0, max_steps=2000))
     whole = simulate(cfg, out=tmp_path / "whole.h5", progress=False)
     assert whole.status.text == "detached"
     data = load(tmp_path / "whole.h5")
@@ -209,7 +210,7 @@ def test_a_foam_run_records_its_films_and_resumes(tmp_path):
     cut = data["events"][1][1] + 20  # between the films
     part = cfg.replace(max_steps=cut)
     simulate(part, out=tmp_path / "part.h5", progress=False)
-    resumed = resume(tmp_path / "part.h5", progress=False, max_steps=1400)
+    resumed = resume(tmp_path / "part.h5", progress=False, max_steps=2000)
     assert resumed.status.text == "detached" and len(resumed.rows) == len(whole.rows)
     a = np.array([r["centre"] for r in whole.rows])
     b = np.array([r["centre"] for r in resumed.rows])

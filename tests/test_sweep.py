@@ -291,18 +291,33 @@ def test_sweep_command_prints_the_random_classes(tmp_path):
         assert len(list(csv.DictReader(f))) == 1
 
 
-def test_a_run_that_reaches_the_wall_is_an_outcome_not_a_failure(tmp_path):
-    """An object within d_c of the wall ends its fall at once with a status saying so (an
-    end of the model, reported as such); the sweep counts it as done and does not retry it."""
+def test_a_fall_must_start_clear_of_the_wall():
+    """An object started within d_c of the wall (or the base) is refused before any work, with one
+    line naming the position (a fall holds it at d_c from the tube, so it cannot start closer)."""
     from sqfilm.engine.fall import simulate
 
     cfg = sqfilm.Config(lam=2, edge=0.2, x0=4.0 - 1.0 - 0.02)  # 0.02 from the wall, d_c = 0.05
-    traj = simulate(cfg, progress=False)
-    assert traj.status.kind is Status.REACHED_BOUNDARY and "tube wall" in traj.status.reason and traj.rows == []
+    with pytest.raises(ValueError, match=r"^x0, y0 must keep the object at least d_c = 0.05 from the tube wall"):
+        simulate(cfg, progress=False)
+    sqfilm.Config(lam=2, x0=4.0 - 1.0 - 0.06).check_fall_start()
+
+
+def test_a_run_file_that_ended_at_the_wall_is_an_outcome_not_a_failure(tmp_path):
+    """A run file from before the wall contact that ended within d_c of the wall (status 'failed:
+    the object reached the tube wall ...') is an end of that model, not a solver failure: a sweep
+    counts it as done and does not retry it."""
+    from sqfilm.io.h5io import TrajectoryWriter
+
+    cfg = sqfilm.Config(lam=2, edge=0.2, x0=2.5)
     run = type(_runs("shape")[0])("near_wall", cfg, {})
+    (tmp_path / "runs").mkdir()
+    path = tmp_path / "runs" / "near_wall.h5"
+    with TrajectoryWriter(path, cfg, kind="run") as writer:
+        writer.close("failed: the object reached the tube wall at step 0 (z0 = 6.2000, r_xy = 2.9800; "
+                     "gap 0.0200 < d_c = 0.05)")
+    assert plan(run, path) == "skip"
     result = run_sweep("shape", [run], tmp_path, base=cfg, workers=1)
     assert result.failed == [] and RunStatus.parse(result.rows[0]["status"]).kind is Status.REACHED_BOUNDARY
-    assert plan(run, tmp_path / "runs" / "near_wall.h5") == "skip"
 
 
 def test_a_failed_row_without_a_config_goes_into_the_summary(tmp_path):

@@ -349,6 +349,23 @@ class Config:
             raise ValueError(f"z0 must be > {need:.6g} for a fall (the object must start above {where} at "
                              f"z = {film:.6g}; its bottom is at {z_min:.6g}), got {_fmt(self.z0)}")
         self.films_above_start()
+        gap = self.r_c - self.initial_max_radius()
+        if not gap >= self.d_c:
+            raise ValueError(f"x0, y0 must keep the object at least d_c = {self.d_c!r} from the tube wall at the "
+                             f"start of a fall (its gap is {gap:.6g}), got ({self.x0!r}, {self.y0!r})")
+        if not z_min >= self.d_c:
+            raise ValueError(f"z0 must keep the object at least d_c = {self.d_c!r} above the base at the start "
+                             f"of a fall (its bottom is at {z_min:.6g}), got {_fmt(self.z0)}")
+
+    def initial_max_radius(self) -> float:
+        """The object's largest distance from the tube's axis in its initial pose: the largest
+        ``c·u + h(u)`` over horizontal unit u, h the support function (a scan of 3600 directions,
+        below the true value by at most 1e-6 r_s)."""
+        a = np.linspace(0.0, 2.0 * math.pi, 3600, endpoint=False)
+        u = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+        q = self.lam / (self.lam - 1.0)
+        support = self.r_s * np.sum(np.abs(self.initial_rotation().T @ u) ** q, axis=0) ** (1.0 / q)
+        return float(np.max(self.x0 * u[0] + self.y0 * u[1] + support))
 
     def initial_rotation(self) -> np.ndarray:
         """``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``, (3, 3) float64; its columns are the body axes."""

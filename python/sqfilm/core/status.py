@@ -1,11 +1,11 @@
 """How a run (a fall or a probe) stands or ended: one enum, and the text a run file stores.
 
 A run file's ``status`` attribute is the text of a :class:`RunStatus`: the kind's value, followed
-for failures by ``": "`` and the reason (``"failed: step 12 (z0 = 5.1000): ..."``). An object that
-came within d_c of the tube wall or base ends the model's validity, not the solver's: it is an
-outcome of the run (running it again ends there again), stored as a failure with a reason that
-begins with :data:`BOUNDARY_REASON`, and :meth:`RunStatus.parse` is the one place that tells it
-apart.
+for failures by ``": "`` and the reason (``"failed: step 12 (z0 = 5.1000): ..."``). A fall now
+slides along the tube's wall and base (docs/model.md, "Contact with the tube"); run files written
+before that ended a fall that came within d_c of them with a failure whose reason begins with
+:data:`BOUNDARY_REASON`: an end of that model, not of the solver (running it again with that
+sqfilm ended there again), which :meth:`RunStatus.parse` tells apart as ``REACHED_BOUNDARY``.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ class Status(enum.Enum):
     COMPLETED = "completed"  #: reached max_steps (a probe: its last pose) before detaching
     DETACHED = "detached"  #: the normal end of a fall: the film detached and is flat again
     RESTED = "rested"  #: the object came to rest on the base, held there by a film it had not left
-    REACHED_BOUNDARY = "reached_boundary"  #: the object came within d_c of the tube wall or base
+    REACHED_BOUNDARY = "reached_boundary"  #: (older files) the object came within d_c of the tube
     FAILED = "failed"  #: the solver failed, or the run could not go on
 
     @property

@@ -193,11 +193,12 @@ def test_two_films_attached_at_once_obey_virtual_work():
 
 # ---------------------------------------------------------------------- run files
 def test_a_foam_run_records_its_films_and_resumes(tmp_path):
-    """A fall through two films spaced by 4 (flat lam = 10 cube, edge 0.3): the run file holds one column per
+    """A fall through two films spaced by 4 (flat lam = 10 cube, edge 0.3, four times the paper's step
+    factor, to keep it short): the run file holds one column per
     film (state, height, area, Δp, gas, contact length, forces), the events carry their film, the
     checkpoint every film; cut after the first film and resumed, the run repeats the uninterrupted
     one to round-off (positions to 1e-9)."""
-    cfg = sqfilm.Config.from_dict(dict(lam=10, edge=0.3, films=2, bubble_length=4.0, max_steps=2000))
+    cfg = sqfilm.Config.from_dict(dict(lam=10, edge=0.3, epsilon=0.005, films=2, bubble_length=4.0, max_steps=600))
     whole = simulate(cfg, out=tmp_path / "whole.h5", progress=False)
     assert whole.status.text == "detached"
     data = load(tmp_path / "whole.h5")
@@ -207,10 +208,10 @@ def test_a_foam_run_records_its_films_and_resumes(tmp_path):
     assert data["event_films"] == [0, 0, 1, 1]
     assert np.allclose(t["area"], t["film_area"].sum(axis=1), rtol=1e-14)
     assert len(load_checkpoint(tmp_path / "whole.h5")["films"]) == 2
-    cut = data["events"][1][1] + 20  # between the films
+    cut = data["events"][1][1] + 5  # between the films
     part = cfg.replace(max_steps=cut)
     simulate(part, out=tmp_path / "part.h5", progress=False)
-    resumed = resume(tmp_path / "part.h5", progress=False, max_steps=2000)
+    resumed = resume(tmp_path / "part.h5", progress=False, max_steps=600)
     assert resumed.status.text == "detached" and len(resumed.rows) == len(whole.rows)
     a = np.array([r["centre"] for r in whole.rows])
     b = np.array([r["centre"] for r in resumed.rows])

@@ -266,12 +266,14 @@ def write_summary(directory: Union[str, Path], rows: Sequence[dict]) -> None:
         w = csv.writer(f)
         w.writerow(SUMMARY_COLUMNS)
         for row in rows:
-            w.writerow([_cell(row.get(c)) for c in SUMMARY_COLUMNS])
+            w.writerow([_cell(row.get(c, "")) for c in SUMMARY_COLUMNS])
     tmp.replace(directory / "summary.csv")
     tmp = directory / "summary.h5.part"
     with h5py.File(tmp, "w") as f:
         for c in SUMMARY_COLUMNS:
-            values = [row.get(c) for row in rows]
+            # a row read from a table written before a column existed lacks it
+            missing = "" if c in _STR_COLUMNS else -1 if c in _INT_COLUMNS else float("nan")
+            values = [row.get(c, missing) for row in rows]
             if c in _STR_COLUMNS:
                 f.create_dataset(c, data=np.array([str(v) for v in values], dtype=h5py.string_dtype()))
             elif c in _INT_COLUMNS:

@@ -70,10 +70,12 @@ RANDOM = Note(
 POSITION = Note(
     "Off-centre forces come from the same validated kernels (virtual work within 1 %; off-centre descents "
     "of the sphere and the flat λ=10 cube). The flat cube started off-centre follows the same r_xy(z0) at "
-    "three edges, tips towards the wall and never detaches: it is dragged to the wall, where the run ends "
-    "within d_c of it. The attached states along that path are also found from scratch, so this is the "
-    "model's answer, not a warm-start artefact; the paper's cubes detached first. Runs that stopped before "
-    "detaching are compared over the starts that all finished, else at the lowest height all reach.",
+    "three edges and tips towards the wall; from r_xy/r_c ≥ 0.25 the cubes (and the sphere from 0.5) are "
+    "dragged to the wall before the film lets go, slide down it (frictionless contact at the gap d_c, our "
+    "model: the paper has none) and detach there. Their drift is then bounded by the wall, at r_c less "
+    "their own reach from the axis, so among them it ranks their shapes as much as the film's pull; the "
+    "slanted diagonal cube drifts most already from r_xy/r_c = 0.125, where no run reaches the wall. The "
+    "paper's cubes detached before reaching the wall.",
     ("forces", "descents", "fall"))
 GENERIC = Note(
     "Our forces and areas are validated against closed forms, under refinement, by virtual work and "

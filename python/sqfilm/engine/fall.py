@@ -101,9 +101,8 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     states = [_STATE_OF_CODE[int(code)] for code in last["film_state"]]
     with Recorder(cfg, "run", path, progress, total=None, snapshot_every=cfg.snapshot_every,
                   append=True, checkpoint=True) as rec:
-        if all(state is FilmState.BELOW for state in states) or status.kind is Status.RESTED:
-            # killed after recording its last step (the last detachment, or the object at rest)
-            rec.traj.status = RunStatus(Status.RESTED if status.kind is Status.RESTED else Status.DETACHED)
+        if all(state is FilmState.BELOW for state in states):
+            rec.traj.status = RunStatus(Status.DETACHED)  # killed after recording its last (the last detachment) step
             return rec.traj
         c, R = next_pose(cfg, last)
         try:

@@ -163,3 +163,42 @@ def test_an_off_centre_cube_slides_down_the_wall_and_detaches(wall_fall):
     print(f"wall contact at step {row['step']} (z0 = {row['centre'][2]:.3f}, r_xy = "
           f"{np.hypot(*row['centre'][:2]):.3f}), {int((reaction > 0).sum())} steps at the wall, largest "
           f"reaction {reaction.max():.3f}; detached at z0 = {traj.rows[-1]['centre'][2]:.3f}")
+
+
+def _in_the_corner(rng):
+    """A nearly flat lam = 10 cube 0.05-0.0501 from both the wall and the base (a face on each),
+    with a step of 0.008 out and 0.013 down and a twist of about 0.004 rad: the size of a fall's
+    step at the bottom of a short foam."""
+    C = native()
+    R = rotation_zyx(*(rng.normal(size=3) * 0.01))
+    a = rng.uniform(0, 2 * math.pi)
+    u = np.array([math.cos(a), math.sin(a), 0.0])
+    c = 2.7 * u + np.array([0.0, 0.0, 2.0])
+    c = c + (4.0 - C.SuperQuadric(10, 1.0, c, R).max_radius() - D_C - 1e-4 * rng.uniform()) * u
+    c[2] += D_C + 1e-4 * rng.uniform() - C.SuperQuadric(10, 1.0, c, R).z_min()
+    F = 3.0 * u + np.array([0.0, 0.0, -5.0]) + rng.normal(size=3)
+    T = rng.normal(size=3)
+    return c, R, F, T, u
+
+
+def test_a_cube_pressed_into_the_wall_and_the_base_at_once_is_held_off_both():
+    """Forty such steps, faces pressed on the round wall and the flat base at once (where a contact
+    point that jumps across a face as it tilts made the reactions fail to converge): each step is
+    held at gaps >= d_c from both, the one that pushes within 1e-9 of d_c (the target is d_c +
+    1e-12, raised by at most round-off where a face bulges between the points); the reactions are
+    >= 0 and their total force points up and in."""
+    eps = 2 * EPS
+    C = native()
+    rng = np.random.default_rng(2)
+    for _ in range(40):
+        c, R, F, T, u = _in_the_corner(rng)
+        st = constrained_step(10, 1.0, 4.0, c, R, F, T, eps, _pose_after(c, R, eps), ContactOptions(D_C))
+        c1, R1 = _pose_after(c, R, eps)(F + st.force, T + st.torque)
+        obj = C.SuperQuadric(10, 1.0, c1, R1)
+        gaps = {"wall": 4.0 - obj.max_radius(), "base": obj.z_min()}
+        assert st.wall >= 0 and st.base >= 0 and st.wall + st.base > 0
+        for kind, gap in gaps.items():
+            assert gap >= D_C
+            if st.reactions[kind] > 0:
+                assert gap <= D_C + 1e-9, (kind, gap)
+        assert st.force[2] >= 0 and st.force @ u <= 0

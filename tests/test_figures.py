@@ -21,12 +21,14 @@ from sqfilm.analysis import figures, report, rundata
 from sqfilm.studies.catalogue import runs_of, select
 from sqfilm.studies.sweep import run_sweep
 
-#: the runs of the module's sweeps (2-3 per study; about 35 s in all on one core)
+#: the runs of the module's sweeps (2-3 per study; about 70 s in all on one core)
 SELECTION = {
     "shape": ["lam02", "lam10"],
     "orientation": ["flat", "rotated", "tilt_x_0.10pi"],
     "position": ["flat10_r0.125", "diagonal_x_r0.125"],
     "random": ["random_000[01]"],
+    "tube": ["flat10_rc3_L5", "flat10_rc4_L5"],
+    "foam": ["offcentre_sphere_r0.125", "random_0000", "short_flat10"],  # through two films, not four or six
 }
 
 #: The figures a complete tiny sweep gives (every study has snapshots, so every one has films).
@@ -35,7 +37,17 @@ EXPECTED = {
     "orientation_stable_forces", "orientation_single_axis", "orientation_alpha_map", "orientation_films",
     "position_radial", "position_films",
     "random_classes", "random_start_end", "random_films",
+    "tube_tube_forces", "tube_films",
+    "foam_foam_radial", "foam_foam_flat", "foam_foam_short", "foam_films",
 }
+
+
+def _two_films(run):
+    """A foam run of the study through two of its films (same bubbles, start and labels)."""
+    from sqfilm.studies.catalogue import Run, start_above_film, tube
+
+    cfg = tube(run.cfg, run.cfg.r_c, run.cfg.bubble_length, films=2)
+    return Run(run.name, start_above_film(cfg), run.labels)
 
 #: Non-blank, two ways. (1) The pixel standard deviation (RGB in [0, 1]) exceeds MIN_STD: a blank
 #: canvas has 0 and one holding only a title line stays below 0.03 (test_blank_threshold_is_meaningful);
@@ -59,6 +71,8 @@ def root(tmp_path_factory):
     top = tmp_path_factory.mktemp("sweeps")
     for kind, patterns in SELECTION.items():
         runs = select(runs_of(kind, base, n=2), patterns)
+        if kind == "foam":
+            runs = [_two_films(r) for r in runs]
         result = run_sweep(kind, runs, top / kind, base=base, workers=1)
         assert not result.failed, result.rows
     return top
@@ -212,7 +226,9 @@ def test_report_has_one_row_per_claim_with_a_rule_verdict_and_existing_images(ro
         if v == "not run":
             assert r[4].startswith("—"), r
     by_key = dict(zip((r[0] for r in rows), verdicts))
-    assert by_key["C4"] == "not run"  # no sweep varies the tube
+    assert by_key["C4"] in ("agrees", "differs")  # the tube sweep varies r_c
+    assert "r_c = 3, 4" in rows[[r[0] for r in rows].index("C4")][4]
+    assert "## Beyond the paper" in text and "### Bamboo foams" in text and "### Tubes of other sizes" in text
     assert by_key["P4"] == "not run"  # only one diagonal cube was run
     assert by_key["S3"] == "agrees" and by_key["S6"] == "agrees"  # robust at any resolution
     # header: version and resolution from the sweeps' base configs

@@ -4,22 +4,31 @@ The paper's fall has no contact model; ours (docs/model.md, "Contact with the tu
 object may not come closer than ``d_c`` to the wall or the base (the separation at which it meets
 the film). A step of the fall moves the object by ``ε Φ``, ``Φ = (F, τ)`` its force and torque
 (the generalised force; the fall's mobility is ε for translation and rotation alike). A step that
-would bring it closer is replaced by ``ε (Φ + Σ_i λ_i J_i)``: each contact i (wall, base) adds a
-normal reaction ``λ_i ≥ 0`` along
+would bring it closer is replaced by ``ε (Φ + Σ_i λ_i J_i)``: each contact point i adds a normal
+reaction ``λ_i ≥ 0`` along
 
     J_i = (−ν_i, −(p_i − c) × ν_i),
 
-the generalised force of a unit push on the object at its closest point p_i, against ν_i, the
-unit normal of the tube there pointing out of the tube (the wall's radial direction at p_i, or
-−e_z at the base). ``J_i`` is also the gradient of the gap g_i with respect to the pose, so the
-reactions are the multipliers of the constraints ``g_i ≥ d_c`` (complementarity: λ_i > 0 only
-where the object stays at the gap d_c); they remove the part of the step that goes into the tube
-(inward-normal translation and the rotation about the contact point that would push the object
-in) and leave the sliding along it. The reaction is computed from the removed part of the step:
-with ``M_ij = ε J_i·J_j``, ``λ`` solves ``M λ = d_c − g(after the free step)`` on the active
-contacts, which is ≥ 0 by construction (negative multipliers drop their contact). The gaps are
-nonlinear in the pose (the wall is round, the step turns the object), so the contact points,
-normals and λ are updated at the end pose until the gaps equal d_c to :attr:`ContactOptions.tol`.
+the generalised force of a unit push on the object at the point p_i, against ν_i, the unit normal
+of the tube there pointing out of the tube (the wall's radial direction at p_i, or −e_z at the
+base). ``J_i`` is also the gradient of the point's gap with respect to the pose, so the reactions
+are the multipliers of the constraints ``gap_i ≥ d_c``: each point either pushes (λ_i > 0) and
+stays at the gap d_c, or does not (λ_i = 0). They remove the part of the step that goes into the
+tube (the inward-normal translation and the rotation that would press the object in) and leave the
+sliding along it; being multipliers of one-sided constraints they are ≥ 0 by construction.
+
+The contact points are points of the object (fixed in it while it steps): where it is closest to
+the wall (each local closest point: a flat cube leans on the round wall with two corners) or to
+the base, and the support points of directions up to 0.1 rad off the tube's normal there, which on
+a face of a cube lie near its edges and corners, so that a face pressed on the tube is held at its
+edges rather than at one point that jumps across it as the face tilts. The reaction is the
+smallest (in the fall's metric: the end pose nearest the free step's) that keeps every contact
+point at least d_c from the tube after the step, found by sequential quadratic programming (each
+round a least-distance problem of the gaps linearised at the current end pose, solved as a
+non-negative least-squares problem); its split into the λ_i ≥ 0 of the points that end at d_c is
+another non-negative least-squares problem. If some other part of the object still comes closer
+than d_c (the core's own gap functions decide), its closest points join the contact points and the
+step is solved again.
 """
 
 from __future__ import annotations
@@ -173,19 +182,6 @@ def wall_contact(lam: int, r_s: float, r_c: float, c, R) -> TubeContact:
     return wall_contacts(lam, r_s, r_c, c, R)[0]
 
 
-def _wall_gap_near(lam: int, r_s: float, r_c: float, c, R, azimuth: float) -> float:
-    """The gap to the wall of the object's locally closest point near ``azimuth`` (the local
-    maximum of the reach found by climbing from there, a scan cell at a time)."""
-    c = np.asarray(c, float)
-    a = azimuth
-    for _ in range(_SCAN):
-        best, value = _refine(lam, r_s, c, R, a - _CELL, a + _CELL)
-        if abs(best - a) < 0.99 * _CELL:  # inside the window: the local maximum
-            return r_c - value
-        a = best
-    return r_c - value
-
-
 def base_contact(lam: int, r_s: float, c, R) -> TubeContact:
     """The object's closest approach to the base z = 0: gap ``z_min``, the lowest point, normal −e_z."""
     c = np.asarray(c, float)
@@ -201,17 +197,75 @@ def _gaps(lam, r_s, r_c, c, R) -> np.ndarray:
     return np.array([r_c - obj.max_radius(), obj.z_min()])
 
 
-def _contact_gaps(contacts, lam, r_s, r_c, c, R) -> np.ndarray:
-    base = None
+#: A shortfall of the gap below d_c this small (relative to d_c) that new contact points do not
+#: halve is closed by raising the points' target.
+_ROUND_OFF = 1e-9
+
+
+#: The unit (rad) of how far off the tube's normal the directions of the extra contact points of a
+#: face are; the furthest are 2 FACE_SPREAD off.
+FACE_SPREAD = 0.05
+
+
+#: The tilts (in units of FACE_SPREAD) of those directions towards each of the normal's tangents.
+_TILTS = (-2.0, -1.0, -0.4, 0.0, 0.4, 1.0, 2.0)
+
+
+def _around(normal) -> List[np.ndarray]:
+    """Unit directions around ``normal``: tilted towards its two tangents by the angles _TILTS x
+    FACE_SPREAD (a grid of 7 x 7, the normal itself at its centre)."""
+    normal = np.asarray(normal, float)
+    t1 = np.cross(normal, [0.0, 0.0, 1.0] if abs(normal[2]) < 0.9 else [1.0, 0.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(normal, t1)
     out = []
-    for ct in contacts:
-        if ct.kind == "wall":
-            out.append(_wall_gap_near(lam, r_s, r_c, c, R, ct.azimuth))
-        else:
-            if base is None:
-                base = native().SuperQuadric(lam, r_s, np.asarray(c, float), np.asarray(R, float)).z_min()
-            out.append(base)
-    return np.array(out)
+    for a in _TILTS:
+        for b in _TILTS:
+            d = normal + np.tan(a * FACE_SPREAD) * t1 + np.tan(b * FACE_SPREAD) * t2
+            out.append(d / np.linalg.norm(d))
+    return out
+
+
+@dataclass(frozen=True)
+class _Point:
+    """A contact point fixed in the object: its body coordinates and which part of the tube."""
+
+    kind: str
+    body: np.ndarray
+
+    def world(self, c, R) -> np.ndarray:
+        return np.asarray(c, float) + np.asarray(R, float) @ self.body
+
+    def normal(self, x) -> np.ndarray:
+        if self.kind == "base":
+            return np.array([0.0, 0.0, -1.0])
+        radial = np.array([x[0], x[1], 0.0])
+        return radial / np.linalg.norm(radial)
+
+    def gap(self, r_c: float, c, R) -> float:
+        x = self.world(c, R)
+        return float(x[2]) if self.kind == "base" else float(r_c - np.hypot(x[0], x[1]))
+
+    def jacobian(self, c, R) -> np.ndarray:
+        x = self.world(c, R)
+        return TubeContact(self.kind, 0.0, x, self.normal(x)).jacobian(c)
+
+
+def _candidates(kind: str, lam: int, r_s: float, r_c: float, c, R, within: float) -> List[_Point]:
+    """The contact points of the object with the wall or the base at the pose (c, R): its closest
+    point(s) and the support points of directions up to 2 FACE_SPREAD off the tube's normal there."""
+    R = np.asarray(R, float)
+    if kind == "wall":
+        closest = wall_contacts(lam, r_s, r_c, c, R, within=within)
+    else:
+        closest = [base_contact(lam, r_s, c, R)]
+    points = []
+    for ct in closest:
+        direction = ct.normal if kind == "base" else np.array([np.cos(ct.azimuth), np.sin(ct.azimuth), 0.0])
+        for d in _around(direction):
+            _, p = support_point(lam, r_s, R, d)
+            points.append(_Point(kind, R.T @ p))
+    return points
 
 
 def constrained_step(lam: int, r_s: float, r_c: float, centre, R, force, torque, eps: float,
@@ -221,83 +275,126 @@ def constrained_step(lam: int, r_s: float, r_c: float, centre, R, force, torque,
 
     ``pose_after(force, torque)`` is the fall's step, returning the next ``(centre, R)``; the step
     with the returned reaction added, ``pose_after(force + r.force, torque + r.torque)``, leaves
-    both gaps ≥ ``options.gap`` and the gap of each contact point with λ > 0 within ``2 options.tol``
-    above it. A free step (both gaps ≥ ``options.gap`` after it) returns zero reaction exactly.
-    The reactions act at the object's closest points to the wall (each local one that the step
-    can bring within d_c) and to the base at the start of the step, along the tube's normals
-    there; their sizes are found by Newton's method on the gaps after the step (a
-    finite-difference Jacobian: the gaps are smooth in the sizes for fixed directions).
+    both gaps (the core's) ≥ ``options.gap``, and every contact point that pushes at
+    ``options.gap + options.tol`` to within ``options.tol``. A free step (both gaps ≥
+    ``options.gap`` after it) returns zero reaction exactly.
     """
     force = np.asarray(force, float)
     torque = np.asarray(torque, float)
     centre = np.asarray(centre, float)
+    R = np.asarray(R, float)
     target = options.gap + options.tol
-    g_free = _gaps(lam, r_s, r_c, *pose_after(force, torque))
-    if np.all(g_free >= options.gap):
+    g = _gaps(lam, r_s, r_c, *pose_after(force, torque))
+    if np.all(g >= options.gap):
         return ContactStep(np.zeros(3), np.zeros(3))
-    # every point of the object that the step can move into the layer d_c: the step moves a point
-    # by at most eps (|F| + |tau| reach) (three times that, for the reactions' own moves)
-    reach = r_s * np.sqrt(3.0)
-    travel = 3.0 * eps * (np.linalg.norm(force) + np.linalg.norm(torque) * reach)
-    gaps_now = _gaps(lam, r_s, r_c, centre, R)
-    contacts: List[TubeContact] = []
-    if g_free[0] < options.gap:
-        contacts += wall_contacts(lam, r_s, r_c, centre, R, within=max(0.0, options.gap + travel - gaps_now[0]))
-    if g_free[1] < options.gap:
-        contacts.append(base_contact(lam, r_s, centre, R))
+    # every part of the object the step can move into the layer d_c: a step moves a point by at
+    # most eps (|F| + |tau| reach); three times that covers the reactions' own moves
+    travel = 3.0 * eps * (np.linalg.norm(force) + np.linalg.norm(torque) * r_s * np.sqrt(3.0))
+    now = _gaps(lam, r_s, r_c, centre, R)
+    points: List[_Point] = []
+    c_free, R_free = pose_after(force, torque)
+    for k, kind in enumerate(CONTACT_KINDS):
+        if g[k] < options.gap or now[k] < options.gap + travel:
+            points += _candidates(kind, lam, r_s, r_c, centre, R, within=options.gap + travel)
+            # and where the free step would put the object closest: the reaction moves it little
+            # from there, so its closest point after the step is near
+            points += [_Point(kind, R_free.T @ (ct.point - c_free)) for ct in
+                       (wall_contacts(lam, r_s, r_c, c_free, R_free, within=travel) if kind == "wall"
+                        else [base_contact(lam, r_s, c_free, R_free)])]
+    last_short = np.inf
     for it in range(1, options.max_iterations + 1):
-        J = np.stack([ct.jacobian(centre) for ct in contacts])
-
-        def gaps_after(sizes):
-            Q = sizes @ J
-            return _contact_gaps(contacts, lam, r_s, r_c, *pose_after(force + Q[:3], torque + Q[3:]))
-
-        sizes, active = _reactions(gaps_after, len(contacts), target, options)
-        Q = sizes @ J
+        Q = _projection(points, r_c, force, torque, pose_after, target, eps)
         c1, R1 = pose_after(force + Q[:3], torque + Q[3:])
         g = _gaps(lam, r_s, r_c, c1, R1)
         if np.all(g >= options.gap):
-            wall = float(sum(s for s, ct in zip(sizes, contacts) if ct.kind == "wall"))
-            base = float(sum(s for s, ct in zip(sizes, contacts) if ct.kind == "base"))
-            return ContactStep(Q[:3].copy(), Q[3:].copy(), wall=wall, base=base, points=int(active.sum()),
+            sizes, pushing = _reactions(points, r_c, c1, R1, Q, target, options)
+            wall = float(sum(s for s, p in zip(sizes, points) if p.kind == "wall"))
+            base = float(sum(s for s, p in zip(sizes, points) if p.kind == "base"))
+            return ContactStep(Q[:3].copy(), Q[3:].copy(), wall=wall, base=base, points=int(pushing.sum()),
                                iterations=it)
-        # a part of the object not among the contacts reaches into the layer: add it
-        known = [ct.azimuth for ct in contacts if ct.kind == "wall"]
-        if g[0] < options.gap:
-            for ct in wall_contacts(lam, r_s, r_c, centre, R, within=options.gap + 10 * travel):
-                if all(abs(np.angle(np.exp(1j * (ct.azimuth - a)))) > 2 * _CELL for a in known):
-                    contacts.append(ct)
-        if g[1] < options.gap and not any(ct.kind == "base" for ct in contacts):
-            contacts.append(base_contact(lam, r_s, centre, R))
+        # another part of the object reaches into the layer: its closest points after the step,
+        # and those around them, join the points
+        short = options.gap - float(g.min())
+        if short <= _ROUND_OFF * options.gap and short > 0.5 * last_short:
+            # new points no longer help: they are held at the target but the surface between
+            # them bulges past it by round-off (a flat face): hold them that much further out
+            target += 2.0 * short
+        last_short = short
+        for k, kind in enumerate(CONTACT_KINDS):
+            if g[k] < options.gap:
+                points += _candidates(kind, lam, r_s, r_c, c1, R1, within=0.0)
     raise RuntimeError(f"the step cannot be held off the tube: gaps {g[0]:.3e} (wall), {g[1]:.3e} (base) after "
                        f"{options.max_iterations} rounds of contact points (d_c = {options.gap:g})")
 
 
-def _reactions(gaps_after: Callable, n: int, target: float, options: ContactOptions):
-    """Sizes λ ≥ 0 of the ``n`` reactions that put the gaps of the pushing contacts at ``target``
-    and leave the others ≥ ``options.gap`` (Newton's method on the active set; a contact whose λ
-    would turn negative, i.e. pull, drops out). Returns (sizes, active)."""
-    sizes = np.zeros(n)
-    g = gaps_after(sizes)
-    active = g < options.gap
-    for _ in range(options.max_iterations):
-        touching = np.abs(g - target) <= options.tol
-        if np.all(g >= options.gap) and np.all(touching[active]):
-            return sizes, active
-        active |= g < options.gap
-        idx = np.flatnonzero(active)
-        jac = np.empty((len(idx), len(idx)))
-        for col, j in enumerate(idx):
-            bumped = sizes.copy()
-            d = 1e-7 * max(1.0, abs(sizes[j]))
-            bumped[j] += d
-            jac[:, col] = (gaps_after(bumped)[idx] - g[idx]) / d
-        new = sizes.copy()
-        new[idx] += np.linalg.lstsq(jac, target - g[idx], rcond=None)[0]
-        pulling = new < 0.0
-        new[pulling] = 0.0
-        active &= ~pulling
-        sizes = new
-        g = gaps_after(sizes)
-    raise RuntimeError(f"the contact reactions did not converge: gaps {np.array2string(g, precision=3)} after "
-                       f"{options.max_iterations} Newton steps (d_c = {options.gap:g})")
+def _point_gaps(points: List[_Point], r_c: float, c, R) -> np.ndarray:
+    """The gaps of the contact points at the pose (c, R), all at once."""
+    body = np.stack([p.body for p in points])
+    x = np.asarray(c, float) + body @ np.asarray(R, float).T
+    wall = np.array([p.kind == "wall" for p in points])
+    return np.where(wall, r_c - np.hypot(x[:, 0], x[:, 1]), x[:, 2])
+
+
+def _pushes(points: List[_Point], c, R) -> np.ndarray:
+    """(n, 6): the generalised force of a unit push at each contact point at the pose (c, R), which
+    is also the gradient of its gap with respect to (centre, rotation angles)."""
+    c = np.asarray(c, float)
+    body = np.stack([p.body for p in points])
+    x = c + body @ np.asarray(R, float).T
+    wall = np.array([p.kind == "wall" for p in points])
+    radial = np.stack([x[:, 0], x[:, 1], np.zeros(len(x))], axis=1)
+    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
+    normal = np.where(wall[:, None], radial, np.array([0.0, 0.0, -1.0]))
+    return -np.concatenate([normal, np.cross(x - c, normal)], axis=1)
+
+
+def _least_distance(G: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """The shortest x with G x ≥ h (least-distance programming by non-negative least squares,
+    Lawson and Hanson): the multipliers u ≥ 0 minimise |E u − f| with E = [Gᵀ; hᵀ], f = e_last,
+    and x = −r[:-1] / r[-1] for the residual r."""
+    from scipy.optimize import nnls
+
+    n = G.shape[1]
+    E = np.vstack([G.T, h[None, :]])
+    f = np.zeros(n + 1)
+    f[-1] = 1.0
+    u = nnls(E, f, maxiter=50 * E.shape[1])[0]
+    r = E @ u - f
+    if abs(r[-1]) < 1e-300:
+        raise RuntimeError("the contact constraints of the step cannot all be met")
+    return -r[:-1] / r[-1]
+
+
+def _projection(points: List[_Point], r_c: float, force, torque, pose_after: Callable, target: float,
+                eps: float) -> np.ndarray:
+    """The smallest generalised reaction Q (|Q|: the end pose nearest the free step's in the fall's
+    metric) that keeps every contact point at least ``target`` from the tube after the step
+    ``pose_after(force + Q[:3], torque + Q[3:])``: sequential quadratic programming, each step the
+    least-distance problem of the gaps linearised at the current end pose (their gradient there
+    is eps times each point's push)."""
+    Q = np.zeros(6)
+    for _ in range(50):
+        c1, R1 = pose_after(force + Q[:3], torque + Q[3:])
+        g = _point_gaps(points, r_c, c1, R1) - target
+        A = eps * _pushes(points, c1, R1)
+        new = _least_distance(A, A @ Q - g)
+        done = np.linalg.norm(new - Q) <= 1e-12 * max(1.0, np.linalg.norm(Q))
+        Q = new
+        if done:
+            break
+    return Q
+
+
+def _reactions(points: List[_Point], r_c: float, c1, R1, Q, target: float, options: ContactOptions):
+    """The normal reactions λ ≥ 0 of the contact points that make up the reaction Q: Q = Σ λ_i J_i
+    over the points at the gap after the step (``target`` within ``options.tol``, their pushes J_i
+    at the end pose), by non-negative least squares. Returns (λ, pushing)."""
+    from scipy.optimize import nnls
+
+    gaps = _point_gaps(points, r_c, c1, R1)
+    touching = np.flatnonzero(gaps <= target + 1e3 * options.tol)
+    sizes = np.zeros(len(points))
+    if len(touching):
+        J = _pushes([points[k] for k in touching], c1, R1)
+        sizes[touching] = nnls(J.T, Q)[0]
+    return sizes, sizes > 0.0

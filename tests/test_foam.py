@@ -93,7 +93,7 @@ def test_films_far_apart_each_act_as_a_one_film_tube(far_apart):
     """For each film of the foam, the film's forces along the pass equal those of a one-film tube
     holding the same gas below its film (h' = (2 m V_b + V_obj)/(π r_c²), so the film is flat at the
     same height), along the same poses from the same entry pose: the same attach and detach poses,
-    and forces within 0.5 % of max |F| (measured 0.11 % and 0.16 % for films 0 and 2; they start
+    and forces within 0.5 % of max |F| (measured 0.13 % and 0.09 % for films 0 and 2; they start
     from cuts by different rest planes, so their meshes differ at the discretisation's level). The
     middle film rests at 8 in both tubes: there the forces are equal to the last bit, so the other
     films of the foam change nothing."""

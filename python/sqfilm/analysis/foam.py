@@ -23,14 +23,38 @@ __all__ = ["group_runs", "flat_after_each_film", "offcentre_table", "double_atta
 
 
 def group_runs(sweep: Sweep, group: str) -> List[RunData]:
-    """The runs of ``group`` with trajectory rows, in the sweep's order."""
+    """The runs of ``group`` with trajectory rows, in the sweep's order.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        A foam or tube sweep.
+    group : str
+        The group label (``offcentre``, ``random``, ``short``).
+
+    Returns
+    -------
+    list of RunData
+        The runs.
+    """
     return [r for r in sweep.present if r.labels.get("group") == group]
 
 
 def flat_after_each_film(source: Union[str, Path, Sweep]) -> List[Tuple[int, int, Tuple[float, float]]]:
     """For each film of the foam's random group: (runs flat just after passing it, runs that passed
     it, 95 % Wilson interval of the fraction). A run that did not pass a film (failed, stopped) is
-    not counted for it or the films below."""
+    not counted for it or the films below.
+
+    Parameters
+    ----------
+    source : str, Path or Sweep
+        A foam sweep or its directory.
+
+    Returns
+    -------
+    list of (int, int, (float, float))
+        One entry per film, top first.
+    """
     sweep = source if isinstance(source, Sweep) else Sweep(source)
     runs = group_runs(sweep, "random")
     if not runs:
@@ -50,7 +74,18 @@ def flat_after_each_film(source: Union[str, Path, Sweep]) -> List[Tuple[int, int
 
 def wall_contact(run: RunData) -> Optional[dict]:
     """Where a run's object first met the wall: ``step``, ``z0``, ``r_xy`` and ``film`` (the film
-    holding it then, -1 if none); None if it never did."""
+    holding it then, -1 if none).
+
+    Parameters
+    ----------
+    run : RunData
+        A run of a sweep.
+
+    Returns
+    -------
+    dict or None
+        None if it never did.
+    """
     data = run.data
     t = run.trajectory
     if t is None:
@@ -68,7 +103,18 @@ def wall_contact(run: RunData) -> Optional[dict]:
 def offcentre_table(sweep: Sweep) -> List[dict]:
     """One entry per off-centre foam run: ``name``, ``object``, ``r_fraction``, ``status``, the r_xy
     after each film it passed (``r_xy_after``, one per film, NaN where it did not pass) and where it
-    met the wall (``wall``: :func:`wall_contact`)."""
+    met the wall (``wall``: :func:`wall_contact`).
+
+    Parameters
+    ----------
+    sweep : Sweep
+        A foam or tube sweep.
+
+    Returns
+    -------
+    list of dict
+        The entries, in the sweep's order.
+    """
     rows = []
     for r in group_runs(sweep, "offcentre"):
         passages = film_passages(r.data)
@@ -82,7 +128,18 @@ def double_attachment(run: RunData) -> dict:
     """How two films held a run's object at once: ``steps`` (the number of steps with two attached),
     ``z_range`` (z0 from the first to the last such step), ``pairs`` (the film pairs),
     ``max_force`` (the largest upward film force Fn_z + Fp_z summed over the films at such a step)
-    and ``share`` (the lower film's part of it there)."""
+    and ``share`` (the lower film's part of it there).
+
+    Parameters
+    ----------
+    run : RunData
+        A run of a sweep.
+
+    Returns
+    -------
+    dict
+        As above.
+    """
     t = run.trajectory
     attached = t["film_state"] == FILM_STATE_CODES["attached"]
     both = np.flatnonzero(attached.sum(axis=1) >= 2)
@@ -103,7 +160,18 @@ def double_attachment(run: RunData) -> dict:
 
 
 def tube_table(sweep: Sweep) -> Dict[str, Dict[Tuple[float, float], float]]:
-    """Max Fn_z of each finished tube-study run: {object: {(r_c, bubble length): max Fn_z}}."""
+    """Max Fn_z of each finished tube-study run.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        A foam or tube sweep.
+
+    Returns
+    -------
+    dict
+        ``{object: {(r_c, bubble length): max Fn_z}}``.
+    """
     out: Dict[str, Dict[Tuple[float, float], float]] = {}
     for r in sweep.runs:
         if r.row is None or not r.finished:

@@ -321,8 +321,19 @@ class Config:
         return self.z0 - half, self.z0 + half
 
     def films_above_start(self) -> Tuple[bool, ...]:
-        """For each film (top first): whether the object starts entirely below it. ValueError naming
-        z0 if the object starts across a free film (a fall and a probe start clear of every film)."""
+        """For each film (top first): whether the object starts entirely below it.
+
+        Returns
+        -------
+        tuple of bool
+            One per film, top first.
+
+        Raises
+        ------
+        ValueError
+            Naming z0, if the object starts across a free film (a fall and a probe start clear
+            of every film).
+        """
         z_min, z_max = self.initial_z_extent()
         below = []
         for spec in self.film_specs:
@@ -360,7 +371,13 @@ class Config:
     def initial_max_radius(self) -> float:
         """The object's largest distance from the tube's axis in its initial pose: the largest
         ``c·u + h(u)`` over horizontal unit u, h the support function (a scan of 3600 directions,
-        below the true value by at most 1e-6 r_s)."""
+        below the true value by at most 1e-6 r_s).
+
+        Returns
+        -------
+        float
+            The distance [r_s].
+        """
         a = np.linspace(0.0, 2.0 * math.pi, 3600, endpoint=False)
         u = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)])
         q = self.lam / (self.lam - 1.0)

@@ -69,7 +69,22 @@ def sizing(cfg: Config):
 def film_spec(cfg: Config, film: Union[int, FilmSpec, None] = None, obj=None) -> FilmSpec:
     """The film ``film`` of the tube (an index, top first, or a FilmSpec). None: the one film of a
     one-film tube; in a foam the film whose rest plane cuts ``obj`` deepest, else the first film
-    below it, else the lowest."""
+    below it, else the lowest.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    film : int or FilmSpec, optional
+        The film.
+    obj : sqfilm._core.SuperQuadric, optional
+        The object, to pick the film when ``film`` is None.
+
+    Returns
+    -------
+    FilmSpec
+        The film.
+    """
     specs = cfg.film_specs
     if isinstance(film, FilmSpec):
         return film
@@ -254,6 +269,24 @@ def films_virtual_work(cfg: Config, films: Sequence, centre, R, step: float = 2e
     central differences of equilibria at fixed volumes on each film's final mesh (polished without
     upkeep so that the discrete area is a smooth function of the pose). The films are copied, not
     changed.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    films : sequence of sqfilm._core.Film
+        The equilibrated films of the tube at the pose.
+    centre : array_like, shape (3,)
+        The object's centre [r_s].
+    R : array_like, shape (3, 3)
+        Its orientation.
+    step : float, optional
+        The central-difference step [r_s, and rad for the rotations].
+
+    Returns
+    -------
+    VirtualWork
+        Both estimates of the summed force and torque.
     """
     C = native()
     centre = np.asarray(centre, dtype=float)

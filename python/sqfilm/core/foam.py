@@ -33,7 +33,22 @@ START_ABOVE_REST = 1.2
 def default_start(films: int, h: float, reach: float) -> float:
     """The default start height of a fall: :data:`START_ABOVE_REST` above the top film's rest plane,
     or lower where the top bubble is short, as high as the tube's lid allows an object reaching
-    ``reach`` from its centre (in any orientation), less a margin of 1e-3."""
+    ``reach`` from its centre (in any orientation), less a margin of 1e-3.
+
+    Parameters
+    ----------
+    films : int
+        The films of the tube.
+    h : float
+        The tube's height [r_s].
+    reach : float
+        The object's reach from its centre [r_s].
+
+    Returns
+    -------
+    float
+        The start height z0 [r_s].
+    """
     return min(films * (h / (films + 1)) + START_ABOVE_REST, h - reach - 1e-3)
 
 
@@ -46,10 +61,18 @@ FILM_STATE_CODES = {"above": 0, "attached": 1, "below": 2}
 class FilmSpec:
     """One film of the foam (lengths in r_s, volumes in r_s³).
 
-    ``index``: 0 for the top film (the first the falling object meets), N − 1 for the lowest;
-    ``rest_height``: its rest plane ``(N − index) L``, where it is cut to start an attached state;
-    ``target_volume``: the gas below it, held fixed; ``flat_above`` / ``flat_below``: the height of
-    the free flat film while the object is entirely above / below it.
+    Parameters
+    ----------
+    index : int
+        0 for the top film (the first the falling object meets), N − 1 for the lowest.
+    rest_height : float
+        Its rest plane ``(N − index) L``, where it is cut to start an attached state.
+    target_volume : float
+        The gas below it, held fixed.
+    flat_above : float
+        The height of the free flat film while the object is entirely above it.
+    flat_below : float
+        The height of the free flat film while the object is entirely below it.
     """
 
     index: int
@@ -61,7 +84,24 @@ class FilmSpec:
 
 def film_specs(films: int, h: float, r_c: float, object_volume: float) -> Tuple[FilmSpec, ...]:
     """The ``films`` films of a tube of height ``h`` and radius ``r_c`` holding an object of volume
-    ``object_volume``, top first (the module docstring has the formulas)."""
+    ``object_volume``, top first (the module docstring has the formulas).
+
+    Parameters
+    ----------
+    films : int
+        How many films.
+    h : float
+        The tube's height [r_s].
+    r_c : float
+        The tube's radius [r_s].
+    object_volume : float
+        The object's volume [r_s^3].
+
+    Returns
+    -------
+    tuple of FilmSpec
+        The films, top first.
+    """
     n = int(films)
     bubbles = n + 1
     bubble_gas = (math.pi * r_c**2 * h - object_volume) / bubbles

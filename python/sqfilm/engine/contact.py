@@ -51,9 +51,15 @@ CONTACT_KINDS = ("wall", "base")
 class ContactOptions:
     """How a step is held off the tube.
 
-    ``gap``: the smallest distance kept (d_c); ``tol``: the gaps of the contacts reach
-    ``gap`` to within this (the target is ``gap + tol``, so the object is never closer than
-    ``gap``); ``max_iterations``: updates of the contact points and reactions.
+    Parameters
+    ----------
+    gap : float
+        The smallest distance kept (d_c) [r_s].
+    tol : float, optional
+        The gaps of the contacts reach ``gap`` to within this (the target is ``gap + tol``, so
+        the object is never closer than ``gap``) [r_s].
+    max_iterations : int, optional
+        Rounds of contact points (each a new set of points and reactions).
     """
 
     gap: float
@@ -63,9 +69,22 @@ class ContactOptions:
 
 @dataclass(frozen=True)
 class TubeContact:
-    """Where the object is (locally) closest to the wall or the base: the gap, the object's closest
-    point and the tube's unit normal there, pointing out of the tube; for the wall also the azimuth
-    of the point's direction of reach (a local maximum of the object's distance from the axis)."""
+    """Where the object is (locally) closest to the wall or the base.
+
+    Parameters
+    ----------
+    kind : str
+        ``"wall"`` or ``"base"``.
+    gap : float
+        The gap there [r_s].
+    point : ndarray, shape (3,)
+        The object's closest point [r_s].
+    normal : ndarray, shape (3,)
+        The tube's unit normal there, pointing out of the tube.
+    azimuth : float, optional
+        For the wall, the azimuth of the point's direction of reach (a local maximum of the
+        object's distance from the axis) [rad].
+    """
 
     kind: str
     gap: float
@@ -74,18 +93,43 @@ class TubeContact:
     azimuth: float = float("nan")
 
     def jacobian(self, centre) -> np.ndarray:
-        """(6,): the gradient of the gap with respect to (centre, rotation angles), which is also
-        the generalised force (force, torque about the centre) of a unit push at the point."""
+        """The gradient of the gap with respect to (centre, rotation angles), which is also the
+        generalised force (force, torque about the centre) of a unit push at the point.
+
+        Parameters
+        ----------
+        centre : array_like, shape (3,)
+            The object's centre [r_s].
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            (force, torque).
+        """
         arm = self.point - np.asarray(centre, float)
         return -np.concatenate([self.normal, np.cross(arm, self.normal)])
 
 
 @dataclass(frozen=True)
 class ContactStep:
-    """The tube's reaction during one step: ``force`` and ``torque`` (about the centre) on the
-    object, and the normal reactions ``wall`` (summed over the wall's contact points) and ``base``
-    (≥ 0; 0 when the step is free), in units of force (γ r_s) and torque (γ r_s²);
-    ``points``: how many contact points pushed."""
+    """The tube's reaction during one step.
+
+    Parameters
+    ----------
+    force : ndarray, shape (3,)
+        The tube's force on the object [gamma r_s].
+    torque : ndarray, shape (3,)
+        Its torque about the centre [gamma r_s^2].
+    wall : float, optional
+        The wall's normal reaction, summed over its contact points (≥ 0; 0 when the step is
+        free) [gamma r_s].
+    base : float, optional
+        The base's normal reaction (≥ 0) [gamma r_s].
+    points : int, optional
+        How many contact points pushed.
+    iterations : int, optional
+        Rounds of contact points used.
+    """
 
     force: np.ndarray
     torque: np.ndarray
@@ -96,6 +140,7 @@ class ContactStep:
 
     @property
     def reactions(self) -> Dict[str, float]:
+        """The normal reactions by part of the tube, ``{"wall": ..., "base": ...}``."""
         return {"wall": self.wall, "base": self.base}
 
 
@@ -104,7 +149,26 @@ def support_point(lam: int, r_s: float, R, v) -> Tuple[float, np.ndarray]:
     offset ``p = x − c`` of the point where it is reached, for the super-quadric of exponent
     ``lam`` and size ``r_s`` turned by ``R`` (Hölder: ``h = r_s ‖Rᵀv‖_q``, q = λ/(λ − 1), reached
     at ``R ∇‖w‖_q``; for v along a body axis that is the centre of the face, as it should be for
-    a face pressed flat on the base)."""
+    a face pressed flat on the base).
+
+    Parameters
+    ----------
+    lam : int
+        The object's shape exponent.
+    r_s : float
+        Its size [r_s].
+    R : array_like, shape (3, 3)
+        Its orientation.
+    v : array_like, shape (3,)
+        The direction.
+
+    Returns
+    -------
+    h : float
+        The support function [r_s].
+    p : ndarray, shape (3,)
+        The offset of the supporting point from the centre [r_s].
+    """
     R = np.asarray(R, float)
     w = R.T @ np.asarray(v, float)
     q = lam / (lam - 1.0)
@@ -159,7 +223,28 @@ def _wall_point(lam: int, r_s: float, r_c: float, c, R, azimuth: float, gap: flo
 def wall_contacts(lam: int, r_s: float, r_c: float, c, R, within: float = 0.0) -> List[TubeContact]:
     """The object's points of locally closest approach to the wall whose gap is within ``within``
     of the smallest, the closest first. A body may touch a round wall at more than one point (a
-    flat cube leaning on it with two corners of a face); each is a contact of its own."""
+    flat cube leaning on it with two corners of a face); each is a contact of its own.
+
+    Parameters
+    ----------
+    lam : int
+        The object's shape exponent.
+    r_s : float
+        Its size [r_s].
+    r_c : float
+        The tube's radius [r_s].
+    c : array_like, shape (3,)
+        The object's centre [r_s].
+    R : array_like, shape (3, 3)
+        Its orientation.
+    within : float, optional
+        How much larger than the smallest a gap may be [r_s].
+
+    Returns
+    -------
+    list of TubeContact
+        The points, the closest first.
+    """
     c = np.asarray(c, float)
     azimuths = np.arange(_SCAN) * _CELL
     values = _reach(lam, r_s, c, R, azimuths)
@@ -178,12 +263,48 @@ def wall_contacts(lam: int, r_s: float, r_c: float, c, R, within: float = 0.0) -
 
 def wall_contact(lam: int, r_s: float, r_c: float, c, R) -> TubeContact:
     """The object's closest approach to the wall: gap ``r_c − max radius``, the closest point and
-    the wall's outward (radial) normal there."""
+    the wall's outward (radial) normal there.
+
+    Parameters
+    ----------
+    lam : int
+        The object's shape exponent.
+    r_s : float
+        Its size [r_s].
+    r_c : float
+        The tube's radius [r_s].
+    c : array_like, shape (3,)
+        The object's centre [r_s].
+    R : array_like, shape (3, 3)
+        Its orientation.
+
+    Returns
+    -------
+    TubeContact
+        The closest point.
+    """
     return wall_contacts(lam, r_s, r_c, c, R)[0]
 
 
 def base_contact(lam: int, r_s: float, c, R) -> TubeContact:
-    """The object's closest approach to the base z = 0: gap ``z_min``, the lowest point, normal −e_z."""
+    """The object's closest approach to the base z = 0: gap ``z_min``, the lowest point, normal −e_z.
+
+    Parameters
+    ----------
+    lam : int
+        The object's shape exponent.
+    r_s : float
+        Its size [r_s].
+    c : array_like, shape (3,)
+        The object's centre [r_s].
+    R : array_like, shape (3, 3)
+        Its orientation.
+
+    Returns
+    -------
+    TubeContact
+        The lowest point.
+    """
     c = np.asarray(c, float)
     down = np.array([0.0, 0.0, -1.0])
     gap = native().SuperQuadric(lam, r_s, c, np.asarray(R, float)).z_min()
@@ -278,6 +399,39 @@ def constrained_step(lam: int, r_s: float, r_c: float, centre, R, force, torque,
     both gaps (the core's) ≥ ``options.gap``, and every contact point that pushes at
     ``options.gap + options.tol`` to within ``options.tol``. A free step (both gaps ≥
     ``options.gap`` after it) returns zero reaction exactly.
+
+    Parameters
+    ----------
+    lam : int
+        The object's shape exponent.
+    r_s : float
+        Its size [r_s].
+    r_c : float
+        The tube's radius [r_s].
+    centre : array_like, shape (3,)
+        The object's centre at the start of the step [r_s].
+    R : array_like, shape (3, 3)
+        Its orientation there.
+    force : array_like, shape (3,)
+        The force on the object, its weight included [gamma r_s].
+    torque : array_like, shape (3,)
+        The torque about its centre [gamma r_s^2].
+    eps : float
+        The fall's step factor (its mobility).
+    pose_after : callable
+        ``pose_after(force, torque) -> (centre, R)``, the fall's step.
+    options : ContactOptions
+        The gap kept and the tolerances.
+
+    Returns
+    -------
+    ContactStep
+        The reaction.
+
+    Raises
+    ------
+    RuntimeError
+        If no reaction keeps the object d_c from the tube within ``options.max_iterations``.
     """
     force = np.asarray(force, float)
     torque = np.asarray(torque, float)

@@ -32,8 +32,21 @@ __all__ = ["FoamTracker", "FoamStep", "FilmRecord", "current_film"]
 
 @dataclass
 class FilmRecord:
-    """One film's part of a step: its state after the step, height at the wall, the equilibrium
-    (``result``) and whether it was solved this step (False: a far free film, left as it was)."""
+    """One film's part of a step.
+
+    Parameters
+    ----------
+    index : int
+        The film, top first.
+    state : FilmState
+        Its state after the step.
+    height : float
+        Its mean height where it meets the wall [r_s].
+    result : StepResult
+        Its equilibrium.
+    solved : bool
+        Whether it was solved this step (False: a far free film, left as it was).
+    """
 
     index: int
     state: FilmState
@@ -46,9 +59,35 @@ class FilmRecord:
 class FoamStep:
     """The equilibria of all films at one pose, and what the object feels from them.
 
-    ``forces``: Fn, Fp, taun, taup summed over the films; its ``dp`` is that of the current film
-    (:func:`current_film`) and its ``contact_length`` the sum. ``area``: the total film area.
-    ``events``: (kind, film index) of the attach and detach events of the step, in film order.
+    Parameters
+    ----------
+    films : list of FilmRecord
+        Each film's part, top first.
+    events : list of (str, int)
+        (kind, film index) of the attach and detach events of the step, in film order.
+    attached : bool
+        Whether any film holds the object.
+    area : float
+        The total film area [r_s^2].
+    dp : float
+        The pressure jump of the current film (:func:`current_film`) [gamma/r_s].
+    volume_lower : float
+        The gas below the current film [r_s^3].
+    forces : FilmForces
+        Fn, Fp, taun, taup summed over the films; its ``dp`` that of the current film and its
+        ``contact_length`` the sum.
+    iterations : int
+        Solver iterations, summed over the films.
+    seconds : float
+        Wall time of the step [s].
+    converged : bool
+        Whether every film converged.
+    reason : str
+        The solver's message (each failed film's, else the current film's).
+    gradient_evaluations : int, optional
+        Summed over the films.
+    current : int, optional
+        The index of the current film.
     """
 
     films: List[FilmRecord]
@@ -67,13 +106,30 @@ class FoamStep:
 
     @property
     def event(self) -> Optional[str]:
-        """The kind of the step's first event (None if none)."""
+        """The kind of the step's first event.
+
+        Returns
+        -------
+        str or None
+            None if the step has no event.
+        """
         return self.events[0][0] if self.events else None
 
 
 def current_film(states: Sequence[FilmState]) -> int:
     """The film the object is at: the lowest attached film, else the first one still below the
-    object (the next it meets), else the lowest."""
+    object (the next it meets), else the lowest.
+
+    Parameters
+    ----------
+    states : sequence of FilmState
+        The films' states, top first.
+
+    Returns
+    -------
+    int
+        The film's index.
+    """
     attached = [k for k, s in enumerate(states) if s is FilmState.ATTACHED]
     if attached:
         return attached[-1]
@@ -96,8 +152,13 @@ def film_height(film) -> float:
 class FoamTracker:
     """The films of the tube carried through a sequence of object poses (top film first).
 
-    ``trackers``: the per-film trackers to use (default one :class:`FilmTracker` per film of
-    ``cfg``); a single tracker of a one-film tube may be given, e.g. one that counts its work.
+    Parameters
+    ----------
+    cfg : Config
+        The parameters of the model, mesh and solver (its ``films``).
+    trackers : sequence of FilmTracker, optional
+        The per-film trackers to use (default one :class:`FilmTracker` per film of ``cfg``); a
+        single tracker of a one-film tube may be given, e.g. one that counts its work.
     """
 
     def __init__(self, cfg: Config, trackers: Optional[Sequence[FilmTracker]] = None):
@@ -116,15 +177,23 @@ class FoamTracker:
         self._changes = [0] * cfg.films
 
     def versions(self) -> List[str]:
-        """For each film, a text that changes whenever its film does (it is solved or rebuilt)."""
+        """For each film, a text that changes whenever its film does (it is solved or rebuilt).
+
+        Returns
+        -------
+        list of str
+            One per film, top first.
+        """
         return [f"{self._token}:{n}" for n in self._changes]
 
     @property
     def states(self) -> List[FilmState]:
+        """The films' states, top first."""
         return [t.state for t in self.trackers]
 
     @property
     def current(self) -> int:
+        """The index of the film the object is at (:func:`current_film`)."""
         return current_film(self.states)
 
     @property
@@ -139,6 +208,7 @@ class FoamTracker:
 
     @property
     def n_vertices(self) -> int:
+        """The vertices of all the films' meshes."""
         return sum(t.film.n_vertices for t in self.trackers if t.film is not None)
 
     @property
@@ -148,7 +218,15 @@ class FoamTracker:
 
     def start(self, centre, R) -> None:
         """Put every film the object starts below into the state below (its free film built flat):
-        a fall or a probe may start between the films of a foam. The others start above."""
+        a fall or a probe may start between the films of a foam. The others start above.
+
+        Parameters
+        ----------
+        centre : array_like, shape (3,)
+            The object's first centre [r_s].
+        R : array_like, shape (3, 3)
+            Its first orientation.
+        """
         obj = equilibria.make_object(self.cfg, centre, R)
         for t in self.trackers:
             if t.film is None and obj.z_max() < t.spec.flat_below:
@@ -163,6 +241,21 @@ class FoamTracker:
         return tracker.spec.flat_below - obj.z_max()
 
     def step(self, centre, R) -> FoamStep:
+        """Every film at the object's next pose: each film near the object (or attached) is
+        solved, a free film far from it is left as it was.
+
+        Parameters
+        ----------
+        centre : array_like, shape (3,)
+            The object's centre [r_s].
+        R : array_like, shape (3, 3)
+            Its orientation.
+
+        Returns
+        -------
+        FoamStep
+            The films' equilibria and their sums.
+        """
         t0 = time.perf_counter()
         obj = equilibria.make_object(self.cfg, centre, R)
         records: List[FilmRecord] = []
@@ -205,7 +298,15 @@ class FoamTracker:
                         gradient_evaluations=_sum([r.gradient_evaluations for r in results]), current=current)
 
     def mesh(self):
-        """``(vertices, faces)`` of all films as one mesh (the films' vertices in film order)."""
+        """All films as one mesh (the films' vertices in film order).
+
+        Returns
+        -------
+        vertices : ndarray, shape (N, 3)
+            The vertices [r_s].
+        faces : ndarray, shape (M, 3)
+            The triangles, 0-based.
+        """
         vertices, faces, offset = [], [], 0
         for t in self.trackers:
             if t.film is None:
@@ -218,13 +319,33 @@ class FoamTracker:
     # ------------------------------------------------------------------ resuming
     def restore(self, states: Sequence[FilmState], centre, R) -> None:
         """Every film rebuilt from scratch in its recorded state at a pose (see
-        :meth:`FilmTracker.restore`)."""
+        :meth:`FilmTracker.restore`).
+
+        Parameters
+        ----------
+        states : sequence of FilmState
+            The films' states, top first.
+        centre : array_like, shape (3,)
+            The object's centre [r_s].
+        R : array_like, shape (3, 3)
+            Its orientation.
+        """
         for k, (t, s) in enumerate(zip(self.trackers, states)):
             t.restore(s, centre, R)
             self._changes[k] += 1
 
     def restore_checkpoints(self, checkpoints: Sequence[dict], centre, R) -> None:
-        """Every film from its saved mesh (see :meth:`FilmTracker.restore_checkpoint`)."""
+        """Every film from its saved mesh (see :meth:`FilmTracker.restore_checkpoint`).
+
+        Parameters
+        ----------
+        checkpoints : sequence of dict
+            One saved film per film, top first (as :func:`sqfilm.io.h5io.load_checkpoint` gives).
+        centre : array_like, shape (3,)
+            The object's centre at the saved step [r_s].
+        R : array_like, shape (3, 3)
+            Its orientation there.
+        """
         if len(checkpoints) != len(self.trackers):
             raise ValueError(f"the checkpoint holds {len(checkpoints)} film(s), the tube {len(self.trackers)}")
         for k, (t, ck) in enumerate(zip(self.trackers, checkpoints)):

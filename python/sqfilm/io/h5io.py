@@ -76,7 +76,18 @@ FILM_FIELDS: dict = {
 
 
 def fields_for(films: int) -> dict:
-    """Every trajectory field of a run of a tube of ``films`` films: name -> (dtype, row shape)."""
+    """Every trajectory field of a run of a tube of ``films`` films.
+
+    Parameters
+    ----------
+    films : int
+        The films of the tube.
+
+    Returns
+    -------
+    dict
+        Field name -> (dtype, shape of one row); the per-film fields have one column per film.
+    """
     out = dict(FIELDS)
     out.update({name: (dtype, (int(films),) + shape) for name, (dtype, shape) in FILM_FIELDS.items()})
     return out

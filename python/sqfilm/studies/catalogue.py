@@ -136,7 +136,24 @@ TUBE_BUBBLES = (5.0, 8.0)
 
 def tube(base: Config, r_c: float, bubble_length: float, films: int = 1) -> Config:
     """``base`` in a tube of radius ``r_c`` holding ``films`` films spaced by ``bubble_length``,
-    started above the top film (:func:`~sqfilm.core.foam.default_start`)."""
+    started above the top film (:func:`~sqfilm.core.foam.default_start`).
+
+    Parameters
+    ----------
+    base : Config
+        What the tube does not change.
+    r_c : float
+        The tube's radius [r_s].
+    bubble_length : float
+        The length of each bubble [r_s].
+    films : int, optional
+        How many films.
+
+    Returns
+    -------
+    Config
+        The config in that tube.
+    """
     h = (films + 1) * bubble_length
     return base.replace(r_c=r_c, films=films, bubble_length=bubble_length, h=h,
                         z0=round(default_start(films, h, base.object_reach), 6))

@@ -104,7 +104,18 @@ def film_passages(data: dict) -> List[dict]:
     """One entry per film of a loaded run, top first: ``film``, ``attach_step`` / ``detach_step``
     (-1 if it never happened), ``attach_z`` / ``detach_z``, and at the detachment (after the
     object has passed the film) ``r_xy``, ``alpha`` (3,) and the orientation ``class`` (NaN / None /
-    "" before it)."""
+    "" before it).
+
+    Parameters
+    ----------
+    data : dict
+        A run file as :func:`sqfilm.io.h5io.load` reads it.
+
+    Returns
+    -------
+    list of dict
+        One entry per film, top first.
+    """
     cfg = data["config"]
     t = data["trajectory"]
     films = int(cfg.get("films", 1))

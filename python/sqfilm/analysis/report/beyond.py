@@ -116,7 +116,18 @@ def _foam_lines(res: Results) -> List[str]:
 
 
 def beyond_lines(res: Results) -> List[str]:
-    """The markdown lines of the section (empty when no tube, foam or position sweep is there)."""
+    """The markdown lines of the section beyond the paper.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+
+    Returns
+    -------
+    list of str
+        The lines (empty when no tube, foam or position sweep is there).
+    """
     body = _tube_lines(res) + _position_lines(res) + _foam_lines(res)
     if not body:
         return []

@@ -100,6 +100,16 @@ def folded_tilt(alpha):
 # 1. the symmetric orientations
 
 
+#: Bound on the orientation drift of a symmetric start (the diagonal and the rotated cube), rad.
+#: A symmetric start drifts only through the mesh's asymmetry, which changes with every mesh
+#: realisation. Measured max |delta alpha| over edges 0.16, 0.18, 0.19, 0.2, 0.21, 0.22 (each edge
+#: a different mesh): rotated 6.2e-4, 4.1e-4, 1.2e-3, 1.5e-3, 7.9e-4, 2.9e-3; diagonal 1.0e-3,
+#: 1.7e-3, 1.1e-3, 3.7e-3, 2.1e-3, 1.8e-4 (and 2.6e-3 at edge 0.12). A real loss of the
+#: orientation is far larger: a diagonal start 0.001 rad off ends 0.018 rad off, 0.01 rad off ends
+#: 0.145 rad off. 6e-3 is 1.6 x the largest mesh drift and 3 x below the 0.001 rad response.
+DRIFT_BOUND = 6e-3
+
+
 def test_diagonal_and_rotated_starts_have_the_papers_angles():
     """phi0 = pi/4 is the diagonal cube, alpha = (pi/2, pi/4, pi/4); phi0 = pi/4 with
     theta0 = -atan(1/sqrt 2) is the rotated cube (a body diagonal vertical), all alpha =
@@ -112,31 +122,27 @@ def test_diagonal_and_rotated_starts_have_the_papers_angles():
 
 def test_rotated_cube_keeps_its_orientation(fall):
     """The rotated lam = 10 cube dropped centrally keeps its orientation (the film stays
-    three-fold symmetric, so the torques vanish): max |delta alpha| <= 1e-3 rad over the fall
-    (measured 7.1e-4 at edge 0.2, 6.2e-4 at 0.16: the residue is mesh asymmetry, torques of
-    order 1e-3 against |F^n_z| ~ 4)."""
+    three-fold symmetric, so the torques vanish) up to the drift that the mesh's own asymmetry
+    seeds: max |delta alpha| <= DRIFT_BOUND over the fall (see DRIFT_BOUND for the measurements)."""
     f = fall(**ROTATED)
     assert f.status == "detached"
     print(f"\nrotated: max |delta alpha| = {f.drift():.2e}, detach z0 = {f.z_detach:.4f}")
-    assert f.drift() <= 1e-3
+    assert f.drift() <= DRIFT_BOUND
 
 
 def test_diagonal_cube_keeps_its_orientation(fall):
     """The diagonal lam = 10 cube dropped centrally keeps its orientation up to mesh noise that
-    the film amplifies: max |delta alpha| <= 3e-3 rad.
+    the film amplifies: max |delta alpha| <= DRIFT_BOUND.
 
-    A bound of 1e-3 is not met at any edge tried: 1.11e-3 (edge 0.2),
-    1.01e-3 (0.16), 2.55e-3 (0.12, drifting the other way). The diagonal orientation is an
-    equilibrium by symmetry but unstable over the lower half of the fall (static torques at
-    phi = pi/4 +- 0.03, edge 0.12: restoring, -8 per rad, at z0 = 5.0; destabilising, +18, +8 and
-    +1.7 per rad at z0 = 4.0, 3.6 and 3.3), so a start 0.001 rad off the diagonal ends 0.018 rad
-    off (see the next test). The mesh's asymmetry seeds it at ~1e-4 rad, which the film turns
-    into the ~1e-3 drift measured. 3e-3 covers the three edges; a drift of the diagonal itself
-    would be >> 1e-2 (next test)."""
+    The diagonal orientation is an equilibrium by symmetry but unstable over the lower half of
+    the fall (static torques at phi = pi/4 +- 0.03, edge 0.12: restoring, -8 per rad, at z0 = 5.0;
+    destabilising, +18, +8 and +1.7 per rad at z0 = 4.0, 3.6 and 3.3), so a start 0.001 rad off
+    the diagonal ends 0.018 rad off (see the next test). The mesh's asymmetry seeds it at
+    ~1e-4 rad, which the film turns into the 2e-4 ... 4e-3 drifts measured (DRIFT_BOUND)."""
     f = fall(**DIAGONAL)
     assert f.status == "detached"
     print(f"\ndiagonal: max |delta alpha| = {f.drift():.2e}, detach z0 = {f.z_detach:.4f}")
-    assert f.drift() <= 3e-3
+    assert f.drift() <= DRIFT_BOUND
 
 
 def test_diagonal_cube_is_only_metastable(fall):

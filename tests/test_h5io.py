@@ -54,7 +54,8 @@ def make_row(i, attached=None):
 
 
 def assert_rows_equal(trajectory, rows):
-    for name, (dtype, shape) in FIELDS.items():
+    for name, field in FIELDS.items():
+        dtype, shape = field.dtype, field.shape
         got = trajectory[name]
         assert got.dtype == dtype, name
         assert got.shape == (len(rows),) + shape, name
@@ -114,7 +115,8 @@ def test_datasets_are_chunked_and_extendable(tmp_path):
         writer.append(make_row(1))
         writer.event("attach", 1)
     with h5py.File(path, "r") as f:
-        for name, (dtype, shape) in FIELDS.items():
+        for name, field in FIELDS.items():
+            dtype, shape = field.dtype, field.shape
             ds = f["trajectory"][name]
             assert ds.chunks is not None, name
             assert ds.maxshape[0] is None, name
@@ -134,7 +136,8 @@ def test_empty_file_loads_as_zero_rows(tmp_path):
     TrajectoryWriter(path, Config()).close("stopped")
     data = load(path)
     assert data["status"] == "stopped"
-    for name, (dtype, shape) in FIELDS.items():
+    for name, field in FIELDS.items():
+        dtype, shape = field.dtype, field.shape
         assert data["trajectory"][name].shape == (0,) + shape
         assert data["trajectory"][name].dtype == dtype
 

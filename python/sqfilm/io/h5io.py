@@ -1,16 +1,21 @@
 """HDF5 files of trajectories: one row per iteration, flushed as it goes (docs/model.md, "Run files").
 
-Layout (plain ``h5py``)::
+Layout (plain ``h5py``; :mod:`sqfilm.io.schema` has every dataset's dtype, shape, units and
+description, which the writer puts on the dataset as the attributes ``units`` and
+``description``)::
 
-    /                      attrs: sqfilm_version, config (JSON), kind, status
+    /                      attrs: sqfilm_version, config (JSON, the fields as given), resolved
+                           (JSON, the values used), derived (JSON), kind, status,
+                           convention_<name> and units_<kind> (one line each)
     /trajectory/<field>    one chunked dataset per field, extendable along axis 0; attrs n_rows
-                           = the complete rows (while a file is written, or after a kill, the
-                           datasets may run up to one chunk past it; closing trims them)
+                           = the complete rows, and valid_rows (the same) on every dataset
+                           (while a file is written, or after a kill, the datasets may run up
+                           to one chunk past it, filled with NaN / -1 / False; closing trims them)
     /events/kind, step     attach / detach events (variable-length str, int64)
-    /snapshots/<step>/     vertices (N, 3) float64, faces (M, 3) int64   (optional)
-/checkpoint/slot0|1/    the film after the last two steps, in turn: vertices, faces, tags (0 interior,
-                       1 wall, 2 object); attrs step (-1 while written), state, dp, object_below
-                       (runs only; what ``--resume`` restarts from)
+    /snapshots/<step>/     vertices (N, 3) float64, faces (M, 3) int64, tags (N,) int8 (optional)
+    /checkpoint/slot0|1/   the film after the last two steps, in turn: vertices, faces, tags (0
+                           interior, 1 wall, 2 object); attrs step (-1 while written), state, dp,
+                           object_below (runs only; what ``--resume`` restarts from)
 
 ``status`` is ``running`` while a writer has the file open, then ``detached``, ``stopped``,
 ``completed`` or ``failed: <reason>``. Every row, event and snapshot is flushed to disk as
@@ -28,29 +33,12 @@ from typing import Any, Mapping, Optional, Union
 import h5py
 import numpy as np
 
+from ..core.config import SIZING_GROWTH, Config
 from ..core.status import RunStatus, Status
+from .schema import CONVENTIONS, EVENT_FIELDS, FIELDS, MESH_FIELDS, TRAJECTORY_NOTE, UNITS, VALID_ROWS, Field
 
-__all__ = ["TrajectoryWriter", "load", "load_checkpoint", "open_for_reading", "FIELDS"]
-
-#: The trajectory fields, in file order: name -> (dtype, shape of one row).
-FIELDS: dict = {
-    "step": (np.int64, ()),
-    "centre": (np.float64, (3,)),
-    "R": (np.float64, (3, 3)),
-    "alpha": (np.float64, (3,)),
-    "Fn": (np.float64, (3,)),
-    "Fp": (np.float64, (3,)),
-    "taun": (np.float64, (3,)),
-    "taup": (np.float64, (3,)),
-    "area": (np.float64, ()),
-    "dp": (np.float64, ()),
-    "volume_lower": (np.float64, ()),
-    "contact_length": (np.float64, ()),
-    "seconds": (np.float64, ()),
-    "attached": (np.bool_, ()),
-    "n_vertices": (np.int64, ()),
-    "solver_iterations": (np.int64, ()),
-}
+__all__ = ["TrajectoryWriter", "load", "load_checkpoint", "open_for_reading", "resolved_config", "derived_quantities",
+           "FIELDS"]
 
 _CHUNK_ROWS = 256
 _EVENT_CHUNK = 64
@@ -60,9 +48,61 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+def _describe(ds, field: Field) -> None:
+    """Put the field's units and description on the dataset ``ds``."""
+    ds.attrs["units"] = field.units
+    ds.attrs["description"] = field.description
+
+
+def resolved_config(cfg: Any) -> Optional[dict]:
+    """The values a run uses: every Config field with its default filled in (``epsilon``,
+    ``edge_far``) and the growth of the target edge length (``sizing_growth``).
+
+    Parameters
+    ----------
+    cfg : Config or mapping
+        The run's parameters as given.
+
+    Returns
+    -------
+    dict or None
+        None if ``cfg`` is a mapping that is not a valid Config.
+    """
+    if not isinstance(cfg, Config):
+        try:
+            cfg = Config.from_dict(cfg)
+        except (ValueError, TypeError):
+            return None
+    values = cfg.to_dict()
+    values.update(epsilon=cfg.epsilon_value, edge_far=cfg.edge_far_value, sizing_growth=SIZING_GROWTH)
+    return values
+
+
+def derived_quantities(cfg: Config) -> dict:
+    """The model's quantities that follow from a Config (docs/model.md): the object's volume and
+    reach, the bubble volume V_t, the weight W and the heights of the free flat film."""
+    return {"object_volume": cfg.object_volume, "object_reach": cfg.object_reach,
+            "target_volume": cfg.target_volume, "weight": cfg.weight,
+            "flat_height_above": cfg.flat_height_above, "flat_height_below": cfg.flat_height_below}
+
+
+def _write_description(f: h5py.File, cfg: Any) -> None:
+    """The root's conventions, units and resolved parameters, and the trajectory group's note."""
+    for name, text in CONVENTIONS.items():
+        f.attrs[f"convention_{name}"] = text
+    for kind, units in UNITS.items():
+        f.attrs[f"units_{kind}"] = units
+    resolved = resolved_config(cfg)
+    if resolved is not None:
+        f.attrs["resolved"] = json.dumps(resolved)
+        f.attrs["derived"] = json.dumps(derived_quantities(Config.from_dict(
+            {k: v for k, v in resolved.items() if k in Config.field_names()})))
+    f["trajectory"].attrs["description"] = TRAJECTORY_NOTE
+
+
 def _row_value(name: str, value: Any) -> np.ndarray:
     """``value`` as the field's dtype and shape, or ValueError naming the field."""
-    dtype, shape = FIELDS[name]
+    dtype, shape = FIELDS[name].dtype, FIELDS[name].shape
     if dtype is np.bool_:
         if not isinstance(value, (bool, np.bool_)):
             raise ValueError(f"row field {name!r} must be a bool, got {value!r}")
@@ -104,6 +144,7 @@ class TrajectoryWriter:
         self.n_rows = 0
         self.status = "running"
         self._datasets: Optional[dict] = None
+        self._valid_rows: list = []
         self._file: Optional[h5py.File] = h5py.File(self.path, "w")
         try:
             f = self._file
@@ -118,11 +159,15 @@ class TrajectoryWriter:
                                   dtype=h5py.string_dtype())
             events.create_dataset("step", shape=(0,), maxshape=(None,), chunks=(_EVENT_CHUNK,),
                                   dtype=np.int64)
+            for name, field in EVENT_FIELDS.items():
+                _describe(events[name], field)
+            _write_description(f, cfg)
             f.flush()
         except BaseException:
             self._file.close()
             self._file = None
             self._datasets = None
+            self._valid_rows = []
             raise
 
     @classmethod
@@ -143,6 +188,7 @@ class TrajectoryWriter:
         last_step = int(data["trajectory"]["step"][-1]) if n else -1
         self.status = "running"
         self._datasets = None
+        self._valid_rows = []
         self._file = h5py.File(path, "a")
         try:
             f = self._file
@@ -150,6 +196,8 @@ class TrajectoryWriter:
             for name in FIELDS:
                 if name in traj and traj[name].shape[0] != n:
                     traj[name].resize(n, axis=0)
+                if name in traj:
+                    traj[name].attrs[VALID_ROWS] = np.int64(n)
             traj.attrs["n_rows"] = np.int64(n)
             kept = [(k, s) for k, s in data["events"] if s <= last_step]
             for name in ("kind", "step"):
@@ -163,6 +211,7 @@ class TrajectoryWriter:
                         del f["snapshots"][name]
             if cfg is not None:
                 f.attrs["config"] = cfg.to_json() if hasattr(cfg, "to_json") else json.dumps(dict(cfg))
+            _write_description(f, cfg if cfg is not None else data["config"])
             f.attrs["status"] = self.status
             f.flush()
         except BaseException:
@@ -208,6 +257,9 @@ class TrajectoryWriter:
         for name, ds in datasets.items():
             ds[n] = values[name]
         self.n_rows = n + 1
+        count = np.array(self.n_rows, dtype=np.int64)
+        for attribute in self._valid_rows:  # in place, through handles kept open (h5py's attrs cost 0.1 ms each)
+            attribute.write(count)
         traj.attrs["n_rows"] = np.int64(self.n_rows)
         f.flush()
 
@@ -215,11 +267,17 @@ class TrajectoryWriter:
         """The trajectory datasets by name, created on the first row and kept (an h5py lookup by
         name costs more than the write of a row)."""
         if self._datasets is None:
-            for name, (dtype, shape) in FIELDS.items():
+            for name, field in FIELDS.items():
                 if name not in traj:
-                    traj.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
-                                        chunks=(_CHUNK_ROWS,) + shape, dtype=dtype)
+                    # unwritten rows read as the fill value (NaN, -1, False), never as zeros that look like data
+                    ds = traj.create_dataset(name, shape=(0,) + field.shape, maxshape=(None,) + field.shape,
+                                             chunks=(_CHUNK_ROWS,) + field.shape, dtype=field.dtype,
+                                             fillvalue=field.fill)
+                    _describe(ds, field)
+                if VALID_ROWS not in traj[name].attrs:
+                    traj[name].attrs[VALID_ROWS] = np.int64(self.n_rows)
             self._datasets = {name: traj[name] for name in FIELDS}
+            self._valid_rows = [h5py.h5a.open(ds.id, VALID_ROWS.encode()) for ds in self._datasets.values()]
         return self._datasets
 
     def event(self, kind: str, step: int) -> None:
@@ -237,8 +295,20 @@ class TrajectoryWriter:
         events["kind"][n] = kind
         f.flush()
 
-    def snapshot(self, step: int, vertices: Any, faces: Any) -> None:
-        """Write the mesh at ``step`` to ``snapshots/<step>`` and flush."""
+    def snapshot(self, step: int, vertices: Any, faces: Any, tags: Any = None) -> None:
+        """Write the mesh at ``step`` to ``snapshots/<step>`` and flush.
+
+        Parameters
+        ----------
+        step : int
+            The step of the film.
+        vertices : array_like, shape (N, 3)
+            The film's vertex positions.
+        faces : array_like of int, shape (M, 3)
+            Its triangles (0-based vertex indices).
+        tags : array_like of int, shape (N,), optional
+            The vertex tags (0 interior, 1 wall, 2 object); not written if not given.
+        """
         f = self._open_file()
         if isinstance(step, bool) or not isinstance(step, numbers.Integral):
             raise ValueError(f"a snapshot step must be an integer, got {step!r}")
@@ -248,13 +318,20 @@ class TrajectoryWriter:
             raise ValueError(f"snapshot vertices must be real numbers of shape (N, 3), got {v.dtype} {v.shape}")
         if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer):
             raise ValueError(f"snapshot faces must be integers of shape (M, 3), got {t.dtype} {t.shape}")
+        arrays = {"vertices": v.astype(np.float64), "faces": t.astype(np.int64)}
+        if tags is not None:
+            g = np.asarray(tags)
+            if g.shape != (len(v),) or not np.issubdtype(g.dtype, np.integer) or (g.size and not (
+                    g.min() >= 0 and g.max() <= 2)):
+                raise ValueError(f"snapshot tags must be one code 0, 1 or 2 per vertex, got {g.dtype} {g.shape}")
+            arrays["tags"] = g.astype(np.int8)
         snaps = f.require_group("snapshots")
         name = str(int(step))
         if name in snaps:
             raise ValueError(f"a snapshot of step {int(step)} was already written")
         group = snaps.create_group(name)
-        group.create_dataset("vertices", data=v.astype(np.float64))
-        group.create_dataset("faces", data=t.astype(np.int64))
+        for key, a in arrays.items():
+            _describe(group.create_dataset(key, data=a), MESH_FIELDS[key])
         f.flush()
 
     def checkpoint(self, step: int, state: str, vertices: Any, faces: Any, tags: Any, dp: float,
@@ -273,8 +350,8 @@ class TrajectoryWriter:
                   "tags": np.asarray(tags, dtype=np.int8)}
         for name, a in arrays.items():
             if name not in group:
-                group.create_dataset(name, shape=(0,) + a.shape[1:], maxshape=(None,) + a.shape[1:],
-                                     chunks=(1024,) + a.shape[1:], dtype=a.dtype)
+                _describe(group.create_dataset(name, shape=(0,) + a.shape[1:], maxshape=(None,) + a.shape[1:],
+                                               chunks=(1024,) + a.shape[1:], dtype=a.dtype), MESH_FIELDS[name])
             ds = group[name]
             ds.resize(a.shape[0], axis=0)
             ds[...] = a
@@ -295,8 +372,10 @@ class TrajectoryWriter:
             raise ValueError("a closed trajectory file cannot have status 'running'")
         status = parsed.text
         try:
+            self._valid_rows = []
             for ds in (self._datasets or {}).values():
                 ds.resize(self.n_rows, axis=0)  # drop the unused end of the last chunk
+                ds.attrs.modify(VALID_ROWS, np.int64(self.n_rows))
             self._file.attrs["status"] = status
             self.status = status
             self._file.flush()
@@ -304,6 +383,7 @@ class TrajectoryWriter:
             self._file.close()
             self._file = None
             self._datasets = None
+            self._valid_rows = []
 
     # ------------------------------------------------------------------ context manager
     def __enter__(self) -> "TrajectoryWriter":
@@ -347,9 +427,12 @@ def open_for_reading(path: Union[str, Path]) -> h5py.File:
 def load(path: Union[str, Path]) -> dict:
     """Everything in a trajectory file as plain Python / numpy values::
 
-        {"config": dict, "status": str, "kind": str, "sqfilm_version": str,
+        {"config": dict, "resolved": dict, "status": str, "kind": str, "sqfilm_version": str,
          "trajectory": {field: array}, "events": [(kind, step), ...],
          "snapshots": {step: (vertices, faces)}}
+
+``config`` holds the fields as given (``Config.from_dict(data["config"])`` is the run's Config),
+``resolved`` the values used, defaults filled in (empty for a file written without them).
 
     Works on a file whose writer was killed (status ``running``): only complete rows are
     returned (a row half-written when the process died is dropped). A file without rows
@@ -362,6 +445,7 @@ def load(path: Union[str, Path]) -> dict:
             raise ValueError(f"{path} is not an sqfilm trajectory file (missing {', '.join(missing) or 'trajectory'})")
         out: dict = {
             "config": json.loads(_attr_str(attrs["config"])),
+            "resolved": json.loads(_attr_str(attrs["resolved"])) if "resolved" in attrs else {},
             "status": _attr_str(attrs["status"]),
             "kind": _attr_str(attrs["kind"]) if "kind" in attrs else "",
             "sqfilm_version": _attr_str(attrs["sqfilm_version"]) if "sqfilm_version" in attrs else "",
@@ -376,11 +460,11 @@ def load(path: Union[str, Path]) -> dict:
             if "n_rows" in traj.attrs:
                 n = min(n, int(traj.attrs["n_rows"]))
         trajectory = {}
-        for name, (dtype, shape) in FIELDS.items():
+        for name, field in FIELDS.items():
             if n and name in traj:
-                trajectory[name] = np.asarray(traj[name][:n], dtype=dtype)
+                trajectory[name] = np.asarray(traj[name][:n], dtype=field.dtype)
             else:
-                trajectory[name] = np.zeros((0,) + shape, dtype=dtype)
+                trajectory[name] = np.zeros((0,) + field.shape, dtype=field.dtype)
         out["trajectory"] = trajectory
 
         events = []

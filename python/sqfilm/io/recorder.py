@@ -110,7 +110,7 @@ class Recorder:
                 if res.event:
                     self.writer.event(res.event, step)
                 if self.snapshot_every and step % self.snapshot_every == 0:
-                    self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
+                    self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces, tracker.film.tags)
                 self.writer.append(row)
         if self.bar is not None:
             self.bar.update(1)

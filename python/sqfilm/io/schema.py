@@ -1,0 +1,151 @@
+"""What is in a run file: every dataset's type, shape, units and meaning, and the conventions.
+
+One table of the run-file layout, read by everything that writes or explains a run file: the
+writer (:mod:`sqfilm.io.h5io`) puts each entry's ``units`` and ``description`` on its dataset
+and the conventions on the file's root, ``sqfilm info`` lists them, and the table in
+docs/model.md ("Run files") is checked against it by the tests.
+
+Units follow docs/model.md ("Units"): lengths in units of the object size ``r_s``, forces in
+``gamma r_s``, torques in ``gamma r_s^2``, pressures in ``gamma/r_s``; ``1`` marks a
+dimensionless number (a count, an index, a code, a flag) and ``n/a`` text.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Tuple
+
+import numpy as np
+
+__all__ = ["Field", "FIELDS", "EVENT_FIELDS", "MESH_FIELDS", "CONVENTIONS", "UNITS", "TAGS", "dataset_table",
+           "TRAJECTORY_NOTE", "VALID_ROWS"]
+
+LENGTH, AREA, VOLUME = "r_s", "r_s^2", "r_s^3"
+FORCE, TORQUE, PRESSURE = "gamma r_s", "gamma r_s^2", "gamma/r_s"
+ANGLE, SECONDS, ONE, TEXT = "rad", "s", "1", "n/a"
+
+
+@dataclass(frozen=True)
+class Field:
+    """One dataset of a run file.
+
+    Parameters
+    ----------
+    dtype : numpy type
+        The element type on disk (``str`` for variable-length text).
+    shape : tuple of int
+        The shape of one row (``()`` for a scalar per row, ``(3,)`` for a vector).
+    units : str
+        The units of the values (docs/model.md, "Units"); ``1`` for dimensionless numbers,
+        ``n/a`` for text.
+    description : str
+        What the values are, in one line.
+    """
+
+    dtype: type
+    shape: Tuple[int, ...]
+    units: str
+    description: str
+
+    @property
+    def fill(self):
+        """The value of rows not yet written: NaN for reals, -1 for integers, False for flags
+        (so that a reader who ignores ``valid_rows`` cannot take them for data)."""
+        if self.dtype is np.bool_:
+            return False
+        if self.dtype is np.int64 or self.dtype is np.int8:
+            return -1
+        return np.nan
+
+
+#: The trajectory fields, one row per step, in file order (``trajectory/<name>``).
+FIELDS: Dict[str, Field] = {
+    "step": Field(np.int64, (), ONE, "step number, from 0 (row i is step i)"),
+    "centre": Field(np.float64, (3,), LENGTH, "centre c = (x, y, z) of the object; z is the height z0"),
+    "R": Field(np.float64, (3, 3), ONE, "orientation of the object: column k, R[:, k], is its body axis N_k "
+               "in world coordinates"),
+    "alpha": Field(np.float64, (3,), ANGLE, "angles alpha_k = arccos(R[2, k]) between the body axes N_k and "
+                   "the z axis"),
+    "Fn": Field(np.float64, (3,), FORCE, "network force of the film on the object, 2 gamma sum_i l_i n(m_i) "
+                "over the contact line"),
+    "Fp": Field(np.float64, (3,), FORCE, "pressure force on the object, -dp times the integral of n dA over "
+                "its part in the lower bubble"),
+    "taun": Field(np.float64, (3,), TORQUE, "network torque on the object about its centre"),
+    "taup": Field(np.float64, (3,), TORQUE, "pressure torque on the object about its centre"),
+    "area": Field(np.float64, (), AREA, "film area A (the film's energy is 2 gamma A)"),
+    "dp": Field(np.float64, (), PRESSURE, "pressure jump dp = p_lower - p_upper across the film"),
+    "volume_lower": Field(np.float64, (), VOLUME, "gas volume of the lower bubble (held at V_t)"),
+    "contact_length": Field(np.float64, (), LENGTH, "length of the contact line on the object (0 while the "
+                            "film is free)"),
+    "seconds": Field(np.float64, (), SECONDS, "wall time of the step's equilibrium"),
+    "attached": Field(np.bool_, (), ONE, "whether the film is attached to the object"),
+    "n_vertices": Field(np.int64, (), ONE, "vertices of the film mesh"),
+    "solver_iterations": Field(np.int64, (), ONE, "solver iterations of the step's equilibrium"),
+}
+
+#: The events (``events/<name>``), one row per attach or detach.
+EVENT_FIELDS: Dict[str, Field] = {
+    "kind": Field(str, (), TEXT, "what happened: attach (the film meets the object) or detach (it leaves it)"),
+    "step": Field(np.int64, (), ONE, "the step at which it happened"),
+}
+
+#: A film mesh (``snapshots/<step>/<name>`` and ``checkpoint/slot0|1/<name>``), one row per
+#: vertex or triangle.
+MESH_FIELDS: Dict[str, Field] = {
+    "vertices": Field(np.float64, (3,), LENGTH, "film vertex positions (x, y, z)"),
+    "faces": Field(np.int64, (3,), ONE, "film triangles as 0-based vertex indices, counter-clockwise seen from "
+                   "the upper bubble"),
+    "tags": Field(np.int8, (), ONE, "vertex tags: 0 interior, 1 on the tube wall, 2 on the object"),
+}
+
+#: The vertex tag codes.
+TAGS = {0: "interior", 1: "wall", 2: "object"}
+
+#: The units of each kind of quantity (root attributes ``units_<kind>``).
+UNITS = {
+    "length": LENGTH,
+    "area": AREA,
+    "volume": VOLUME,
+    "force": FORCE,
+    "torque": TORQUE,
+    "pressure": PRESSURE,
+    "angle": ANGLE,
+    "wall_time": SECONDS,
+}
+
+#: The conventions, one line each (root attributes ``convention_<name>``).
+CONVENTIONS = {
+    "units": "lengths in units of the object size r_s, forces in gamma r_s, torques in gamma r_s^2, pressures in "
+             "gamma/r_s (the film's tension is 2 gamma); see units_* and each dataset's units",
+    "orientation": "R = R_z(psi) R_y(theta) R_x(phi), right-handed rotations about the world axes; the columns "
+                   "of R are the body axes N_1, N_2, N_3 in world coordinates",
+    "forces": "forces and torques are those the film and the bubbles exert on the object; positive z is up, so "
+              "a positive z component pulls the object up; torques are about the object's centre",
+    "pressure": "dp = p_lower - p_upper, positive when the lower bubble is at the higher pressure",
+    "tags": "vertex tags: 0 interior, 1 on the tube wall, 2 on the object",
+    "tube": "a cylinder of radius r_c about the z axis from z = 0 to z = h; the lower bubble is below the film",
+}
+
+#: The attribute of every trajectory dataset that counts its complete rows.
+VALID_ROWS = "valid_rows"
+
+#: The trajectory group's description (its attribute ``description``).
+TRAJECTORY_NOTE = ("one row per step; rows 0 .. n_rows - 1 are complete (each dataset's valid_rows); while the "
+                   "file is written, or after a kill, rows past them are unwritten: NaN, -1 or False")
+
+
+def dataset_table() -> Dict[str, Field]:
+    """Every dataset of a run file by its path pattern, in file order.
+
+    Returns
+    -------
+    dict of str to Field
+        ``trajectory/<name>``, ``events/<name>``, ``snapshots/<step>/<name>`` and
+        ``checkpoint/slot<k>/<name>`` (``<step>`` and ``<k>`` stand for the numbers).
+    """
+    table: Dict[str, Field] = {}
+    table.update({f"trajectory/{name}": f for name, f in FIELDS.items()})
+    table.update({f"events/{name}": f for name, f in EVENT_FIELDS.items()})
+    table.update({f"snapshots/<step>/{name}": f for name, f in MESH_FIELDS.items()})
+    table.update({f"checkpoint/slot<k>/{name}": f for name, f in MESH_FIELDS.items()})
+    return table

@@ -11,7 +11,7 @@ import re
 import sys
 from typing import Optional, Sequence
 
-from . import equilibrium, export, plot, probe, report, run, sweep
+from . import equilibrium, export, info, movie, plot, probe, report, run, sweep
 from .options import PROG, InputError, Parser, fail, add_config_options, add_fall_options, add_pose_options, config_from_args
 
 __all__ = ["main", "build_parser", "add_config_options", "add_pose_options", "add_fall_options",
@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     if version:
         parser.add_argument("--version", action="version", version=f"%(prog)s {version}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for command in (equilibrium, probe, run, sweep, export, plot, report):
+    for command in (equilibrium, probe, run, sweep, info, export, movie, plot, report):
         command.add_parser(subparsers)
     return parser
 

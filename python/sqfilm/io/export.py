@@ -5,21 +5,23 @@ A trajectory file (:mod:`sqfilm.io.h5io`) may hold the film mesh of some steps i
 :func:`export_snapshot` writes one of them with meshio as
 
 - VTU (VTK unstructured grid, binary, float64 points), with the point data ``z`` (the height of
-  each vertex), for ParaView / VisIt;
+  each vertex) and ``tag`` (0 interior, 1 wall, 2 object), for ParaView / VisIt;
 - PLY (binary, float64 points, int32 faces) or OBJ (text, every coordinate written as the shortest
   decimal that reads back to the same float64): plain geometry, no extra data.
 
-Only the requested snapshot is read from the file (not the whole trajectory).
+Only the requested snapshot is read from the file (not the whole trajectory). Every snapshot at
+once, with the object, as a ParaView time series: :mod:`sqfilm.io.series`.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
-from typing import Optional, Tuple, Union
+from typing import NamedTuple, Optional, Tuple, Union
 
 import numpy as np
 
-__all__ = ["export_snapshot", "snapshot_steps", "read_snapshot", "FORMATS"]
+__all__ = ["export_snapshot", "snapshot_steps", "read_snapshot", "read_film", "Film", "open_run_file", "FORMATS"]
 
 #: The supported formats (also the file suffixes).
 FORMATS = ("vtu", "ply", "obj")
@@ -38,6 +40,35 @@ def _steps_text(steps) -> str:
     if len(steps) <= 12:
         return ", ".join(steps)
     return f"{', '.join(steps[:5])}, ..., {', '.join(steps[-5:])} ({len(steps)} snapshots)"
+
+
+def open_run_file(path: Union[str, Path]):
+    """A run file opened read-only with h5py, checked to be an sqfilm trajectory.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    h5py.File
+        Open for reading (also while another process writes it); close it (a context manager).
+
+    Raises
+    ------
+    ValueError
+        One line saying why the file cannot be read (missing, a directory, not HDF5, not an
+        sqfilm trajectory).
+    """
+    path = Path(path)
+    f = _open(path)
+    try:
+        _check_trajectory(f, path)
+    except ValueError:
+        f.close()
+        raise
+    return f
 
 
 def _open(path: Path):
@@ -90,16 +121,53 @@ def snapshot_steps(path: Union[str, Path]) -> list:
         return _steps_in(f)
 
 
-def read_snapshot(path: Union[str, Path], step: Optional[int] = None) -> Tuple[int, np.ndarray, np.ndarray]:
-    """``(step, vertices, faces)`` of one snapshot (the last one when ``step`` is None).
+class Film(NamedTuple):
+    """One film snapshot of a run file.
 
-    ValueError (one line) if the file is not a trajectory or has no snapshot of that step.
+    Attributes
+    ----------
+    step : int
+        The step of the snapshot.
+    vertices : ndarray, shape (N, 3)
+        Vertex positions (length units).
+    faces : ndarray of int64, shape (M, 3)
+        Triangles, 0-based vertex indices.
+    tags : ndarray of int8, shape (N,)
+        Vertex tags, 0 interior, 1 wall, 2 object (stored, or for a file written without them
+        found from the mesh: boundary vertices on the wall's circle are wall vertices, the other
+        boundary vertices object vertices).
+    """
+
+    step: int
+    vertices: np.ndarray
+    faces: np.ndarray
+    tags: np.ndarray
+
+
+def read_film(path: Union[str, Path], step: Optional[int] = None) -> Film:
+    """One snapshot of a run file with its vertex tags.
+
+    Parameters
+    ----------
+    path : str or Path
+        The run file.
+    step : int, optional
+        The step of the snapshot; the last snapshot if not given.
+
+    Returns
+    -------
+    Film
+        The snapshot's step, vertices, faces and tags.
+
+    Raises
+    ------
+    ValueError
+        One line, if the file is not a trajectory or has no snapshot of that step.
     """
     path = Path(path)
     if step is not None and (isinstance(step, bool) or not isinstance(step, (int, np.integer))):
         raise ValueError(f"step must be an integer, got {step!r}")
-    with _open(path) as f:
-        _check_trajectory(f, path)
+    with open_run_file(path) as f:
         steps = _steps_in(f)
         if not steps:
             raise ValueError(f"{path} has no snapshots ({_HINT})")
@@ -112,6 +180,8 @@ def read_snapshot(path: Union[str, Path], step: Optional[int] = None) -> Tuple[i
         group = f["snapshots"][str(step)]
         vertices = np.asarray(group["vertices"][...], dtype=np.float64)
         faces = np.asarray(group["faces"][...])
+        tags = np.asarray(group["tags"][...]) if "tags" in group else None
+        r_c = float(json.loads(f.attrs["config"]).get("r_c", 4.0)) if tags is None else 0.0
     if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3 \
             or not np.issubdtype(faces.dtype, np.integer):
         raise ValueError(f"the snapshot of step {step} in {path} is not a triangle mesh "
@@ -119,7 +189,52 @@ def read_snapshot(path: Union[str, Path], step: Optional[int] = None) -> Tuple[i
     faces = faces.astype(np.int64)
     if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
         raise ValueError(f"the snapshot of step {step} in {path} has faces referring to missing vertices")
-    return step, vertices, faces
+    if tags is None:
+        tags = _tags_from_mesh(vertices, faces, r_c)
+    elif tags.shape != (len(vertices),):
+        raise ValueError(f"the snapshot of step {step} in {path} has {len(tags)} tags for {len(vertices)} vertices")
+    return Film(step, vertices, faces, tags.astype(np.int8))
+
+
+def _tags_from_mesh(vertices: np.ndarray, faces: np.ndarray, r_c: float) -> np.ndarray:
+    """The vertex tags of a film from its mesh alone: a boundary vertex (on an edge of one
+    triangle) lies on the wall when it is on the wall's circle (to 1e-9 r_c: wall vertices are
+    projected onto it exactly), else on the object."""
+    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    boundary = np.unique(unique[counts == 1])
+    tags = np.zeros(len(vertices), dtype=np.int8)
+    radius = np.hypot(vertices[boundary, 0], vertices[boundary, 1])
+    tags[boundary] = np.where(np.abs(radius - r_c) <= 1e-9 * r_c, 1, 2)
+    return tags
+
+
+def read_snapshot(path: Union[str, Path], step: Optional[int] = None) -> Tuple[int, np.ndarray, np.ndarray]:
+    """``(step, vertices, faces)`` of one snapshot (the last one when ``step`` is None).
+
+    Parameters
+    ----------
+    path : str or Path
+        The run file.
+    step : int, optional
+        The step of the snapshot; the last snapshot if not given.
+
+    Returns
+    -------
+    step : int
+        The snapshot's step.
+    vertices : ndarray, shape (N, 3)
+        Vertex positions.
+    faces : ndarray of int64, shape (M, 3)
+        Triangles.
+
+    Raises
+    ------
+    ValueError
+        One line, if the file is not a trajectory or has no snapshot of that step.
+    """
+    film = read_film(path, step)
+    return film.step, film.vertices, film.faces
 
 
 def _format_of(out: Optional[Path], fmt: Optional[str]) -> str:
@@ -152,7 +267,7 @@ def export_snapshot(path: Union[str, Path], step: Optional[int] = None, out: Uni
     path = Path(path)
     out_path = Path(out) if out is not None else None
     fmt = _format_of(out_path, fmt)  # checked before reading: a bad format costs nothing
-    step, vertices, faces = read_snapshot(path, step)
+    step, vertices, faces, tags = read_film(path, step)
     if out_path is None:
         out_path = path.with_name(f"{path.stem}_step{step}.{fmt}")
     if out_path.is_dir():
@@ -168,7 +283,7 @@ def export_snapshot(path: Union[str, Path], step: Optional[int] = None, out: Uni
         raise RuntimeError(f"sqfilm export needs meshio (pip install meshio): {exc}") from None
 
     if fmt == "vtu":
-        mesh = meshio.Mesh(vertices, [("triangle", faces)], point_data={"z": vertices[:, 2].copy()})
+        mesh = meshio.Mesh(vertices, [("triangle", faces)], point_data={"z": vertices[:, 2].copy(), "tag": tags})
     elif fmt == "ply":
         if len(vertices) >= 2**31:
             raise ValueError(f"the snapshot of step {step} has too many vertices for PLY")

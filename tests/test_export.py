@@ -49,15 +49,19 @@ def local_run(run_file, tmp_path):
 def assert_mesh_is(path, vertices, faces, fmt):
     """The mesh file holds exactly `vertices` and `faces` (bit for bit: VTU and binary PLY store
     float64, and OBJ is text of numpy's shortest repr, which reads back to the same float64), one
-    block of triangles, and point data z only in VTU (PLY/OBJ are plain geometry)."""
+    block of triangles, and point data z and tag only in VTU (PLY/OBJ are plain geometry): the tags
+    are a wall ring (1) at r_c = 4, interior vertices (0) and, once attached, object vertices (2)."""
     mesh = meshio.read(path)
     assert mesh.points.dtype == np.float64
     np.testing.assert_array_equal(mesh.points, vertices)
     assert [block.type for block in mesh.cells] == ["triangle"]
     np.testing.assert_array_equal(mesh.cells[0].data, faces)
     if fmt == "vtu":
-        assert set(mesh.point_data) == {"z"}
+        assert set(mesh.point_data) == {"z", "tag"}
         np.testing.assert_array_equal(mesh.point_data["z"], vertices[:, 2])
+        tags = mesh.point_data["tag"]
+        assert set(np.unique(tags)) <= {0, 1, 2} and (tags == 1).any() and (tags == 0).any()
+        np.testing.assert_allclose(np.hypot(*vertices[tags == 1, :2].T), 4.0, rtol=1e-12)
     else:
         assert dict(mesh.point_data) == {}
 

@@ -132,3 +132,45 @@ def test_real_entry_point_behaves_the_same(tmp_path, assert_one_line_error):
     assert_one_line_error(proc, "lam")
     assert proc.stdout == ""
     assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------- the start height of a tilted object
+def _run(tmp_path, *args):
+    return subprocess.run([sys.executable, "-m", "sqfilm", "run", *args, "--edge", "0.25", "--max-steps", "2",
+                           "--quiet"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+
+
+def test_a_tilted_object_without_z0_starts_above_the_film(tmp_path):
+    """`sqfilm run --lam 10 --phi0 0.2pi` (no --z0): the default 6.2 would put the tilted cube's
+    lowest point below the free film (4.8949 < 4.9237), so z0 is raised until that point is 0.1
+    above the film (to the 1e-6 the stored z0 is rounded to), a note on stderr says so, and the
+    run starts (exit 0); the stored config has the raised z0."""
+    from sqfilm.io.h5io import load
+
+    proc = _run(tmp_path, "--lam", "10", "--phi0", "0.2pi", "--out", "tilted.h5")
+    assert proc.returncode == 0, proc.stderr
+    assert "note: z0 = 6.32874 (the default 6.2 raised" in proc.stderr
+    cfg = Config.from_dict(load(tmp_path / "tilted.h5")["config"])
+    z_min, _ = cfg.initial_z_extent()
+    assert z_min - cfg.flat_height_above == pytest.approx(0.1, abs=1e-6)
+    assert "from z0 = 6.32874" in proc.stdout
+
+
+def test_a_flat_object_keeps_the_default_start(tmp_path):
+    """The flat cube already starts 0.18 above the film: z0 stays 6.2 and nothing is said."""
+    from sqfilm.io.h5io import load
+
+    proc = _run(tmp_path, "--lam", "10", "--out", "flat.h5")
+    assert proc.returncode == 0, proc.stderr
+    assert "note" not in proc.stderr
+    assert load(tmp_path / "flat.h5")["config"]["z0"] == 6.2
+
+
+@pytest.mark.parametrize("given", ["option", "config file"])
+def test_a_given_z0_is_never_raised(tmp_path, given, assert_one_line_error):
+    """z0 = 6.2 given (as --z0 or in --config) for the tilted cube is kept, and refused as too low."""
+    args = ["--z0", "6.2"] if given == "option" else ["--config", "c.toml"]
+    (tmp_path / "c.toml").write_text("z0 = 6.2\n")
+    proc = _run(tmp_path, "--lam", "10", "--phi0", "0.2pi", *args, "--out", "t.h5")
+    assert_one_line_error(proc, "z0 must be > 6.22874")
+    assert not (tmp_path / "t.h5").exists()

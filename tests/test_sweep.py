@@ -204,6 +204,30 @@ def test_summary_h5_holds_the_csv_table(pool_sweeps):
         assert np.array_equal(f["attach_step"][...], [r["attach_step"] for r in rows])
 
 
+def test_sweep_to_pandas_is_the_summary_table(pool_sweeps):
+    """Sweep.to_pandas() of a real sweep: one row per run indexed by name in the manifest's order,
+    every summary column's value from summary.csv, the labels (group, orientation) as extra columns."""
+    pd = pytest.importorskip("pandas")
+    from sqfilm.analysis.rundata import Sweep
+    from sqfilm.studies.outcomes import SUMMARY_COLUMNS
+
+    root, _ = pool_sweeps
+    df = Sweep(root / "orientation").to_pandas()
+    rows = read_summary(root / "orientation")
+    assert isinstance(df, pd.DataFrame)
+    assert df.index.name == "name" and list(df.index) == [r["name"] for r in rows] == REDUCED_NAMES["orientation"]
+    for row in rows:
+        for column in SUMMARY_COLUMNS[1:]:
+            value = df.loc[row["name"], column]
+            if isinstance(row[column], float) and math.isnan(row[column]):
+                assert math.isnan(value), column
+            else:
+                assert value == row[column], column
+    assert list(df["group"]) == ["named", "single_axis"]
+    assert list(df["orientation"]) == ["flat", "tilt 0.20pi"]
+    assert df["lam"].dtype == np.int64 and df["detach_z"].dtype == np.float64
+
+
 def test_rerunning_a_sweep_skips_finished_runs(pool_sweeps):
     """A second run of a finished sweep does no work: every run is skipped, files untouched."""
     root, _ = pool_sweeps

@@ -182,6 +182,35 @@ class Sweep:
         """The runs that have at least one trajectory row."""
         return [r for r in self.runs if r.trajectory is not None]
 
+    def to_pandas(self):
+        """The summary table of the sweep as a :class:`pandas.DataFrame`, one row per run.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Indexed by run name, in the order of ``sweep.json``: the summary columns
+            (:data:`sqfilm.studies.outcomes.SUMMARY_COLUMNS`, from ``summary.csv`` or, for a run
+            missing there, computed from its file) and the run's labels that are not summary
+            columns already (``group``, ``orientation``, ``object``, ...). Runs without a file or
+            a summary row are left out.
+        """
+        import pandas as pd
+
+        from ..studies.outcomes import SUMMARY_COLUMNS
+
+        records, names = [], []
+        for r in self.runs:
+            row = r.row
+            if not row:
+                continue
+            record = {c: row.get(c) for c in SUMMARY_COLUMNS if c != "name"}
+            record.update({k: v for k, v in r.labels.items() if k not in SUMMARY_COLUMNS})
+            records.append(record)
+            names.append(r.name)
+        columns = [c for c in SUMMARY_COLUMNS if c != "name"]
+        columns += sorted({k for rec in records for k in rec} - set(columns))
+        return pd.DataFrame.from_records(records, columns=columns, index=pd.Index(names, name="name"))
+
     def resolution(self) -> dict:
         """edge, edge_far, epsilon of the base config (epsilon None -> the default from bond)."""
         b = self.base

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ..core.config import Config
-from .options import InputError, add_config_options, add_fall_options, add_pose_options, config_from_args, steps_text
+from .options import PROG, InputError, add_config_options, add_fall_options, add_pose_options, config_from_args, steps_text
 
-__all__ = ['add_parser', 'run']
+__all__ = ['add_parser', 'run', 'raised_start']
 
 
 #: What a resumed run may change: how long it goes on and how hard the solver tries (a failed run
@@ -35,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         if args.out is None:
             raise InputError("the following arguments are required: --out (or --resume RUN.h5)")
-        cfg = config_from_args(args)
+        cfg = raised_start(config_from_args(args), args)
         out = Path(args.out)
         if out.is_dir() or not out.parent.exists():
             raise InputError(f"--out must be a file in an existing directory, got {args.out}")
@@ -67,6 +68,39 @@ def run(args: argparse.Namespace) -> int:
     return 0 if traj.status.finished else 1
 
 
+def raised_start(cfg: Config, args: argparse.Namespace) -> Config:
+    """``cfg`` with z0 raised so that the object starts above the free film, if z0 was not given.
+
+    The default z0 = 6.2 leaves a flat cube 0.18 above the film, but a tilted cube reaches lower:
+    as the sweeps do (:func:`sqfilm.studies.catalogue.start_above_film`), its start is raised until
+    its lowest point is 0.1 above the film (and a note says so on stderr). A z0 given as an
+    option or in the config file is kept as it is (and refused if too low).
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's config from the command line.
+    args : argparse.Namespace
+        The parsed options (``cfg_z0`` and ``config`` tell whether z0 was given).
+
+    Returns
+    -------
+    Config
+        ``cfg``, or a copy with a higher z0.
+    """
+    from ..core.config import read_toml
+    from ..studies.catalogue import START_CLEARANCE, start_above_film
+
+    given = args.cfg_z0 is not None or (args.config is not None and "z0" in read_toml(args.config))
+    if given:
+        return cfg
+    raised = start_above_film(cfg)
+    if raised.z0 != cfg.z0:
+        print(f"{PROG}: note: z0 = {raised.z0:g} (the default {cfg.z0:g} raised: the object, tilted, starts "
+              f"{START_CLEARANCE:g} above the free film; give --z0 to choose)", file=sys.stderr)
+    return raised
+
+
 def _stored_config(path: Path) -> dict:
     from ..io.h5io import load
 
@@ -80,7 +114,9 @@ def add_parser(subparsers) -> None:
         help="drop the object through the film (the quasi-static fall) and record it",
         description="The quasi-static fall: equilibrate, move by epsilon F, turn by epsilon tau, until "
                     "the film has detached. Writes the HDF5 trajectory and a figure next to it. "
-                    "Ctrl-C keeps every finished step; --resume continues from there.",
+                    "Ctrl-C keeps every finished step; --resume continues from there. Unless --z0 is given "
+                    "(or z0 in --config), a tilted object starts higher than 6.2 if needed, so that its "
+                    "lowest point is 0.1 above the free film.",
     )
     add_config_options(p)
     add_pose_options(p)

@@ -6,7 +6,7 @@ import contextlib
 import signal
 import threading
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -41,11 +41,77 @@ def sigint_deferred():
 
 @dataclass
 class Trajectory:
-    """A probe's or a fall's status, events [(kind, step)] and rows (dicts of the run-file fields)."""
+    """A probe's or a fall's status, events and rows, as :func:`sqfilm.simulate` returns them.
+
+    The same data as a run file: :meth:`columns` is what :func:`sqfilm.load` reads from the file
+    (``load(path)["trajectory"]``), :meth:`to_pandas` one table row per step, and
+    :meth:`from_file` reads a run file back into a Trajectory.
+
+    Attributes
+    ----------
+    status : RunStatus
+        How the run stands or ended.
+    events : list of (str, int)
+        ``(kind, step)`` of each attach and detach.
+    rows : list of dict
+        One dict per step, keyed by the run-file fields (:data:`sqfilm.io.schema.FIELDS`).
+    """
 
     status: RunStatus = field(default_factory=lambda: RunStatus(Status.RUNNING))
     events: List[Tuple[str, int]] = field(default_factory=list)
     rows: List[dict] = field(default_factory=list)
+
+    def columns(self) -> Dict[str, np.ndarray]:
+        """The rows as one array per field, exactly as :func:`sqfilm.load` returns a file's rows.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``field -> array`` of shape ``(n,) + shape`` and the field's dtype (the run-file
+            layout, :data:`sqfilm.io.schema.FIELDS`), zero-length for no rows.
+        """
+        from .schema import FIELDS
+
+        n = len(self.rows)
+        return {name: (np.array([np.asarray(row[name]) for row in self.rows], dtype=f.dtype).reshape((n,) + f.shape)
+                       if n else np.zeros((0,) + f.shape, dtype=f.dtype))
+                for name, f in FIELDS.items()}
+
+    def to_pandas(self):
+        """The rows as a :class:`pandas.DataFrame`, one row per step (index ``step``).
+
+        Returns
+        -------
+        pandas.DataFrame
+            The scalar fields as columns of their name; vectors split by component (``centre_x``,
+            ``centre_y``, ``centre_z``, likewise ``Fn``, ``Fp``, ``taun``, ``taup``; ``alpha_1`` ..
+            ``alpha_3`` by body axis); ``R_ij`` the entry of row i and column j of R (1-based:
+            column j is the body axis N_j). Units as in :data:`sqfilm.io.schema.FIELDS`.
+        """
+        from .tables import trajectory_frame
+
+        return trajectory_frame(self.columns())
+
+    @classmethod
+    def from_file(cls, path) -> "Trajectory":
+        """The Trajectory stored in a run file (its complete rows, events and status).
+
+        Parameters
+        ----------
+        path : str or Path
+            A run or probe file.
+
+        Returns
+        -------
+        Trajectory
+            Equal to what the run that wrote the file returned.
+        """
+        from .h5io import load
+
+        data = load(path)
+        columns = data["trajectory"]
+        rows = [{name: columns[name][i] for name in columns} for i in range(len(columns["step"]))]
+        return cls(RunStatus.parse(data["status"]), list(data["events"]), rows)
 
 
 class Recorder:

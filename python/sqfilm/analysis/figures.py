@@ -6,7 +6,7 @@
   :mod:`sqfilm.studies.sweep`), the figures of its study (dispatch on the ``kind`` in ``sweep.json``):
 
   - shape: Fn_z, Fp_z and film area versus z0, one line per lam (the paper's figure 2b, d, e);
-    |Fn_z| just after attachment and just before detachment versus lam (figure 2c);
+    ``|Fn_z|`` just after attachment and just before detachment versus lam (figure 2c);
   - orientation: Fn_z and Fp_z versus z0 for the flat, diagonal and rotated cubes (and the sphere,
     when a lam = 2 run is at hand; figure 4); alpha_2 versus z0 of the single-axis family (figure
     6a); the (alpha_2, alpha_3) map of every run: start, path, end (figure 6b);
@@ -63,7 +63,18 @@ PI = math.pi
 
 
 def figure_name(path: Union[str, Path]) -> str:
-    """The figure name (a key of :data:`FIGSIZE`) that ends a figure file's name."""
+    """The figure name (a key of :data:`FIGSIZE`) that ends a figure file's name.
+
+    Parameters
+    ----------
+    path : str or Path
+        A figure file.
+
+    Returns
+    -------
+    str
+        The figure's name ('' if none).
+    """
     stem = Path(path).stem
     for name in sorted(FIGSIZE, key=len, reverse=True):
         if stem == name or stem.endswith("_" + name):
@@ -72,7 +83,18 @@ def figure_name(path: Union[str, Path]) -> str:
 
 
 def folded(alpha) -> np.ndarray:
-    """alpha folded into [0, pi/2]: min(alpha, pi - alpha) (a cube looks the same upside down)."""
+    """alpha folded into [0, pi/2]: min(alpha, pi - alpha) (a cube looks the same upside down).
+
+    Parameters
+    ----------
+    alpha : array_like
+        Angles [rad].
+
+    Returns
+    -------
+    ndarray
+        The folded angles [rad].
+    """
     a = np.asarray(alpha, dtype=float)
     return np.minimum(a, PI - a)
 
@@ -566,6 +588,22 @@ def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: st
     ``<figure>`` a key of :data:`FIGSIZE`. ``sphere``: a lam = 2 trajectory file to add to the
     orientation study's force figure (found automatically in a directory of sweeps).
     ValueError for a source that is none of these (or an unreadable file).
+
+    Parameters
+    ----------
+    source : str or Path
+        A sweep directory, a directory of sweeps, or a run file.
+    out_dir : str or Path
+        Where the figures go.
+    prefix : str, optional
+        Put before every file name.
+    sphere : str or Path, optional
+        A sphere's run file for the orientation study's force figure.
+
+    Returns
+    -------
+    list of Path
+        The files written.
     """
     source = Path(source)
     out_dir = Path(out_dir)

@@ -15,7 +15,26 @@ def superquadric_outline(
     lam: int, r_s: float, centre: Sequence[float], R: np.ndarray, n: int = 200
 ) -> list:
     """Three closed curves on the object's surface: its sections by the body planes
-    ``p1 = 0``, ``p2 = 0``, ``p3 = 0``, in world coordinates, each (n, 3) float64."""
+    ``p1 = 0``, ``p2 = 0``, ``p3 = 0``, in world coordinates, each (n, 3) float64.
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size [r_s].
+    centre : sequence of float
+        The object's centre [r_s].
+    R : ndarray, shape (3, 3)
+        Its orientation.
+    n : int, optional
+        Points per curve.
+
+    Returns
+    -------
+    list of ndarray
+        The three curves.
+    """
     t = np.linspace(0.0, 2.0 * np.pi, n)
     c, s, z = np.cos(t), np.sin(t), np.zeros_like(t)
     R = np.asarray(R, dtype=float)
@@ -36,7 +55,20 @@ def _agg():
 
 
 def new_figure(figsize: Sequence[float], dpi: float = 100):
-    """A matplotlib Figure on its own Agg canvas (no pyplot global state)."""
+    """A matplotlib Figure on its own Agg canvas (no pyplot global state).
+
+    Parameters
+    ----------
+    figsize : sequence of float
+        Width and height [inches].
+    dpi : float, optional
+        Dots per inch.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     _agg()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -50,7 +82,32 @@ def draw_film(ax, vertices: np.ndarray, faces: np.ndarray, object_outline: Optio
               norm=None, cmap: str = "viridis", rasterized: bool = False, zoom: float = 1.0):
     """Draw the film on a 3D axes ``ax`` as a surface coloured by height (``norm``: a shared
     colour scale, e.g. for several snapshots), with the object outline in black; set true-proportion
-    limits (``zoom`` > 1 fills more of the axes). Returns the surface (for a colour bar)."""
+    limits (``zoom`` > 1 fills more of the axes). Returns the surface (for a colour bar).
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.Axes3D
+        The axes.
+    vertices : ndarray, shape (N, 3)
+        The film's vertices [r_s].
+    faces : ndarray, shape (M, 3)
+        Its triangles.
+    object_outline : sequence of ndarray, optional
+        Polylines drawn in black.
+    norm : matplotlib.colors.Normalize, optional
+        The colour scale of the height.
+    cmap : str, optional
+        The colour map.
+    rasterized : bool, optional
+        Rasterise the surface (smaller PDFs).
+    zoom : float, optional
+        How much more of the axes the film fills.
+
+    Returns
+    -------
+    mpl_toolkits.mplot3d.art3d.Poly3DCollection
+        The surface.
+    """
     from matplotlib.ticker import MaxNLocator
 
     vertices = np.asarray(vertices, dtype=float)
@@ -99,6 +156,24 @@ def plot_film(
     vertices: (N, 3) float; faces: (M, 3) int; object_outline: optional sequence of (K, 3)
     polylines (e.g. from :func:`superquadric_outline`) drawn in black. Returns the path.
     Bad shapes are a ValueError (from :func:`draw_film`), before anything is written.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (N, 3)
+        The film's vertices [r_s].
+    faces : ndarray, shape (M, 3)
+        Its triangles.
+    path : str or Path
+        The PNG to write.
+    title : str, optional
+        The figure's title.
+    object_outline : sequence of ndarray, optional
+        Polylines drawn in black.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
 
@@ -121,7 +196,26 @@ def trajectory_figure(trajectory: dict, title: Optional[str] = None, events: Seq
     object falls): network and pressure drag Fn_z, Fp_z; film area; orientation angles alpha_k;
     distance from the axis r_xy. ``trajectory``: the ``trajectory`` dict of
     :func:`sqfilm.io.h5io.load`; ``events``: optional ``(kind, z)`` pairs drawn as dotted vertical
-    lines (attach, detach). Returns the Figure (Agg canvas, not saved)."""
+    lines (attach, detach). Returns the Figure (Agg canvas, not saved).
+
+    Parameters
+    ----------
+    trajectory : dict
+        Field -> array, as :func:`sqfilm.io.h5io.load` gives it.
+    title : str, optional
+        The figure's title.
+    events : sequence of (str, float), optional
+        ``(kind, z0)`` of the events.
+    figsize : sequence of float, optional
+        Width and height [inches].
+    dpi : float, optional
+        Dots per inch.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     z = np.asarray(trajectory["centre"])[:, 2]
     if len(z) < 2:
         raise ValueError("the trajectory needs at least two rows to plot")

@@ -21,7 +21,18 @@ log = logging.getLogger("sqfilm.figures")
 
 def load_trajectory(path: Union[str, Path]) -> dict:
     """:func:`sqfilm.io.h5io.load` without the snapshot meshes (only their steps, as
-    ``snapshot_steps``); ValueError for a file that is not an sqfilm trajectory."""
+    ``snapshot_steps``); ValueError for a file that is not an sqfilm trajectory.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run file.
+
+    Returns
+    -------
+    dict
+        As :func:`sqfilm.io.h5io.load`, with ``snapshot_steps`` instead of ``snapshots``.
+    """
     from ..io.h5io import load
 
     path = Path(path)
@@ -36,7 +47,20 @@ def load_trajectory(path: Union[str, Path]) -> dict:
 
 
 def read_snapshots(path: Union[str, Path], steps: Iterable[int]) -> Dict[int, tuple]:
-    """The film meshes ``{step: (vertices, faces)}`` of the given snapshot steps of a run file."""
+    """The film meshes ``{step: (vertices, faces)}`` of the given snapshot steps of a run file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run file.
+    steps : iterable of int
+        Snapshot steps.
+
+    Returns
+    -------
+    dict
+        Step -> (vertices, faces).
+    """
     from ..io.h5io import open_for_reading
 
     out = {}
@@ -49,12 +73,35 @@ def read_snapshots(path: Union[str, Path], steps: Iterable[int]) -> Dict[int, tu
 
 
 def events_of(data: dict) -> dict:
-    """The events of a loaded run file as ``{kind: step}``."""
+    """The events of a loaded run file as ``{kind: step}``.
+
+    Parameters
+    ----------
+    data : dict
+        A loaded run file.
+
+    Returns
+    -------
+    dict
+        Kind -> step.
+    """
     return {kind: step for kind, step in data.get("events", [])}
 
 
 class RunData:
-    """One run of a sweep: name, labels, config (dict), its summary row and (lazily) trajectory."""
+    """One run of a sweep: name, labels, config (dict), its summary row and (lazily) trajectory.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The sweep it belongs to.
+    name : str
+        The run's name.
+    labels : dict
+        Its labels (from ``sweep.json``).
+    config : dict
+        Its config (from ``sweep.json``).
+    """
 
     def __init__(self, sweep: "Sweep", name: str, labels: dict, config: dict):
         self.sweep = sweep
@@ -67,6 +114,13 @@ class RunData:
 
     @property
     def exists(self) -> bool:
+        """Whether the run's file exists.
+
+        Returns
+        -------
+        bool
+            True if ``runs/<name>.h5`` is a file.
+        """
         return self.path.is_file()
 
     @property
@@ -82,6 +136,13 @@ class RunData:
 
     @property
     def trajectory(self) -> Optional[dict]:
+        """The trajectory columns, or None if the run has no rows (or no readable file).
+
+        Returns
+        -------
+        dict or None
+            Field -> array.
+        """
         d = self.data
         if d is None or len(d["trajectory"]["step"]) == 0:
             return None
@@ -112,11 +173,25 @@ class RunData:
 
     @property
     def finished(self) -> bool:
+        """Whether the run ended on its own (detached or completed).
+
+        Returns
+        -------
+        bool
+            See :attr:`sqfilm.core.status.RunStatus.finished`.
+        """
         status = self.run_status
         return status is not None and status.finished
 
     @property
     def lam(self) -> int:
+        """The run's shape exponent λ.
+
+        Returns
+        -------
+        int
+            λ (10 if the config does not say).
+        """
         return int(self.config.get("lam", 10))
 
     @property
@@ -133,6 +208,20 @@ class RunData:
         return math.hypot(float(self.config.get("x0", 0.0)), float(self.config.get("y0", 0.0))) / r_c
 
     def value(self, key: str, default=float("nan")):
+        """One value of the run's summary row.
+
+        Parameters
+        ----------
+        key : str
+            A summary column.
+        default : optional
+            What to return without a row or column.
+
+        Returns
+        -------
+        object
+            The value.
+        """
         row = self.row
         if not row or key not in row:
             return default
@@ -143,7 +232,13 @@ class RunData:
 
 
 class Sweep:
-    """A sweep directory (see :mod:`sqfilm.studies.sweep`), read without modifying it."""
+    """A sweep directory (see :mod:`sqfilm.studies.sweep`), read without modifying it.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The sweep directory (with ``sweep.json``).
+    """
 
     def __init__(self, directory: Union[str, Path]):
         self.directory = Path(directory)
@@ -172,6 +267,18 @@ class Sweep:
                                     for r in doc.get("runs", []) if isinstance(r, dict) and "name" in r]
 
     def run(self, name: str) -> Optional[RunData]:
+        """The run of that name.
+
+        Parameters
+        ----------
+        name : str
+            A run's name.
+
+        Returns
+        -------
+        RunData or None
+            The run, None if the sweep has none of that name.
+        """
         for r in self.runs:
             if r.name == name:
                 return r
@@ -212,7 +319,13 @@ class Sweep:
         return pd.DataFrame.from_records(records, columns=columns, index=pd.Index(names, name="name"))
 
     def resolution(self) -> dict:
-        """edge, edge_far, epsilon of the base config (epsilon None -> the default from bond)."""
+        """edge, edge_far, epsilon of the base config (epsilon None -> the default from bond).
+
+        Returns
+        -------
+        dict
+            ``{"edge", "edge_far", "epsilon"}``.
+        """
         b = self.base
         eps = b.get("epsilon")
         if eps is None and b.get("bond"):
@@ -226,7 +339,18 @@ class Sweep:
 def find_sweeps(root: Union[str, Path]) -> List[Sweep]:
     """``root`` itself if it is a sweep directory, else the sweep directories directly in it
     (shape, orientation, position, random, then others; by name within a kind); ValueError if
-    there is none."""
+    there is none.
+
+    Parameters
+    ----------
+    root : str or Path
+        A sweep directory or a directory of them.
+
+    Returns
+    -------
+    list of Sweep
+        The sweeps.
+    """
     root = Path(root)
     if not root.is_dir():
         raise ValueError(f"no such directory: {root}")

@@ -35,6 +35,16 @@ def parse_angle(text: str | float) -> float:
     (``"0.3"``, ``"-1e-2"``) or a multiple of pi (``"pi"``, ``"0.3pi"``, ``"-0.25pi"``,
     ``"pi/4"``, ``"3pi/4"``, ``"0.5*pi"``, ``"3*pi/4"``). Anything else, and any non-finite
     value, raises ``ValueError``.
+
+    Parameters
+    ----------
+    text : str or float
+        The angle: radians, or a multiple of pi as text.
+
+    Returns
+    -------
+    float
+        The angle in radians.
     """
     if isinstance(text, bool):
         raise _error(text)

@@ -32,12 +32,34 @@ SIZING_GROWTH = 0.3
 
 
 def default_epsilon(bond: float) -> float:
-    """The paper's step factor of the quasi-static fall, ``epsilon = 1/(400 Bo)``."""
+    """The paper's step factor of the quasi-static fall, ``epsilon = 1/(400 Bo)``.
+
+    Parameters
+    ----------
+    bond : float
+        The Bond number.
+
+    Returns
+    -------
+    float
+        ε [r_s per gamma r_s].
+    """
     return 1.0 / (400.0 * bond)
 
 
 def default_edge_far(edge: float) -> float:
-    """The target edge length far from the object unless given: ``min(0.5, 5 edge)``."""
+    """The target edge length far from the object unless given: ``min(0.5, 5 edge)``.
+
+    Parameters
+    ----------
+    edge : float
+        The target edge length at the object [r_s].
+
+    Returns
+    -------
+    float
+        The target edge length far from it [r_s].
+    """
     return min(0.5, 5.0 * edge)
 
 def _fmt(value: object) -> str:
@@ -67,6 +89,16 @@ def read_toml(path: Union[str, Path]) -> dict:
     The parameters are either the file's top-level keys or, when the file has a ``[sqfilm]``
     table, that table alone (other top-level tables are then left for other tools).
     Raises ``OSError`` if the file cannot be read and ``ValueError`` if it is not valid TOML.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    dict
+        The parameter table.
     """
     path = Path(path)
     with path.open("rb") as stream:
@@ -87,6 +119,66 @@ class Config:
     Lengths are in units of the object radius scale of the paper (``r_s = 1``); angles in
     radians (angle fields also accept strings such as ``"0.3pi"`` or ``"pi/4"``). Any invalid
     value raises ``ValueError`` with one line naming the field and its allowed range.
+
+    Parameters
+    ----------
+    lam : int
+        Shape exponent λ of the object ``|p1|^λ + |p2|^λ + |p3|^λ = r_s^λ`` [1]: an even integer
+        between 2 and 40 (2 the sphere, 10 a rounded cube); default 10.
+    r_s : float
+        Object size [r_s], the unit of length: positive, less than r_c/2; default 1.
+    r_c : float
+        Tube radius [r_s]: positive, more than 2 r_s; default 4.
+    h : float
+        Tube height [r_s]: more than 4 r_s; default 10 (the film rests near z = h/2).
+    bond : float
+        Bond number ``Bo = ρ g r_s² / γ`` [1], setting the weight ``W = Bo γ V_obj / r_s²``:
+        positive; default 1.95.
+    gamma : float
+        Surface tension γ of each of the film's two surfaces [gamma] (the film's tension is 2γ,
+        its energy 2γ A; forces scale with it): positive; default 0.5.
+    epsilon : float or None
+        Step factor ε of the quasi-static fall, ``c <- c + ε F`` [r_s per gamma r_s]: positive;
+        None (default) for ``1/(400 Bo)``.
+    d_c : float
+        Critical separation [r_s]: the film attaches when the object comes this close to it, and a
+        run ends this close to the tube's wall or base; positive, less than r_s; default 0.05.
+    phi0, theta0, psi0 : float or str
+        Initial orientation ``R0 = R_z(psi0) R_y(theta0) R_x(phi0)`` [rad]: finite angles, or text
+        such as ``"0.3pi"`` or ``"pi/4"``; default 0 (the flat cube).
+    x0, y0 : float
+        Initial centre, horizontal [r_s]: the object must fit in the tube whatever its
+        orientation, ``sqrt(x0² + y0²) < r_c - r_s 3^(1/2 - 1/λ)``; default 0.
+    z0 : float
+        Initial centre height [r_s]: between ``r_s 3^(1/2 - 1/λ)`` and h minus that; a fall also
+        needs the whole object above the free film; default 6.2.
+    edge : float
+        Target edge length of the film mesh at the object [r_s]: between 0.005 and 0.5; default 0.08.
+    edge_far : float or None
+        Target edge length far from the object [r_s] (it grows by 0.3 per unit distance up to this):
+        between edge and r_c/4; None (default) for ``min(0.5, 5 edge)``.
+    curvature_angle : float
+        Refine where the film turns by more than this across one edge [rad]: between 0 and 1;
+        0 (default) is off.
+    tol : float
+        Relative change of the area between two solver sweeps below which an equilibrium is
+        converged [1]: between 1e-14 and 1e-3; default 1e-9.
+    grad_tol : float
+        Projected area gradient per unit vertex area (a mean-curvature residual) below which an
+        equilibrium is converged [1/r_s]: positive; default 1e-7.
+    seed : int
+        Seed of the random jiggling [1]: between 0 and 2**63 - 1; default 0.
+    max_steps : int
+        Steps after which a fall stops (status ``completed``) [1]: >= 1; default 5000.
+    max_solver_iterations : int
+        Solver iterations per equilibrium before it fails [1]: >= 1; default 200.
+    jiggle : float
+        Amplitude of a seeded random displacement of the vertices that helps the solver leave
+        saddles [local edge lengths]: >= 0; default 0.
+    method : str
+        The minimiser: one of ``"newton"`` (default) or ``"gradient"``.
+    snapshot_every : int
+        Store the film mesh every this many steps [1]: >= 0; default 0 (never).
     """
 
     # the model
@@ -274,7 +366,13 @@ class Config:
 
     def initial_z_extent(self) -> tuple:
         """``(z_min, z_max)`` of the object in its initial pose: ``z0 ∓ r_s ‖R₀ᵀ e_z‖_q`` with
-        ``q = λ/(λ−1)``, the support function of the super-quadric (the dual norm of the λ-norm)."""
+        ``q = λ/(λ−1)``, the support function of the super-quadric (the dual norm of the λ-norm).
+
+        Returns
+        -------
+        tuple of float
+            ``(z_min, z_max)`` [r_s].
+        """
         u = np.abs(self.initial_rotation()[2])  # e_z in body coordinates
         q = self.lam / (self.lam - 1.0)
         half = self.r_s * float(np.sum(u**q) ** (1.0 / q))
@@ -290,16 +388,35 @@ class Config:
                              f"z = {film:.6g}; its bottom is at {z_min:.6g}), got {_fmt(self.z0)}")
 
     def initial_rotation(self) -> np.ndarray:
-        """``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``, (3, 3) float64; its columns are the body axes."""
+        """``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``, (3, 3) float64; its columns are the body axes.
+
+        Returns
+        -------
+        ndarray, shape (3, 3)
+            ``R0``.
+        """
         return rotation_zyx(self.phi0, self.theta0, self.psi0)
 
     def initial_centre(self) -> np.ndarray:
-        """``(x0, y0, z0)``, (3,) float64."""
+        """``(x0, y0, z0)``, (3,) float64.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            The initial centre [r_s].
+        """
         return np.array([self.x0, self.y0, self.z0], dtype=float)
 
     # ------------------------------------------------------------------ (de)serialisation
     @classmethod
     def field_names(cls) -> tuple:
+        """The names of the fields, in order.
+
+        Returns
+        -------
+        tuple of str
+            ``("lam", "r_s", ...)``.
+        """
         return tuple(f.name for f in fields(cls))
 
     @classmethod
@@ -307,6 +424,16 @@ class Config:
         """A Config from a mapping of field names; unknown keys raise ``ValueError``.
 
         Angle fields may be strings (``"0.3pi"``, ``"pi/4"``).
+
+        Parameters
+        ----------
+        data : mapping
+            Field name -> value; missing fields take their defaults.
+
+        Returns
+        -------
+        Config
+            The validated config.
         """
         if not isinstance(data, Mapping):
             raise ValueError(f"a config must be a table of parameters, got {type(data).__name__}")
@@ -319,25 +446,70 @@ class Config:
 
     @classmethod
     def from_toml(cls, path: Union[str, Path]) -> "Config":
-        """A Config from a TOML file (top-level keys or a ``[sqfilm]`` table)."""
+        """A Config from a TOML file (top-level keys or a ``[sqfilm]`` table).
+
+        Parameters
+        ----------
+        path : str or Path
+            The TOML file.
+
+        Returns
+        -------
+        Config
+            The validated config.
+        """
         return cls.from_dict(read_toml(path))
 
     def to_dict(self) -> dict:
-        """Every field as a plain Python value (``None`` for unset optional fields)."""
+        """Every field as a plain Python value (``None`` for unset optional fields).
+
+        Returns
+        -------
+        dict
+            Field name -> value.
+        """
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
     def to_json(self, **kwargs: Any) -> str:
-        """The fields as a JSON object (as stored in the ``config`` attribute of a run file)."""
+        """The fields as a JSON object (as stored in the ``config`` attribute of a run file).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to :func:`json.dumps` (``indent``, ...).
+
+        Returns
+        -------
+        str
+            The JSON text.
+        """
         return json.dumps(self.to_dict(), **kwargs)
 
     def to_toml(self) -> str:
-        """The fields as TOML text readable by :meth:`from_toml` (unset optional fields omitted)."""
+        """The fields as TOML text readable by :meth:`from_toml` (unset optional fields omitted).
+
+        Returns
+        -------
+        str
+            The TOML text.
+        """
         import tomli_w
 
         return tomli_w.dumps({name: value for name, value in self.to_dict().items() if value is not None})
 
     def replace(self, **changes: Any) -> "Config":
-        """A copy with some fields changed, validated like a new Config."""
+        """A copy with some fields changed, validated like a new Config.
+
+        Parameters
+        ----------
+        **changes
+            Field name -> new value.
+
+        Returns
+        -------
+        Config
+            The changed, validated copy.
+        """
         unknown = sorted(key for key in changes if key not in self.field_names())
         if unknown:
             raise ValueError(f"unknown config key(s) {', '.join(repr(k) for k in unknown)}")

@@ -29,7 +29,20 @@ _CONTINUATION_STEP = 0.05
 
 
 def solver_options(cfg: Config, upkeep: bool = True):
-    """The core's SolverOptions for ``cfg`` (tolerances, method, jiggle, seed)."""
+    """The core's SolverOptions for ``cfg`` (tolerances, method, jiggle, seed).
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    upkeep : bool, optional
+        Whether the mesh upkeep (split, collapse, flip, averaging) runs between solver sweeps.
+
+    Returns
+    -------
+    sqfilm._core.SolverOptions
+        The options of one solve.
+    """
     C = native()
     o = C.SolverOptions()
     o.method = C.Method.newton if cfg.method == "newton" else C.Method.gradient
@@ -43,7 +56,27 @@ def solver_options(cfg: Config, upkeep: bool = True):
 
 
 def make_object(cfg: Config, centre, R):
-    """The super-quadric at ``centre`` (3,) with rotation ``R`` (3, 3), checked to fit the tube."""
+    """The super-quadric at ``centre`` (3,) with rotation ``R`` (3, 3), checked to fit the tube.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    centre : array_like, shape (3,)
+        The object's centre [r_s].
+    R : array_like, shape (3, 3)
+        Its orientation; column k is the body axis N_k.
+
+    Returns
+    -------
+    sqfilm._core.SuperQuadric
+        The object.
+
+    Raises
+    ------
+    ValueError
+        If the object at that pose does not fit in the tube.
+    """
     C = native()
     centre = np.asarray(centre, dtype=float).reshape(3)
     R = np.asarray(R, dtype=float).reshape(3, 3)
@@ -61,12 +94,39 @@ def make_object(cfg: Config, centre, R):
 
 
 def sizing(cfg: Config):
-    """The core's Sizing (target edge length field) for ``cfg``."""
+    """The core's Sizing (target edge length field) for ``cfg``.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+
+    Returns
+    -------
+    sqfilm._core.Sizing
+        The target edge length: ``edge`` at the object, growing by 0.3 per unit distance up to
+        ``edge_far``.
+    """
     return native().Sizing(cfg.edge, cfg.edge_far_value, SIZING_GROWTH, cfg.curvature_angle)
 
 
 def pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
-    """Whether the rest plane z = h/2 cuts the object ``obj``, at least ``margin`` deep."""
+    """Whether the rest plane z = h/2 cuts the object ``obj``, at least ``margin`` deep.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    obj : sqfilm._core.SuperQuadric
+        The object at its pose.
+    margin : float, optional
+        How deep [r_s] the plane must cut it.
+
+    Returns
+    -------
+    bool
+        True if ``z_min + margin < h/2 < z_max - margin``.
+    """
     plane = 0.5 * cfg.h
     return obj.z_min() + margin < plane < obj.z_max() - margin
 
@@ -78,6 +138,22 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     attached state, reached by continuation from a pose whose cut by the rest plane is deep
     enough. ``False``: the free flat film (above or below the object).
     Returns ``(film, report)`` with the last solver report of the continuation (or None).
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    obj : sqfilm._core.SuperQuadric
+        The object at its pose.
+    attached : bool or None, optional
+        The contact state wanted (see above).
+
+    Returns
+    -------
+    film : sqfilm._core.Film
+        The initial film.
+    report : sqfilm._core.SolveReport or None
+        The last solver report of the continuation, None without one.
     """
     C = native()
     wall = C.Cylinder(cfg.r_c, cfg.h)
@@ -121,7 +197,22 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
 
 
 def solve(cfg: Config, film, upkeep: bool = True):
-    """Equilibrate ``film`` in place with the options of ``cfg``; returns the core's report."""
+    """Equilibrate ``film`` in place with the options of ``cfg``; returns the core's report.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    film : sqfilm._core.Film
+        The film, changed in place.
+    upkeep : bool, optional
+        Whether the mesh upkeep runs between solver sweeps.
+
+    Returns
+    -------
+    sqfilm._core.SolveReport
+        Status, iterations, residuals and time of the solve.
+    """
     return film.equilibrate(solver_options(cfg, upkeep=upkeep))
 
 
@@ -131,6 +222,18 @@ def film_forces(cfg: Config, film) -> FilmForces:
 
     The core works with the tension 2γ = 1 (its energy is the film area); every force, torque and
     pressure scales with the tension, so they are multiplied by 2γ here, in one place.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    film : sqfilm._core.Film
+        An equilibrated film.
+
+    Returns
+    -------
+    FilmForces
+        Forces [gamma r_s], torques [gamma r_s^2], dp [gamma/r_s] and the contact length [r_s].
     """
     tension = 2.0 * cfg.gamma
     f = film.forces()
@@ -169,6 +272,24 @@ def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = Non
     ``centre`` defaults to ``cfg.initial_centre()``, ``R`` to ``cfg.initial_rotation()``.
     Raises ValueError for a pose outside the tube (or a free film through the object) and
     RuntimeError when an attached state was asked for where none exists.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    centre : array_like, shape (3,), optional
+        The object's centre [r_s].
+    R : array_like, shape (3, 3), optional
+        Its orientation; column k is the body axis N_k.
+    attached : bool or None, optional
+        None: attached iff the object crosses the rest plane z = h/2; True: the attached state,
+        also where it is only metastable (by continuation from a piercing pose); False: the free
+        flat film.
+
+    Returns
+    -------
+    EquilibriumResult
+        The film and the forces on the object.
     """
     centre = cfg.initial_centre() if centre is None else centre
     R = cfg.initial_rotation() if R is None else R
@@ -189,6 +310,19 @@ class VirtualWork:
     differences of equilibria at fixed volumes (same mesh, no remeshing, so that the discrete
     area is a smooth function of the pose). ``direct_force`` = Fn + Fp and ``direct_torque`` =
     taun + taup of the base equilibrium.
+
+    Parameters
+    ----------
+    force : ndarray, shape (3,)
+        ``-2γ dA/dc`` at fixed volumes [gamma r_s].
+    torque : ndarray, shape (3,)
+        ``-2γ dA/dθ`` for rotations about x, y, z through the centre [gamma r_s^2].
+    direct_force : ndarray, shape (3,)
+        ``Fn + Fp`` of the equilibrium [gamma r_s].
+    direct_torque : ndarray, shape (3,)
+        ``taun + taup`` of the equilibrium [gamma r_s^2].
+    step : float
+        The central-difference step [r_s, and rad for the rotations].
     """
 
     force: np.ndarray
@@ -199,16 +333,49 @@ class VirtualWork:
 
     @property
     def force_difference(self) -> np.ndarray:
+        """``direct_force - force`` [gamma r_s]: the discretisation's disagreement.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            The difference.
+        """
         return self.direct_force - self.force
 
     @property
     def torque_difference(self) -> np.ndarray:
+        """``direct_torque - torque`` [gamma r_s^2]: the discretisation's disagreement.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            The difference.
+        """
         return self.direct_torque - self.torque
 
 
 def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = None,
                  step: float = 2e-3) -> VirtualWork:
-    """Independent estimate of the film's force and torque: -2γ dA/dpose at fixed bubble volumes."""
+    """Independent estimate of the film's force and torque: -2γ dA/dpose at fixed bubble volumes.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    centre : array_like, shape (3,), optional
+        The object's centre [r_s]; default the initial centre.
+    R : array_like, shape (3, 3), optional
+        Its orientation; default the initial one.
+    attached : bool or None, optional
+        The contact state, as for :func:`equilibrium`.
+    step : float, optional
+        The central-difference step [r_s, and rad for the rotations].
+
+    Returns
+    -------
+    VirtualWork
+        Both estimates of the force and torque.
+    """
     C = native()
     centre = np.asarray(cfg.initial_centre() if centre is None else centre, dtype=float)
     R = np.asarray(cfg.initial_rotation() if R is None else R, dtype=float)

@@ -12,7 +12,13 @@ __all__ = ["native"]
 
 
 def native() -> ModuleType:
-    """The ``sqfilm._core`` module (an ImportError if the package was installed without it)."""
+    """The ``sqfilm._core`` module (an ImportError if the package was installed without it).
+
+    Returns
+    -------
+    module
+        ``sqfilm._core``.
+    """
     from .. import _core
 
     return _core

@@ -57,6 +57,17 @@ class FilmForces:
     force and torque; (3,) float64, world frame, torques about the object's centre; forces in units
     of γ r_s, torques of γ r_s². ``dp`` = p_lower − p_upper in units of γ / r_s;
     ``contact_length`` in r_s (0 when the film is free).
+
+    Parameters
+    ----------
+    Fn, Fp : ndarray, shape (3,)
+        Network and pressure force [gamma r_s].
+    taun, taup : ndarray, shape (3,)
+        Network and pressure torque about the centre [gamma r_s^2].
+    dp : float
+        ``p_lower - p_upper`` [gamma/r_s].
+    contact_length : float
+        Length of the contact line [r_s].
     """
 
     Fn: np.ndarray
@@ -92,6 +103,37 @@ class EquilibriumResult:
     ``faces`` (M, 3) int64 (indices into ``vertices``). Arrays are read-only views.
     ``Fn``/``taun`` are the network force/torque, ``Fp``/``taup`` the pressure force/torque
     (what the film and bubbles exert on the object; torques about the object's centre).
+
+    Parameters
+    ----------
+    area : float
+        Film area [r_s^2].
+    dp : float
+        ``p_lower - p_upper`` [gamma/r_s].
+    Fn, Fp : ndarray, shape (3,)
+        Network and pressure force [gamma r_s].
+    taun, taup : ndarray, shape (3,)
+        Network and pressure torque about the centre [gamma r_s^2].
+    volume_lower : float
+        Gas volume of the lower bubble [r_s^3].
+    contact_length : float
+        Length of the contact line [r_s] (0 for a free film).
+    n_vertices, n_faces : int
+        Size of the film mesh.
+    iterations : int
+        Solver iterations.
+    seconds : float
+        Wall time of the solve [s].
+    attached : bool
+        Whether the film is attached to the object.
+    converged : bool
+        Whether the solver met its tolerances.
+    reason : str
+        Why it stopped, in words.
+    vertices : ndarray, shape (N, 3)
+        The film's vertices [r_s].
+    faces : ndarray of int64, shape (M, 3)
+        Its triangles.
     """
 
     area: float
@@ -129,7 +171,18 @@ class EquilibriumResult:
     def to_json_dict(self, include_mesh: bool = False) -> dict:
         """Plain Python types for ``json.dumps``: the keys of :data:`EQUILIBRIUM_KEYS`, vectors
         as lists, non-finite floats as ``None``; with ``include_mesh`` also ``vertices`` and
-        ``faces`` as nested lists."""
+        ``faces`` as nested lists.
+
+        Parameters
+        ----------
+        include_mesh : bool, optional
+            Whether to include ``vertices`` and ``faces``.
+
+        Returns
+        -------
+        dict
+            JSON-ready values.
+        """
         out: dict = {}
         for name in EQUILIBRIUM_KEYS:
             value = getattr(self, name)

@@ -20,35 +20,103 @@ _SEQUENCE = "ZYX"
 
 
 def axis_rotation(axis: int, angle: float) -> np.ndarray:
-    """Rotation by ``angle`` (rad, right-hand rule) about world axis ``axis`` (0 = x, 1 = y, 2 = z)."""
+    """Rotation by ``angle`` (rad, right-hand rule) about world axis ``axis`` (0 = x, 1 = y, 2 = z).
+
+    Parameters
+    ----------
+    axis : int
+        The world axis: 0 = x, 1 = y, 2 = z.
+    angle : float
+        The angle [rad].
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation matrix.
+    """
     rotvec = np.zeros(3)
     rotvec[axis] = angle
     return Rotation.from_rotvec(rotvec).as_matrix()
 
 
 def rotation_x(angle: float) -> np.ndarray:
-    """Rotation by ``angle`` (rad) about the x axis, (3, 3)."""
+    """Rotation by ``angle`` (rad) about the x axis, (3, 3).
+
+    Parameters
+    ----------
+    angle : float
+        The angle [rad], counter-clockwise seen from the positive axis.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation matrix.
+    """
     return axis_rotation(0, angle)
 
 
 def rotation_y(angle: float) -> np.ndarray:
-    """Rotation by ``angle`` (rad) about the y axis, (3, 3)."""
+    """Rotation by ``angle`` (rad) about the y axis, (3, 3).
+
+    Parameters
+    ----------
+    angle : float
+        The angle [rad], counter-clockwise seen from the positive axis.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation matrix.
+    """
     return axis_rotation(1, angle)
 
 
 def rotation_z(angle: float) -> np.ndarray:
-    """Rotation by ``angle`` (rad) about the z axis, (3, 3)."""
+    """Rotation by ``angle`` (rad) about the z axis, (3, 3).
+
+    Parameters
+    ----------
+    angle : float
+        The angle [rad], counter-clockwise seen from the positive axis.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation matrix.
+    """
     return axis_rotation(2, angle)
 
 
 def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
-    """``R_z(psi) R_y(theta) R_x(phi)``: the initial orientation from the three angles."""
+    """``R_z(psi) R_y(theta) R_x(phi)``: the initial orientation from the three angles.
+
+    Parameters
+    ----------
+    phi, theta, psi : float
+        The rotations [rad] about the world x, y and z axes, applied in that order.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``R``; its columns are the body axes N_1, N_2, N_3 in world coordinates.
+    """
     return Rotation.from_euler(_SEQUENCE, [psi, theta, phi]).as_matrix()
 
 
 def euler_angles(R) -> tuple:
     """``(phi, theta, psi)`` with ``R = R_z(psi) R_y(theta) R_x(phi)``, theta in [-pi/2, pi/2]
-    (at theta = ±pi/2 only phi ± psi is defined; then psi = 0)."""
+    (at theta = ±pi/2 only phi ± psi is defined; then psi = 0).
+
+    Parameters
+    ----------
+    R : array_like, shape (3, 3)
+        A rotation matrix.
+
+    Returns
+    -------
+    tuple of float
+        ``(phi, theta, psi)`` [rad].
+    """
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Gimbal lock detected")
         psi, theta, phi = Rotation.from_matrix(np.asarray(R, dtype=float)).as_euler(_SEQUENCE)
@@ -56,23 +124,71 @@ def euler_angles(R) -> tuple:
 
 
 def rotation_step(tau, eps: float) -> np.ndarray:
-    """``R_j = R_z(eps tau_z) R_y(eps tau_y) R_x(eps tau_x)``: one step of the fall's turning."""
+    """``R_j = R_z(eps tau_z) R_y(eps tau_y) R_x(eps tau_x)``: one step of the fall's turning.
+
+    Parameters
+    ----------
+    tau : array_like, shape (3,)
+        The total torque on the object [gamma r_s^2].
+    eps : float
+        The step factor epsilon of the fall.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``R_j``, applied on the left: ``R <- R_j R``.
+    """
     t = eps * np.asarray(tau, dtype=float)
     return rotation_zyx(t[0], t[1], t[2])
 
 
 def orthonormalize(R) -> np.ndarray:
     """The rotation nearest to ``R`` (in the Frobenius norm): keeps the product of thousands of
-    steps orthonormal to machine precision instead of letting round-off accumulate."""
+    steps orthonormal to machine precision instead of letting round-off accumulate.
+
+    Parameters
+    ----------
+    R : array_like, shape (3, 3)
+        A matrix close to a rotation.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The nearest rotation.
+    """
     return Rotation.from_matrix(np.asarray(R, dtype=float)).as_matrix()
 
 
 def orientation_angles(R) -> np.ndarray:
-    """``alpha_k = arccos(R[2, k])``: the angles of the body axes N_k with the z axis, (3,)."""
+    """``alpha_k = arccos(R[2, k])``: the angles of the body axes N_k with the z axis, (3,).
+
+    Parameters
+    ----------
+    R : array_like, shape (3, 3)
+        The orientation; column k is the body axis N_k.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``alpha_1, alpha_2, alpha_3`` [rad], in [0, pi].
+    """
     return np.arccos(np.clip(np.asarray(R, dtype=float)[2], -1.0, 1.0))
 
 
 def uniform_rotations(n: int, seed: int) -> np.ndarray:
     """``n`` rotation matrices uniform on SO(3) (Haar measure), seeded; (n, 3, 3). The first
-    ``m`` of a sample of ``n`` are the sample of ``m`` for the same seed."""
+    ``m`` of a sample of ``n`` are the sample of ``m`` for the same seed.
+
+    Parameters
+    ----------
+    n : int
+        How many rotations.
+    seed : int
+        The seed of the random generator.
+
+    Returns
+    -------
+    ndarray, shape (n, 3, 3)
+        The rotation matrices.
+    """
     return Rotation.random(n, random_state=np.random.default_rng(seed)).as_matrix().reshape(n, 3, 3)

@@ -47,7 +47,15 @@ class Status(enum.Enum):
 
 @dataclass(frozen=True)
 class RunStatus:
-    """A :class:`Status` with its reason (empty unless it failed or reached the boundary)."""
+    """A :class:`Status` with its reason (empty unless it failed or reached the boundary).
+
+    Parameters
+    ----------
+    kind : Status
+        The kind of status.
+    reason : str, optional
+        Why it failed or where it reached the boundary (one line).
+    """
 
     kind: Status
     reason: str = ""
@@ -62,13 +70,35 @@ class RunStatus:
 
     @classmethod
     def failure(cls, reason: str) -> "RunStatus":
-        """A failure; one whose reason says the object reached the wall or base is that outcome."""
+        """A failure; one whose reason says the object reached the wall or base is that outcome.
+
+        Parameters
+        ----------
+        reason : str
+            What went wrong.
+
+        Returns
+        -------
+        RunStatus
+            A ``failed`` (or ``reached_boundary``) status.
+        """
         reason = " ".join(str(reason).split())
         return cls(Status.REACHED_BOUNDARY if reason.startswith(BOUNDARY_REASON) else Status.FAILED, reason)
 
     @classmethod
     def parse(cls, text: str) -> "RunStatus":
-        """The status stored as ``text`` in a run file; ValueError for text no writer produces."""
+        """The status stored as ``text`` in a run file; ValueError for text no writer produces.
+
+        Parameters
+        ----------
+        text : str
+            A status as stored (``detached``, ``failed: <reason>``, ...).
+
+        Returns
+        -------
+        RunStatus
+            The status.
+        """
         text = " ".join(str(text).split())
         if text.startswith("failed: "):
             return cls.failure(text[len("failed: "):])
@@ -89,12 +119,33 @@ class RunStatus:
 
     @property
     def finished(self) -> bool:
+        """Whether the run ended on its own with usable data (detached or completed).
+
+        Returns
+        -------
+        bool
+            See :attr:`Status.finished`.
+        """
         return self.kind.finished
 
     @property
     def resumable(self) -> bool:
+        """Whether a resume continues the run (stopped, or running after a kill).
+
+        Returns
+        -------
+        bool
+            See :attr:`Status.resumable`.
+        """
         return self.kind.resumable
 
     @property
     def failed(self) -> bool:
+        """Whether the run failed in the solver (not at the wall or base).
+
+        Returns
+        -------
+        bool
+            See :attr:`Status.failed`.
+        """
         return self.kind.failed

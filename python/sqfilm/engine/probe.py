@@ -17,7 +17,22 @@ __all__ = ["descent_poses", "probe"]
 
 
 def descent_poses(cfg: Config, z_from: float, z_to: float, dz: float) -> List[Tuple[np.ndarray, np.ndarray]]:
-    """Poses on the vertical path z_from -> z_to in steps of dz at (x0, y0), orientation of cfg."""
+    """Poses on the vertical path z_from -> z_to in steps of dz at (x0, y0), orientation of cfg.
+
+    Parameters
+    ----------
+    cfg : Config
+        Gives (x0, y0) and the orientation.
+    z_from, z_to : float
+        The first and last height of the centre [r_s].
+    dz : float
+        The step [r_s], positive.
+
+    Returns
+    -------
+    list of (ndarray, ndarray)
+        ``(centre, R)`` of each pose, z_to included.
+    """
     if not (dz > 0 and math.isfinite(dz)):
         raise ValueError(f"dz must be a positive number, got {dz}")
     if not (math.isfinite(z_from) and math.isfinite(z_to)) or z_from == z_to:
@@ -38,6 +53,26 @@ def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapsh
     Records area, dp, forces and torques per pose (and writes them to HDF5 when ``out`` is given,
     flushed row by row). A pose whose film does not converge ends the probe with a failed status
     (its reason says which pose and why); the rows before it are kept.
+
+    Parameters
+    ----------
+    cfg : Config
+        The parameters.
+    poses : sequence of (array_like, array_like)
+        ``(centre, R)`` of each pose, the first with the object above the film.
+    out : str or Path, optional
+        The run file to write.
+    progress : bool, optional
+        Whether to show a progress bar.
+    snapshot_every : int, optional
+        Store the film mesh every this many poses (0: never).
+    tracker : FilmTracker, optional
+        The tracker to continue (default: a new one).
+
+    Returns
+    -------
+    Trajectory
+        The status, events and one row per pose.
     """
     if len(poses) == 0:
         raise ValueError("poses must hold at least one pose")

@@ -39,7 +39,33 @@ class FilmState(enum.Enum):
 @dataclass
 class StepResult:
     """The equilibrium of one step: its state, event (``"attach"``, ``"detach"`` or None),
-    scalars, forces and the solver's effort."""
+    scalars, forces and the solver's effort.
+
+    Parameters
+    ----------
+    attached : bool
+        Whether the film is attached after the step.
+    event : str or None
+        ``"attach"``, ``"detach"`` or None.
+    area : float
+        Film area [r_s^2].
+    dp : float
+        ``p_lower - p_upper`` [gamma/r_s].
+    volume_lower : float
+        Gas volume of the lower bubble [r_s^3].
+    forces : FilmForces
+        The forces and torques on the object.
+    iterations : int
+        Solver iterations of the step.
+    seconds : float
+        Wall time of the step [s].
+    converged : bool
+        Whether the equilibrium converged.
+    reason : str
+        Why the solver stopped, in words.
+    gradient_evaluations : int, optional
+        Gradient evaluations of the step (the solver's effort).
+    """
 
     attached: bool
     event: Optional[str]  # "attach", "detach" or None
@@ -55,7 +81,20 @@ class StepResult:
 
 
 class FilmTracker:
-    """One film carried through a sequence of object poses."""
+    """One film carried through a sequence of object poses.
+
+    Parameters
+    ----------
+    cfg : Config
+        The parameters of the model, mesh and solver.
+
+    Attributes
+    ----------
+    state : FilmState
+        Where the film is relative to the object.
+    film : sqfilm._core.Film or None
+        The current film (None before the first step).
+    """
 
     def __init__(self, cfg: Config):
         self.cfg = cfg
@@ -65,7 +104,18 @@ class FilmTracker:
 
     def solver_options(self, warm: bool = False):
         """The solver options of a step: those of the config; a warm start from the previous
-        pose's film needs one averaging sweep instead of three."""
+        pose's film needs one averaging sweep instead of three.
+
+        Parameters
+        ----------
+        warm : bool, optional
+            Whether the solve starts from the previous pose's film.
+
+        Returns
+        -------
+        sqfilm._core.SolverOptions
+            The options.
+        """
         o = equilibria.solver_options(self.cfg)
         if warm:
             o.smooth_sweeps = 1
@@ -74,7 +124,20 @@ class FilmTracker:
     def fixed_mesh_options(self, jiggle: float = 0.0, seed: int = 0):
         """Solver options that equilibrate the film on its mesh as it stands (no upkeep, every
         Newton iteration in one sweep), optionally from a random normal jiggle of ``jiggle``
-        local edge lengths."""
+        local edge lengths.
+
+        Parameters
+        ----------
+        jiggle : float, optional
+            Amplitude of the random normal displacement [local edge lengths].
+        seed : int, optional
+            Its seed.
+
+        Returns
+        -------
+        sqfilm._core.SolverOptions
+            The options.
+        """
         o = self.solver_options(warm=True)
         o.upkeep = False
         o.sweep_iterations = o.max_iterations
@@ -90,7 +153,17 @@ class FilmTracker:
     def restore(self, state: FilmState, centre, R) -> None:
         """Start the tracker in ``state`` at a pose, with a film built from scratch (used to resume a
         run from its last recorded step: the equilibrium does not depend on the path that led to it,
-        which tests/test_probe.py checks, so a rebuilt film continues the same trajectory)."""
+        which tests/test_probe.py checks, so a rebuilt film continues the same trajectory).
+
+        Parameters
+        ----------
+        state : FilmState
+            The contact state to start in.
+        centre : array_like, shape (3,)
+            The object's centre [r_s].
+        R : array_like, shape (3, 3)
+            Its orientation; column k is the body axis N_k.
+        """
         if not isinstance(state, FilmState):
             raise ValueError(f"state must be a FilmState, got {state!r}")
         obj = equilibria.make_object(self.cfg, centre, R)
@@ -102,7 +175,17 @@ class FilmTracker:
 
     def restore_checkpoint(self, checkpoint: dict, centre, R) -> None:
         """Continue from a film saved by :meth:`TrajectoryWriter.checkpoint` at the pose
-        (``centre``, ``R``) it was equilibrated for: the same mesh, so the same next steps."""
+        (``centre``, ``R``) it was equilibrated for: the same mesh, so the same next steps.
+
+        Parameters
+        ----------
+        checkpoint : dict
+            What :func:`sqfilm.io.h5io.load_checkpoint` returns.
+        centre : array_like, shape (3,)
+            The object's centre [r_s].
+        R : array_like, shape (3, 3)
+            Its orientation; column k is the body axis N_k.
+        """
         cfg, C = self.cfg, self._C
         obj = equilibria.make_object(cfg, centre, R)
         self.film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, checkpoint["vertices"],
@@ -112,6 +195,25 @@ class FilmTracker:
         self.state = FilmState(checkpoint["state"])
 
     def step(self, centre, R) -> StepResult:
+        """Equilibrate the film with the object at a new pose, attaching or detaching it when due.
+
+        Parameters
+        ----------
+        centre : array_like, shape (3,)
+            The object's centre [r_s].
+        R : array_like, shape (3, 3)
+            Its orientation; column k is the body axis N_k.
+
+        Returns
+        -------
+        StepResult
+            The equilibrium and its event.
+
+        Raises
+        ------
+        ValueError
+            If the first pose has the object through the film.
+        """
         cfg, C = self.cfg, self._C
         t0 = time.perf_counter()
         obj = equilibria.make_object(cfg, centre, R)

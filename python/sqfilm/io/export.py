@@ -114,7 +114,18 @@ def _steps_in(f) -> list:
 
 
 def snapshot_steps(path: Union[str, Path]) -> list:
-    """The steps that have a snapshot in the trajectory file ``path``, sorted."""
+    """The steps that have a snapshot in the trajectory file ``path``, sorted.
+
+    Parameters
+    ----------
+    path : str or Path
+        The run file.
+
+    Returns
+    -------
+    list of int
+        The steps.
+    """
     path = Path(path)
     with _open(path) as f:
         _check_trajectory(f, path)
@@ -124,7 +135,7 @@ def snapshot_steps(path: Union[str, Path]) -> list:
 class Film(NamedTuple):
     """One film snapshot of a run file.
 
-    Attributes
+    Parameters
     ----------
     step : int
         The step of the snapshot.
@@ -263,6 +274,22 @@ def export_snapshot(path: Union[str, Path], step: Optional[int] = None, out: Uni
     suffix of ``out``, and VTU when ``out`` is not given either. ``out`` defaults to
     ``<run stem>_step<N>.<fmt>`` next to ``path``. Every problem (no such file, not a trajectory,
     no snapshot of that step, unsupported format, unwritable ``out``) is a one-line ValueError.
+
+    Parameters
+    ----------
+    path : str or Path
+        The run file.
+    step : int, optional
+        The snapshot's step.
+    out : str or Path, optional
+        The mesh file to write.
+    fmt : {"vtu", "ply", "obj"}, optional
+        The format.
+
+    Returns
+    -------
+    Path
+        The file written.
     """
     path = Path(path)
     out_path = Path(out) if out is not None else None

@@ -486,7 +486,9 @@ def load(path: Union[str, Path]) -> dict:
 
 
 def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optional[dict]:
-    """The film saved after ``step`` (default: the latest saved), or None if there is none::
+    """The film saved after ``step`` (default: the latest saved), or None if there is none.
+
+    As a dict::
 
         {"step": int, "state": str, "dp": float, "object_below": bool,
          "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}

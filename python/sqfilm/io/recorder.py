@@ -47,7 +47,7 @@ class Trajectory:
     (``load(path)["trajectory"]``), :meth:`to_pandas` one table row per step, and
     :meth:`from_file` reads a run file back into a Trajectory.
 
-    Attributes
+    Parameters
     ----------
     status : RunStatus
         How the run stands or ended.

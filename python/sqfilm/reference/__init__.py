@@ -1,6 +1,7 @@
 """Pure-numpy reference twin of the sqfilm core (slow, clear, tested against the C++ core).
 
 Modules:
+
 - :mod:`.film` -- film area / column volume, gradients, per-triangle FD Hessians, wall gap,
   boundary edges, a disk mesh;
 - :mod:`.superquadric` -- rotations, level function and normal, volume (closed form and

@@ -19,14 +19,38 @@ def _face_vectors(X, F):
 
 
 def film_area(X, F):
-    """Sum over faces of 1/2 |(x2-x1) x (x3-x1)|."""
+    """Sum over faces of ``1/2 |(x2-x1) x (x3-x1)|``.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 3)
+        Vertex positions.
+    F : ndarray of int, shape (m, 3)
+        Triangles (0-based vertex indices).
+
+    Returns
+    -------
+    float
+        The area.
+    """
     x1, x2, x3 = _face_vectors(X, F)
     N = np.cross(x2 - x1, x3 - x1)
     return 0.5 * float(np.linalg.norm(N, axis=1).sum())
 
 
 def triangle_area_gradient(x1, x2, x3):
-    """(3, 3): rows dA/dx_i = 1/2 n x e_i, e_i the (ccw) edge opposite vertex i."""
+    """(3, 3): rows dA/dx_i = 1/2 n x e_i, e_i the (ccw) edge opposite vertex i.
+
+    Parameters
+    ----------
+    x1, x2, x3 : ndarray, shape (3,)
+        The triangle's vertices, counter-clockwise.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        Row i is dA/dx_i.
+    """
     x1, x2, x3 = (np.asarray(v, dtype=float) for v in (x1, x2, x3))
     N = np.cross(x2 - x1, x3 - x1)
     n = N / np.linalg.norm(N)
@@ -34,7 +58,20 @@ def triangle_area_gradient(x1, x2, x3):
 
 
 def film_area_gradient(X, F):
-    """(n, 3) gradient of :func:`film_area`."""
+    """(n, 3) gradient of :func:`film_area`.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 3)
+        Vertex positions.
+    F : ndarray of int, shape (m, 3)
+        Triangles (0-based vertex indices).
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        dA/dX.
+    """
     X = np.asarray(X, dtype=float)
     F = np.asarray(F, dtype=np.int64)
     x1, x2, x3 = _face_vectors(X, F)
@@ -50,14 +87,38 @@ def film_area_gradient(X, F):
 # ------------------------------------------------------------------- column volume
 def film_column_volume(X, F):
     """Sum over faces of (z1+z2+z3)/6 * [(x2-x1) x (x3-x1)]_z (volume under the film, above z=0,
-    for an up-oriented film)."""
+    for an up-oriented film).
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 3)
+        Vertex positions.
+    F : ndarray of int, shape (m, 3)
+        Triangles (0-based vertex indices).
+
+    Returns
+    -------
+    float
+        The column volume.
+    """
     x1, x2, x3 = _face_vectors(X, F)
     Nz = (x2[:, 0] - x1[:, 0]) * (x3[:, 1] - x1[:, 1]) - (x2[:, 1] - x1[:, 1]) * (x3[:, 0] - x1[:, 0])
     return float(((x1[:, 2] + x2[:, 2] + x3[:, 2]) / 6.0 * Nz).sum())
 
 
 def triangle_column_volume_gradient(x1, x2, x3):
-    """(3, 3) gradient of (z1+z2+z3)/6 * N_z for one triangle."""
+    """(3, 3) gradient of (z1+z2+z3)/6 * N_z for one triangle.
+
+    Parameters
+    ----------
+    x1, x2, x3 : ndarray, shape (3,)
+        The triangle's vertices, counter-clockwise.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        Row i is dV/dx_i.
+    """
     x1, x2, x3 = (np.asarray(v, dtype=float) for v in (x1, x2, x3))
     P = np.array([x1, x2, x3])
     S = P[:, 2].sum() / 6.0
@@ -72,7 +133,20 @@ def triangle_column_volume_gradient(x1, x2, x3):
 
 
 def film_column_volume_gradient(X, F):
-    """(n, 3) gradient of :func:`film_column_volume`."""
+    """(n, 3) gradient of :func:`film_column_volume`.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 3)
+        Vertex positions.
+    F : ndarray of int, shape (m, 3)
+        Triangles (0-based vertex indices).
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        dV/dX.
+    """
     X = np.asarray(X, dtype=float)
     F = np.asarray(F, dtype=np.int64)
     P = [X[F[:, 0]], X[F[:, 1]], X[F[:, 2]]]
@@ -104,12 +178,38 @@ def _fd_hessian(grad, x1, x2, x3, step=FD_STEP):
 
 
 def triangle_area_hessian(x1, x2, x3, step=FD_STEP):
-    """9x9 Hessian of one triangle's area, by central FD (step 1e-6) of the analytic gradient."""
+    """9x9 Hessian of one triangle's area, by central FD (step 1e-6) of the analytic gradient.
+
+    Parameters
+    ----------
+    x1, x2, x3 : ndarray, shape (3,)
+        The triangle's vertices, counter-clockwise.
+    step : float, optional
+        The finite-difference step.
+
+    Returns
+    -------
+    ndarray, shape (9, 9)
+        The Hessian in the order (x1, x2, x3).
+    """
     return _fd_hessian(triangle_area_gradient, x1, x2, x3, step)
 
 
 def triangle_column_volume_hessian(x1, x2, x3, step=FD_STEP):
-    """9x9 Hessian of one triangle's column volume, by central FD of the analytic gradient."""
+    """9x9 Hessian of one triangle's column volume, by central FD of the analytic gradient.
+
+    Parameters
+    ----------
+    x1, x2, x3 : ndarray, shape (3,)
+        The triangle's vertices, counter-clockwise.
+    step : float, optional
+        The finite-difference step.
+
+    Returns
+    -------
+    ndarray, shape (9, 9)
+        The Hessian in the order (x1, x2, x3).
+    """
     return _fd_hessian(triangle_column_volume_gradient, x1, x2, x3, step)
 
 
@@ -117,10 +217,26 @@ def triangle_column_volume_hessian(x1, x2, x3, step=FD_STEP):
 def wall_gap(X, E, r):
     """Chord/arc gap corrections of the wall boundary edges ``E`` (k, 2) (vertex u -> v).
 
-    Per edge: dtheta = atan2(|xu yv - yu xv|, xu xv + yu yv); seg = r^2/2 (dtheta - sin dtheta);
+    Per edge: ``dtheta = atan2(|xu yv - yu xv|, xu xv + yu yv)``; seg = r^2/2 (dtheta - sin dtheta);
     area = seg * sqrt(1 + (dz / (r dtheta))^2), dz = zv - zu; volume = seg (zu + zv) / 2.
     Returns ``(area, volume, grad_area (n,3), grad_volume (n,3))`` with analytic gradients
     (``r`` is a fixed parameter, the gradients treat dtheta as a function of the xy coordinates).
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 3)
+        Vertex positions.
+    E : ndarray of int, shape (k, 2)
+        The wall's boundary edges (u, v).
+    r : float
+        The wall's radius.
+
+    Returns
+    -------
+    area, volume : float
+        The gaps' area and volume.
+    grad_area, grad_volume : ndarray, shape (n, 3)
+        Their gradients.
     """
     X = np.asarray(X, dtype=float)
     E = np.asarray(E, dtype=np.int64).reshape(-1, 2)
@@ -177,7 +293,18 @@ def wall_gap(X, E, r):
 
 # -------------------------------------------------------------------------- meshes
 def boundary_edges(F):
-    """(k, 2) directed boundary edges (u, v) in face order (ccw faces -> ccw boundary loop)."""
+    """(k, 2) directed boundary edges (u, v) in face order (ccw faces -> ccw boundary loop).
+
+    Parameters
+    ----------
+    F : ndarray of int, shape (m, 3)
+        Triangles.
+
+    Returns
+    -------
+    ndarray, shape (k, 2)
+        The boundary edges.
+    """
     F = np.asarray(F, dtype=np.int64)
     e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
     fwd = {(int(a), int(b)) for a, b in e}
@@ -190,6 +317,24 @@ def disk_mesh(r_c, n_rings, z=0.0):
     One centre vertex and rings k = 1..n_rings at radius r_c k/n_rings with 6k vertices each
     (the outer ring lies exactly on the circle).  Returns ``(X, F, tags)``: faces ccw seen from
     above, ``tags`` 0 for interior vertices and 1 for the wall ring.
+
+    Parameters
+    ----------
+    r_c : float
+        The radius.
+    n_rings : int
+        The number of rings.
+    z : float, optional
+        The height.
+
+    Returns
+    -------
+    X : ndarray, shape (n, 3)
+        Vertices.
+    F : ndarray, shape (m, 3)
+        Triangles.
+    tags : ndarray, shape (n,)
+        0 interior, 1 wall.
     """
     if n_rings < 1:
         raise ValueError("n_rings must be >= 1")
@@ -236,6 +381,30 @@ def perturbed_disk_mesh(r_c, seed, n_rings=4, z=5.0, dz=0.3, dr=0.05, dang=0.03,
 
     Wall vertices stay on the circle of radius r_c unless ``wall_on_circle`` is False.
     Returns (X, F, tags) like disk_mesh.
+
+    Parameters
+    ----------
+    r_c : float
+        The radius.
+    seed : int
+        The random seed.
+    n_rings : int, optional
+        The number of rings.
+    z : float, optional
+        The mean height.
+    dz, dr, dang : float, optional
+        Amplitudes of the random heights, radii (relative) and wall angles (rad).
+    wall_on_circle : bool, optional
+        Whether the wall vertices stay on the circle.
+
+    Returns
+    -------
+    X : ndarray, shape (n, 3)
+        Vertices.
+    F : ndarray, shape (m, 3)
+        Triangles.
+    tags : ndarray, shape (n,)
+        0 interior, 1 wall.
     """
     X, F, tags = disk_mesh(r_c, n_rings, z)
     rng = np.random.default_rng(seed)
@@ -256,7 +425,24 @@ def perturbed_disk_mesh(r_c, seed, n_rings=4, z=5.0, dz=0.3, dr=0.05, dang=0.03,
 def curvature_sizes(X, F, angle, min_edge):
     """Per-vertex edge-length limit from the film's curvature: angle / kappa_v, at least min_edge,
     +inf where kappa_v = 0 (or angle <= 0). kappa_v is the largest, over the vertex's interior edges,
-    of the angle between the two faces' unit normals over the mean of their heights above the edge."""
+    of the angle between the two faces' unit normals over the mean of their heights above the edge.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 3)
+        Vertex positions.
+    F : ndarray of int, shape (m, 3)
+        Triangles (0-based vertex indices).
+    angle : float
+        The largest turning across one edge [rad].
+    min_edge : float
+        The smallest limit.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The limit at each vertex.
+    """
     X = np.asarray(X, dtype=float)
     F = np.asarray(F, dtype=np.int64)
     size = np.full(len(X), np.inf)

@@ -218,6 +218,30 @@ def loop_integrals_facets(lam, r_s, c, R, loop, n, return_info=False, max_depth=
     than the facets) is split into 4 recursively (``n_split``) until each piece is one of these
     cases; at ``max_depth`` a piece is classified by its centroid (``n_fallback``, should be 0).
     ``return_info=True`` adds these counters.
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+    loop : ndarray, shape (k, 3)
+        The contact loop's points on the object, in order.
+    n : int
+        The cube-sphere resolution (12 n^2 facets).
+    return_info : bool, optional
+        Whether to add the clipping counters to the dict.
+    max_depth : int, optional
+        The deepest subdivision of a facet the loop crosses.
+
+    Returns
+    -------
+    dict
+        The integrals (and, with ``return_info``, the counters).
     """
     c = np.asarray(c, dtype=float)
     X, F = triangulate_superquadric(lam, r_s, c, R, n)
@@ -265,10 +289,24 @@ def sphere_loop_integrals_exact(r_s, c, loop):
     """Exact S_lower integrals for a sphere (lam = 2), S_lower bounded by great-circle arcs.
 
     The cone from c over S_lower is closed by its planar circular sectors (radius r_s, angle
-    theta_i, outward normal +N_i/|N_i|).  Hence cone volume = r_s^3/3 * Omega_lower (solid angle,
-    4 pi minus the fan sum of the upper polygon from n_up), vector area = -sum sector_i N_i/|N_i|,
+    theta_i, outward normal ``+N_i/|N_i|``).  Hence cone volume = r_s^3/3 * Omega_lower (solid angle,
+    4 pi minus the fan sum of the upper polygon from n_up), vector area = ``-sum sector_i N_i/|N_i|``,
     moment = 0 (n parallel to x - c), area = r_s^2 Omega_lower and z content = cone volume - sum sector_i n_z z_centroid
     (divergence theorem on the cone).
+
+    Parameters
+    ----------
+    r_s : float
+        The sphere's radius.
+    c : array_like, shape (3,)
+        Its centre.
+    loop : ndarray, shape (k, 3)
+        The contact loop's points on the object, in order.
+
+    Returns
+    -------
+    dict
+        The integrals, keyed as :func:`loop_integrals_facets`.
     """
     lp = _Loop(c, loop)
     ua, ub = _unit(lp.a), _unit(lp.b)
@@ -289,7 +327,20 @@ def sphere_loop_integrals_exact(r_s, c, loop):
 
 
 def cap_column_volume(c, loop):
-    """Column volume of the fan triangles (loop_i, loop_{i+1}, c), as film_column_volume."""
+    """Column volume of the fan triangles (loop_i, loop_{i+1}, c), as film_column_volume.
+
+    Parameters
+    ----------
+    c : array_like, shape (3,)
+        The fan's apex (the object's centre).
+    loop : ndarray, shape (k, 3)
+        The contact loop's points on the object, in order.
+
+    Returns
+    -------
+    float
+        The column volume.
+    """
     loop = np.asarray(loop, dtype=float)
     m = len(loop)
     X = np.vstack([loop, np.asarray(c, dtype=float)[None, :]])
@@ -299,7 +350,26 @@ def cap_column_volume(c, loop):
 
 def network_force(lam, r_s, c, R, loop):
     """(Fn, taun): Fn = sum_i l_i n(m_i), taun = sum_i l_i (m_i - c) x n(m_i) over the chords of
-    the loop (l_i length, m_i midpoint, n the object's outward unit normal at m_i)."""
+    the loop (l_i length, m_i midpoint, n the object's outward unit normal at m_i).
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+    loop : ndarray, shape (k, 3)
+        The contact loop's points on the object, in order.
+
+    Returns
+    -------
+    Fn, taun : ndarray, shape (3,)
+        The force and the torque about c, for the tension 1.
+    """
     loop = np.asarray(loop, dtype=float)
     c = np.asarray(c, dtype=float)
     nxt = np.roll(loop, -1, axis=0)
@@ -313,7 +383,30 @@ def network_force(lam, r_s, c, R, loop):
 
 def horizontal_loop(lam, r_s, c, R, z, m, phase=0.0):
     """m points of the object surface at height z, at azimuths 2 pi (k + phase)/m about the
-    vertical through c, ordered counter-clockwise seen from above (radius found by bisection)."""
+    vertical through c, ordered counter-clockwise seen from above (radius found by bisection).
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+    z : float
+        The height.
+    m : int
+        The number of points.
+    phase : float, optional
+        The azimuth offset, in units of 2 pi / m.
+
+    Returns
+    -------
+    ndarray, shape (m, 3)
+        The loop.
+    """
     c = np.asarray(c, dtype=float)
     phi = 2.0 * np.pi * (np.arange(m) + phase) / m
     d = np.stack([np.cos(phi), np.sin(phi), np.zeros(m)], axis=1)
@@ -338,7 +431,30 @@ def cone_volume_change(lam, r_s, c, R, ref, loop, n_along=16, n_across=12):
     moved from ref[i].  The object volume in the cone from c over a surface is the flux of the
     divergence-free field F(y) = r_s^3 ||R^T y||_lam^-3 y / 3 (y = x - c) through it, so the
     change is minus the flux through the strip of bilinear patches (a_i, a_{i+1}, r_{i+1}, r_i)
-    swept from ref to loop.  Tensor Gauss-Legendre rule of n_along x n_across points per patch."""
+    swept from ref to loop.  Tensor Gauss-Legendre rule of n_along x n_across points per patch.
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+    ref : ndarray, shape (k, 3)
+        The reference loop.
+    loop : ndarray, shape (k, 3)
+        The contact loop's points on the object, in order.
+    n_along, n_across : int, optional
+        Gauss points along and across each patch.
+
+    Returns
+    -------
+    float
+        The change of the cone volume.
+    """
     c = np.asarray(c, dtype=float)
     R = np.asarray(R, dtype=float)
     a = np.asarray(loop, dtype=float) - c

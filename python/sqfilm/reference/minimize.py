@@ -23,7 +23,26 @@ def _wall_edges(F, tags):
 
 
 def film_energy_volume(X, F, E, r_c):
-    """(energy, volume, grad_energy, grad_volume) of a free film with wall edges E."""
+    """(energy, volume, grad_energy, grad_volume) of a free film with wall edges E.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 3)
+        Vertex positions.
+    F : ndarray of int, shape (m, 3)
+        Triangles (0-based vertex indices).
+    E : ndarray of int, shape (k, 2)
+        The wall edges.
+    r_c : float
+        The wall's radius.
+
+    Returns
+    -------
+    energy, volume : float
+        Film and gap area, and the volume under the film with the gaps.
+    grad_energy, grad_volume : ndarray, shape (n, 3)
+        Their gradients.
+    """
     ga, gv_, gga, ggv = wall_gap(X, E, r_c)
     e = film_area(X, F) + ga
     v = film_column_volume(X, F) + gv_
@@ -55,11 +74,36 @@ def minimize_projected_gradient(X, F, tags, r_c, target_volume, gtol=1e-9, etol=
     Steps: gradient g (energy), h (volume), both wall-projected; search direction
     -(g - (g.h/h.h) h); step length Barzilai-Borwein with Armijo backtracking on the energy;
     after each step: radial wall re-projection and exact z-shift to the target volume.
-    Stops when max |projected gradient| < gtol and the relative energy change < etol.
+    Stops when ``max |projected gradient| < gtol`` and the relative energy change < etol.
 
     Returns ``X``, ``energy``, ``area`` (film only), ``gap_area``, ``volume``, ``dp`` (the
     Lagrange multiplier dE/dV), ``grad_norm`` (max abs projected gradient), ``iterations``,
     ``converged``.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 3)
+        Vertex positions.
+    F : ndarray of int, shape (m, 3)
+        Triangles (0-based vertex indices).
+    tags : ndarray, shape (n,)
+        0 interior, 1 wall.
+    r_c : float
+        The wall's radius.
+    target_volume : float
+        The volume to hold.
+    gtol, etol : float, optional
+        The tolerances on the projected gradient and on the relative energy change.
+    max_iter : int, optional
+        The iteration limit.
+    step0 : float, optional
+        The first step length.
+
+    Returns
+    -------
+    dict
+        ``X``, ``energy``, ``area``, ``gap_area``, ``volume``, ``dp`` (the volume multiplier),
+    ``grad_norm``, ``iterations``, ``converged``.
     """
     X = np.array(X, dtype=float)
     F = np.asarray(F, dtype=np.int64)

@@ -19,7 +19,20 @@ def _check_lam(lam):
 
 
 def lam_norm(p, lam):
-    """||p||_lam along the last axis (computed with a max-scaling, safe for large lam)."""
+    """||p||_lam along the last axis (computed with a max-scaling, safe for large lam).
+
+    Parameters
+    ----------
+    p : array_like, shape (..., 3)
+        Vectors.
+    lam : int
+        The exponent.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The norms.
+    """
     p = np.abs(np.asarray(p, dtype=float))
     m = p.max(axis=-1, keepdims=True)
     m = np.where(m > 0, m, 1.0)
@@ -27,13 +40,51 @@ def lam_norm(p, lam):
 
 
 def level(x, lam, r_s, c, R):
-    """phi(x) = ||R^T (x - c)||_lam - r_s (negative inside)."""
+    """phi(x) = ||R^T (x - c)||_lam - r_s (negative inside).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 3)
+        Points in world coordinates.
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        phi(x).
+    """
     p = (np.asarray(x, dtype=float) - np.asarray(c, dtype=float)) @ np.asarray(R, dtype=float)
     return lam_norm(p, lam) - r_s
 
 
 def level_gradient(x, lam, r_s, c, R):
-    """grad phi(x) in world coordinates, shape like x."""
+    """grad phi(x) in world coordinates, shape like x.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 3)
+        Points in world coordinates.
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The gradient.
+    """
     R = np.asarray(R, dtype=float)
     p = (np.asarray(x, dtype=float) - np.asarray(c, dtype=float)) @ R
     nrm = lam_norm(p, lam)[..., None]
@@ -42,13 +93,45 @@ def level_gradient(x, lam, r_s, c, R):
 
 
 def outward_normal(x, lam, r_s, c, R):
-    """Unit outward normal n = grad phi / |grad phi| at x (any point, not only on the surface)."""
+    """Unit outward normal ``n = grad phi / |grad phi|`` at x (any point, not only on the surface).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 3)
+        Points in world coordinates.
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Unit normals.
+    """
     g = level_gradient(x, lam, r_s, c, R)
     return g / np.linalg.norm(g, axis=-1, keepdims=True)
 
 
 def superquadric_volume(lam, r_s=1.0):
-    """Closed form 8 Gamma(1+1/lam)^3 / Gamma(1+3/lam) r_s^3."""
+    """Closed form 8 Gamma(1+1/lam)^3 / Gamma(1+3/lam) r_s^3.
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float, optional
+        The size.
+
+    Returns
+    -------
+    float
+        The volume.
+    """
     lam = _check_lam(lam)
     return 8.0 * math.gamma(1.0 + 1.0 / lam) ** 3 / math.gamma(1.0 + 3.0 / lam) * r_s ** 3
 
@@ -57,9 +140,25 @@ def superquadric_volume_numeric(lam, r_s=1.0, n=24, panels=8):
     """Volume by an independent quadrature of the cone volume over the cube map.
 
     On the cube face u = (1, s, t) the volume element of the cone from the centre is
-    r_s^3/3 ds dt / (1 + |s|^lam + |t|^lam)^(3/lam).  The integrand is even in s and t, so the
+    ``r_s^3/3 ds dt / (1 + |s|^lam + |t|^lam)^(3/lam)``.  The integrand is even in s and t, so the
     face integral is 4x the integral over [0,1]^2, done with ``panels`` x ``panels`` Gauss-Legendre
     panels of ``n`` x ``n`` nodes; the 6 faces are equal by symmetry.
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float, optional
+        The size.
+    n : int, optional
+        Gauss-Legendre nodes per panel and direction.
+    panels : int, optional
+        Panels per direction.
+
+    Returns
+    -------
+    float
+        The volume.
     """
     lam = _check_lam(lam)
     g, w = np.polynomial.legendre.leggauss(n)
@@ -77,6 +176,18 @@ def cube_sphere(n):
 
     Returns ``(Q, F)``: shared vertices Q on the cube (each appears once) and faces oriented
     outward.
+
+    Parameters
+    ----------
+    n : int
+        Quads per cube edge.
+
+    Returns
+    -------
+    Q : ndarray, shape (6 n^2 + 2, 3)
+        Points on the cube.
+    F : ndarray, shape (12 n^2, 3)
+        Outward triangles.
     """
     if n < 1:
         raise ValueError("n must be >= 1")
@@ -116,6 +227,26 @@ def triangulate_superquadric(lam, r_s, c, R, n):
 
     Each cube point q maps radially to p = r_s q / ||q||_lam in the body frame, x = c + R p.
     Returns ``(X, F)``.
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+    n : int
+        Quads per cube edge.
+
+    Returns
+    -------
+    X : ndarray, shape (6 n^2 + 2, 3)
+        Points on the surface.
+    F : ndarray, shape (12 n^2, 3)
+        Outward triangles.
     """
     lam = _check_lam(lam)
     Q, F = cube_sphere(n)
@@ -125,8 +256,27 @@ def triangulate_superquadric(lam, r_s, c, R, n):
 
 
 def radial_point(lam, r_s, c, R, U):
-    """Surface points x = c + rho(u) u/|u| along directions U (k, 3) from the centre, with the
-    closed-form radial function rho(u) = r_s / ||R^T u||_lam for unit u."""
+    """Surface points ``x = c + rho(u) u/|u|`` along directions U (k, 3) from the centre, with the
+    closed-form radial function rho(u) = r_s / ||R^T u||_lam for unit u.
+
+    Parameters
+    ----------
+    lam : int
+        The shape exponent.
+    r_s : float
+        The object size.
+    c : array_like, shape (3,)
+        The object's centre.
+    R : array_like, shape (3, 3)
+        Its orientation.
+    U : array_like, shape (k, 3)
+        Directions from the centre (any length).
+
+    Returns
+    -------
+    ndarray, shape (k, 3)
+        The surface points.
+    """
     U = np.atleast_2d(np.asarray(U, dtype=float))
     U = U / np.linalg.norm(U, axis=1)[:, None]
     rho = r_s / lam_norm(U @ np.asarray(R, dtype=float), lam)

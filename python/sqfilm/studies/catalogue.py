@@ -41,7 +41,18 @@ START_CLEARANCE = 0.1
 
 def start_above_film(cfg: Config) -> Config:
     """``cfg`` with z0 raised, if needed, so the object starts START_CLEARANCE above the free film
-    (a tilted cube reaches lower than a flat one, and a study uses one base z0 for all)."""
+    (a tilted cube reaches lower than a flat one, and a study uses one base z0 for all).
+
+    Parameters
+    ----------
+    cfg : Config
+        A run's config.
+
+    Returns
+    -------
+    Config
+        ``cfg`` itself, or a copy with z0 raised (rounded to 1e-6).
+    """
     z_min, _ = cfg.initial_z_extent()
     need = cfg.flat_height_above + START_CLEARANCE + (cfg.z0 - z_min)
     return cfg if cfg.z0 >= need else cfg.replace(z0=round(need, 6))
@@ -49,6 +60,17 @@ def start_above_film(cfg: Config) -> Config:
 
 @dataclass(frozen=True)
 class Run:
+    """One run of a study.
+
+    Parameters
+    ----------
+    name : str
+        The run's name (its file is ``runs/<name>.h5``).
+    cfg : Config
+        Its parameters.
+    labels : dict, optional
+        What the summary, figures and report group it by (``orientation``, ``group``, ...).
+    """
     name: str
     cfg: Config
     labels: Dict[str, object] = field(default_factory=dict, compare=False, hash=False)
@@ -124,7 +146,24 @@ def random_runs(base: Config, n: int = 100, seed: int = 0) -> List[Run]:
 
 def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     """The runs of study ``kind`` (one of :data:`KINDS`) on top of ``base``; each starts at the
-    base's z0 or, if its object would reach into the film there, just above the film."""
+    base's z0 or, if its object would reach into the film there, just above the film.
+
+    Parameters
+    ----------
+    kind : str
+        ``"shape"``, ``"orientation"``, ``"position"`` or ``"random"``.
+    base : Config
+        What the study does not vary (mesh, epsilon, z0, ...).
+    n : int, optional
+        Number of random orientations (``random`` only).
+    seed : int, optional
+        Seed of the random orientations.
+
+    Returns
+    -------
+    list of Run
+        The study's runs, in order.
+    """
     if kind == "shape":
         runs = shape_runs(base)
     elif kind == "orientation":
@@ -142,7 +181,20 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
 
 def select(runs: Sequence[Run], patterns: Optional[Sequence[str]]) -> List[Run]:
     """The runs whose names match one of the glob ``patterns`` (all runs if None); an error if a
-    pattern matches nothing (a typo would otherwise silently run nothing)."""
+    pattern matches nothing (a typo would otherwise silently run nothing).
+
+    Parameters
+    ----------
+    runs : sequence of Run
+        The runs to choose from.
+    patterns : sequence of str or None
+        Glob patterns of run names (``'lam1*'``).
+
+    Returns
+    -------
+    list of Run
+        The matching runs, in their order.
+    """
     if not patterns:
         return list(runs)
     chosen = []

@@ -32,7 +32,20 @@ CLASS_TOL = 0.15
 def classify(alpha, tol: float = CLASS_TOL) -> str:
     """flat / diagonal / rotated / other: the named orientation whose folded, sorted angles are all
     within ``tol`` rad of those of ``alpha`` (the cube's symmetry makes alpha and pi - alpha, and any
-    order of the axes, the same orientation)."""
+    order of the axes, the same orientation).
+
+    Parameters
+    ----------
+    alpha : array_like, shape (3,)
+        The angles of the body axes with the z axis [rad].
+    tol : float, optional
+        The tolerance [rad].
+
+    Returns
+    -------
+    str
+        ``"flat"``, ``"diagonal"``, ``"rotated"`` or ``"other"``.
+    """
     beta = np.sort(np.minimum(np.asarray(alpha, float), PI - np.asarray(alpha, float)))
     for name, ref in ORIENTATIONS.items():
         if np.max(np.abs(beta - np.array(ref))) <= tol:
@@ -49,6 +62,15 @@ class ClassFractions:
     counted in ``left_out`` (status kind -> number of runs). ``classes``: class -> (count,
     fraction, (low, high)) with the 95 % Wilson interval; every named orientation and "other" is
     listed.
+
+    Parameters
+    ----------
+    n : int
+        Size of the sample (detached runs).
+    classes : dict
+        Class -> (count, fraction, (low, high)).
+    left_out : dict, optional
+        Status kind -> runs left out.
     """
 
     n: int
@@ -59,13 +81,32 @@ class ClassFractions:
         return self.classes[name]
 
     def left_out_text(self) -> str:
-        """``"2 completed, 1 failed left out"``, or ``""`` if none was."""
+        """``"2 completed, 1 failed left out"``, or ``""`` if none was.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         parts = [f"{k} {name}" for name, k in sorted(self.left_out.items()) if k]
         return (", ".join(parts) + " left out") if parts else ""
 
 
 def class_fractions(rows: Sequence[dict], column: str = "class_end") -> ClassFractions:
-    """The classes of the detached runs among the summary ``rows`` (see :class:`ClassFractions`)."""
+    """The classes of the detached runs among the summary ``rows`` (see :class:`ClassFractions`).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Summary rows (:func:`outcome`).
+    column : str, optional
+        The class column (``class_end`` or ``class_start``).
+
+    Returns
+    -------
+    ClassFractions
+        The classes with their intervals.
+    """
     statuses = [RunStatus.parse(r.get("status")) for r in rows]
     done = [r for r, st in zip(rows, statuses) if st.kind is Status.DETACHED]
     left_out: Dict[str, int] = {}
@@ -81,7 +122,22 @@ def class_fractions(rows: Sequence[dict], column: str = "class_end") -> ClassFra
 
 
 def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple:
-    """The Wilson score interval of a binomial proportion k / n (95 % by default); (0, 1) for n = 0."""
+    """The Wilson score interval of a binomial proportion k / n (95 % by default); (0, 1) for n = 0.
+
+    Parameters
+    ----------
+    k : int
+        Successes.
+    n : int
+        Trials.
+    confidence : float, optional
+        Confidence level.
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)``.
+    """
     if n <= 0:
         return (0.0, 1.0)
     ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
@@ -98,7 +154,20 @@ SUMMARY_COLUMNS = (
 
 
 def outcome(name: str, data: dict) -> dict:
-    """One summary row (keys :data:`SUMMARY_COLUMNS`) from a loaded trajectory file."""
+    """One summary row (keys :data:`SUMMARY_COLUMNS`) from a loaded trajectory file.
+
+    Parameters
+    ----------
+    name : str
+        The run's name.
+    data : dict
+        The loaded run file (:func:`sqfilm.io.h5io.load`).
+
+    Returns
+    -------
+    dict
+        The row; NaN (and -1 for steps) where the run has no such value.
+    """
     cfg = data["config"]
     t = data["trajectory"]
     n = len(t["step"])

@@ -45,7 +45,20 @@ def _same_config(stored: dict, cfg: Config) -> bool:
 
 
 def plan(run: Run, path: Path) -> str:
-    """What a sweep does with ``run`` given its file: ``skip``, ``resume`` or ``start``."""
+    """What a sweep does with ``run`` given its file: ``skip``, ``resume`` or ``start``.
+
+    Parameters
+    ----------
+    run : Run
+        The run.
+    path : Path
+        Its file.
+
+    Returns
+    -------
+    str
+        ``"skip"``, ``"resume"`` or ``"start"``.
+    """
     from ..io.h5io import load
 
     if not path.exists():
@@ -68,7 +81,22 @@ def execute_run(name: str, cfg_json: str, path: str) -> dict:
     """Do one run of a sweep (in a worker process) and return its summary row.
 
     Never raises: an exception becomes the row's status ``failed: <message>`` (and the file's,
-    when the run got as far as writing one)."""
+    when the run got as far as writing one).
+
+    Parameters
+    ----------
+    name : str
+        The run's name.
+    cfg_json : str
+        Its config as JSON (what crosses to the worker).
+    path : str
+        Its file.
+
+    Returns
+    -------
+    dict
+        The summary row, with the action taken (``_action``) and the wall time (``_wall``).
+    """
     from ..engine.fall import resume, simulate
     from ..io.h5io import load
 
@@ -92,6 +120,17 @@ def execute_run(name: str, cfg_json: str, path: str) -> dict:
 
 @dataclass
 class SweepResult:
+    """The outcome of :func:`run_sweep`.
+
+    Parameters
+    ----------
+    directory : Path
+        The sweep directory.
+    rows : list of dict
+        Every run's summary row, in the order of the runs.
+    actions : dict
+        Run name -> ``"skip"``, ``"resume"`` or ``"start"``.
+    """
     directory: Path
     rows: List[dict]
     actions: dict  # name -> "skip" / "resume" / "start"
@@ -102,6 +141,13 @@ class SweepResult:
         return [r["name"] for r in self.rows if RunStatus.parse(r["status"]).failed]
 
     def counts(self) -> dict:
+        """How many runs were skipped, resumed and started.
+
+        Returns
+        -------
+        dict
+            ``{"skip": int, "resume": int, "start": int}``.
+        """
         out = {"skip": 0, "resume": 0, "start": 0}
         for a in self.actions.values():
             out[a] = out.get(a, 0) + 1
@@ -135,6 +181,30 @@ def run_sweep(kind: str, runs: Sequence[Run], directory: Union[str, Path], base:
     address of a Dask scheduler (``tcp://...``) or a ``dask.distributed.Client``; then the runs go
     to that cluster instead. The summary files are rewritten after every finished run, so a sweep
     killed half-way leaves a table of what it finished.
+
+    Parameters
+    ----------
+    kind : str
+        The study (its name goes into ``sweep.json``).
+    runs : sequence of Run
+        The runs.
+    directory : str or Path
+        The sweep directory (created if missing).
+    base : Config, optional
+        The base config (stored in ``sweep.json``).
+    workers : int, optional
+        Size of the local process pool.
+    scheduler : str or dask.distributed.Client, optional
+        A Dask scheduler to run on instead.
+    progress : bool, optional
+        Whether to show a progress bar.
+    on_row : callable, optional
+        Called with each summary row as its run finishes.
+
+    Returns
+    -------
+    SweepResult
+        The rows and what was done with each run.
     """
     directory = Path(directory).resolve()  # absolute: Dask workers may run elsewhere
     (directory / "runs").mkdir(parents=True, exist_ok=True)
@@ -206,7 +276,22 @@ def _run_on_pool(tasks, workers: Optional[int], finished) -> None:
 
 def failed_row(name: str, reason: str, cfg_json: Optional[str] = None) -> dict:
     """The summary row of a run that produced no trajectory to summarise (its config columns from
-    ``cfg_json`` where it can be read)."""
+    ``cfg_json`` where it can be read).
+
+    Parameters
+    ----------
+    name : str
+        The run's name.
+    reason : str
+        Why it failed.
+    cfg_json : str, optional
+        Its config as JSON.
+
+    Returns
+    -------
+    dict
+        A summary row with status ``failed: <reason>``.
+    """
     row = {key: float("nan") for key in SUMMARY_COLUMNS}
     row.update(name=name, status=RunStatus(Status.FAILED, reason).text, lam=-1, steps=0, attach_step=-1,
                detach_step=-1, class_start="", class_end="", seconds=0.0)
@@ -221,7 +306,20 @@ def failed_row(name: str, reason: str, cfg_json: Optional[str] = None) -> dict:
 
 def result_or_failure(future, task) -> dict:
     """The run's summary row, or a failed row if its worker died (a crash in the core, the OOM
-    killer): one lost worker must not stop the sweep, and a re-run retries the run."""
+    killer): one lost worker must not stop the sweep, and a re-run retries the run.
+
+    Parameters
+    ----------
+    future : concurrent.futures.Future or dask Future
+        The run's future.
+    task : tuple
+        ``(name, cfg_json, path)`` of the run.
+
+    Returns
+    -------
+    dict
+        Its summary row.
+    """
     try:
         return future.result()
     except Exception as exc:  # BrokenProcessPool, dask's KilledWorker, ...
@@ -254,7 +352,15 @@ _STR_COLUMNS = ("name", "status", "class_start", "class_end")
 
 def write_summary(directory: Union[str, Path], rows: Sequence[dict]) -> None:
     """``summary.csv`` and ``summary.h5`` (written to temporary files, then renamed into place,
-    so a reader never sees half a table)."""
+    so a reader never sees half a table).
+
+    Parameters
+    ----------
+    directory : str or Path
+        The sweep directory.
+    rows : sequence of dict
+        The summary rows.
+    """
     import h5py
 
     directory = Path(directory)
@@ -285,7 +391,18 @@ def _cell(value) -> str:
 
 
 def read_summary(directory_or_file: Union[str, Path]) -> List[dict]:
-    """The rows of ``summary.csv`` with numbers as numbers."""
+    """The rows of ``summary.csv`` with numbers as numbers.
+
+    Parameters
+    ----------
+    directory_or_file : str or Path
+        The sweep directory or its ``summary.csv``.
+
+    Returns
+    -------
+    list of dict
+        The rows.
+    """
     path = Path(directory_or_file)
     if path.is_dir():
         path = path / "summary.csv"

@@ -22,7 +22,23 @@ __all__ = ["Claim", "CLAIMS", "evaluate"]
 
 @dataclass(frozen=True)
 class Claim:
-    """One claim of the paper: key (S1, O3, ...), its section, its words, our rule, check and note."""
+    """One claim of the paper: key (S1, O3, ...), its section, its words, our rule, check and note.
+
+    Parameters
+    ----------
+    key : str
+        Its key (``S1``, ``O3``, ...).
+    section : str
+        The paper's section.
+    claim : str
+        The paper's words.
+    rule : str
+        Our rule in words (a format string over the fields of Tolerances).
+    check : callable
+        ``check(results, tolerances) -> Finding``.
+    note : Note, optional
+        Shown where we differ.
+    """
 
     key: str
     section: str
@@ -32,7 +48,18 @@ class Claim:
     note: Note = notes.GENERIC
 
     def rule_text(self, tol: Tolerances = TOLERANCES) -> str:
-        """The rule in words with the thresholds of ``tol`` filled in."""
+        """The rule in words with the thresholds of ``tol`` filled in.
+
+        Parameters
+        ----------
+        tol : Tolerances, optional
+            The thresholds.
+
+        Returns
+        -------
+        str
+            The rule.
+        """
         return self.rule.format(**dataclasses.asdict(tol))
 
 
@@ -143,7 +170,20 @@ CLAIMS: Tuple[Claim, ...] = (
 
 
 def evaluate(res: Results, tol: Tolerances = TOLERANCES) -> List[Tuple[Claim, Finding]]:
-    """Every claim's finding (verdict ``not run`` where its data is absent)."""
+    """Every claim's finding (verdict ``not run`` where its data is absent).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances, optional
+        The thresholds.
+
+    Returns
+    -------
+    list of (Claim, Finding)
+        In the order of :data:`CLAIMS`.
+    """
     out = []
     for claim in CLAIMS:
         try:

@@ -25,7 +25,13 @@ COPY_MARK = "<!-- copied here by sqfilm report: the validation the report's note
 
 def validation_source() -> Optional[Path]:
     """docs/validation.md as shipped: the package's copy, else the source tree's (a development
-    checkout); None if neither is there."""
+    checkout); None if neither is there.
+
+    Returns
+    -------
+    Path or None
+        The file.
+    """
     package = Path(__file__).resolve().parents[2]
     for candidate in (package / "docs" / "validation.md", package.parents[1] / "docs" / "validation.md"):
         if candidate.is_file():
@@ -37,7 +43,18 @@ def place_validation(out_dir: Path) -> str:
     """Make the validation document the report links to reachable from ``out_dir`` and return the
     link: ``validation.md`` next to the report, copied there unless it is already the source itself
     (the repository's docs/) or a file the user put there (left alone); a copy made by an earlier
-    report is refreshed."""
+    report is refreshed.
+
+    Parameters
+    ----------
+    out_dir : Path
+        The report's directory.
+
+    Returns
+    -------
+    str
+        The link to use.
+    """
     target = out_dir / "validation.md"
     source = validation_source()
     if source is None:
@@ -85,7 +102,22 @@ FIGURE_CAPTIONS = {
 def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: Optional[Union[str, Path]] = None) -> Path:
     """Write the reproduction report of the sweeps under ``root`` to ``out_md`` (figures into
     ``figures_dir``, default ``figures/`` next to it, named ``reproduction_*``); returns its path.
-    ValueError if ``root`` holds no sweep."""
+    ValueError if ``root`` holds no sweep.
+
+    Parameters
+    ----------
+    root : str or Path
+        A sweep directory or a directory of them.
+    out_md : str or Path
+        The report to write.
+    figures_dir : str or Path, optional
+        Where its figures go.
+
+    Returns
+    -------
+    Path
+        ``out_md``.
+    """
     from ... import __version__
 
     root = Path(root)

@@ -25,7 +25,15 @@ VALIDATION_SECTIONS = {
 
 @dataclass(frozen=True)
 class Note:
-    """The text of a note and the validation sections (keys of :data:`VALIDATION_SECTIONS`) it cites."""
+    """The text of a note and the validation sections (keys of :data:`VALIDATION_SECTIONS`) it cites.
+
+    Parameters
+    ----------
+    text : str
+        The note.
+    cites : tuple of str, optional
+        The validation sections it cites.
+    """
 
     text: str
     cites: Tuple[str, ...] = ()

@@ -29,7 +29,15 @@ class NotRun(Exception):
 
 @dataclass
 class Finding:
-    """What a rule found: the measured numbers as text, and the verdict (one of :data:`VERDICTS`)."""
+    """What a rule found: the measured numbers as text, and the verdict (one of :data:`VERDICTS`).
+
+    Parameters
+    ----------
+    measured : str
+        The measured numbers, as text.
+    verdict : str
+        One of :data:`VERDICTS`.
+    """
 
     measured: str
     verdict: str
@@ -37,7 +45,13 @@ class Finding:
 
 # ---------------------------------------------------------------------- the data
 class Results:
-    """The sweeps under a root directory, by kind (the one named like its kind if several)."""
+    """The sweeps under a root directory, by kind (the one named like its kind if several).
+
+    Parameters
+    ----------
+    sweeps : sequence of Sweep
+        The sweeps to judge.
+    """
 
     def __init__(self, sweeps: Sequence[Sweep]):
         self.sweeps = list(sweeps)
@@ -47,12 +61,41 @@ class Results:
                 self.by_kind[s.kind] = s
 
     def sweep(self, kind: str) -> Sweep:
+        """The sweep of one kind.
+
+        Parameters
+        ----------
+        kind : str
+            ``"shape"``, ``"orientation"``, ``"position"`` or ``"random"``.
+
+        Returns
+        -------
+        Sweep
+            The sweep.
+
+        Raises
+        ------
+        NotRun
+            If there is no sweep of that kind.
+        """
         s = self.by_kind.get(kind)
         if s is None:
             raise NotRun(f"no {kind} sweep")
         return s
 
     def all_runs(self, *kinds: str) -> List[RunData]:
+        """The runs of the sweeps of the given kinds.
+
+        Parameters
+        ----------
+        *kinds : str
+            Kinds of sweeps.
+
+        Returns
+        -------
+        list of RunData
+            Their runs, kind by kind.
+        """
         return [r for k in kinds if k in self.by_kind for r in self.by_kind[k].runs]
 
 
@@ -125,7 +168,18 @@ def _need(d: dict, keys: Sequence[str], what: str) -> None:
 
 
 def sphere_run(res: Results) -> Optional[RunData]:
-    """The centred sphere run of the orientation or shape sweep, if any."""
+    """The centred sphere run of the orientation or shape sweep, if any.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+
+    Returns
+    -------
+    RunData or None
+        The run.
+    """
     for kind in ("orientation", "shape"):
         s = res.by_kind.get(kind)
         if s is None:
@@ -138,12 +192,51 @@ def sphere_run(res: Results) -> Optional[RunData]:
 
 # ---------------------------------------------------------------------- 3.1 shape
 def check_attach_height(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S1 (section 3.1): Attachment occurs close to z0 ≈ 6 (film near z = 5).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "attach_z")
     vals, text = _per_lam(runs, "attach_z")
     return Finding(f"attach z0: {text}", _verdict(all(abs(v - 6.0) <= tol.attach_z for v in vals)))
 
 
 def check_attach_force_independent(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S2 (section 3.1): The network drag just after attachment seems independent of λ
+    (fig. 2c).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "Fnz_after_attach", need=2)
     vals, text = _per_lam(runs, "Fnz_after_attach", absolute=True)
     spread = (max(vals) - min(vals)) / float(np.mean(vals))
@@ -153,12 +246,51 @@ def check_attach_force_independent(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_detach_force_increases(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S3 (section 3.1): abs(Fn_z) instantaneously before detachment increases with λ (fig.
+    2c).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "Fnz_before_detach", need=2)
     vals, text = _per_lam(runs, "Fnz_before_detach", absolute=True)
     return Finding(f"|Fn_z| before detach: {text}", _verdict(_increasing(vals)))
 
 
 def check_detach_force_limit(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S4 (section 3.1): The network drag before detachment tends to 2π r_s as λ grows.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "Fnz_before_detach", need=3)
     vals, _ = _per_lam(runs, "Fnz_before_detach", absolute=True)
     r_s = float(res.sweep("shape").base.get("r_s", 1.0))
@@ -174,6 +306,26 @@ def check_detach_force_limit(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_detach_height(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S5 (section 3.1): The interval of heights in contact grows with λ: the film stays on
+    the top edges longer and detaches lower.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "detach_z", need=2)
     runs = [r for r in runs if _finite(r.value("attach_z"))]
     if len(runs) < 2:
@@ -186,6 +338,25 @@ def check_detach_height(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_max_network(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S6 (section 3.1): The maximum network drag is reached by the most cubic object.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "Fnz_max", need=2)
     vals, text = _per_lam(runs, "Fnz_max")
     return Finding(f"max Fn_z: {text}; largest at λ={runs[int(np.argmax(vals))].lam}", _verdict(_increasing(vals)))
@@ -204,6 +375,26 @@ def _pressure_vs_network(t: dict, tol: Tolerances) -> Tuple[float, float]:
 
 
 def check_pressure_small_same_sign(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S7 (section 3.1): The pressure drag is an order of magnitude smaller than the
+    network drag and acts in the same direction.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = [r for r in _shape_runs(res) if r.trajectory is not None]
     if not runs:
         raise NotRun("no shape trajectory")
@@ -216,6 +407,26 @@ def check_pressure_small_same_sign(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_max_pressure(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S8 (section 3.1): The pressure drag is smallest for the sphere; its maximum
+    increases with λ.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "Fpz_max", need=2)
     vals, text = _per_lam(runs, "Fpz_max")
     return Finding(f"max Fp_z: {text}", _verdict(_increasing(vals) and runs[0].lam == min(r.lam for r in runs)))
@@ -230,6 +441,26 @@ def _interp_at(z: np.ndarray, y: np.ndarray, z0: float) -> float:
 
 
 def check_pressure_zero_mid(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S9 (section 3.1): Fp_z is negative after attachment, zero when the centre is level
+    with the film, positive up to detachment.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = [r for r in _shape_runs(res) if r.trajectory is not None]
     if not runs:
         raise NotRun("no shape trajectory")
@@ -250,6 +481,26 @@ def check_pressure_zero_mid(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_area_course(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S10 (section 3.1): The film area is π r_c² before attachment, minimal when the
+    centre is level with the film and maximal just before detachment (fig. 2e).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = [r for r in _shape_runs(res) if r.trajectory is not None]
     if not runs:
         raise NotRun("no shape trajectory")
@@ -279,6 +530,25 @@ def check_area_course(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_stretch(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim S11 (section 3.1): The film stretches more before detachment as λ increases.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "area_max", need=2)
     vals, text = _per_lam(runs, "area_max")
     return Finding(f"max area: {text}", _verdict(_increasing(vals)))
@@ -286,6 +556,26 @@ def check_stretch(res: Results, tol: Tolerances) -> Finding:
 
 # ---------------------------------------------------------------------- 3.2 orientation
 def check_named_stable(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O1 (section 3.2): Flat, diagonal and rotated cubes falling centrally keep their
+    orientation (negligible torque).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     named = _named(res)
     parts, ok = [], True
     for key in ("flat", "diagonal", "rotated"):
@@ -326,23 +616,103 @@ def _named_column(res: Results, column: str) -> Dict[str, float]:
 
 
 def check_diagonal_attach(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O2 (section 3.2): The network force just after attachment is largest for the
+    diagonal cube.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     vals = _against_others(_after_attach(_named(res), res), "diagonal", "orientation")
     return Finding(f"|Fn_z| after attach: {_ranked(vals)}", _verdict(max(vals, key=vals.get) == "diagonal"))
 
 
 def check_rotated_attach(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O3 (section 3.2): The attachment jump is shortest for the rotated cube (it engulfs
+    only the apex).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     cubes = {k: v for k, v in _after_attach(_named(res), res).items() if k != "sphere"}
     vals = _against_others(cubes, "rotated", "cube orientation")
     return Finding(f"|Fn_z| after attach: {_ranked(vals)}", _verdict(min(vals, key=vals.get) == "rotated"))
 
 
 def check_rotated_most_negative(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O4 (section 3.2): The downward network force reaches its minimum for the rotated
+    cube (largest cross-section).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     vals = _against_others(_named_column(res, "Fnz_min"), "rotated", "orientation")
     text = ", ".join(f"{k} {_f(v)}" for k, v in sorted(vals.items(), key=lambda kv: kv[1]))
     return Finding(f"min Fn_z: {text}", _verdict(min(vals, key=vals.get) == "rotated"))
 
 
 def check_rotated_largest(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O5 (section 3.2): Of the three, the rotated cube experiences the largest network
+    drag.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     vals = _against_others(_named_column(res, "Fnz_max"), "rotated", "orientation")
     return Finding(f"max Fn_z: {_ranked(vals)}", _verdict(max(vals, key=vals.get) == "rotated"))
 
@@ -350,7 +720,20 @@ def check_rotated_largest(res: Results, tol: Tolerances) -> Finding:
 def antisymmetry(t: dict, mid: float) -> float:
     """How far Fp_z is from antisymmetric about z0 = ``mid``: rms over the attached steps of
     Fp(z) + Fp(2 mid - z), relative to rms Fp(z), with Fp = 0 where the film is free (outside the
-    attached interval). 0: exactly antisymmetric; about 1 when the two halves are unrelated."""
+    attached interval). 0: exactly antisymmetric; about 1 when the two halves are unrelated.
+
+    Parameters
+    ----------
+    t : dict
+        A run's trajectory columns.
+    mid : float
+        The height of the mirror plane [r_s].
+
+    Returns
+    -------
+    float
+        The relative rms deviation.
+    """
     att = _attached(t)
     z = np.asarray(t["centre"])[att, 2]
     fp = np.asarray(t["Fp"])[att, 2]
@@ -365,6 +748,26 @@ def antisymmetry(t: dict, mid: float) -> float:
 
 
 def check_antisymmetry(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O6 (section 3.2): The pressure drag is nearly antisymmetric between attachment and
+    detachment for the rotated and diagonal cubes, not for the flat cube.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     named = _named(res)
     _need(named, ["flat", "diagonal", "rotated"], "to compare")
     vals = {k: antisymmetry(named[k].trajectory, float(named[k].config.get("h", 10.0)) / 2)
@@ -387,6 +790,26 @@ def _single_axis(res: Results) -> Dict[float, RunData]:
 
 
 def check_mirror_pairs(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O7 (section 3.2): Single-axis tilts α_2 = 0.1π and 0.4π are equivalent, as are 0.2π
+    and 0.3π.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     fam = _single_axis(res)
     pairs = [(a, round(0.5 - a, 6)) for a in sorted(fam) if a < 0.25 and round(0.5 - a, 6) in fam]
     if not pairs:
@@ -403,6 +826,26 @@ def check_mirror_pairs(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_single_axis_flat(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O8 (section 3.2): A cube tilted about one axis is turned to the flat orientation
+    (fig. 6a).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     fam = _single_axis(res)
     ends = {k: str(r.value("class_end", "")) for k, r in sorted(fam.items())}
     flat = sum(1 for v in ends.values() if v == "flat")
@@ -425,6 +868,26 @@ def _exact_named(r) -> bool:
 
 
 def check_grid_to_flat(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim O9 (section 3.2): Over the (φ0, θ0) grid, named starts stay; all other starts are
+    rotated towards flat (fig. 6b).
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     s = res.sweep("orientation")
     # only runs that detached have a final orientation (a run stopped at max_steps has not)
     runs = [r for r in s.runs if r.labels.get("group") in ("grid", "single_axis") and r.row is not None
@@ -497,6 +960,25 @@ def _zref_text(z_ref: float) -> str:
 
 
 def check_drift_outward(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim P1 (section 3.3): Off-centre objects move towards the nearest wall.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     groups = _position(res)
     runs = [r for v in groups.values() for r in v]
     drifts = [_drift_at(r, -math.inf) for r in runs]
@@ -509,6 +991,26 @@ def check_drift_outward(res: Results, tol: Tolerances) -> Finding:
 
 def check_sphere_drift(res: Results, tol: Tolerances) -> Finding:
 
+    """Judge claim P2 (section 3.3): The sphere's outward drift is small and increases slightly with
+    its initial r_xy.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     groups = _position(res)
     sph = groups.get("sphere", [])
     if len(sph) < 2:
@@ -520,6 +1022,26 @@ def check_sphere_drift(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_flat_vs_sphere(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim P3 (section 3.3): Flat cubes drift more than the sphere, and more for λ = 10 than λ
+    = 6.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     groups = _position(res)
     objs = [o for o in ("sphere", "flat06", "flat10") if o in groups]
     if len(objs) < 2 or objs == ["sphere"]:
@@ -530,6 +1052,26 @@ def check_flat_vs_sphere(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_diagonal_faces(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim P4 (section 3.3): A diagonal cube with slanted faces towards the wall drifts more
+    than one with a vertical face towards it.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     groups = _position(res)
     _need(groups, ["diagonal_x", "diagonal_y"], "both diagonal cubes")
     mean, how = _drifts(groups, ["diagonal_x", "diagonal_y"])
@@ -539,6 +1081,26 @@ def check_diagonal_faces(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_strongest_weakest(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim P5 (section 3.3): The wall effect is strongest for a flat cube, weakest for the
+    sphere or the rotated cube.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     groups = _position(res)
     objs = list(groups)
     if len(objs) < 3 or not any(o.startswith("flat") for o in objs) or not ({"sphere", "rotated"} & set(objs)):
@@ -564,6 +1126,26 @@ def _tilt(r: RunData) -> Tuple[float, float]:
 
 
 def check_flat_tilts(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim P6 (section 3.3): Off-centre, the flat orientation is no longer stable: the film
+    tilts the cube.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     groups = _position(res)
     runs = [r for o in ("flat06", "flat10") for r in groups.get(o, []) if r.lam > 2]
     if not runs:
@@ -577,6 +1159,25 @@ def check_flat_tilts(res: Results, tol: Tolerances) -> Finding:
 
 # ---------------------------------------------------------------------- conclusions
 def check_drags_increase(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim C1 (section 4): Both the network and the pressure drag increase with λ.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = _shape_runs(res, "Fnz_max", need=2)
     runs = [r for r in runs if _finite(r.value("Fpz_max"))]
     fn = [float(r.value("Fnz_max")) for r in runs]
@@ -588,6 +1189,26 @@ def check_drags_increase(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_metastable(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim C2 (section 4): Centrally, flat is the only stable orientation; diagonal and rotated
+    are meta-stable.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     named = _named(res)
     exact = {k: r for k, r in named.items() if k in ("diagonal", "rotated")}
     if not exact:
@@ -606,6 +1227,26 @@ def check_metastable(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_random_flat(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim C3 (section 4): A cube falling centrally is highly likely to end in the flat
+    orientation.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     from ...studies.outcomes import class_fractions
 
     s = res.sweep("random")
@@ -621,6 +1262,25 @@ def check_random_flat(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_bubble_size(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim C4 (section 4): Changing the bubble size (r_c, h) does not change the forces.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = [r for r in res.all_runs("shape", "orientation") if r.row is not None and r.finished
             and _finite(r.value("Fnz_max"))]
     groups: Dict[tuple, Dict[tuple, float]] = {}
@@ -649,6 +1309,26 @@ def _rotation_below_mid(r: RunData) -> float:
 
 
 def check_realignment_late(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim C5 (section 4): The realignment happens mostly as the film reaches the upper half of
+    the cube, before detachment.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     runs = [r for r in res.all_runs("orientation", "random") if r.row is not None and r.finished
             and r.trajectory is not None and r.value("class_start") == "other"]
     if not runs:
@@ -662,6 +1342,26 @@ def check_realignment_late(res: Results, tol: Tolerances) -> Finding:
 
 
 def check_offcentre_wall(res: Results, tol: Tolerances) -> Finding:
+    """Judge claim C6 (section 4): Off-centre, the object is pushed towards the nearest wall and
+    tipped.
+
+    Parameters
+    ----------
+    res : Results
+        The sweeps.
+    tol : Tolerances
+        The thresholds of the rule.
+
+    Returns
+    -------
+    Finding
+        The measured numbers and the verdict.
+
+    Raises
+    ------
+    NotRun
+        If the sweeps lack the runs the claim needs.
+    """
     a = check_drift_outward(res, tol)
     b = check_flat_tilts(res, tol)
     ok = a.verdict == "agrees" and b.verdict == "agrees"

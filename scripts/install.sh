@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Everything sqfilm needs on a fresh Debian 12 machine: the system libraries (Eigen 3.4, CGAL 5.5,
-# a C++ toolchain), then a virtual environment .venv with sqfilm and its test dependencies.
+# a C++ toolchain), then a virtual environment .venv with sqfilm, its test dependencies, Sphinx and imageio.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -17,4 +17,5 @@ fi
 
 if [ ! -x .venv/bin/python ]; then python3 -m venv .venv; fi
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q ".[test]"
+# test: the suite's dependencies; docs: Sphinx for the API pages; movie: imageio for sqfilm movie
+.venv/bin/python -m pip install -q ".[test,docs,movie]"

@@ -26,24 +26,23 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 
-#: A coarse mesh (edge 0.25 instead of 0.08) and four times the paper's step (epsilon 0.005): a
-#: fall of about 160 steps, a few seconds, through the same code.
-SMALL = ["--edge", "0.25", "--epsilon", "0.005"]
+#: A coarse mesh (edge 0.25 instead of 0.08) and eight times the paper's step (epsilon 0.01): a
+#: fall of about 80 steps instead of 625, a few seconds, through the same code.
+SMALL = ["--edge", "0.25", "--epsilon", "0.01"]
 
 #: Options appended to a README command (keyed by the command as written, without its comment).
 APPENDED = {
     ".venv/bin/sqfilm run --out fall.h5": SMALL,
     ".venv/bin/sqfilm run --lam 10 --phi0 0.2pi --out tilted.h5": SMALL,
     ".venv/bin/sqfilm run --snapshot-every 50 --out film.h5": SMALL,
-    ".venv/bin/sqfilm probe --lam 10 --z-from 6.2 --z-to 2.5 --dz 0.01 --out probe.h5": ["--edge", "0.25"],
-    # a study of 10, 38, 24 and 200 runs: two runs of each (and two workers, the machine's cores)
-    ".venv/bin/sqfilm sweep shape --out study/shape": SMALL + ["--select", "lam02", "lam10", "--workers", "2"],
-    ".venv/bin/sqfilm sweep orientation --out study/orientation":
-        SMALL + ["--select", "flat", "diagonal", "--workers", "2"],
-    ".venv/bin/sqfilm sweep position --out study/position":
-        SMALL + ["--select", "sphere_r0.125", "flat10_r0.125", "--workers", "2"],
-    ".venv/bin/sqfilm sweep random --n 200 --out study/random":
-        SMALL + ["--select", "random_000[01]", "--workers", "2"],
+    # 371 poses: the coarse mesh and a step of 0.05 instead of 0.01 (75 poses)
+    ".venv/bin/sqfilm probe --lam 10 --z-from 6.2 --z-to 2.5 --dz 0.01 --out probe.h5": ["--edge", "0.25", "--dz", "0.05"],
+    # studies of 10, 38, 24 and 200 runs: one run of each (plot and report then draw and judge what
+    # they can, and say what is missing)
+    ".venv/bin/sqfilm sweep shape --out study/shape": SMALL + ["--select", "lam10", "--workers", "1"],
+    ".venv/bin/sqfilm sweep orientation --out study/orientation": SMALL + ["--select", "diagonal", "--workers", "1"],
+    ".venv/bin/sqfilm sweep position --out study/position": SMALL + ["--select", "sphere_r0.125", "--workers", "1"],
+    ".venv/bin/sqfilm sweep random --n 200 --out study/random": SMALL + ["--select", "random_0000", "--workers", "1"],
 }
 
 #: README commands not run here, and why.

@@ -38,9 +38,12 @@ _LAZY = {
     "load": ("sqfilm.io.h5io", "load"),
     "TrajectoryWriter": ("sqfilm.io.h5io", "TrajectoryWriter"),
     "export_snapshot": ("sqfilm.io.export", "export_snapshot"),
+    "export_series": ("sqfilm.io.series", "export_series"),
     "runs_of": ("sqfilm.studies.catalogue", "runs_of"),
     "run_sweep": ("sqfilm.studies.sweep", "run_sweep"),
     "make_figures": ("sqfilm.analysis.figures", "make_figures"),
+    "make_movie": ("sqfilm.analysis.movie", "make_movie"),
+    "run_info": ("sqfilm.analysis.runinfo", "run_info"),
     "write_report": ("sqfilm.analysis.report", "write_report"),
 }
 

@@ -49,7 +49,7 @@ APPENDED = {
 NOT_RUN = {
     "bash scripts/install.sh": "installs the system packages and .venv; CI (.ci/run) runs it before this suite, "
                                "which cannot run without it",
-    ".venv/bin/python -m pytest -q": "the test suite itself (CI runs it)",
+    "bash scripts/test.sh": "the test suites themselves, this one among them (CI runs it)",
 }
 
 #: Commands the README says to interrupt with Ctrl-C: they get SIGINT once their file has rows.

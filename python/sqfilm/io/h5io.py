@@ -54,6 +54,16 @@ def _describe(ds, field: Field) -> None:
     ds.attrs["description"] = field.description
 
 
+def _as_config(cfg: Any) -> Optional[Config]:
+    """``cfg`` as a Config (a mapping of its fields is validated), None if it is not one."""
+    if isinstance(cfg, Config):
+        return cfg
+    try:
+        return Config.from_dict(cfg)
+    except (ValueError, TypeError):
+        return None
+
+
 def resolved_config(cfg: Any) -> Optional[dict]:
     """The values a run uses: every Config field with its default filled in (``epsilon``,
     ``edge_far``) and the growth of the target edge length (``sizing_growth``).
@@ -68,11 +78,9 @@ def resolved_config(cfg: Any) -> Optional[dict]:
     dict or None
         None if ``cfg`` is a mapping that is not a valid Config.
     """
-    if not isinstance(cfg, Config):
-        try:
-            cfg = Config.from_dict(cfg)
-        except (ValueError, TypeError):
-            return None
+    cfg = _as_config(cfg)
+    if cfg is None:
+        return None
     values = cfg.to_dict()
     values.update(epsilon=cfg.epsilon_value, edge_far=cfg.edge_far_value, sizing_growth=SIZING_GROWTH)
     return values
@@ -92,11 +100,10 @@ def _write_description(f: h5py.File, cfg: Any) -> None:
         f.attrs[f"convention_{name}"] = text
     for kind, units in UNITS.items():
         f.attrs[f"units_{kind}"] = units
-    resolved = resolved_config(cfg)
-    if resolved is not None:
-        f.attrs["resolved"] = json.dumps(resolved)
-        f.attrs["derived"] = json.dumps(derived_quantities(Config.from_dict(
-            {k: v for k, v in resolved.items() if k in Config.field_names()})))
+    config = _as_config(cfg)
+    if config is not None:
+        f.attrs["resolved"] = json.dumps(resolved_config(config))
+        f.attrs["derived"] = json.dumps(derived_quantities(config))
     f["trajectory"].attrs["description"] = TRAJECTORY_NOTE
 
 

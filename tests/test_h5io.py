@@ -321,8 +321,9 @@ def fake_probe(monkeypatch):
         n = int(round(abs(z_to - z_from) / dz)) + 1
         return [(np.array([cfg.x0, cfg.y0, z]), cfg.initial_rotation()) for z in np.linspace(z_from, z_to, n)]
 
-    def probe(cfg, poses, out=None, progress=True, snapshot_every=0):
-        calls["probe"] = dict(cfg=cfg, poses=poses, out=out, progress=progress, snapshot_every=snapshot_every)
+    def probe(cfg, poses, out=None, progress=True, snapshot_every=0, overwrite=False):
+        calls["probe"] = dict(cfg=cfg, poses=poses, out=out, progress=progress, snapshot_every=snapshot_every,
+                              overwrite=overwrite)
         return types.SimpleNamespace(status=RunStatus.parse(calls.get("status", "detached")),
                                      events=[("attach", 2), ("detach", 7)],
                                      rows=[make_row(i) for i in range(len(poses))])
@@ -345,6 +346,7 @@ def test_probe_passes_the_path_and_options(fake_probe, capsys, tmp_path):
     call = fake_probe["probe"]
     assert call["cfg"] is cfg and len(call["poses"]) == 7
     assert call["out"] == out and call["progress"] is False and call["snapshot_every"] == 3
+    assert call["overwrite"] is False  # no --force: an existing --out is refused, not replaced
     text = capsys.readouterr().out
     assert "7 poses" in text and "attached at step 2" in text and "detached at step 7" in text
     assert "detached" in text

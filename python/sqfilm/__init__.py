@@ -11,20 +11,20 @@ The layers, bottom to top (each imports only those below it):
 * :mod:`sqfilm.analysis` — reading results back, the figures, the reproduction report;
 * :mod:`sqfilm.cli` — the ``sqfilm`` command; :mod:`sqfilm.reference` — the numpy twin of the core.
 
-The names below are importable from ``sqfilm`` directly; those that need the C++ core, h5py or
-matplotlib are loaded on first use, so that configuration and command-line errors can be reported
-without them.
+The names below are importable from ``sqfilm`` directly. Each is loaded on first use: importing
+``sqfilm`` itself loads nothing else (not even numpy), so that the command line can report
+configuration errors without the C++ core, h5py or matplotlib, and Ctrl-C while it starts up.
 """
-
-from .core.angles import parse_angle
-from .core.config import Config
-from .core.results import EquilibriumResult
-from .core.status import RunStatus, Status
 
 __version__ = "0.1.0"
 
 #: Public names loaded on first use: name -> (module, attribute).
 _LAZY = {
+    "Config": ("sqfilm.core.config", "Config"),
+    "parse_angle": ("sqfilm.core.angles", "parse_angle"),
+    "EquilibriumResult": ("sqfilm.core.results", "EquilibriumResult"),
+    "RunStatus": ("sqfilm.core.status", "RunStatus"),
+    "Status": ("sqfilm.core.status", "Status"),
     "equilibrium": ("sqfilm.core.equilibria", "equilibrium"),
     "virtual_work": ("sqfilm.core.equilibria", "virtual_work"),
     "VirtualWork": ("sqfilm.core.equilibria", "VirtualWork"),
@@ -44,8 +44,7 @@ _LAZY = {
     "write_report": ("sqfilm.analysis.report", "write_report"),
 }
 
-__all__ = ["Config", "EquilibriumResult", "RunStatus", "Status", "parse_angle", "reference", "__version__",
-           *_LAZY]
+__all__ = ["reference", "__version__", *_LAZY]
 
 
 def __getattr__(name):

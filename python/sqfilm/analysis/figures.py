@@ -36,10 +36,11 @@ from typing import Dict, List, Optional, Sequence, Union
 import numpy as np
 
 from ..core.status import RunStatus
+from ..io.outputs import atomic_output
 from .plotting import draw_film, new_figure, superquadric_outline, trajectory_figure
 from .rundata import RunData, Sweep, events_of, find_sweeps, load_trajectory, read_snapshots
 
-__all__ = ["make_figures", "FIGSIZE", "DPI", "figure_name", "folded"]
+__all__ = ["make_figures", "figure_files", "STUDY_FIGURES", "FIGSIZE", "DPI", "figure_name", "folded"]
 
 log = logging.getLogger("sqfilm.figures")
 
@@ -79,10 +80,11 @@ def folded(alpha) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- helpers
-def _save(fig, out_dir: Path, stem: str) -> List[Path]:
+def _save(fig, out_dir: Path, stem: str, overwrite: bool = False) -> List[Path]:
     png, pdf = out_dir / f"{stem}.png", out_dir / f"{stem}.pdf"
-    fig.savefig(png, format="png", dpi=DPI)
-    fig.savefig(pdf, format="pdf", dpi=DPI)
+    for path, fmt in ((png, "png"), (pdf, "pdf")):
+        with atomic_output(path, overwrite=overwrite) as tmp:  # whole files; replaced only if asked
+            fig.savefig(tmp, format=fmt, dpi=DPI)
     return [png, pdf]
 
 
@@ -513,27 +515,38 @@ def _safe_tag(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "sweep"
 
 
-def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunData] = None) -> List[Path]:
+#: The figures of each study, by the name that ends their files (the film figure, "films", is
+#: drawn for every study; a trajectory file gets "fall" and "films").
+STUDY_FIGURES: Dict[str, tuple] = {
+    "shape": ("forces", "attach_detach"),
+    "orientation": ("stable_forces", "single_axis", "alpha_map"),
+    "position": ("radial",),
+    "random": ("classes", "start_end"),
+}
+
+
+def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunData] = None,
+                   overwrite: bool = False) -> List[Path]:
     kind = sweep.kind
-    makers = {
-        "shape": [("forces", lambda: shape_forces_figure(sweep)),
-                  ("attach_detach", lambda: shape_attach_detach_figure(sweep))],
-        "orientation": [("stable_forces", lambda: stable_forces_figure(sweep, sphere)),
-                        ("single_axis", lambda: single_axis_figure(sweep)),
-                        ("alpha_map", lambda: alpha_map_figure(sweep))],
-        "position": [("radial", lambda: radial_figure(sweep))],
-        "random": [("classes", lambda: classes_figure(sweep)),
-                   ("start_end", lambda: start_end_figure(sweep))],
+    draw = {
+        "forces": lambda: shape_forces_figure(sweep),
+        "attach_detach": lambda: shape_attach_detach_figure(sweep),
+        "stable_forces": lambda: stable_forces_figure(sweep, sphere),
+        "single_axis": lambda: single_axis_figure(sweep),
+        "alpha_map": lambda: alpha_map_figure(sweep),
+        "radial": lambda: radial_figure(sweep),
+        "classes": lambda: classes_figure(sweep),
+        "start_end": lambda: start_end_figure(sweep),
     }
-    if kind not in makers:
+    if kind not in STUDY_FIGURES:
         log.info("note: %s: unknown sweep kind %r; drawing only its film snapshots", sweep.directory, kind)
     if not sweep.present:
         log.info("note: %s: no run file with trajectory rows yet", sweep.directory)
     written: List[Path] = []
-    for name, make in makers.get(kind, []):
-        fig = make()
+    for name in STUDY_FIGURES.get(kind, ()):
+        fig = draw[name]()
         if fig is not None:
-            written += _save(fig, out_dir, f"{stem}_{name}")
+            written += _save(fig, out_dir, f"{stem}_{name}", overwrite)
     run = _snapshot_run(sweep)
     if run is None:
         log.info("note: %s: no run has film snapshots (sweep with --snapshot-every N); skipping the film figure",
@@ -541,7 +554,7 @@ def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunD
     else:
         fig = films_figure(run.path, run.data, title=f"{kind} study, run {run.name}: film coloured by height")
         if fig is not None:
-            written += _save(fig, out_dir, f"{stem}_films")
+            written += _save(fig, out_dir, f"{stem}_films", overwrite)
     return written
 
 
@@ -553,8 +566,27 @@ def _sphere_run(sweeps: Sequence[Sweep]) -> Optional[RunData]:
     return None
 
 
+def figure_files(source: Union[str, Path], out_dir: Union[str, Path], prefix: str = "") -> List[Path]:
+    """Every file :func:`make_figures` may write for ``source`` into ``out_dir`` (each figure whose
+    data may be present, PNG and PDF), found from names alone (the kind in ``sweep.json``, the
+    directory and file names) without reading a trajectory: what a command checks before drawing.
+    ValueError for a source that is none of a trajectory file, a sweep or a directory of sweeps."""
+    source, out_dir = Path(source), Path(out_dir)
+    if source.is_file():
+        stems = [(prefix + _safe_tag(source.stem), ("fall", "films"))]
+    elif (source / "sweep.json").is_file():
+        sweep = Sweep(source)
+        stems = [(prefix + _safe_tag(sweep.kind), STUDY_FIGURES.get(sweep.kind, ()) + ("films",))]
+    elif source.is_dir():
+        stems = [(prefix + _safe_tag(s.directory.name), STUDY_FIGURES.get(s.kind, ()) + ("films",))
+                 for s in find_sweeps(source)]
+    else:
+        raise ValueError(f"no such file or directory: {source}")
+    return [out_dir / f"{stem}_{name}.{ext}" for stem, names in stems for name in names for ext in ("png", "pdf")]
+
+
 def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: str = "",
-                 sphere: Optional[Union[str, Path]] = None) -> List[Path]:
+                 sphere: Optional[Union[str, Path]] = None, overwrite: bool = False) -> List[Path]:
     """Draw the figures of ``source`` into ``out_dir`` (created if needed); returns the files
     written, each figure's PNG followed by its PDF.
 
@@ -563,7 +595,9 @@ def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: st
     each sweep in a directory of sweeps) or ``<prefix><file stem>_<figure>`` (a trajectory), with
     ``<figure>`` a key of :data:`FIGSIZE`. ``sphere``: a lam = 2 trajectory file to add to the
     orientation study's force figure (found automatically in a directory of sweeps).
-    ValueError for a source that is none of these (or an unreadable file).
+    ValueError for a source that is none of these (or an unreadable file). Each file is written
+    whole or not at all; an existing one is replaced only if ``overwrite`` (else an OutputError,
+    which :func:`figure_files` lets a caller avoid before drawing anything).
     """
     source = Path(source)
     out_dir = Path(out_dir)
@@ -581,15 +615,15 @@ def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: st
         written: List[Path] = []
         fig = fall_figure(source, data)
         if fig is not None:
-            written += _save(fig, out_dir, f"{stem}_fall")
+            written += _save(fig, out_dir, f"{stem}_fall", overwrite)
         fig = films_figure(source, data)
         if fig is not None:
-            written += _save(fig, out_dir, f"{stem}_films")
+            written += _save(fig, out_dir, f"{stem}_films", overwrite)
         return written
     if (source / "sweep.json").is_file():
         sweep = Sweep(source)
         out_dir.mkdir(parents=True, exist_ok=True)
-        return _sweep_figures(sweep, out_dir, prefix + _safe_tag(sweep.kind), sphere_run)
+        return _sweep_figures(sweep, out_dir, prefix + _safe_tag(sweep.kind), sphere_run, overwrite)
     sweeps = find_sweeps(source)
     out_dir.mkdir(parents=True, exist_ok=True)
     if sphere_run is None:
@@ -597,7 +631,7 @@ def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: st
     written = []
     for sweep in sweeps:
         written += _sweep_figures(sweep, out_dir, prefix + _safe_tag(sweep.directory.name),
-                                  sphere_run if sweep.kind == "orientation" else None)
+                                  sphere_run if sweep.kind == "orientation" else None, overwrite)
     return written
 
 

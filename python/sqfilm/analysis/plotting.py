@@ -7,6 +7,8 @@ from typing import Optional, Sequence, Union
 
 import numpy as np
 
+from ..io.outputs import atomic_output
+
 __all__ = ["plot_film", "plot_trajectory", "superquadric_outline", "draw_film", "trajectory_figure",
            "new_figure"]
 
@@ -93,12 +95,15 @@ def plot_film(
     path: Union[str, Path],
     title: Optional[str] = None,
     object_outline: Optional[Sequence[np.ndarray]] = None,
+    overwrite: bool = False,
 ) -> Path:
     """Draw the film as a 3D surface coloured by height and write it to ``path`` (PNG).
 
     vertices: (N, 3) float; faces: (M, 3) int; object_outline: optional sequence of (K, 3)
     polylines (e.g. from :func:`superquadric_outline`) drawn in black. Returns the path.
-    Bad shapes are a ValueError (from :func:`draw_film`), before anything is written.
+    Bad shapes are a ValueError (from :func:`draw_film`), before anything is written. The file is
+    written whole or not at all, and an existing one is replaced only if ``overwrite``
+    (:func:`sqfilm.io.outputs.atomic_output`).
     """
     path = Path(path)
 
@@ -111,7 +116,8 @@ def plot_film(
     fig.colorbar(surface, ax=ax, shrink=0.6, pad=0.12, label="z")
     if title:
         ax.set_title(title)
-    fig.savefig(path, format="png")
+    with atomic_output(path, overwrite=overwrite) as tmp:
+        fig.savefig(tmp, format="png")
     return path
 
 
@@ -155,14 +161,17 @@ def trajectory_figure(trajectory: dict, title: Optional[str] = None, events: Seq
     return fig
 
 
-def plot_trajectory(trajectory: dict, path: Union[str, Path], title: Optional[str] = None) -> Path:
+def plot_trajectory(trajectory: dict, path: Union[str, Path], title: Optional[str] = None,
+                    overwrite: bool = False) -> Path:
     """The fall (or probe) at a glance, versus the centre height z0: network and pressure drag
     Fn_z, Fp_z; film area; orientation angles alpha_k; radial position r_xy / r_c.
 
     trajectory: the ``trajectory`` dict of :func:`sqfilm.h5io.load` (arrays ``centre``, ``Fn``,
-    ``Fp``, ``area``, ``alpha``); writes a PNG (Agg) to ``path`` and returns it.
+    ``Fp``, ``area``, ``alpha``); writes a PNG (Agg) to ``path`` (whole or not at all; an existing
+    file only if ``overwrite``) and returns it.
     """
     path = Path(path)
     fig = trajectory_figure(trajectory, title=title)
-    fig.savefig(path)
+    with atomic_output(path, overwrite=overwrite) as tmp:
+        fig.savefig(tmp, format="png")
     return path

@@ -9,7 +9,8 @@ import sys
 import numpy as np
 
 from ..core.config import Config
-from .options import PROG, InputError, add_config_options, add_pose_options, config_from_args
+from ..io.outputs import OutputPlan
+from .options import PROG, add_config_options, add_force_option, add_pose_options, config_from_args
 
 __all__ = ['add_parser', 'run']
 
@@ -38,6 +39,11 @@ def _summary(result, cfg: Config) -> str:
 def run(args: argparse.Namespace) -> int:
     """``sqfilm equilibrium``: one equilibrium, printed (or as JSON), optionally drawn."""
     cfg = config_from_args(args)
+    png = None
+    if args.png is not None:
+        plan = OutputPlan(force=args.force)
+        plan.input(args.config, "--config")
+        png = plan.file(args.png, "--png")
     try:  # lazy: the C++ core is needed only from here on
         from ..core.equilibria import equilibrium
     except ImportError as exc:
@@ -69,15 +75,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"  virtual work   F = {np.round(check['force'], 6).tolist()}, "
                   f"tau = {np.round(check['torque'], 6).tolist()}, "
                   f"relative difference {check['relative_difference']:.2e}")
-    if args.png is not None:
+    if png is not None:
         from ..analysis.plotting import plot_film, superquadric_outline
 
         outline = superquadric_outline(cfg.lam, cfg.r_s, cfg.initial_centre(), cfg.initial_rotation())
         title = f"lam = {cfg.lam}, z0 = {cfg.z0:g}, area = {result.area:.5f}"
-        try:
-            plot_film(result.vertices, result.faces, args.png, title=title, object_outline=outline)
-        except OSError as exc:
-            raise InputError(f"cannot write {args.png}: {exc.strerror or exc}") from None
+        plot_film(result.vertices, result.faces, png, title=title, object_outline=outline, overwrite=args.force)
     if not result.converged:
         print(f"{PROG}: warning: the equilibrium did not converge: {result.reason}", file=sys.stderr)
         return 1
@@ -100,7 +103,9 @@ def add_parser(subparsers) -> None:
     state.add_argument("--free", dest="attached", action="store_const", const=False,
                        help="the free film")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--png", metavar="PATH", default=None, help="save a picture of the film")
+    p.add_argument("--png", metavar="PATH", default=None,
+                   help="save a picture of the film (PNG); an existing file is an error unless --force")
+    add_force_option(p, "--png")
     p.add_argument("--check-virtual-work", action="store_true",
                    help="also estimate force and torque as -dA/dpose at fixed volumes and report "
                         "the difference (key 'virtual_work' in --json)")

@@ -7,11 +7,11 @@ import sys
 from typing import Callable
 
 from ..core.angles import parse_angle
-from ..core.config import Config, read_toml
+from ..core.config import METHODS, PARAMETERS, Config, check_field, read_toml
 
 __all__ = ["InputError", "Parser", "parse_float", "parse_int", "parse_angle_text", "add_option",
-           "add_config_options", "add_pose_options", "add_fall_options", "config_from_args", "steps_text",
-           "PROG", "fail"]
+           "add_config_options", "add_pose_options", "add_fall_options", "add_force_option", "config_help",
+           "config_values", "config_from_args", "steps_text", "PROG", "fail"]
 
 PROG = "sqfilm"
 
@@ -59,65 +59,85 @@ def add_option(group, flag: str, field: str, kind: Callable, help: str, **kwargs
     group.add_argument(flag, dest=f"cfg_{field}", type=kind, default=None, help=help, **kwargs)
 
 
+def config_help(field: str) -> str:
+    """The option help of a Config field: meaning, unit, allowed range and default (from the one
+    parameter table, :data:`sqfilm.core.config.PARAMETERS`)."""
+    return next(p for p in PARAMETERS if p.name == field).help()
+
+
 def add_config_options(parser: argparse.ArgumentParser) -> None:
     """The model, mesh and solver parameters of :class:`~sqfilm.Config`, and ``--config``."""
     parser.add_argument("--config", metavar="FILE.toml", default=None,
-                        help="read parameters from a TOML file (options given here override it)")
-    model = parser.add_argument_group("model")
-    add_option(model, "--lam", "lam", parse_int, "shape exponent λ, even, 2..40 (default 10)")
-    add_option(model, "--r-s", "r_s", parse_float, "object radius (default 1)")
-    add_option(model, "--r-c", "r_c", parse_float, "tube radius (default 4)")
-    add_option(model, "--h", "h", parse_float, "tube height (default 10)")
-    add_option(model, "--bond", "bond", parse_float, "Bond number (default 1.95)")
-    add_option(model, "--gamma", "gamma", parse_float, "surface tension (default 0.5)")
-    add_option(model, "--d-c", "d_c", parse_float, "critical separation for attachment (default 0.05)")
+                        help="read parameters from a TOML file (options given here override it; every value in "
+                             "it is checked all the same)")
+    model = parser.add_argument_group("model (units: L = the length of r_s, F = gamma L)")
+    for flag, field, kind in (("--lam", "lam", parse_int), ("--r-s", "r_s", parse_float), ("--r-c", "r_c", parse_float),
+                              ("--h", "h", parse_float), ("--bond", "bond", parse_float),
+                              ("--gamma", "gamma", parse_float), ("--d-c", "d_c", parse_float)):
+        add_option(model, flag, field, kind, config_help(field))
     mesh = parser.add_argument_group("mesh and solver")
-    add_option(mesh, "--edge", "edge", parse_float, "target edge length near the object (default 0.08)")
-    add_option(mesh, "--edge-far", "edge_far", parse_float, "target edge length far from it (default min(0.5, 5 edge))")
-    add_option(mesh, "--curvature-angle", "curvature_angle", parse_float,
-            "refine where the film is strongly curved: largest turning across one edge, radians (default 0 = off)")
-    add_option(mesh, "--tol", "tol", parse_float, "relative area change for convergence (default 1e-9)")
-    add_option(mesh, "--grad-tol", "grad_tol", parse_float, "projected-gradient tolerance (default 1e-7)")
-    add_option(mesh, "--max-solver-iterations", "max_solver_iterations", parse_int,
-            "solver iteration limit per equilibrium (default 200)")
-    add_option(mesh, "--jiggle", "jiggle", parse_float, "random vertex jiggle amplitude (default 0)")
-    add_option(mesh, "--seed", "seed", parse_int, "random seed (default 0)")
-    add_option(mesh, "--method", "method", str, "minimiser (default newton)", choices=("newton", "gradient"))
+    for flag, field, kind in (("--edge", "edge", parse_float), ("--edge-far", "edge_far", parse_float),
+                              ("--curvature-angle", "curvature_angle", parse_float), ("--tol", "tol", parse_float),
+                              ("--grad-tol", "grad_tol", parse_float),
+                              ("--max-solver-iterations", "max_solver_iterations", parse_int),
+                              ("--jiggle", "jiggle", parse_float), ("--seed", "seed", parse_int)):
+        add_option(mesh, flag, field, kind, config_help(field))
+    add_option(mesh, "--method", "method", str, config_help("method"), choices=METHODS)
 
 
 def add_pose_options(parser: argparse.ArgumentParser) -> None:
     """The object's (initial) pose: centre and the angles of ``R = Rz(psi0) Ry(theta0) Rx(phi0)``."""
     pose = parser.add_argument_group("pose (angles in radians or as 0.3pi, pi/4)")
-    add_option(pose, "--x0", "x0", parse_float, "centre x (default 0)")
-    add_option(pose, "--y0", "y0", parse_float, "centre y (default 0)")
-    add_option(pose, "--z0", "z0", parse_float, "centre z (default 6.2)")
-    add_option(pose, "--phi0", "phi0", parse_angle_text, "rotation about x (default 0)", metavar="ANGLE")
-    add_option(pose, "--theta0", "theta0", parse_angle_text, "rotation about y (default 0)", metavar="ANGLE")
-    add_option(pose, "--psi0", "psi0", parse_angle_text, "rotation about z (default 0)", metavar="ANGLE")
+    for flag, field in (("--x0", "x0"), ("--y0", "y0"), ("--z0", "z0")):
+        add_option(pose, flag, field, parse_float, config_help(field))
+    for flag, field in (("--phi0", "phi0"), ("--theta0", "theta0"), ("--psi0", "psi0")):
+        add_option(pose, flag, field, parse_angle_text, config_help(field), metavar="ANGLE")
 
 
 def add_fall_options(parser: argparse.ArgumentParser, title: str) -> None:
     """The parameters of the quasi-static fall itself (``run`` and ``sweep``)."""
     fall = parser.add_argument_group(title)
-    add_option(fall, "--epsilon", "epsilon", parse_float, "step factor: c <- c + epsilon F (default 1/(400 bond))")
-    add_option(fall, "--max-steps", "max_steps", parse_int, "stop a run after this many steps (default 5000)", metavar="N")
-    add_option(fall, "--snapshot-every", "snapshot_every", parse_int,
-            "store the film mesh every N steps (default 0 = never)", metavar="N")
+    add_option(fall, "--epsilon", "epsilon", parse_float, config_help("epsilon"))
+    add_option(fall, "--max-steps", "max_steps", parse_int, config_help("max_steps"), metavar="N")
+    add_option(fall, "--snapshot-every", "snapshot_every", parse_int, config_help("snapshot_every"), metavar="N")
 
 
-def config_from_args(args: argparse.Namespace) -> Config:
-    """The Config of the parsed options: the ``--config`` file, overridden by given options."""
+def add_force_option(parser: argparse.ArgumentParser, what: str = "the files this command writes") -> None:
+    """``--force``: replace existing outputs (never a directory, a device, or a file another
+    process is writing)."""
+    parser.add_argument("--force", action="store_true",
+                        help=f"replace {what} if they exist (without it an existing file is an error, "
+                             f"exit 2, and is left untouched); never a directory, a device or a file that "
+                             f"another process is writing")
+
+
+def config_values(args: argparse.Namespace) -> dict:
+    """The Config values of the parsed options: the ``--config`` file's values, each checked on its
+    own (even those an option overrides; an error names the file), overridden by given options."""
     values: dict = {}
-    if getattr(args, "config", None) is not None:
+    path = getattr(args, "config", None)
+    if path is not None:
         try:
-            values.update(read_toml(args.config))
+            table = read_toml(path)
         except OSError as exc:
-            raise InputError(f"cannot read config file {args.config}: {exc.strerror or exc}") from None
+            raise InputError(f"cannot read config file {path}: {exc.strerror or exc}") from None
         except ValueError as exc:
             raise InputError(str(exc)) from None
+        for key, value in table.items():
+            try:
+                values[key] = check_field(key, value)
+            except ValueError as exc:
+                raise InputError(f"{path}: {exc}") from None
     for key, value in vars(args).items():
         if key.startswith("cfg_") and value is not None:
             values[key[4:]] = value
+    return values
+
+
+def config_from_args(args: argparse.Namespace, **fixed) -> Config:
+    """The Config of the parsed options (:func:`config_values`, then ``fixed`` values)."""
+    values = config_values(args)
+    values.update(fixed)
     try:
         return Config.from_dict(values)
     except ValueError as exc:

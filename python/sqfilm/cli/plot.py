@@ -6,9 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from .options import InputError, fail
+from ..io.outputs import OutputPlan
+from .options import InputError, add_force_option, fail
 
-__all__ = ['add_parser', 'run', 'notes_to_stderr', 'output_directory']
+__all__ = ['add_parser', 'run', 'notes_to_stderr', 'plan_figures']
 
 
 def notes_to_stderr() -> None:
@@ -24,14 +25,13 @@ def notes_to_stderr() -> None:
     logger.setLevel(logging.INFO)
 
 
-def output_directory(text: str, option: str) -> Path:
-    """The directory named by option ``option`` (created by the writer if its parent exists)."""
-    out = Path(text)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{option} must be a directory, got the file {text}")
-    if not out.exists() and not out.parent.exists():
-        raise InputError(f"{option}: the directory {out.parent} does not exist")
-    return out
+def plan_figures(plan: OutputPlan, source: Path, out: Path, option: str, prefix: str = "") -> None:
+    """Add every figure file drawing ``source`` into ``out`` may write to ``plan`` (each checked:
+    an existing one is an error unless --force)."""
+    from ..analysis.figures import figure_files
+
+    for path in figure_files(source, out, prefix=prefix):
+        plan.file(path, option, what="a figure")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,11 +39,14 @@ def run(args: argparse.Namespace) -> int:
     source = Path(args.source)
     if not source.exists():
         raise InputError(f"no such file or directory: {args.source}")
-    out = output_directory(args.out, "--out")
+    plan = OutputPlan(force=args.force)
+    plan.input(source, "FILE.h5|DIR")
+    out = plan.directory(args.out, "--out")
+    plan_figures(plan, source, out, "--out")  # every figure checked before any is drawn
     from ..analysis.figures import make_figures  # matplotlib and h5py only, no core
 
     notes_to_stderr()
-    written = make_figures(source, out)  # a ValueError is bad input: main() makes it exit 2
+    written = make_figures(source, out, overwrite=args.force)  # a ValueError is bad input: main() makes it exit 2
     if not written:
         return fail(f"no figure could be drawn from {args.source} (no run has trajectory rows yet)", 1)
     for path in written:
@@ -62,5 +65,8 @@ def add_parser(subparsers) -> None:
                     "is skipped with a note.",
     )
     p.add_argument("source", metavar="FILE.h5|DIR", help="a trajectory file, a sweep directory or a directory of sweeps")
-    p.add_argument("--out", required=True, metavar="DIR", help="the directory to write the figures into")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="the directory to write the figures into (created if missing); an existing figure file "
+                        "is an error unless --force")
+    add_force_option(p, "existing figure files")
     p.set_defaults(handler=run)

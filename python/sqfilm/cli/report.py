@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .options import InputError
-from .plot import notes_to_stderr
+from ..io.outputs import OutputPlan
+from .options import InputError, add_force_option
+from .plot import notes_to_stderr, plan_figures
 
 __all__ = ['add_parser', 'run']
 
@@ -17,20 +18,20 @@ def run(args: argparse.Namespace) -> int:
     if not root.is_dir():
         raise InputError(f"no such directory: {args.root}" if not root.exists() else
                          f"the report needs a directory of sweeps, got the file {args.root}")
-    out = Path(args.out)
-    if out.is_dir():
-        raise InputError(f"--out must be a markdown file, got the directory {args.out}")
-    if not out.parent.exists():
-        raise InputError(f"--out: the directory {out.parent} does not exist")
     from ..analysis.report import write_report
     from ..analysis.rundata import find_sweeps
 
     try:
-        find_sweeps(root)  # bad input is reported before anything is written
+        sweeps = find_sweeps(root)  # bad input is reported before anything is written
     except ValueError as exc:
         raise InputError(str(exc)) from None
+    plan = OutputPlan(force=args.force)
+    out = plan.file(args.out, "--out")
+    figures = plan.directory(out.parent / "figures", "--out", what="the figure directory next to it")
+    for sweep in sweeps:
+        plan_figures(plan, sweep.directory, figures, "--out", prefix="reproduction_")
     notes_to_stderr()
-    written = write_report(root, out)
+    written = write_report(root, out, overwrite=args.force)
     print(written)
     return 0
 
@@ -46,5 +47,7 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument("root", metavar="DIR", help="a directory of sweep directories (or one sweep directory)")
     p.add_argument("--out", default="docs/reproduction.md", metavar="FILE.md",
-                   help="the markdown file to write (default docs/reproduction.md)")
+                   help="the markdown file to write (default docs/reproduction.md); an existing file is an error "
+                        "unless --force")
+    add_force_option(p, "the report and its figures")
     p.set_defaults(handler=run)

@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..core.config import Config
-from .options import InputError, add_config_options, add_fall_options, add_pose_options, config_from_args, steps_text
+from ..core.config import Config, check_field
+from ..io.outputs import FileLock, OutputPlan
+from .options import (InputError, add_config_options, add_fall_options, add_force_option, add_pose_options,
+                      config_from_args, steps_text)
 
 __all__ = ['add_parser', 'run']
 
@@ -16,51 +18,72 @@ __all__ = ['add_parser', 'run']
 _RESUME_OVERRIDES = ("max_steps", "max_solver_iterations")
 
 
+def _resume_plan(args: argparse.Namespace):
+    """The file to continue, its figure and the overrides, checked before any work."""
+    given = sorted(k[4:] for k, v in vars(args).items() if k.startswith("cfg_") and v is not None
+                   and k[4:] not in _RESUME_OVERRIDES)
+    if given or args.config is not None or args.out is not None:
+        what = ", ".join(["--" + g.replace("_", "-") for g in given]
+                         + (["--config"] if args.config is not None else [])
+                         + (["--out"] if args.out is not None else []))
+        raise InputError(f"--resume continues the run with the config stored in its file; only "
+                         f"--max-steps, --max-solver-iterations, --force and --quiet may be given with it (got {what})")
+    out = Path(args.resume)
+    if not out.is_file():
+        raise InputError(f"--resume: no such file: {args.resume}" if not out.exists() else
+                         f"--resume {args.resume} is not a run file")
+    overrides = {}
+    for name in _RESUME_OVERRIDES:  # checked like every other source of these values
+        value = getattr(args, "cfg_" + name)
+        if value is not None:
+            try:
+                overrides[name] = check_field(name, value)
+            except ValueError as exc:
+                raise InputError(str(exc)) from None
+    holder = FileLock.holder_text(out)
+    if holder is not None:
+        raise InputError(f"--resume {args.resume} is being written by another process{holder}; it was not touched")
+    plan = OutputPlan(force=True)  # the run's own figure is rewritten with it
+    plan.input(out, "--resume")
+    figure = plan.file(out.with_suffix(".png"), "--resume", what="its figure")
+    return out, figure, overrides
+
+
 def run(args: argparse.Namespace) -> int:
     """``sqfilm run``: the quasi-static fall (or its resumption), written to HDF5 with its figure."""
     if args.resume is not None:
-        given = sorted(k[4:] for k, v in vars(args).items() if k.startswith("cfg_") and v is not None
-                       and k[4:] not in _RESUME_OVERRIDES)
-        if given or args.config is not None or args.out is not None:
-            what = ", ".join(["--" + g.replace("_", "-") for g in given]
-                             + (["--config"] if args.config is not None else [])
-                             + (["--out"] if args.out is not None else []))
-            raise InputError(f"--resume continues the run with the config stored in its file; only "
-                             f"--max-steps, --max-solver-iterations and --quiet may be given with it (got {what})")
-        out = Path(args.resume)
-        if not out.is_file():
-            raise InputError(f"--resume: no such file: {args.resume}")
-        overrides = {name: getattr(args, "cfg_" + name) for name in _RESUME_OVERRIDES
-                     if getattr(args, "cfg_" + name) is not None}
+        out, figure, overrides = _resume_plan(args)
     else:
         if args.out is None:
             raise InputError("the following arguments are required: --out (or --resume RUN.h5)")
         cfg = config_from_args(args)
-        out = Path(args.out)
-        if out.is_dir() or not out.parent.exists():
-            raise InputError(f"--out must be a file in an existing directory, got {args.out}")
+        try:
+            cfg.check_fall_start()
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+        plan = OutputPlan(force=args.force)
+        plan.input(args.config, "--config")
+        out = plan.file(args.out, "--out", in_place=True)
+        figure = plan.file(out.with_suffix(".png"), "--out", what="its figure")
     try:  # lazy: the C++ core is needed only from here on
         from ..engine.fall import resume, simulate
     except ImportError as exc:
         raise RuntimeError(f"the sqfilm core is not available ({exc})") from None
     try:
         if args.resume is not None:
-            try:
-                traj = resume(out, progress=not args.quiet, **overrides)
-            except (OSError, KeyError) as exc:
-                raise InputError(f"--resume: cannot continue {args.resume}: {exc}") from None
+            traj = resume(out, progress=not args.quiet, **overrides)  # a damaged file: ValueError, untouched
             cfg = Config.from_dict(_stored_config(out))
         else:
-            traj = simulate(cfg, out=out, progress=not args.quiet)
+            traj = simulate(cfg, out=out, progress=not args.quiet, overwrite=args.force)
     except KeyboardInterrupt:
         raise KeyboardInterrupt(f"{out} keeps every finished step (status stopped); "
                                 f"continue with: sqfilm run --resume {out}") from None
-    figure = out.with_suffix(".png")
     if len(traj.rows) >= 2:
         from ..analysis.plotting import plot_trajectory
         from ..io.h5io import load
 
-        plot_trajectory(load(out)["trajectory"], figure, title=f"lam = {cfg.lam}: fall from z0 = {cfg.z0:g}")
+        plot_trajectory(load(out)["trajectory"], figure, title=f"lam = {cfg.lam}: fall from z0 = {cfg.z0:g}",
+                        overwrite=args.force or args.resume is not None)
     events = list(traj.events)
     print(f"fall of lam = {cfg.lam} from z0 = {cfg.z0:g}: {len(traj.rows)} steps; attached at step "
           f"{steps_text(events, 'attach')}, detached at step {steps_text(events, 'detach')}; status "
@@ -80,14 +103,20 @@ def add_parser(subparsers) -> None:
         "run",
         help="drop the object through the film (the quasi-static fall) and record it",
         description="The quasi-static fall: equilibrate, move by epsilon F, turn by epsilon tau, until "
-                    "the film has detached. Writes the HDF5 trajectory and a figure next to it. "
-                    "Ctrl-C keeps every finished step; --resume continues from there.",
+                    "the film has detached. Writes the HDF5 trajectory and a figure next to it (the --out "
+                    "name with .png). Ctrl-C or a kill keeps every finished step; --resume continues from "
+                    "there. Every value is checked before any work: exit 2 and one line naming it if it "
+                    "is outside its range.",
     )
     add_config_options(p)
     add_pose_options(p)
     add_fall_options(p, "the fall")
-    p.add_argument("--out", metavar="FILE.h5", default=None, help="the HDF5 trajectory to write")
+    p.add_argument("--out", metavar="FILE.h5", default=None,
+                   help="the HDF5 trajectory to write (its figure goes to FILE.png); an existing file is an "
+                        "error unless --force")
     p.add_argument("--resume", metavar="RUN.h5", default=None,
-                   help="continue an interrupted run after its last finished step (same config)")
+                   help="continue an interrupted run after its last finished step (same config) and rewrite its "
+                        "figure RUN.png; a damaged file is refused and left as it is")
+    add_force_option(p, "--out and its figure")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)

@@ -1,4 +1,14 @@
-"""The parameters of a simulation: one frozen, validated dataclass."""
+"""The parameters of a simulation: one frozen, validated dataclass, and the table of their ranges.
+
+:data:`PARAMETERS` states, for every :class:`Config` field, what it means, its unit, its default
+and the range it must lie in. That one table drives every check (a value from the command line, a
+TOML file, ``Config(...)`` in Python or the config stored in a run file goes through
+:func:`check_field` and :meth:`Config.__post_init__`), the option help of the command line and the
+parameter table of ``docs/model.md`` (a test keeps that table equal to this one).
+
+Units: lengths in L, the length in which ``r_s`` is given (``r_s = 1`` by default, so lengths are
+in object radii); forces in γL, torques in γL², pressures in γ/L; angles in radians.
+"""
 
 from __future__ import annotations
 
@@ -6,10 +16,12 @@ import dataclasses
 import json
 import math
 import numbers
+import os
+import stat
 import sys
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Mapping, Optional, Union
+from typing import Any, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -21,7 +33,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python < 3.11 only
     import tomli as tomllib
 
-__all__ = ["Config", "METHODS", "ANGLE_FIELDS", "read_toml", "default_epsilon", "default_edge_far", "SIZING_GROWTH"]
+__all__ = ["Config", "Param", "PARAMETERS", "check_field", "require_config", "METHODS", "ANGLE_FIELDS", "read_toml",
+           "default_epsilon", "default_edge_far", "estimated_faces", "SIZING_GROWTH", "MAX_FACES", "BYTES_PER_FACE",
+           "MAX_CONFIG_BYTES", "parameter_table"]
 
 #: Minimisation methods of the core.
 METHODS = ("newton", "gradient")
@@ -29,6 +43,17 @@ METHODS = ("newton", "gradient")
 ANGLE_FIELDS = ("phi0", "theta0", "psi0")
 #: Growth of the target edge length with the distance from the object (per unit length).
 SIZING_GROWTH = 0.3
+#: The largest film mesh a config may ask for (estimated faces, :func:`estimated_faces`): about a
+#: gigabyte of memory and minutes per equilibrium; the finest edge at the default tube is 0.4 million.
+MAX_FACES = 1_000_000
+#: Memory of the film per face while it is solved (measured: 0.71-0.77 kB at 22k-122k faces).
+BYTES_PER_FACE = 1000
+#: Faces per unit area of film per 1/edge^2 in the core's meshes (measured 4.99-5.02 on uniform meshes).
+_FACES_PER_AREA = 5.0
+#: A config file larger than this is not a config file.
+MAX_CONFIG_BYTES = 1 << 20
+
+_TWO_PI = 2.0 * math.pi
 
 
 def default_epsilon(bond: float) -> float:
@@ -40,25 +65,181 @@ def default_edge_far(edge: float) -> float:
     """The target edge length far from the object unless given: ``min(0.5, 5 edge)``."""
     return min(0.5, 5.0 * edge)
 
+
+def estimated_faces(r_c: float, r_s: float, edge: float, edge_far: float) -> float:
+    """The number of faces of the film mesh, estimated before it is built: the film as the tube's
+    cross-section outside a disk of radius ``r_s`` (the hole of an attached film, the part of a
+    free one far below the object), with the target edge ``min(edge + 0.3 d, edge_far)`` at a
+    distance d from that disk, and 5 faces per ``edge^2`` of area (the core's meshes). Within
+    0.92-1.33 of the meshes the core builds (free and attached films of 1000 to 630000 faces,
+    tests/test_limits.py)."""
+    r_s = min(r_s, r_c)
+    g = SIZING_GROWTH
+    # edge + g d grows until it reaches edge_far at d_far, then stays there
+    d_far = max(0.0, (edge_far - edge) / g)
+    d_mid = min(d_far, r_c - r_s)
+    # the integral of 2 pi (r_s + d) / (edge + g d)^2 over [0, d_mid], in closed form
+    a, b = edge, edge + g * d_mid
+    ramp = 2.0 * math.pi * ((r_s - a / g) * (1.0 / a - 1.0 / b) / g + math.log(b / a) / g**2)
+    outer = math.pi * (r_c**2 - (r_s + d_mid) ** 2) / edge_far**2
+    return _FACES_PER_AREA * (ramp + max(0.0, outer))
+
+
 def _fmt(value: object) -> str:
     return repr(value)
 
 
-def _real(name: str, value: object, what: str) -> float:
-    """``value`` as a finite float, or ValueError naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be {what}, got {_fmt(value)}")
-    result = float(value)
-    if not math.isfinite(result):
-        raise ValueError(f"{name} must be {what}, got {_fmt(value)}")
-    return result
+def _num(x: float) -> str:
+    if x == 2**63 - 1:
+        return "2**63 - 1"
+    if isinstance(x, int) or float(x).is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return f"{x:g}"
 
 
-def _integer(name: str, value: object, what: str) -> int:
-    """``value`` as an int (bool excluded), or ValueError naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name} must be {what}, got {_fmt(value)}")
-    return int(value)
+@dataclass(frozen=True)
+class Param:
+    """One Config field: its meaning, unit, the default text and the range its values must lie in.
+
+    ``kind``: ``"real"``, ``"int"``, ``"even"`` (an even integer), ``"angle"`` (radians, or text
+    such as ``0.3pi``) or ``"choice"``. ``low``/``high``: the bounds of the value on its own
+    (inclusive); ``relation``: how it is bounded by other fields (checked on the whole config);
+    ``optional``: the default used when the value is None (the field may then be None).
+    """
+
+    name: str
+    meaning: str
+    unit: str
+    kind: str
+    low: Optional[float] = None
+    high: Optional[float] = None
+    relation: str = ""
+    optional: str = ""
+    choices: Tuple[str, ...] = ()
+
+    @property
+    def default(self) -> Any:
+        return next(f.default for f in fields(Config) if f.name == self.name)
+
+    def bounds_text(self) -> str:
+        """The range on its own: ``"an even integer between 2 and 40"``."""
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "angle":
+            return "an angle between -2pi and 2pi (radians, or as 0.3pi, pi/4)"
+        what = {"real": "a number", "int": "an integer", "even": "an even integer"}[self.kind]
+        return f"{what} between {_num(self.low)} and {_num(self.high)}"
+
+    def range_text(self) -> str:
+        """The whole allowed range, relations and the meaning of None included."""
+        text = self.bounds_text()
+        if self.relation:
+            text += f", {self.relation}"
+        if self.optional:
+            text += f", or None (= {self.optional})"
+        return text
+
+    def default_text(self) -> str:
+        if self.optional:
+            return self.optional
+        value = self.default
+        return repr(value) if isinstance(value, str) else _num(value)
+
+    def help(self) -> str:
+        """The option help of the command line: meaning, unit, range, default."""
+        unit = f" [{self.unit}]" if self.unit else ""
+        text = self.bounds_text() + (f", {self.relation}" if self.relation else "")
+        return f"{self.meaning}{unit}: {text} (default {self.default_text()})".replace("%", "%%")
+
+    def check(self, value: object) -> Any:
+        """``value`` normalised (float, int or str), or ValueError naming the field and its range."""
+        if value is None and self.optional:
+            return None
+        if self.kind == "choice":
+            if not isinstance(value, str) or value not in self.choices:
+                raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+            return value
+        if self.kind == "angle":
+            try:
+                angle = parse_angle(value)  # type: ignore[arg-type]
+            except ValueError as exc:
+                raise ValueError(f"{self.name} must be {self.range_text()}: {exc}") from None
+            if not -_TWO_PI <= angle <= _TWO_PI:
+                raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+            return angle
+        if self.kind in ("int", "even"):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+                raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+            number = int(value)
+            if not (self.low <= number <= self.high) or (self.kind == "even" and number % 2):
+                raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+            return number
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+        number = float(value)
+        if not (math.isfinite(number) and self.low <= number <= self.high):
+            raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+        return number
+
+
+_REACH = "r_s 3^(1/2 - 1/lam), the object's reach"
+
+#: Every Config field, in field order: meaning, unit, kind, bounds, relation to other fields.
+PARAMETERS: Tuple[Param, ...] = (
+    Param("lam", "shape exponent: |x|^lam + |y|^lam + |z|^lam = r_s^lam (2: sphere, large: cube)", "", "even", 2, 40),
+    Param("r_s", "object size (the length unit: lengths are in r_s when r_s = 1)", "L", "real", 0.1, 10),
+    Param("r_c", "tube radius", "L", "real", 0.2, 100, relation="more than 2 r_s"),
+    Param("h", "tube height", "L", "real", 0.4, 1000, relation="more than 4 r_s"),
+    Param("bond", "Bond number rho g r_s^2 / gamma (the object's weight)", "", "real", 0.01, 100),
+    Param("gamma", "surface tension of one side of the film (sets the force unit gamma L)", "F/L", "real", 1e-3, 1e3),
+    Param("epsilon", "step factor of the fall: c <- c + epsilon F, angles by epsilon tau", "L/F", "real", 1e-6, 0.1,
+          optional="1/(400 bond)"),
+    Param("d_c", "critical separation: the film attaches when the object comes this close", "L", "real", 1e-4, 10,
+          relation="less than r_s"),
+    Param("phi0", "initial rotation about x (R0 = Rz(psi0) Ry(theta0) Rx(phi0))", "rad", "angle"),
+    Param("theta0", "initial rotation about y", "rad", "angle"),
+    Param("psi0", "initial rotation about z", "rad", "angle"),
+    Param("x0", "initial centre x", "L", "real", -100, 100,
+          relation=f"with sqrt(x0^2 + y0^2) < r_c - {_REACH}"),
+    Param("y0", "initial centre y", "L", "real", -100, 100,
+          relation=f"with sqrt(x0^2 + y0^2) < r_c - {_REACH}"),
+    Param("z0", "initial centre height", "L", "real", 0, 1000,
+          relation=f"between {_REACH} and h minus it (a fall: the whole object above the film)"),
+    Param("edge", "target edge length of the film at the object", "L", "real", 0.005, 0.5,
+          relation=f"at most r_s/2; the mesh at most {MAX_FACES} faces"),
+    Param("edge_far", "target edge length far from the object", "L", "real", 0.005, 25,
+          relation="between edge and r_c/4", optional="min(0.5, 5 edge)"),
+    Param("curvature_angle", "refine where the film turns by more than this across an edge (0 = off)", "rad", "real",
+          0, 1),
+    Param("tol", "convergence: relative area change between solver sweeps", "", "real", 1e-14, 1e-3),
+    Param("grad_tol", "convergence: projected area gradient per vertex area (a curvature residual)", "1/L", "real",
+          1e-12, 1e-3),
+    Param("seed", "random seed of the jiggle", "", "int", 0, 2**63 - 1),
+    Param("max_steps", "the most steps of a fall", "steps", "int", 1, 1_000_000),
+    Param("max_solver_iterations", "solver iteration limit per equilibrium", "iterations", "int", 1, 100_000),
+    Param("jiggle", "random normal vertex displacement at the start of a solve", "local edges", "real", 0, 0.5),
+    Param("method", "minimiser", "", "choice", choices=METHODS),
+    Param("snapshot_every", "store the film mesh every N steps (0 = never)", "steps", "int", 0, 1_000_000),
+)
+
+_BY_NAME = {p.name: p for p in PARAMETERS}
+
+
+def check_field(name: str, value: object) -> Any:
+    """The value of field ``name`` checked on its own (type and bounds) and normalised; relations
+    to other fields are checked by :class:`Config`. ValueError (one line) naming the field."""
+    if name not in _BY_NAME:
+        raise ValueError(f"unknown config key {name!r}; known keys: {', '.join(_BY_NAME)}")
+    return _BY_NAME[name].check(value)
+
+
+def require_config(cfg: object) -> "Config":
+    """``cfg`` if it is a :class:`Config`; a TypeError saying what to pass instead otherwise (the
+    library's entry points check their config with it)."""
+    if not isinstance(cfg, Config):
+        raise TypeError(f"cfg must be a sqfilm.Config (for example sqfilm.Config(lam=10), or "
+                        f"sqfilm.Config.from_dict(d) for a dict), got {type(cfg).__name__}")
+    return cfg
 
 
 def read_toml(path: Union[str, Path]) -> dict:
@@ -66,14 +247,28 @@ def read_toml(path: Union[str, Path]) -> dict:
 
     The parameters are either the file's top-level keys or, when the file has a ``[sqfilm]``
     table, that table alone (other top-level tables are then left for other tools).
-    Raises ``OSError`` if the file cannot be read and ``ValueError`` if it is not valid TOML.
+    Raises ``OSError`` if the file cannot be read and ``ValueError`` (naming the file) if it is
+    not a regular file of at most :data:`MAX_CONFIG_BYTES`, or not UTF-8 TOML.
     """
     path = Path(path)
+    st = os.stat(path)  # FileNotFoundError, PermissionError, ...
+    if stat.S_ISDIR(st.st_mode):
+        raise ValueError(f"{path} is a directory, not a config file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{path} is not a regular file (a device or a pipe), not a config file")
+    if st.st_size > MAX_CONFIG_BYTES:
+        raise ValueError(f"{path} is {st.st_size} bytes, more than a config file of at most {MAX_CONFIG_BYTES}")
     with path.open("rb") as stream:
-        try:
-            data = tomllib.load(stream)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{path} is not valid TOML: {exc}") from None
+        raw = stream.read(MAX_CONFIG_BYTES + 1)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path} is not a TOML config file (not UTF-8 text: byte {exc.start} is "
+                         f"0x{raw[exc.start]:02x})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path} is not valid TOML: {' '.join(str(exc).split())}") from None
     table = data.get("sqfilm")
     if isinstance(table, dict):
         return dict(table)
@@ -84,9 +279,16 @@ def read_toml(path: Union[str, Path]) -> dict:
 class Config:
     """Every parameter of a run, validated on construction.
 
-    Lengths are in units of the object radius scale of the paper (``r_s = 1``); angles in
-    radians (angle fields also accept strings such as ``"0.3pi"`` or ``"pi/4"``). Any invalid
-    value raises ``ValueError`` with one line naming the field and its allowed range.
+    Lengths are in L, the length unit of ``r_s`` (``r_s = 1``: object radii); forces in γL;
+    angles in radians (angle fields also accept strings such as ``"0.3pi"`` or ``"pi/4"``). Any
+    invalid value raises ``ValueError`` with one line naming the field and its allowed range;
+    a value of the wrong type (a string for a number, a float for an integer, a bool) is an
+    invalid value too. Each field, its unit and range (:data:`PARAMETERS`)::
+
+{table}
+    Besides each field's range, a config must describe a mesh of at most :data:`MAX_FACES`
+    faces (:func:`estimated_faces`; about a kilobyte of memory each) and an object that starts
+    inside the tube.
     """
 
     # the model
@@ -120,82 +322,9 @@ class Config:
     snapshot_every: int = 0
 
     def __post_init__(self) -> None:
-        def put(name: str, value: object) -> None:
-            object.__setattr__(self, name, value)
-
-        # --- each field on its own: type and range
-        lam = _integer("lam", self.lam, "an even integer between 2 and 40")
-        if not (2 <= lam <= 40 and lam % 2 == 0):
-            raise ValueError(f"lam must be an even integer between 2 and 40, got {_fmt(self.lam)}")
-        put("lam", lam)
-
-        for name, what in (
-            ("r_s", "a positive number"),
-            ("r_c", "a positive number"),
-            ("h", "a positive number"),
-            ("bond", "a positive number"),
-            ("gamma", "a positive number"),
-            ("d_c", "a positive number"),
-            ("grad_tol", "a positive number"),
-        ):
-            value = _real(name, getattr(self, name), what)
-            if value <= 0.0:
-                raise ValueError(f"{name} must be {what}, got {_fmt(getattr(self, name))}")
-            put(name, value)
-
-        if self.epsilon is not None:
-            value = _real("epsilon", self.epsilon, "a positive number or None (= 1/(400 bond))")
-            if value <= 0.0:
-                raise ValueError(
-                    f"epsilon must be a positive number or None (= 1/(400 bond)), got {_fmt(self.epsilon)}"
-                )
-            put("epsilon", value)
-
-        for name in ANGLE_FIELDS:
-            raw = getattr(self, name)
-            try:
-                put(name, parse_angle(raw))
-            except ValueError as exc:
-                raise ValueError(f"{name} must be a finite angle in radians or a multiple of pi: {exc}") from None
-
-        for name in ("x0", "y0", "z0"):
-            put(name, _real(name, getattr(self, name), "a finite number"))
-
-        edge = _real("edge", self.edge, "a number between 0.005 and 0.5")
-        if not 0.005 <= edge <= 0.5:
-            raise ValueError(f"edge must be a number between 0.005 and 0.5, got {_fmt(self.edge)}")
-        put("edge", edge)
-
-        bend = _real("curvature_angle", self.curvature_angle, "a number between 0 and 1 (radians; 0 = off)")
-        if not 0.0 <= bend <= 1.0:
-            raise ValueError(f"curvature_angle must be a number between 0 and 1 (radians; 0 = off), "
-                             f"got {_fmt(self.curvature_angle)}")
-        put("curvature_angle", bend)
-
-        tol = _real("tol", self.tol, "a number between 1e-14 and 1e-3")
-        if not 1e-14 <= tol <= 1e-3:
-            raise ValueError(f"tol must be a number between 1e-14 and 1e-3, got {_fmt(self.tol)}")
-        put("tol", tol)
-
-        jiggle = _real("jiggle", self.jiggle, "a non-negative number")
-        if jiggle < 0.0:
-            raise ValueError(f"jiggle must be a non-negative number, got {_fmt(self.jiggle)}")
-        put("jiggle", jiggle)
-
-        for name, low, what in (
-            ("seed", 0, "an integer between 0 and 2**63 - 1"),
-            ("max_steps", 1, "an integer >= 1"),
-            ("max_solver_iterations", 1, "an integer >= 1"),
-            ("snapshot_every", 0, "an integer >= 0 (0 = no snapshots)"),
-        ):
-            value = _integer(name, getattr(self, name), what)
-            if value < low or (name == "seed" and value >= 2**63):
-                raise ValueError(f"{name} must be {what}, got {_fmt(getattr(self, name))}")
-            put(name, value)
-
-        if not isinstance(self.method, str) or self.method not in METHODS:
-            choices = ", ".join(repr(m) for m in METHODS)
-            raise ValueError(f"method must be one of {choices}, got {_fmt(self.method)}")
+        # --- each field on its own: type and range (before any arithmetic with it)
+        for param in PARAMETERS:
+            object.__setattr__(self, param.name, param.check(getattr(self, param.name)))
 
         # --- relations between fields
         if not self.r_s < self.r_c / 2.0:
@@ -207,13 +336,14 @@ class Config:
             raise ValueError(f"h must be greater than 4 r_s = {4.0 * self.r_s!r}, got {self.h!r}")
         if not self.d_c < self.r_s:
             raise ValueError(f"d_c must be a positive number less than r_s = {self.r_s!r}, got {self.d_c!r}")
+        if not self.edge <= self.r_s / 2.0:
+            raise ValueError(f"edge must be at most r_s/2 = {self.r_s / 2.0!r} (the object needs edges "
+                             f"across it), got {self.edge!r}")
         if self.edge_far is not None:
             high = self.r_c / 4.0
-            what = f"a number between edge = {self.edge!r} and r_c/4 = {high!r}, or None (= min(0.5, 5 edge))"
-            value = _real("edge_far", self.edge_far, what)
-            if not self.edge <= value <= high:
-                raise ValueError(f"edge_far must be {what}, got {_fmt(self.edge_far)}")
-            put("edge_far", value)
+            if not self.edge <= self.edge_far <= high:
+                raise ValueError(f"edge_far must be a number between edge = {self.edge!r} and r_c/4 = {high!r}, "
+                                 f"or None (= min(0.5, 5 edge)), got {_fmt(self.edge_far)}")
 
         # --- the object must start inside the tube, whatever its orientation
         reach = self.object_reach
@@ -228,6 +358,25 @@ class Config:
                 f"z0 must keep the object inside the tube, between {reach:.6g} and "
                 f"{self.h - reach:.6g}, got {self.z0!r}"
             )
+
+        # --- the work it asks for
+        faces = self.estimated_faces
+        if faces > MAX_FACES:
+            raise ValueError(
+                f"the film mesh would have about {faces:.3g} faces (r_c = {self.r_c!r}, edge = {self.edge!r}, "
+                f"edge_far = {self.edge_far_value!r}), more than the {MAX_FACES} allowed (about "
+                f"{MAX_FACES * BYTES_PER_FACE / 1e9:.0f} GB of memory): use a larger edge or edge_far, or a smaller r_c"
+            )
+
+    @property
+    def estimated_faces(self) -> float:
+        """The estimated number of faces of the film mesh (:func:`estimated_faces`)."""
+        return estimated_faces(self.r_c, self.r_s, self.edge, self.edge_far_value)
+
+    @property
+    def estimated_memory(self) -> float:
+        """The estimated memory of one film while it is solved, in bytes."""
+        return self.estimated_faces * BYTES_PER_FACE
 
     # ------------------------------------------------------------------ derived values
     @property
@@ -310,12 +459,14 @@ class Config:
         """
         if not isinstance(data, Mapping):
             raise ValueError(f"a config must be a table of parameters, got {type(data).__name__}")
+        if not all(isinstance(key, str) for key in data):
+            raise ValueError(f"config keys must be names, got {sorted(repr(k) for k in data)}")
         known = set(cls.field_names())
         unknown = sorted(str(key) for key in data if key not in known)
         if unknown:
             names = ", ".join(repr(k) for k in unknown)
             raise ValueError(f"unknown config key(s) {names}; known keys: {', '.join(cls.field_names())}")
-        return cls(**dict(data))
+        return cls(**{str(k): v for k, v in data.items()})
 
     @classmethod
     def from_toml(cls, path: Union[str, Path]) -> "Config":
@@ -351,3 +502,24 @@ class Config:
         if unknown:
             raise ValueError(f"unknown config key(s) {', '.join(repr(k) for k in unknown)}")
         return dataclasses.replace(self, **changes)
+
+
+def parameter_table(markdown: bool = True) -> str:
+    """The table of :data:`PARAMETERS`: name, meaning, unit, default, allowed range. Markdown (the
+    table of docs/model.md) or plain text (the one in :class:`Config`'s docstring)."""
+    if markdown:
+        lines = ["| name | meaning | unit | default | allowed range |", "|---|---|---|---|---|"]
+        for p in PARAMETERS:
+            cells = (f"`{p.name}`", p.meaning, p.unit or "1", p.default_text(), p.range_text())
+            lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+        return "\n".join(lines) + "\n"
+    lines = []
+    for p in PARAMETERS:
+        unit = f" [{p.unit}]" if p.unit else ""
+        lines.append(f"        {p.name}: {p.meaning}{unit}; default {p.default_text()}; {p.range_text()}")
+    return "\n".join(lines) + "\n"
+
+
+if Config.__doc__:
+    Config.__doc__ = Config.__doc__.replace("{table}\n", parameter_table(markdown=False))
+

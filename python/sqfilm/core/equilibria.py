@@ -13,12 +13,13 @@ from typing import Optional
 
 import numpy as np
 
-from .config import SIZING_GROWTH, Config
+from .config import SIZING_GROWTH, Config, require_config
 from .native import native
 from .results import EquilibriumResult
 from .rotations import axis_rotation
 
-__all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
+__all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object", "as_centre", "as_rotation",
+           "as_attached",
            "build_film", "solve", "sizing", "pierces"]
 
 # How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
@@ -42,15 +43,45 @@ def solver_options(cfg: Config, upkeep: bool = True):
     return o
 
 
+def as_centre(centre) -> np.ndarray:
+    """``centre`` as a finite (3,) float array; ValueError for any other shape or value (a (1, 3)
+    array is not silently flattened)."""
+    try:
+        c = np.array(centre, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"centre must be 3 finite numbers (x, y, z), got {centre!r}") from None
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise ValueError(f"centre must be 3 finite numbers (x, y, z), got shape {c.shape}: {c.tolist()}")
+    return c
+
+
+def as_rotation(R) -> np.ndarray:
+    """``R`` as a (3, 3) rotation matrix (orthonormal to 1e-9, det +1); ValueError otherwise (a
+    flat 9-vector is not silently reshaped)."""
+    try:
+        m = np.array(R, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"R must be a 3x3 rotation matrix, got {R!r}") from None
+    if m.shape != (3, 3):
+        raise ValueError(f"R must be a 3x3 rotation matrix, got shape {m.shape}")
+    if not np.all(np.isfinite(m)) or np.abs(m.T @ m - np.eye(3)).max() > 1e-9 or np.linalg.det(m) < 0:
+        raise ValueError("R must be a rotation matrix (orthonormal, det +1)")
+    return m
+
+
+def as_attached(attached) -> Optional[bool]:
+    """``attached`` as None, True or False; ValueError for anything else (``"yes"`` is not True)."""
+    if attached is None or isinstance(attached, (bool, np.bool_)):
+        return None if attached is None else bool(attached)
+    raise ValueError(f"attached must be None (attached iff the object crosses the rest plane), True or "
+                     f"False, got {attached!r}")
+
+
 def make_object(cfg: Config, centre, R):
     """The super-quadric at ``centre`` (3,) with rotation ``R`` (3, 3), checked to fit the tube."""
     C = native()
-    centre = np.asarray(centre, dtype=float).reshape(3)
-    R = np.asarray(R, dtype=float).reshape(3, 3)
-    if not np.all(np.isfinite(centre)):
-        raise ValueError(f"centre must be finite, got {centre.tolist()}")
-    if not np.all(np.isfinite(R)) or np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
-        raise ValueError("R must be a rotation matrix (orthonormal, det +1)")
+    centre = as_centre(centre)
+    R = as_rotation(R)
     obj = C.SuperQuadric(cfg.lam, cfg.r_s, centre, R)
     if obj.max_radius() >= cfg.r_c:
         raise ValueError(f"the object at (x0, y0) = ({centre[0]:g}, {centre[1]:g}) reaches the tube wall "
@@ -152,12 +183,16 @@ def _result(film, report, iterations: int, seconds: float) -> EquilibriumResult:
 def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = None) -> EquilibriumResult:
     """The equilibrated film for the object at ``centre`` with orientation ``R``.
 
-    ``centre`` defaults to ``cfg.initial_centre()``, ``R`` to ``cfg.initial_rotation()``.
-    Raises ValueError for a pose outside the tube (or a free film through the object) and
+    ``centre`` (3 numbers) defaults to ``cfg.initial_centre()``, ``R`` (a 3x3 rotation) to
+    ``cfg.initial_rotation()``; ``attached`` is None, True or False. Raises TypeError for a
+    ``cfg`` that is not a :class:`~sqfilm.Config`, ValueError for any other bad argument (a
+    centre or R of the wrong shape, a pose outside the tube, a free film through the object) and
     RuntimeError when an attached state was asked for where none exists.
     """
-    centre = cfg.initial_centre() if centre is None else centre
-    R = cfg.initial_rotation() if R is None else R
+    cfg = require_config(cfg)
+    centre = cfg.initial_centre() if centre is None else as_centre(centre)
+    R = cfg.initial_rotation() if R is None else as_rotation(R)
+    attached = as_attached(attached)
     obj = make_object(cfg, centre, R)
     film, cont = build_film(cfg, obj, attached)
     report = solve(cfg, film)
@@ -196,8 +231,12 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
                  step: float = 2e-3, base: Optional[EquilibriumResult] = None) -> VirtualWork:
     """Independent estimate of the film's force and torque: -dA/dpose at fixed bubble volumes."""
     C = native()
-    centre = np.asarray(cfg.initial_centre() if centre is None else centre, dtype=float)
-    R = np.asarray(cfg.initial_rotation() if R is None else R, dtype=float)
+    cfg = require_config(cfg)
+    centre = cfg.initial_centre() if centre is None else as_centre(centre)
+    R = cfg.initial_rotation() if R is None else as_rotation(R)
+    attached = as_attached(attached)
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not 1e-6 <= step <= 0.1:
+        raise ValueError(f"step must be a number between 1e-06 and 0.1 (the finite-difference step), got {step!r}")
     obj = make_object(cfg, centre, R)
     film, _ = build_film(cfg, obj, attached)
     report = solve(cfg, film)

@@ -8,20 +8,20 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..core import equilibria
-from ..core.config import Config
+from ..core.config import Config, require_config
 from ..core.status import RunStatus, Status
 from ..io.recorder import Recorder, Trajectory
+from .paths import MAX_PROBE_POSES, MIN_DZ, check_path, pose_count
 from .tracker import FilmState, FilmTracker
 
-__all__ = ["descent_poses", "probe"]
+__all__ = ["descent_poses", "probe", "check_path", "pose_count", "MAX_PROBE_POSES", "MIN_DZ"]
 
 
 def descent_poses(cfg: Config, z_from: float, z_to: float, dz: float) -> List[Tuple[np.ndarray, np.ndarray]]:
-    """Poses on the vertical path z_from -> z_to in steps of dz at (x0, y0), orientation of cfg."""
-    if not (dz > 0 and math.isfinite(dz)):
-        raise ValueError(f"dz must be a positive number, got {dz}")
-    if not (math.isfinite(z_from) and math.isfinite(z_to)) or z_from == z_to:
-        raise ValueError(f"z_from and z_to must be finite and different, got {z_from}, {z_to}")
+    """Poses on the vertical path z_from -> z_to in steps of dz at (x0, y0), orientation of cfg
+    (checked by :func:`check_path` first)."""
+    cfg = require_config(cfg)
+    check_path(cfg, z_from, z_to, dz)
     n = int(math.floor(abs(z_to - z_from) / dz + 1e-9))
     sign = 1.0 if z_to > z_from else -1.0
     zs = [z_from + sign * dz * k for k in range(n + 1)]
@@ -32,22 +32,35 @@ def descent_poses(cfg: Config, z_from: float, z_to: float, dz: float) -> List[Tu
 
 
 def probe(cfg: Config, poses: Sequence, out=None, progress: bool = False, snapshot_every: int = 0,
-          tracker: Optional[FilmTracker] = None) -> Trajectory:
+          tracker: Optional[FilmTracker] = None, overwrite: bool = False) -> Trajectory:
     """Move the object along ``poses`` [(centre, R), ...], equilibrating the film at each pose.
 
     Records area, dp, forces and torques per pose (and writes them to HDF5 when ``out`` is given,
-    flushed row by row). A pose whose film does not converge ends the probe with a failed status
-    (its reason says which pose and why); the rows before it are kept.
+    row by row; an existing ``out`` is replaced only if ``overwrite``). A pose whose film does not
+    converge ends the probe with a failed status (its reason says which pose and why); the rows
+    before it are kept. Every pose is checked (a centre of 3 numbers, a 3x3 rotation) before any
+    work.
     """
+    cfg = require_config(cfg)
+    try:
+        poses = [(equilibria.as_centre(c), equilibria.as_rotation(R)) for c, R in poses]
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"poses must be (centre, R) pairs: {exc}") from None
     if len(poses) == 0:
         raise ValueError("poses must hold at least one pose")
+    if len(poses) > MAX_PROBE_POSES:
+        raise ValueError(f"poses must hold at most {MAX_PROBE_POSES} poses, got {len(poses)}")
+    if isinstance(snapshot_every, bool) or not isinstance(snapshot_every, int) or \
+            not 0 <= snapshot_every <= 1_000_000:
+        raise ValueError(f"snapshot_every must be an integer between 0 and 1000000, got {snapshot_every!r}")
     tracker = tracker or FilmTracker(cfg)
     if tracker.film is None:  # the first pose is checked before any file is written
         obj = equilibria.make_object(cfg, *poses[0])
         if obj.z_min() <= cfg.flat_height_above:
             raise ValueError(f"the path must start with the object above the film (z = {cfg.flat_height_above:.6g}); "
                              f"its first pose has the object's bottom at z = {obj.z_min():.6g}")
-    with Recorder(cfg, "probe", out, progress, total=len(poses), snapshot_every=snapshot_every) as rec:
+    with Recorder(cfg, "probe", out, progress, total=len(poses), snapshot_every=snapshot_every,
+                  overwrite=overwrite) as rec:
         for k, (centre, R) in enumerate(poses):
             res = tracker.step(centre, R)
             if not res.converged:

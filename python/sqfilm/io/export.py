@@ -14,12 +14,16 @@ Only the requested snapshot is read from the file (not the whole trajectory).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Optional, Tuple, Union
 
 import numpy as np
 
-__all__ = ["export_snapshot", "snapshot_steps", "read_snapshot", "FORMATS"]
+from .h5io import RunFileError, read_run_file
+from .outputs import OutputError, atomic_output, check_output_file
+
+__all__ = ["export_snapshot", "export_target", "snapshot_steps", "read_snapshot", "FORMATS"]
 
 #: The supported formats (also the file suffixes).
 FORMATS = ("vtu", "ply", "obj")
@@ -40,34 +44,12 @@ def _steps_text(steps) -> str:
     return f"{', '.join(steps[:5])}, ..., {', '.join(steps[-5:])} ({len(steps)} snapshots)"
 
 
-def _open(path: Path):
-    """``path`` opened read-only with h5py, or ValueError saying why it cannot be read."""
-    import h5py
-
-    if not path.exists():
-        raise ValueError(f"{path}: no such file")
-    if path.is_dir():
-        raise ValueError(f"{path} is a directory, not a trajectory file")
-    if not h5py.is_hdf5(path):
-        raise ValueError(f"{path} is not an sqfilm trajectory file (not an HDF5 file)")
-    try:
-        return h5py.File(path, "r")
-    except OSError as exc:
-        # a file still open for writing by another process is locked; it is readable anyway
-        if "lock" in str(exc).lower():
-            try:
-                return h5py.File(path, "r", locking=False)
-            except OSError as again:
-                exc = again
-        raise ValueError(f"cannot read {path}: {' '.join(str(exc).split())}") from None
-
-
 def _check_trajectory(f, path: Path) -> None:
     missing = [key for key in ("config", "status") if key not in f.attrs]
     if "trajectory" not in f:
         missing.append("trajectory")
     if missing:
-        raise ValueError(f"{path} is not an sqfilm trajectory file (missing {', '.join(missing)})")
+        raise RunFileError(f"{path} is not an sqfilm trajectory file (missing {', '.join(missing)})")
 
 
 def _steps_in(f) -> list:
@@ -85,9 +67,12 @@ def _steps_in(f) -> list:
 def snapshot_steps(path: Union[str, Path]) -> list:
     """The steps that have a snapshot in the trajectory file ``path``, sorted."""
     path = Path(path)
-    with _open(path) as f:
+
+    def read(f):
         _check_trajectory(f, path)
         return _steps_in(f)
+
+    return read_run_file(path, read)
 
 
 def read_snapshot(path: Union[str, Path], step: Optional[int] = None) -> Tuple[int, np.ndarray, np.ndarray]:
@@ -98,20 +83,20 @@ def read_snapshot(path: Union[str, Path], step: Optional[int] = None) -> Tuple[i
     path = Path(path)
     if step is not None and (isinstance(step, bool) or not isinstance(step, (int, np.integer))):
         raise ValueError(f"step must be an integer, got {step!r}")
-    with _open(path) as f:
+
+    def read(f):
         _check_trajectory(f, path)
         steps = _steps_in(f)
         if not steps:
-            raise ValueError(f"{path} has no snapshots ({_HINT})")
-        if step is None:
-            step = steps[-1]
-        step = int(step)
-        if step not in steps:
-            raise ValueError(f"no snapshot of step {step} in {path} "
+            raise RunFileError(f"{path} has no snapshots ({_HINT})")
+        chosen = steps[-1] if step is None else int(step)
+        if chosen not in steps:
+            raise RunFileError(f"no snapshot of step {chosen} in {path} "
                              f"(snapshots at steps {_steps_text(steps)}; {_HINT})")
-        group = f["snapshots"][str(step)]
-        vertices = np.asarray(group["vertices"][...], dtype=np.float64)
-        faces = np.asarray(group["faces"][...])
+        group = f["snapshots"][str(chosen)]
+        return chosen, np.asarray(group["vertices"][...], dtype=np.float64), np.asarray(group["faces"][...])
+
+    step, vertices, faces = read_run_file(path, read)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3 \
             or not np.issubdtype(faces.dtype, np.integer):
         raise ValueError(f"the snapshot of step {step} in {path} is not a triangle mesh "
@@ -140,27 +125,44 @@ def _format_of(out: Optional[Path], fmt: Optional[str]) -> str:
     return suffix
 
 
+def export_target(path: Union[str, Path], step: Optional[int] = None, out: Union[str, Path, None] = None,
+                  fmt: Optional[str] = None) -> Tuple[int, Path, str]:
+    """``(step, out, fmt)`` that :func:`export_snapshot` would write with these arguments (the last
+    snapshot for ``step=None``, the default ``out`` next to the run), read from the snapshot list
+    alone: what a command checks before it writes. ValueError (one line) as export_snapshot."""
+    path = Path(path)
+    out_path = Path(out) if out is not None else None
+    fmt = _format_of(out_path, fmt)  # checked before reading: a bad format costs nothing
+    if step is not None and (isinstance(step, bool) or not isinstance(step, (int, np.integer))):
+        raise ValueError(f"step must be an integer, got {step!r}")
+    steps = snapshot_steps(path)
+    if not steps:
+        raise ValueError(f"{path} has no snapshots ({_HINT})")
+    chosen = steps[-1] if step is None else int(step)
+    if chosen not in steps:
+        raise ValueError(f"no snapshot of step {chosen} in {path} (snapshots at steps {_steps_text(steps)}; {_HINT})")
+    if out_path is None:
+        out_path = path.with_name(f"{path.stem}_step{chosen}.{fmt}")
+    return chosen, out_path, fmt
+
+
 def export_snapshot(path: Union[str, Path], step: Optional[int] = None, out: Union[str, Path, None] = None,
-                    fmt: Optional[str] = None) -> Path:
+                    fmt: Optional[str] = None, overwrite: bool = False) -> Path:
     """Write the film of one snapshot of the trajectory file ``path`` as a mesh; returns the path.
 
     ``step=None``: the last snapshot. ``fmt``: ``"vtu"``, ``"ply"`` or ``"obj"``; by default the
     suffix of ``out``, and VTU when ``out`` is not given either. ``out`` defaults to
     ``<run stem>_step<N>.<fmt>`` next to ``path``. Every problem (no such file, not a trajectory,
-    no snapshot of that step, unsupported format, unwritable ``out``) is a one-line ValueError.
+    no snapshot of that step, unsupported format, unwritable ``out``, an existing ``out`` unless
+    ``overwrite``) is a one-line ValueError. The mesh file is written whole or not at all
+    (:func:`sqfilm.io.outputs.atomic_output`).
     """
     path = Path(path)
-    out_path = Path(out) if out is not None else None
-    fmt = _format_of(out_path, fmt)  # checked before reading: a bad format costs nothing
-    step, vertices, faces = read_snapshot(path, step)
-    if out_path is None:
-        out_path = path.with_name(f"{path.stem}_step{step}.{fmt}")
-    if out_path.is_dir():
-        raise ValueError(f"{out_path} is a directory, not a file")
-    if not out_path.resolve().parent.is_dir():
-        raise ValueError(f"cannot write {out_path}: the directory {out_path.resolve().parent} does not exist")
-    if out_path.exists() and out_path.resolve() == path.resolve():
+    step, out_path, fmt = export_target(path, step, out, fmt)
+    check_output_file(out_path, "out", force=overwrite)
+    if os.path.exists(out_path) and os.path.samefile(out_path, path):
         raise ValueError(f"{out_path} is the trajectory file itself")
+    step, vertices, faces = read_snapshot(path, step)
 
     try:
         import meshio
@@ -177,7 +179,10 @@ def export_snapshot(path: Union[str, Path], step: Optional[int] = None, out: Uni
     else:
         mesh = meshio.Mesh(vertices, [("triangle", faces)])
     try:
-        meshio.write(out_path, mesh, file_format=fmt)
+        with atomic_output(out_path, overwrite=overwrite) as tmp:
+            meshio.write(tmp, mesh, file_format=fmt)
+    except OutputError:
+        raise
     except OSError as exc:
         raise ValueError(f"cannot write {out_path}: {exc.strerror or exc}") from None
     return out_path

@@ -1,36 +1,65 @@
-"""HDF5 files of trajectories: one row per iteration, flushed as it goes (docs/model.md, "Run files").
+"""HDF5 files of trajectories: one row per iteration, on disk as it goes (docs/model.md, "Run files").
 
 Layout (plain ``h5py``)::
 
     /                      attrs: sqfilm_version, config (JSON), kind, status
     /trajectory/<field>    one chunked dataset per field, extendable along axis 0; attrs n_rows
                            = the complete rows (while a file is written, or after a kill, the
-                           datasets may run up to one chunk past it; closing trims them)
+                           datasets have room for more rows past it; closing trims them)
     /events/kind, step     attach / detach events (variable-length str, int64)
     /snapshots/<step>/     vertices (N, 3) float64, faces (M, 3) int64   (optional)
-/checkpoint/slot0|1/    the film after the last two steps, in turn: vertices, faces, tags (0 interior,
-                       1 wall, 2 object); attrs step (-1 while written), state, dp, object_below
-                       (runs only; what ``--resume`` restarts from)
+    /checkpoint/slot0|1/   the film after the last two steps, in turn: vertices, faces, tags (0
+                           interior, 1 wall, 2 object); attrs step (-1 while written), state, dp,
+                           object_below, n_vertices, n_faces (while a file is written the datasets
+                           may have room for a larger film: the film is their first n_vertices /
+                           n_faces rows). Runs only; what ``--resume`` restarts from.
 
 ``status`` is ``running`` while a writer has the file open, then ``detached``, ``stopped``,
-``completed`` or ``failed: <reason>``. Every row, event and snapshot is flushed to disk as
-soon as it is written, so a process killed half-way leaves a file that :func:`load` reads,
-with every finished row and the status ``running``.
+``completed`` or ``failed: <reason>``.
+
+How a file survives a kill at any instant
+-----------------------------------------
+HDF5 is not crash-safe: a change of a file's structure (a new group, dataset or attribute, a
+dataset that grows, a string on the file's heap) rewrites several blocks of the file, and a process
+killed between two of those writes leaves a file HDF5 cannot open. So a writer changes its file in
+two ways only:
+
+* in place, within room allocated beforehand: a row into the trajectory datasets, a film into a
+  checkpoint slot, fixed-size attributes (``n_rows``, a slot's ``step``, ...). These rewrite
+  blocks that exist already, and flushes order them so that what commits them (``n_rows``, the
+  slot's ``step``) reaches the file after them: after a kill the rows up to ``n_rows`` are
+  complete and the checkpoint of the last of them is valid;
+* by replacement, for every change of structure (creating the file, room for more rows or a
+  larger film, an event, a snapshot, closing): the file is copied to a temporary name, changed
+  there and renamed over the original, which is atomic: a kill leaves the old version or the new
+  one, each complete.
+
+One writer per file: a writer holds a :class:`~sqfilm.io.outputs.FileLock` on it from before its
+first byte until it is closed; a second writer fails at once and leaves the file alone, and the
+lock dies with its process. Readers take no lock: they read the version in place when they open it.
+:func:`load` checks what it reads and raises :class:`RunFileError` (one line) for a file that is
+missing, not a run file or damaged, instead of returning rows that were never written.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import math
 import numbers
+import os
+import shutil
 from pathlib import Path
-from typing import Any, Mapping, Optional, Union
+from typing import Any, Callable, Mapping, Optional, Union
 
 import h5py
 import numpy as np
 
 from ..core.status import RunStatus, Status
+from .outputs import FileLock, OutputError, publish, remove_stale_temporaries, sigint_deferred, temporary_name
 
-__all__ = ["TrajectoryWriter", "load", "load_checkpoint", "open_for_reading", "FIELDS"]
+__all__ = ["TrajectoryWriter", "RunFileError", "load", "load_checkpoint", "checkpoint_steps", "open_for_reading",
+           "open_run_file", "read_run_file", "FIELDS", "ROW_CAPACITY"]
 
 #: The trajectory fields, in file order: name -> (dtype, shape of one row).
 FIELDS: dict = {
@@ -52,12 +81,33 @@ FIELDS: dict = {
     "solver_iterations": (np.int64, ()),
 }
 
+#: Rows a new file has room for; the room doubles (one replacement of the file) when it is full.
+ROW_CAPACITY = 256
 _CHUNK_ROWS = 256
 _EVENT_CHUNK = 64
+_SLOT_CHUNK = 1024
+# A checkpoint slot gets room for this many times the film it first holds (meshes grow and shrink
+# by a few per cent from step to step: the room rarely needs to grow).
+_SLOT_HEADROOM = 1.5
+_STATE_DTYPE = "S16"
+_SLOT_ATTRS = {"step": np.int64, "n_vertices": np.int64, "n_faces": np.int64, "state": _STATE_DTYPE,
+               "dp": np.float64, "object_below": np.bool_}
+
+
+class RunFileError(ValueError):
+    """A run file that cannot be used: missing, not a run file, or damaged (one line)."""
 
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
+
+
+def _config_json(cfg: Any) -> str:
+    if hasattr(cfg, "to_json"):
+        return cfg.to_json()
+    if isinstance(cfg, Mapping):
+        return json.dumps(dict(cfg))
+    raise TypeError(f"cfg must be a sqfilm.Config or a mapping, got {type(cfg).__name__}")
 
 
 def _row_value(name: str, value: Any) -> np.ndarray:
@@ -79,97 +129,260 @@ def _row_value(name: str, value: Any) -> np.ndarray:
     return a.astype(dtype)
 
 
+# ---------------------------------------------------------------------- room allocated beforehand
+def _early_dcpl():
+    """Dataset creation properties that allocate every chunk when the extent is set (at creation
+    and at each resize), so that writes within the extent never change the file's structure."""
+    dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+    dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
+    return dcpl
+
+
+def _is_early(ds) -> bool:
+    return ds.id.get_create_plist().get_alloc_time() == h5py.h5d.ALLOC_TIME_EARLY
+
+
+def _room(group, name: str, rows: int, used: int, shape: tuple, dtype, chunk: int) -> None:
+    """Give ``group[name]`` room for ``rows`` rows, keeping its first ``used`` rows (and its
+    attributes); rows past ``used`` are cleared. Only inside a replacement of the file."""
+    if name in group and _is_early(group[name]) and group[name].shape[1:] == shape:
+        ds = group[name]
+        ds.resize(min(used, ds.shape[0]), axis=0)  # drops what lay past the used rows
+        ds.resize(rows, axis=0)
+        return
+    kept, attrs = None, {}
+    if name in group:  # created without room (an older file): build it again
+        old = group[name]
+        kept = np.asarray(old[: min(used, old.shape[0])])
+        attrs = {k: old.attrs[k] for k in old.attrs}
+        del group[name]
+    ds = group.create_dataset(name, shape=(rows,) + shape, maxshape=(None,) + shape, chunks=(chunk,) + shape,
+                              dtype=dtype, dcpl=_early_dcpl())
+    if kept is not None and len(kept):
+        ds[: len(kept)] = kept.astype(dtype)
+    for k, v in attrs.items():
+        ds.attrs[k] = v
+
+
+def _rows_room(traj, used: int, rows: int) -> None:
+    for name, (dtype, shape) in FIELDS.items():
+        _room(traj, name, rows, used, shape, dtype, _CHUNK_ROWS)
+
+
+def _slot_room(group, vertices: int, faces: int) -> None:
+    """A checkpoint slot with room for ``vertices`` and ``faces`` and every attribute of a fixed
+    size (so that writing the next film and its attributes is done in place), marked invalid."""
+    used_v = int(group.attrs["n_vertices"]) if "n_vertices" in group.attrs else 0
+    used_f = int(group.attrs["n_faces"]) if "n_faces" in group.attrs else 0
+    _room(group, "vertices", vertices, used_v, (3,), np.float64, _SLOT_CHUNK)
+    _room(group, "faces", faces, used_f, (3,), np.int64, _SLOT_CHUNK)
+    _room(group, "tags", vertices, used_v, (), np.int8, _SLOT_CHUNK)
+    old = {k: group.attrs[k] for k in group.attrs}
+    for name, dtype in _SLOT_ATTRS.items():
+        if name in group.attrs:
+            del group.attrs[name]
+        default = {"state": b"", "object_below": False}.get(name, 0)
+        value = old.get(name, default)
+        if name == "state":
+            value = value.encode() if isinstance(value, str) else bytes(value)
+        group.attrs.create(name, np.asarray(value, dtype=dtype))
+    group.attrs.modify("step", np.int64(-1))
+
+
+def _slot_room_of(group) -> Optional[tuple]:
+    """(vertices, faces) a slot has room for, if it has the fixed-size attributes and the room
+    allocated beforehand that in-place writing needs; else None."""
+    try:
+        if any(name not in group.attrs or group.attrs.get_id(name).dtype != np.dtype(dtype)
+               for name, dtype in _SLOT_ATTRS.items()):
+            return None
+        if not all(_is_early(group[n]) for n in ("vertices", "faces", "tags")):
+            return None
+        return min(group["vertices"].shape[0], group["tags"].shape[0]), group["faces"].shape[0]
+    except (KeyError, AttributeError):
+        return None
+
+
 class TrajectoryWriter:
-    """Writes a trajectory file row by row (see the module docstring for the layout).
+    """Writes a trajectory file row by row (see the module docstring for the layout and for how
+    every change of the file survives a kill).
 
     ``cfg`` is a :class:`~sqfilm.Config` (or a mapping of its fields); ``kind`` names what
-    produced the file (``"probe"``, ``"run"``, ...). The file is created (overwritten) at once
-    with ``status = "running"``; each :meth:`append`, :meth:`event` and :meth:`snapshot`
-    flushes it. Use as a context manager: leaving the block normally closes with
-    ``"completed"`` (unless :meth:`close` was already called), an exception closes with
-    ``"failed: <message>"`` (``"stopped"`` for KeyboardInterrupt) and propagates.
+    produced the file (``"probe"``, ``"run"``, ...). The file is created at once with
+    ``status = "running"``; an existing file is an :class:`~sqfilm.io.outputs.OutputError`
+    unless ``overwrite`` (and even then while another process writes it). ``lock``: a
+    :class:`~sqfilm.io.outputs.FileLock` already held on ``path`` (the writer takes it over).
+    Each :meth:`append`, :meth:`event`, :meth:`snapshot` and :meth:`checkpoint` is on disk when
+    it returns. Use as a context manager: leaving the block normally closes with ``"completed"``
+    (unless :meth:`close` was already called), an exception closes with ``"failed: <message>"``
+    (``"stopped"`` for KeyboardInterrupt) and propagates.
     """
 
-    def __init__(self, path: Union[str, Path], cfg: Any, kind: str = "probe") -> None:
+    def __init__(self, path: Union[str, Path], cfg: Any, kind: str = "probe", overwrite: bool = False,
+                 lock: Optional[FileLock] = None) -> None:
         from .. import __version__
 
-        if hasattr(cfg, "to_json"):
-            config_json = cfg.to_json()
-        elif isinstance(cfg, Mapping):
-            config_json = json.dumps(dict(cfg))
-        else:
-            raise TypeError(f"cfg must be a sqfilm.Config or a mapping, got {type(cfg).__name__}")
-        self.path = Path(path)
-        self.kind = str(kind)
-        self.n_rows = 0
-        self.status = "running"
-        self._datasets: Optional[dict] = None
-        self._file: Optional[h5py.File] = h5py.File(self.path, "w")
-        try:
-            f = self._file
-            f.attrs["sqfilm_version"] = str(__version__)
+        config_json = _config_json(cfg)
+        self._init_state(path, str(kind))
+        version = str(__version__)
+
+        def build(f: h5py.File) -> None:
+            f.attrs["sqfilm_version"] = version
             f.attrs["config"] = config_json
             f.attrs["kind"] = self.kind
             f.attrs["status"] = self.status
             traj = f.create_group("trajectory")
-            traj.attrs["n_rows"] = np.int64(0)
+            traj.attrs.create("n_rows", np.int64(0))
+            _rows_room(traj, 0, ROW_CAPACITY)
             events = f.create_group("events")
             events.create_dataset("kind", shape=(0,), maxshape=(None,), chunks=(_EVENT_CHUNK,),
                                   dtype=h5py.string_dtype())
-            events.create_dataset("step", shape=(0,), maxshape=(None,), chunks=(_EVENT_CHUNK,),
-                                  dtype=np.int64)
-            f.flush()
-        except BaseException:
-            self._file.close()
-            self._file = None
-            self._datasets = None
-            raise
+            events.create_dataset("step", shape=(0,), maxshape=(None,), chunks=(_EVENT_CHUNK,), dtype=np.int64)
+
+        self._create(build, overwrite, lock)
+
+    def _init_state(self, path, kind: str) -> None:
+        self.path = Path(path)
+        self.kind = kind
+        self.n_rows = 0
+        self.status = "running"
+        self._target = self.path  # the file written (a symbolic link's target)
+        self._file: Optional[h5py.File] = None
+        self._lock: Optional[FileLock] = None
+        self._datasets: Optional[dict] = None
+        self._capacity = 0
+        self._slots: dict = {}  # slot name -> True once it has fixed-size attrs and room (checked)
 
     @classmethod
-    def reopen(cls, path: Union[str, Path], cfg: Any = None) -> "TrajectoryWriter":
+    def reopen(cls, path: Union[str, Path], cfg: Any = None, lock: Optional[FileLock] = None) -> "TrajectoryWriter":
         """Open an existing trajectory file to append to it (``sqfilm run --resume``).
 
-        Whatever a killed writer left half-done is cut away first: rows beyond the last
-        complete one, and events and snapshots of steps after the last complete row. The
-        status becomes ``running`` again until :meth:`close`. ``cfg``, if given, replaces the
-        stored config (a resumed run may raise ``max_steps``).
+        The file is checked first (:func:`load`: a damaged file is a :class:`RunFileError` and is
+        left as it is), under ``lock`` (taken if not given: another writer is an OutputError).
+        Whatever a killed writer left half-done is cut away: rows beyond the last complete one,
+        and events and snapshots of steps after the last complete row. The status becomes
+        ``running`` again until :meth:`close`. ``cfg``, if given, replaces the stored config (a
+        resumed run may raise ``max_steps``).
         """
         path = Path(path)
-        data = load(path)  # validates the file and finds the complete rows
-        self = cls.__new__(cls)
-        self.path = path
-        self.kind = data["kind"]
-        self.n_rows = n = len(data["trajectory"]["step"])
-        last_step = int(data["trajectory"]["step"][-1]) if n else -1
-        self.status = "running"
-        self._datasets = None
-        self._file = h5py.File(path, "a")
+        own = lock is None
+        if own:
+            try:
+                lock = FileLock.acquire(path)
+            except FileNotFoundError:
+                raise RunFileError(f"{path}: no such file") from None
         try:
-            f = self._file
-            traj = f["trajectory"]
-            for name in FIELDS:
-                if name in traj and traj[name].shape[0] != n:
-                    traj[name].resize(n, axis=0)
-            traj.attrs["n_rows"] = np.int64(n)
+            data = load(path)
+            remove_stale_temporaries(path)
+            self = cls.__new__(cls)
+            self._init_state(path, data["kind"])
+            self._lock = lock
+            self._target = lock.path
+            n = len(data["trajectory"]["step"])
+            last_step = int(data["trajectory"]["step"][-1]) if n else -1
             kept = [(k, s) for k, s in data["events"] if s <= last_step]
-            for name in ("kind", "step"):
-                f["events"][name].resize(len(kept), axis=0)
-            if kept:
-                f["events"]["kind"][:] = [k for k, _ in kept]
-                f["events"]["step"][:] = np.array([s for _, s in kept], dtype=np.int64)
-            if "snapshots" in f:
-                for name in list(f["snapshots"]):
-                    if int(name) > last_step:
-                        del f["snapshots"][name]
-            if cfg is not None:
-                f.attrs["config"] = cfg.to_json() if hasattr(cfg, "to_json") else json.dumps(dict(cfg))
-            f.attrs["status"] = self.status
-            f.flush()
+            config_json = _config_json(cfg) if cfg is not None else None
+            capacity = ROW_CAPACITY
+            while capacity <= n:
+                capacity *= 2
+
+            def change(g: h5py.File) -> None:
+                traj = g["trajectory"]
+                _rows_room(traj, n, capacity)
+                if "n_rows" in traj.attrs:
+                    del traj.attrs["n_rows"]
+                traj.attrs.create("n_rows", np.int64(n))
+                events = g.require_group("events")
+                for name in ("kind", "step"):
+                    if name in events:
+                        del events[name]
+                events.create_dataset("kind", data=np.array([k for k, _ in kept], dtype=object),
+                                      maxshape=(None,), chunks=(_EVENT_CHUNK,), dtype=h5py.string_dtype())
+                events.create_dataset("step", data=np.array([s for _, s in kept], dtype=np.int64),
+                                      maxshape=(None,), chunks=(_EVENT_CHUNK,), dtype=np.int64)
+                if "snapshots" in g:
+                    for name in list(g["snapshots"]):
+                        if int(name) > last_step:
+                            del g["snapshots"][name]
+                if config_json is not None:
+                    g.attrs["config"] = config_json
+                g.attrs["status"] = "running"
+
+            self._replace(change)
+            self.n_rows = n
         except BaseException:
-            f.close()
-            self._file = None
+            if own:
+                lock.release()
             raise
         return self
+
+    # ------------------------------------------------------------------ the two kinds of change
+    def _create(self, build: Callable[[h5py.File], None], overwrite: bool, lock: Optional[FileLock]) -> None:
+        """Build the file under a temporary name and publish it (no-replace unless ``overwrite``)."""
+        remove_stale_temporaries(self.path)
+        old = lock
+        if old is None and overwrite and os.path.lexists(self.path) and os.path.isfile(self.path):
+            with contextlib.suppress(FileNotFoundError):
+                old = FileLock.acquire(self.path)  # another process writing it: OutputError, untouched
+        tmp = temporary_name(self.path)
+        try:
+            with sigint_deferred():
+                with h5py.File(tmp, "w", locking=False) as f:
+                    build(f)
+                new = FileLock.acquire(tmp)
+                try:
+                    target = publish(tmp, self.path, overwrite=overwrite or old is not None)
+                except BaseException:
+                    new.release()
+                    raise
+                new.moved_to(target)
+                self._target = target
+                self._lock = new
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            if old is not None:
+                old.release()
+        self._open()
+
+    def _open(self) -> None:
+        self._file = h5py.File(self._target, "r+", locking=False)
+        self._datasets = None
+        self._capacity = int(self._file["trajectory"]["step"].shape[0])
+        self._slots = {}
+
+    def _replace(self, change: Callable[[h5py.File], None], final: bool = False) -> None:
+        """Change the file's structure atomically: apply ``change`` to a copy, rename it over the
+        file (the lock moves to the new version first). ``final``: the file is left closed."""
+        if self._file is not None:
+            self._file.flush()
+        tmp = temporary_name(self._target)
+        try:
+            shutil.copyfile(self._target, tmp)
+            with h5py.File(tmp, "r+", locking=False) as g:
+                change(g)
+            with sigint_deferred():  # the swap of file, lock and handle is not torn by Ctrl-C
+                new = FileLock.acquire(tmp)
+                try:
+                    os.replace(tmp, self._target)
+                except BaseException:
+                    new.release()
+                    raise
+                new.moved_to(self._target)
+                old, self._lock = self._lock, new
+                if self._file is not None:
+                    self._file.close()  # the old version: no longer the file's
+                    self._file = None
+                self._datasets = None
+                if old is not None:
+                    old.release()
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        if final:
+            self._lock.release()
+        else:
+            self._open()
 
     # ------------------------------------------------------------------ state
     @property
@@ -183,9 +396,9 @@ class TrajectoryWriter:
 
     # ------------------------------------------------------------------ writing
     def append(self, row: Mapping[str, Any]) -> None:
-        """Write one row (keys exactly :data:`FIELDS`) and flush. The row is checked in full
-        before anything is written, so a bad row leaves the file unchanged."""
-        f = self._open_file()
+        """Write one row (keys exactly :data:`FIELDS`); on disk when it returns. The row is checked
+        in full before anything is written, so a bad row leaves the file unchanged."""
+        self._open_file()
         keys = set(row)
         if keys != set(FIELDS):
             missing = sorted(set(FIELDS) - keys)
@@ -197,48 +410,46 @@ class TrajectoryWriter:
                 parts.append(f"unknown {', '.join(extra)}")
             raise ValueError(f"a trajectory row needs exactly the fields {', '.join(FIELDS)}: {'; '.join(parts)}")
         values = {name: _row_value(name, row[name]) for name in FIELDS}
-        traj = f["trajectory"]
         n = self.n_rows
-        datasets = self._row_datasets(traj)
-        if n >= datasets["step"].shape[0]:
-            # Grow a chunk at a time (one resize per dataset every _CHUNK_ROWS rows, not per row):
-            # attrs n_rows says how many rows are complete, and close() trims the datasets to it.
-            for ds in datasets.values():
-                ds.resize(n + _CHUNK_ROWS, axis=0)
+        if n >= self._capacity:
+            capacity = max(2 * self._capacity, n + 1)
+            self._replace(lambda g: _rows_room(g["trajectory"], n, capacity))
+        f = self._file
+        datasets = self._row_datasets(f["trajectory"])
         for name, ds in datasets.items():
             ds[n] = values[name]
-        self.n_rows = n + 1
-        traj.attrs["n_rows"] = np.int64(self.n_rows)
+        f.flush()  # the row on disk before the count that makes it part of the file
+        f["trajectory"].attrs.modify("n_rows", np.int64(n + 1))
         f.flush()
+        self.n_rows = n + 1
 
     def _row_datasets(self, traj) -> dict:
-        """The trajectory datasets by name, created on the first row and kept (an h5py lookup by
-        name costs more than the write of a row)."""
+        """The trajectory datasets by name, kept between rows (an h5py lookup by name costs more
+        than the write of a row)."""
         if self._datasets is None:
-            for name, (dtype, shape) in FIELDS.items():
-                if name not in traj:
-                    traj.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
-                                        chunks=(_CHUNK_ROWS,) + shape, dtype=dtype)
             self._datasets = {name: traj[name] for name in FIELDS}
         return self._datasets
 
     def event(self, kind: str, step: int) -> None:
-        """Record an event (``"attach"``, ``"detach"``, ...) at ``step`` and flush."""
-        f = self._open_file()
+        """Record an event (``"attach"``, ``"detach"``, ...) at ``step``; on disk when it returns."""
+        self._open_file()
         if not isinstance(kind, str) or not kind:
             raise ValueError(f"an event kind must be a non-empty string, got {kind!r}")
         if isinstance(step, bool) or not isinstance(step, numbers.Integral):
             raise ValueError(f"an event step must be an integer, got {step!r}")
-        events = f["events"]
-        n = min(events["kind"].shape[0], events["step"].shape[0])
-        events["step"].resize(n + 1, axis=0)
-        events["step"][n] = int(step)
-        events["kind"].resize(n + 1, axis=0)
-        events["kind"][n] = kind
-        f.flush()
+
+        def change(g: h5py.File) -> None:
+            events = g["events"]
+            n = min(events["kind"].shape[0], events["step"].shape[0])
+            events["step"].resize(n + 1, axis=0)
+            events["step"][n] = int(step)
+            events["kind"].resize(n + 1, axis=0)
+            events["kind"][n] = kind
+
+        self._replace(change)
 
     def snapshot(self, step: int, vertices: Any, faces: Any) -> None:
-        """Write the mesh at ``step`` to ``snapshots/<step>`` and flush."""
+        """Write the mesh at ``step`` to ``snapshots/<step>``; on disk when it returns."""
         f = self._open_file()
         if isinstance(step, bool) or not isinstance(step, numbers.Integral):
             raise ValueError(f"a snapshot step must be an integer, got {step!r}")
@@ -248,61 +459,93 @@ class TrajectoryWriter:
             raise ValueError(f"snapshot vertices must be real numbers of shape (N, 3), got {v.dtype} {v.shape}")
         if t.ndim != 2 or t.shape[1] != 3 or not np.issubdtype(t.dtype, np.integer):
             raise ValueError(f"snapshot faces must be integers of shape (M, 3), got {t.dtype} {t.shape}")
-        snaps = f.require_group("snapshots")
         name = str(int(step))
-        if name in snaps:
+        if "snapshots" in f and name in f["snapshots"]:
             raise ValueError(f"a snapshot of step {int(step)} was already written")
-        group = snaps.create_group(name)
-        group.create_dataset("vertices", data=v.astype(np.float64))
-        group.create_dataset("faces", data=t.astype(np.int64))
-        f.flush()
+
+        def change(g: h5py.File) -> None:
+            group = g.require_group("snapshots").create_group(name)
+            group.create_dataset("vertices", data=v.astype(np.float64))
+            group.create_dataset("faces", data=t.astype(np.int64))
+
+        self._replace(change)
 
     def checkpoint(self, step: int, state: str, vertices: Any, faces: Any, tags: Any, dp: float,
                    object_below: bool) -> None:
         """Save the film after ``step`` (what ``--resume`` restarts from) in ``checkpoint/slot<step % 2>``.
 
-        Two slots, rewritten in place in turn (resizable datasets: the file does not grow with the
-        steps). A slot is marked invalid (step -1) while it is written, so a process killed at any
-        moment leaves the other slot intact: written before a step's row, the checkpoint of the
-        last complete row is always on disk."""
+        Two slots, rewritten in place in turn (the file does not grow with the steps). A slot is
+        marked invalid (step -1) on disk before its film is overwritten and valid again only after,
+        so a process killed at any moment leaves the other slot intact: written before a step's
+        row, the checkpoint of the last complete row is always on disk."""
         f = self._open_file()
-        group = f.require_group("checkpoint").require_group(f"slot{int(step) % 2}")
-        group.attrs["step"] = np.int64(-1)
-        f.flush()
-        arrays = {"vertices": np.asarray(vertices, dtype=np.float64), "faces": np.asarray(faces, dtype=np.int64),
-                  "tags": np.asarray(tags, dtype=np.int8)}
-        for name, a in arrays.items():
-            if name not in group:
-                group.create_dataset(name, shape=(0,) + a.shape[1:], maxshape=(None,) + a.shape[1:],
-                                     chunks=(1024,) + a.shape[1:], dtype=a.dtype)
-            ds = group[name]
-            ds.resize(a.shape[0], axis=0)
-            ds[...] = a
-        group.attrs["state"] = str(state)
-        group.attrs["dp"] = float(dp)
-        group.attrs["object_below"] = bool(object_below)
-        f.flush()
-        group.attrs["step"] = np.int64(step)
+        v = np.asarray(vertices, dtype=np.float64)
+        t = np.asarray(faces, dtype=np.int64)
+        g = np.asarray(tags, dtype=np.int8)
+        if v.ndim != 2 or v.shape[1] != 3 or t.ndim != 2 or t.shape[1] != 3 or g.shape != (len(v),):
+            raise ValueError(f"a checkpoint needs vertices (N, 3), faces (M, 3) and tags (N,), got "
+                             f"{v.shape}, {t.shape}, {g.shape}")
+        state_bytes = str(state).encode()
+        if not state_bytes or len(state_bytes) > int(_STATE_DTYPE[1:]):
+            raise ValueError(f"a checkpoint state must be a short non-empty name, got {state!r}")
+        name = f"slot{int(step) % 2}"
+        room = self._slots.get(name)
+        if room is None and "checkpoint" in f and name in f["checkpoint"]:
+            room = _slot_room_of(f["checkpoint"][name])
+        if room is None or room[0] < len(v) or room[1] < len(t):
+            room = (max(_SLOT_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(v)))),
+                    max(_SLOT_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(t)))))
+            self._replace(lambda h: _slot_room(h.require_group("checkpoint").require_group(name), *room))
+            f = self._file
+        self._slots[name] = room
+        group = f["checkpoint"][name]
+        group.attrs.modify("step", np.int64(-1))
+        f.flush()  # invalid on disk before its film is overwritten
+        group["vertices"][: len(v)] = v
+        group["faces"][: len(t)] = t
+        group["tags"][: len(g)] = g
+        group.attrs.modify("n_vertices", np.int64(len(v)))
+        group.attrs.modify("n_faces", np.int64(len(t)))
+        group.attrs.modify("state", np.asarray(state_bytes, dtype=_STATE_DTYPE))
+        group.attrs.modify("dp", np.float64(dp))
+        group.attrs.modify("object_below", np.bool_(bool(object_below)))
+        f.flush()  # the film on disk before the step that makes the slot valid
+        group.attrs.modify("step", np.int64(step))
         f.flush()
 
     def close(self, status: str) -> None:
         """Set the final status (``detached``, ``stopped``, ``completed`` or ``failed: <reason>``)
-        and close the file. Closing a closed writer does nothing."""
+        and close the file (trimmed to its rows and films). Closing a closed writer does nothing."""
         if self._file is None:
             return
         parsed = RunStatus.parse(status)  # ValueError for text that is not a status
         if parsed.kind is Status.RUNNING:
             raise ValueError("a closed trajectory file cannot have status 'running'")
         status = parsed.text
+        n = self.n_rows
+
+        def change(g: h5py.File) -> None:
+            traj = g["trajectory"]
+            for name in FIELDS:
+                if name in traj:
+                    traj[name].resize(n, axis=0)  # drop the room past the rows
+            for slot in (g["checkpoint"].values() if "checkpoint" in g else ()):
+                if isinstance(slot, h5py.Group) and "n_vertices" in slot.attrs and "n_faces" in slot.attrs:
+                    nv, nf = int(slot.attrs["n_vertices"]), int(slot.attrs["n_faces"])
+                    for key, rows in (("vertices", nv), ("tags", nv), ("faces", nf)):
+                        if key in slot and slot[key].shape[0] > rows:
+                            slot[key].resize(rows, axis=0)
+            g.attrs["status"] = status
+
         try:
-            for ds in (self._datasets or {}).values():
-                ds.resize(self.n_rows, axis=0)  # drop the unused end of the last chunk
-            self._file.attrs["status"] = status
+            self._replace(change, final=True)
             self.status = status
-            self._file.flush()
         finally:
-            self._file.close()
-            self._file = None
+            if self._file is not None:  # the replacement failed: the file stays as it was (running)
+                self._file.close()
+                self._file = None
+            if self._lock is not None:
+                self._lock.release()
             self._datasets = None
 
     # ------------------------------------------------------------------ context manager
@@ -328,20 +571,151 @@ class TrajectoryWriter:
 
 # ---------------------------------------------------------------------- reading
 def _attr_str(value: Any) -> str:
-    if isinstance(value, bytes):
-        return value.decode("utf-8")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value[()]
+    if isinstance(value, (bytes, np.bytes_)):
+        return bytes(value).decode("utf-8")
     return str(value)
 
 
 def open_for_reading(path: Union[str, Path]) -> h5py.File:
-    """The HDF5 file at ``path`` open for reading, also while another process writes it."""
+    """The HDF5 file at ``path`` open for reading, also while a writer has it (readers take no
+    lock; they see the version of the file in place when they open it)."""
+    return h5py.File(path, "r", locking=False)
+
+
+def open_run_file(path: Union[str, Path]) -> h5py.File:
+    """``path`` open for reading, or a RunFileError saying why not (one line): no such file, a
+    directory or a device (never opened: a pipe would block), not HDF5, unreadable."""
+    path = Path(path)
+    if not path.exists():
+        raise RunFileError(f"{path}: no such file")
+    if path.is_dir():
+        raise RunFileError(f"{path} is a directory, not a run file")
+    if not path.is_file():
+        raise RunFileError(f"{path} is not a regular file")
     try:
-        return h5py.File(path, "r")
+        return open_for_reading(path)
     except OSError as exc:
-        # a file still open for writing by another process is locked; it is readable anyway
-        if "lock" not in str(exc).lower():
+        if isinstance(exc, PermissionError):
+            raise RunFileError(f"cannot read {path}: permission denied") from None
+        try:
+            is_hdf5 = h5py.is_hdf5(path)
+        except OSError:
+            is_hdf5 = False
+        if not is_hdf5:
+            raise RunFileError(f"{path} is not an sqfilm trajectory file (not an HDF5 file)") from None
+        raise RunFileError(f"{path} is damaged: {_one_line(exc)}") from None
+
+
+def _damaged(path: Path, what: str) -> RunFileError:
+    return RunFileError(f"{path} is damaged: {what}")
+
+
+def _row_count(path: Path, traj) -> int:
+    """The number of complete rows, checked against the datasets (RunFileError if they disagree)."""
+    present = [name for name in FIELDS if name in traj]
+    lengths = {name: int(traj[name].shape[0]) for name in present}
+    if "n_rows" in traj.attrs:
+        raw = traj.attrs["n_rows"]
+        if not isinstance(raw, (numbers.Integral, np.integer)) or int(raw) < 0:
+            raise _damaged(path, f"trajectory/n_rows is {raw!r}, not a count of rows")
+        n = int(raw)
+        if n == 0:
+            return 0
+        missing = [name for name in FIELDS if name not in traj]
+        if missing:
+            raise _damaged(path, f"trajectory/{missing[0]} is missing ({n} rows recorded)")
+        short = min(lengths, key=lengths.get)
+        if lengths[short] < n:
+            raise _damaged(path, f"trajectory/n_rows is {n} but trajectory/{short} holds {lengths[short]} rows")
+        return n
+    if not present:
+        return 0
+    if len(present) < len(FIELDS) or len(set(lengths.values())) != 1:
+        missing = [name for name in FIELDS if name not in traj]
+        what = f"trajectory/{missing[0]} is missing" if missing else "its trajectory datasets differ in length"
+        raise _damaged(path, f"trajectory/n_rows is missing and {what}")
+    return next(iter(lengths.values()))  # a file of an earlier writer: datasets exactly the rows
+
+
+def _read_rows(path: Path, traj, n: int) -> dict:
+    trajectory = {}
+    for name, (dtype, shape) in FIELDS.items():
+        if n == 0:
+            trajectory[name] = np.zeros((0,) + shape, dtype=dtype)
+            continue
+        ds = traj[name]
+        if ds.shape[1:] != shape:
+            raise _damaged(path, f"trajectory/{name} has rows of shape {ds.shape[1:]}, not {shape}")
+        trajectory[name] = np.asarray(ds[:n], dtype=dtype)
+    if n:
+        # A row never written holds the fill value (zeros): its step is not its index and its R is 0.
+        bad = np.flatnonzero(trajectory["step"] != np.arange(n))
+        if len(bad):
+            k = int(bad[0])
+            raise _damaged(path, f"row {k} of {n} was never written completely (its step is "
+                                 f"{int(trajectory['step'][k])}, not {k})")
+        zero = np.flatnonzero(~np.any(trajectory["R"].reshape(n, 9) != 0.0, axis=1))
+        if len(zero):
+            raise _damaged(path, f"row {int(zero[0])} of {n} was never written completely (its R is zero)")
+    return trajectory
+
+
+def _read(path: Path, f: h5py.File) -> dict:
+    attrs = f.attrs
+    missing = [key for key in ("config", "status") if key not in attrs]
+    if missing or "trajectory" not in f:
+        raise RunFileError(f"{path} is not an sqfilm trajectory file (missing {', '.join(missing) or 'trajectory'})")
+    try:
+        config = json.loads(_attr_str(attrs["config"]))
+    except ValueError as exc:
+        raise _damaged(path, f"its config is not valid JSON ({exc})") from None
+    if not isinstance(config, dict):
+        raise _damaged(path, "its config is not a table of parameters")
+    out: dict = {
+        "config": config,
+        "status": _attr_str(attrs["status"]),
+        "kind": _attr_str(attrs["kind"]) if "kind" in attrs else "",
+        "sqfilm_version": _attr_str(attrs["sqfilm_version"]) if "sqfilm_version" in attrs else "",
+    }
+    traj = f["trajectory"]
+    if not isinstance(traj, h5py.Group):
+        raise _damaged(path, "trajectory is not a group")
+    out["trajectory"] = _read_rows(path, traj, _row_count(path, traj))
+
+    events = []
+    if "events" in f and "kind" in f["events"] and "step" in f["events"]:
+        kinds = f["events"]["kind"].asstr()[...]
+        steps = f["events"]["step"][...]
+        m = min(len(kinds), len(steps))
+        events = [(str(kinds[i]), int(steps[i])) for i in range(m)]
+    out["events"] = events
+
+    snapshots = {}
+    if "snapshots" in f:
+        for name, group in f["snapshots"].items():
+            if not name.lstrip("-").isdigit():
+                raise _damaged(path, f"snapshots/{name} is not named by a step")
+            if isinstance(group, h5py.Group) and "vertices" in group and "faces" in group:
+                snapshots[int(name)] = (np.asarray(group["vertices"][...], dtype=np.float64),
+                                        np.asarray(group["faces"][...], dtype=np.int64))
+    out["snapshots"] = dict(sorted(snapshots.items()))
+    return out
+
+
+def read_run_file(path: Union[str, Path], read: Callable[[h5py.File], Any]) -> Any:
+    """``read(f)`` on the file opened by :func:`open_run_file`; any failure of HDF5 inside (a
+    damaged file) becomes one RunFileError line."""
+    path = Path(path)
+    with open_run_file(path) as f:
+        try:
+            return read(f)
+        except RunFileError:
             raise
-        return h5py.File(path, "r", locking=False)
+        except (OSError, RuntimeError, KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+            text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc  # no quotes around it
+            raise _damaged(path, _one_line(text) or type(exc).__name__) from None
 
 
 def load(path: Union[str, Path]) -> dict:
@@ -351,54 +725,68 @@ def load(path: Union[str, Path]) -> dict:
          "trajectory": {field: array}, "events": [(kind, step), ...],
          "snapshots": {step: (vertices, faces)}}
 
-    Works on a file whose writer was killed (status ``running``): only complete rows are
-    returned (a row half-written when the process died is dropped). A file without rows
-    gives zero-length arrays of the right shapes.
+    Works on a file whose writer was killed (status ``running``): the complete rows are returned
+    (a row half-written when the process died is not one of them). A file without rows gives
+    zero-length arrays of the right shapes. A missing, foreign or damaged file (a dataset missing,
+    ``n_rows`` beyond the datasets, a row never written) is a :class:`RunFileError`.
     """
-    with open_for_reading(path) as f:
-        attrs = f.attrs
-        missing = [key for key in ("config", "status") if key not in attrs]
-        if missing or "trajectory" not in f:
-            raise ValueError(f"{path} is not an sqfilm trajectory file (missing {', '.join(missing) or 'trajectory'})")
-        out: dict = {
-            "config": json.loads(_attr_str(attrs["config"])),
-            "status": _attr_str(attrs["status"]),
-            "kind": _attr_str(attrs["kind"]) if "kind" in attrs else "",
-            "sqfilm_version": _attr_str(attrs["sqfilm_version"]) if "sqfilm_version" in attrs else "",
-        }
+    path = Path(path)
+    return read_run_file(path, lambda f: _read(path, f))
 
-        traj = f["trajectory"]
-        lengths = [traj[name].shape[0] for name in FIELDS if name in traj]
-        if len(lengths) < len(FIELDS):
-            n = 0  # datasets are created together on the first row: a partial set has no full row
-        else:
-            n = min(lengths)
-            if "n_rows" in traj.attrs:
-                n = min(n, int(traj.attrs["n_rows"]))
-        trajectory = {}
-        for name, (dtype, shape) in FIELDS.items():
-            if n and name in traj:
-                trajectory[name] = np.asarray(traj[name][:n], dtype=dtype)
-            else:
-                trajectory[name] = np.zeros((0,) + shape, dtype=dtype)
-        out["trajectory"] = trajectory
 
-        events = []
-        if "events" in f and "kind" in f["events"] and "step" in f["events"]:
-            kinds = f["events"]["kind"].asstr()[...]
-            steps = f["events"]["step"][...]
-            m = min(len(kinds), len(steps))
-            events = [(str(kinds[i]), int(steps[i])) for i in range(m)]
-        out["events"] = events
+def _valid_slots(path: Path, f: h5py.File) -> list:
+    """The checkpoint slots that hold a complete film (step >= 0), each checked: (step, group)."""
+    slots = []
+    for name, g in f["checkpoint"].items():
+        if not isinstance(g, h5py.Group):
+            raise _damaged(path, f"checkpoint/{name} is not a group")
+        step = int(g.attrs.get("step", -1))
+        if step < 0:
+            continue  # being written when the writer stopped: the other slot holds the film before
+        missing = [k for k in ("vertices", "faces", "tags") if k not in g] + \
+                  [k for k in ("state", "dp", "object_below") if k not in g.attrs]
+        if missing:
+            raise _damaged(path, f"checkpoint/{name} (step {step}) lacks {', '.join(missing)}")
+        slots.append((step, g))
+    return slots
 
-        snapshots = {}
-        if "snapshots" in f:
-            for name, group in f["snapshots"].items():
-                if "vertices" in group and "faces" in group:
-                    snapshots[int(name)] = (np.asarray(group["vertices"][...], dtype=np.float64),
-                                            np.asarray(group["faces"][...], dtype=np.int64))
-        out["snapshots"] = dict(sorted(snapshots.items()))
-    return out
+
+def _slot_film(path: Path, name: str, g, step: int) -> dict:
+    nv = int(g.attrs["n_vertices"]) if "n_vertices" in g.attrs else g["vertices"].shape[0]
+    nf = int(g.attrs["n_faces"]) if "n_faces" in g.attrs else g["faces"].shape[0]
+    where = f"checkpoint/{name} (step {step})"
+    if not (0 < nv <= g["vertices"].shape[0] and nv <= g["tags"].shape[0] and 0 < nf <= g["faces"].shape[0]):
+        raise _damaged(path, f"{where} claims {nv} vertices and {nf} faces but holds fewer")
+    vertices = np.asarray(g["vertices"][:nv], dtype=np.float64)
+    faces = np.asarray(g["faces"][:nf])
+    tags = np.asarray(g["tags"][:nv])
+    if vertices.shape != (nv, 3) or faces.shape != (nf, 3) or not np.issubdtype(faces.dtype, np.integer):
+        raise _damaged(path, f"{where} is not a triangle mesh")
+    if not np.all(np.isfinite(vertices)):
+        raise _damaged(path, f"{where} has vertices that are not finite")
+    if faces.min() < 0 or faces.max() >= nv:
+        raise _damaged(path, f"{where} has faces referring to missing vertices")
+    if not np.all(np.isin(tags, (0, 1, 2))):
+        raise _damaged(path, f"{where} has vertex tags other than 0, 1, 2")
+    dp = float(g.attrs["dp"])
+    if not math.isfinite(dp):
+        raise _damaged(path, f"{where} has a pressure jump that is not finite")
+    return {"step": step, "state": _attr_str(g.attrs["state"]), "dp": dp,
+            "object_below": bool(g.attrs["object_below"]), "vertices": vertices,
+            "faces": faces.astype(np.int64), "tags": tags.astype(np.int64)}
+
+
+def checkpoint_steps(path: Union[str, Path]) -> list:
+    """The steps whose film a run file's checkpoint holds, sorted ([] without a checkpoint);
+    RunFileError for a damaged checkpoint."""
+    path = Path(path)
+
+    def read(f):
+        if "checkpoint" not in f:
+            return []
+        return sorted(step for step, _ in _valid_slots(path, f))
+
+    return read_run_file(path, read)
 
 
 def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optional[dict]:
@@ -406,22 +794,20 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
 
         {"step": int, "state": str, "dp": float, "object_below": bool,
          "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}
+
+    A slot that cannot be read, or whose mesh is inconsistent, is a :class:`RunFileError`.
     """
-    with open_for_reading(path) as f:
+    path = Path(path)
+
+    def read(f):
         if "checkpoint" not in f:
             return None
-        slots = []
-        for g in f["checkpoint"].values():
-            if isinstance(g, h5py.Group) and all(n in g for n in ("vertices", "faces", "tags")) \
-                    and int(g.attrs.get("step", -1)) >= 0:
-                slots.append(g)
+        slots = _valid_slots(path, f)
         if step is not None:
-            slots = [g for g in slots if int(g.attrs["step"]) == int(step)]
+            slots = [(s, g) for s, g in slots if s == int(step)]
         if not slots:
             return None
-        g = max(slots, key=lambda g: int(g.attrs["step"]))
-        return {"step": int(g.attrs["step"]), "state": _attr_str(g.attrs["state"]), "dp": float(g.attrs["dp"]),
-                "object_below": bool(g.attrs["object_below"]),
-                "vertices": np.asarray(g["vertices"][...], dtype=np.float64),
-                "faces": np.asarray(g["faces"][...], dtype=np.int64),
-                "tags": np.asarray(g["tags"][...], dtype=np.int64)}
+        s, g = max(slots, key=lambda item: item[0])
+        return _slot_film(path, g.name.rsplit("/", 1)[-1], g, s)
+
+    return read_run_file(path, read)

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import threading
 from dataclasses import dataclass, field
 from typing import List, Optional, Tuple
 
@@ -13,30 +10,9 @@ import numpy as np
 from ..core.config import Config
 from ..core.rotations import orientation_angles
 from ..core.status import RunStatus, Status
+from .outputs import sigint_deferred
 
 __all__ = ["Recorder", "Trajectory", "sigint_deferred"]
-
-
-@contextlib.contextmanager
-def sigint_deferred():
-    """Hold back Ctrl-C (SIGINT) until the block is done, then raise it: the writes of one step are
-    not torn apart by an interrupt. Only the main thread can handle signals; elsewhere (a Dask
-    worker thread) this does nothing."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
-    try:
-        yield
-    finally:
-        # None: a handler installed outside Python, which cannot be put back; the default instead
-        signal.signal(signal.SIGINT, previous if previous is not None else signal.default_int_handler)
-    if caught and previous is not signal.SIG_IGN:
-        if callable(previous):
-            previous(signal.SIGINT, None)
-        else:  # SIG_DFL or a handler installed outside Python: Python's meaning of Ctrl-C
-            raise KeyboardInterrupt
 
 
 @dataclass
@@ -53,21 +29,19 @@ class Recorder:
     flushed row per pose, events, snapshots every ``snapshot_every`` steps) and the progress bar.
 
     A context manager: the file is closed with the trajectory's status however the loop ends, and
-    an interrupt leaves status ``stopped``.
+    an interrupt leaves status ``stopped``. ``overwrite``: replace an existing ``out`` (else it is
+    an OutputError); ``lock``: a FileLock already held on ``out``, handed to the writer.
     """
 
     def __init__(self, cfg: Config, kind: str, out=None, progress: bool = False, total: Optional[int] = None,
-                 snapshot_every: int = 0, append: bool = False, checkpoint: bool = False):
+                 snapshot_every: int = 0, append: bool = False, checkpoint: bool = False, overwrite: bool = False,
+                 lock=None):
         self.traj = Trajectory()
         self.snapshot_every = snapshot_every
         self.checkpoint = checkpoint
         self.writer = None
         self.bar = None
-        if progress:  # before the file: nothing can fail between opening the file and __enter__
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, unit="pose" if kind == "probe" else "step", desc=kind)
-        if out is not None:
+        if out is not None:  # before the progress bar: a file that cannot be written leaves no bar behind
             from .h5io import TrajectoryWriter, load
 
             if append:
@@ -77,9 +51,13 @@ class Recorder:
                 self.traj.rows = [{name: rows[name][i] for name in rows} for i in range(len(rows["step"]))]
                 last = int(rows["step"][-1]) if len(rows["step"]) else -1
                 self.traj.events = [(k, s) for k, s in data["events"] if s <= last]
-                self.writer = TrajectoryWriter.reopen(out, cfg)
+                self.writer = TrajectoryWriter.reopen(out, cfg, lock=lock)
             else:
-                self.writer = TrajectoryWriter(out, cfg, kind=kind)
+                self.writer = TrajectoryWriter(out, cfg, kind=kind, overwrite=overwrite, lock=lock)
+        if progress:  # nothing can fail between here and __enter__
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="pose" if kind == "probe" else "step", desc=kind)
         if self.bar is not None and self.traj.rows:
             self.bar.update(len(self.traj.rows))
 

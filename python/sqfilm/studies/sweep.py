@@ -12,14 +12,27 @@ config is skipped, an interrupted one (``running``/``stopped``) is resumed from 
 a failed one is run again from the start. A run that fails never stops the others; its status says
 why. Work goes to a local process pool (``workers``) or to a Dask cluster (``scheduler``, an
 address or a ``dask.distributed.Client``); the results do not depend on which.
+
+Nothing outside the sweep is touched: a directory that holds another study's sweep, or files a
+sweep would write without being a sweep, is refused unless ``force`` (:func:`check_sweep_directory`),
+and that check, like connecting to the scheduler, comes before anything is written. One sweep
+at a time per directory: the sweep holds a lock on its directory while it runs (a second one is
+refused at once; the lock dies with its process), and the local workers die with the sweep's
+process, however it ends (on Linux even by SIGKILL), so a sweep run again at once never meets a
+run file still being written by an orphan.
 """
 
 from __future__ import annotations
 
 import csv
+import ctypes
 import json
 import math
 import multiprocessing
+import os
+import signal
+import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -30,11 +43,19 @@ import numpy as np
 
 from ..core.config import Config
 from ..core.status import RunStatus, Status
+from ..io.outputs import FileLock, OutputError, atomic_output
 from .catalogue import Run
 from .outcomes import SUMMARY_COLUMNS, outcome
 
 __all__ = ["run_sweep", "SweepResult", "execute_run", "read_summary", "write_summary", "plan",
-           "result_or_failure", "failed_row"]
+           "result_or_failure", "failed_row", "check_sweep_directory", "die_with_parent", "SWEEP_FILES",
+           "RUN_LOCK_WAIT"]
+
+#: What a sweep writes in its directory (besides runs/<name>.h5).
+SWEEP_FILES = ("sweep.json", "summary.csv", "summary.h5", "runs")
+#: How long a worker waits for a run file's lock (s): only a worker of a sweep that was just killed
+#: can hold it (the directory lock keeps live sweeps apart), and it is dying.
+RUN_LOCK_WAIT = 10.0
 
 
 def _same_config(stored: dict, cfg: Config) -> bool:
@@ -77,9 +98,11 @@ def execute_run(name: str, cfg_json: str, path: str) -> dict:
     action = "start"
     try:
         cfg = Config.from_dict(json.loads(cfg_json))
+        if p.exists():  # a worker of a sweep killed a moment ago may still be dying with the lock
+            FileLock.acquire(p, wait=RUN_LOCK_WAIT).release()
         action = plan(Run(name, cfg), p)
         if action == "start":
-            simulate(cfg, out=p, progress=False)  # overwrites a failed or stale file
+            simulate(cfg, out=p, progress=False, overwrite=True)  # the sweep's own file: failed or stale
         elif action == "resume":
             resume(p, progress=False)
         row = outcome(name, load(p))
@@ -121,26 +144,70 @@ def _manifest(directory: Path, kind: str, base: Config, runs: Sequence[Run]) -> 
     for r in runs:
         entries[r.name] = {"name": r.name, "labels": r.labels, "config": r.cfg.to_dict()}
     doc = {"kind": kind, "base": base.to_dict(), "runs": list(entries.values())}
-    tmp = path.with_suffix(".json.part")
-    tmp.write_text(json.dumps(doc, indent=1, default=float))
-    tmp.replace(path)
+    with atomic_output(path, overwrite=True) as tmp:
+        tmp.write_text(json.dumps(doc, indent=1, default=float))
+
+
+def check_sweep_directory(directory: Union[str, Path], kind: str, force: bool = False) -> None:
+    """Refuse (OutputError, one line) a ``directory`` a sweep of ``kind`` must not write into unless
+    ``force``: one holding the sweep of another study, or files a sweep writes (summary.csv, ...)
+    without being a sweep. A missing or empty directory, or a sweep of the same study (to complete
+    it), is fine."""
+    directory = Path(directory)
+    if not directory.is_dir() or force:
+        return
+    manifest = directory / "sweep.json"
+    if manifest.exists():
+        try:
+            old = json.loads(manifest.read_text())
+            other = old.get("kind") if isinstance(old, dict) else None
+        except (OSError, ValueError):
+            other = None
+        if other != kind:
+            what = f"the {other!r} sweep" if other else "an unreadable sweep.json"
+            raise OutputError(f"--out {directory} holds {what}, not a {kind!r} sweep; use another directory "
+                              f"(or --force to add a {kind!r} sweep to it)")
+        return
+    found = [name for name in SWEEP_FILES if (directory / name).exists()]
+    if found:
+        raise OutputError(f"--out {directory} is not a sweep directory but holds {', '.join(found)}, which a sweep "
+                          f"would overwrite; use another directory (or --force)")
 
 
 def run_sweep(kind: str, runs: Sequence[Run], directory: Union[str, Path], base: Optional[Config] = None,
               workers: Optional[int] = None, scheduler=None, progress: bool = False,
-              on_row: Optional[Callable[[dict], None]] = None) -> SweepResult:
+              on_row: Optional[Callable[[dict], None]] = None, force: bool = False) -> SweepResult:
     """Run (or complete) the sweep of ``runs`` into ``directory``; returns every run's summary row.
 
     ``workers``: size of the local process pool (default: the number of cores). ``scheduler``: the
     address of a Dask scheduler (``tcp://...``) or a ``dask.distributed.Client``; then the runs go
     to that cluster instead. The summary files are rewritten after every finished run, so a sweep
-    killed half-way leaves a table of what it finished.
+    killed half-way leaves a table of what it finished. Before anything is written: the directory
+    is checked (:func:`check_sweep_directory`; ``force`` skips it), the scheduler connected and the
+    directory locked (another sweep in it: an OutputError).
     """
     directory = Path(directory).resolve()  # absolute: Dask workers may run elsewhere
-    (directory / "runs").mkdir(parents=True, exist_ok=True)
     names = [r.name for r in runs]
     if len(set(names)) != len(names):
         raise ValueError("the runs of a sweep need distinct names")
+    check_sweep_directory(directory, kind, force)
+    client, own_client = None, False
+    if scheduler is not None:  # connected before anything is written: a bad address leaves no file
+        from dask.distributed import Client
+
+        own_client = not isinstance(scheduler, Client)
+        client = Client(scheduler) if own_client else scheduler
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        with FileLock.acquire(directory, what=f"the sweep directory {directory}"):
+            return _sweep(kind, runs, directory, base, workers, client, progress, on_row, names)
+    finally:
+        if own_client:
+            client.close()
+
+
+def _sweep(kind, runs, directory: Path, base, workers, client, progress, on_row, names) -> SweepResult:
+    (directory / "runs").mkdir(exist_ok=True)
     _manifest(directory, kind, base or (runs[0].cfg if runs else Config()), runs)
     tasks = [(r.name, r.cfg.to_json(), str(directory / "runs" / f"{r.name}.h5")) for r in runs]
     done: dict = {}
@@ -164,8 +231,8 @@ def run_sweep(kind: str, runs: Sequence[Run], directory: Union[str, Path], base:
             on_row(row)
 
     try:
-        if scheduler is not None:
-            _run_on_dask(tasks, scheduler, finished)
+        if client is not None:
+            _run_on_dask(tasks, client, finished)
         else:
             _run_on_pool(tasks, workers, finished)
     finally:
@@ -186,6 +253,29 @@ def _ordered(rows_by_name: dict, names: Sequence[str]) -> List[dict]:
     return first + rest
 
 
+def die_with_parent(parent: int) -> None:
+    """Worker initializer: the worker ends when the process ``parent`` (the sweep) does, however it
+    ends. On Linux the kernel kills it (``prctl(PR_SET_PDEATHSIG, SIGKILL)``); everywhere a
+    watchdog thread checks the parent once a second. A worker whose parent died before this
+    runs ends at once."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):  # not glibc: the watchdog alone
+            pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="sqfilm-parent-watchdog", daemon=True).start()
+
+
 def _run_on_pool(tasks, workers: Optional[int], finished) -> None:
     workers = workers or multiprocessing.cpu_count()
     if workers == 1 or len(tasks) <= 1:
@@ -193,7 +283,8 @@ def _run_on_pool(tasks, workers: Optional[int], finished) -> None:
             finished(execute_run(*task))
         return
     # spawn: a clean interpreter per worker (the parent may hold HDF5 handles and threads)
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=die_with_parent, initargs=(os.getpid(),))
     try:
         futures = {pool.submit(execute_run, *task): task for task in tasks}
         for future in as_completed(futures):
@@ -230,21 +321,15 @@ def result_or_failure(future, task) -> dict:
         return row
 
 
-def _run_on_dask(tasks, scheduler, finished) -> None:
-    from dask.distributed import Client, as_completed as dask_completed
+def _run_on_dask(tasks, client, finished) -> None:
+    from dask.distributed import as_completed as dask_completed
 
-    own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
-    try:
-        names, cfgs, paths = zip(*tasks) if tasks else ((), (), ())
-        # pure=False: a run is an action with a file as its result, never to be deduplicated
-        futures = client.map(execute_run, names, cfgs, paths, pure=False)
-        task_of = {f.key: t for f, t in zip(futures, tasks)}
-        for future in dask_completed(futures):
-            finished(result_or_failure(future, task_of[future.key]))
-    finally:
-        if own:
-            client.close()
+    names, cfgs, paths = zip(*tasks) if tasks else ((), (), ())
+    # pure=False: a run is an action with a file as its result, never to be deduplicated
+    futures = client.map(execute_run, names, cfgs, paths, pure=False)
+    task_of = {f.key: t for f, t in zip(futures, tasks)}
+    for future in dask_completed(futures):
+        finished(result_or_failure(future, task_of[future.key]))
 
 
 # ---------------------------------------------------------------------- the summary table
@@ -258,24 +343,22 @@ def write_summary(directory: Union[str, Path], rows: Sequence[dict]) -> None:
     import h5py
 
     directory = Path(directory)
-    tmp = directory / "summary.csv.part"
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(SUMMARY_COLUMNS)
-        for row in rows:
-            w.writerow([_cell(row.get(c)) for c in SUMMARY_COLUMNS])
-    tmp.replace(directory / "summary.csv")
-    tmp = directory / "summary.h5.part"
-    with h5py.File(tmp, "w") as f:
-        for c in SUMMARY_COLUMNS:
-            values = [row.get(c) for row in rows]
-            if c in _STR_COLUMNS:
-                f.create_dataset(c, data=np.array([str(v) for v in values], dtype=h5py.string_dtype()))
-            elif c in _INT_COLUMNS:
-                f.create_dataset(c, data=np.array([int(v) for v in values], dtype=np.int64))
-            else:
-                f.create_dataset(c, data=np.array([float(v) for v in values], dtype=np.float64))
-    tmp.replace(directory / "summary.h5")
+    with atomic_output(directory / "summary.csv", overwrite=True) as tmp:
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(SUMMARY_COLUMNS)
+            for row in rows:
+                w.writerow([_cell(row.get(c)) for c in SUMMARY_COLUMNS])
+    with atomic_output(directory / "summary.h5", overwrite=True) as tmp:
+        with h5py.File(tmp, "w") as f:
+            for c in SUMMARY_COLUMNS:
+                values = [row.get(c) for row in rows]
+                if c in _STR_COLUMNS:
+                    f.create_dataset(c, data=np.array([str(v) for v in values], dtype=h5py.string_dtype()))
+                elif c in _INT_COLUMNS:
+                    f.create_dataset(c, data=np.array([int(v) for v in values], dtype=np.int64))
+                else:
+                    f.create_dataset(c, data=np.array([float(v) for v in values], dtype=np.float64))
 
 
 def _cell(value) -> str:

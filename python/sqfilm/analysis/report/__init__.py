@@ -17,9 +17,9 @@ comes from a claim's rule applied to the summaries and trajectories: nothing is 
 """
 
 from .claims import CLAIMS, Claim, evaluate
-from .markdown import write_report
+from .markdown import report_files, write_report
 from .rules import VERDICTS, Finding, NotRun, Results
 from .tolerances import TOLERANCES, Tolerances
 
-__all__ = ["write_report", "CLAIMS", "Claim", "Finding", "NotRun", "Results", "evaluate", "VERDICTS",
+__all__ = ["write_report", "report_files", "CLAIMS", "Claim", "Finding", "NotRun", "Results", "evaluate", "VERDICTS",
            "Tolerances", "TOLERANCES"]

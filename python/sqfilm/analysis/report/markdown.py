@@ -6,13 +6,14 @@ import os
 from pathlib import Path
 from typing import Dict, List, Optional, Union
 
-from ..figures import make_figures
+from ...io.outputs import atomic_output
+from ..figures import figure_files, make_figures
 from ..rundata import find_sweeps
 from .claims import evaluate
 from .notes import VALIDATION_SECTIONS, Note
 from .rules import VERDICTS, Results, sphere_run
 
-__all__ = ["write_report", "FIGURE_CAPTIONS"]
+__all__ = ["write_report", "report_files", "FIGURE_CAPTIONS"]
 
 
 def _cell(text: str) -> str:
@@ -50,10 +51,24 @@ FIGURE_CAPTIONS = {
 }
 
 
-def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: Optional[Union[str, Path]] = None) -> Path:
+def report_files(root: Union[str, Path], out_md: Union[str, Path],
+                 figures_dir: Optional[Union[str, Path]] = None) -> List[Path]:
+    """Every file :func:`write_report` may write (the markdown, then the figures), without
+    drawing anything: what a command checks before it starts."""
+    root, out_md = Path(root), Path(out_md)
+    figures_dir = Path(figures_dir) if figures_dir is not None else out_md.parent / "figures"
+    files = [out_md]
+    for s in find_sweeps(root):
+        files += figure_files(s.directory, figures_dir, prefix="reproduction_")
+    return files
+
+
+def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: Optional[Union[str, Path]] = None,
+                 overwrite: bool = False) -> Path:
     """Write the reproduction report of the sweeps under ``root`` to ``out_md`` (figures into
     ``figures_dir``, default ``figures/`` next to it, named ``reproduction_*``); returns its path.
-    ValueError if ``root`` holds no sweep."""
+    ValueError if ``root`` holds no sweep. Every file is written whole or not at all, and an
+    existing one replaced only if ``overwrite`` (:func:`report_files` lists them beforehand)."""
     from ... import __version__
 
     root = Path(root)
@@ -67,7 +82,7 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
     for kind, s in res.by_kind.items():  # one sweep per kind: files reproduction_<kind>_<figure>
         figures[kind] = make_figures(s.directory, figures_dir, prefix="reproduction_",
                                      sphere=sphere.path if (kind == "orientation" and sphere is not None
-                                                            and sphere.exists) else None)
+                                                            and sphere.exists) else None, overwrite=overwrite)
     findings = evaluate(res)
     link = _validation_link(out_md.parent)
 
@@ -142,9 +157,8 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
             lines.append("")
             lines.append(f"![{key}]({rel})")
             lines.append("")
-    tmp = out_md.with_name(out_md.name + ".part")
-    tmp.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
-    tmp.replace(out_md)
+    with atomic_output(out_md, overwrite=overwrite) as tmp:
+        tmp.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
     return out_md
 
 

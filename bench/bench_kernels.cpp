@@ -11,7 +11,7 @@
 //   loop+grad   loop_integrals with gradients                      (% of one area+grad)
 //   evaluate    film.evaluate(true): area + volume + gradients + wall gaps + cone quadrature
 //               (ratio to one area+grad)
-// Target: forces <= 10 % of one area+grad evaluation.
+// Targets: area+grad <= 50 ns/face; forces <= 10 % of one area+grad evaluation.
 //
 // Usage: bench_kernels [--csv] [--quick] [--lams 2,10] [--edges 0.16,0.08,0.04] [--edge-far 0.4|auto] [--repeats N] [--min-time S]
 #include <cstdio>

@@ -212,10 +212,11 @@ def _read_only_directory_run(tmp_path, argv):
 
 @pytest.mark.parametrize("argv, words", [
     (["run", "--out", "ro/x.h5", "--quiet"], ("--out", "not writable")),
+    (["probe", "--z-from", "6.2", "--z-to", "5", "--dz", "0.1", "--out", "ro/x.h5"], ("--out", "not writable")),
     (["equilibrium", "--png", "ro/x.png"], ("--png", "not writable")),
     (["plot", "run.h5", "--out", "ro"], ("--out", "not writable")),
     (["report", "sweeps", "--out", "ro/r.md"], ("--out", "not writable")),
-], ids=["run", "equilibrium --png", "plot", "report"])
+], ids=["run", "probe", "equilibrium --png", "plot", "report"])
 def test_a_read_only_directory_is_one_line_exit_2(tmp_path, argv, words, assert_one_line_error):
     synthetic_run(tmp_path / "run.h5")
     _sweep_dir(_sweep_dir(tmp_path / "sweeps") / "shape")

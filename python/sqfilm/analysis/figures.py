@@ -35,7 +35,6 @@ from typing import Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
-from ..core.status import RunStatus
 from ..io.outputs import atomic_output
 from .plotting import draw_film, new_figure, superquadric_outline, trajectory_figure
 from .rundata import RunData, Sweep, events_of, find_sweeps, load_trajectory, read_snapshots
@@ -379,11 +378,11 @@ def classes_figure(sweep: Sweep):
 
     rows = [r.row for r in sweep.runs if r.row is not None]
     fractions = class_fractions(rows)
-    n = sum(1 for r in rows if RunStatus.parse(r.get("status")).finished)
+    n = fractions.n
     if n == 0:
-        log.info("note: random: no finished run; skipping the class histogram")
+        log.info("note: random: no detached run; skipping the class histogram")
         return None
-    names = list(fractions)
+    names = list(fractions.classes)
     frac = np.array([fractions[k][1] for k in names])
     lo = np.array([fractions[k][2][0] for k in names])
     hi = np.array([fractions[k][2][1] for k in names])
@@ -396,8 +395,9 @@ def classes_figure(sweep: Sweep):
                     ha="center", fontsize=9)
     ax.set_ylim(0.0, 1.1)
     ax.set_ylabel("fraction of runs")
+    left_out = fractions.left_out_text()
     ax.set_title(f"Final orientation of {n} cubes dropped centrally in uniformly random orientations\n"
-                 "(error bars: 95 % Wilson intervals)", fontsize=10)
+                 f"(error bars: 95 % Wilson intervals{'; ' + left_out if left_out else ''})", fontsize=10)
     ax.grid(alpha=0.3, axis="y")
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.09, top=0.87)
     return fig
@@ -476,6 +476,8 @@ def films_figure(path: Union[str, Path], data: Optional[dict] = None, title: Opt
 
 
 def fall_figure(path: Union[str, Path], data: Optional[dict] = None):
+    """A run file's fall at a glance (forces, area, orientation, radial position versus z0, with its
+    events), or None if it has fewer than two rows: the figure of ``sqfilm run`` and ``sqfilm plot``."""
     path = Path(path)
     data = data if data is not None else load_trajectory(path)
     t = data["trajectory"]

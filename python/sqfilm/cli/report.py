@@ -26,7 +26,8 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise InputError(str(exc)) from None
     plan = OutputPlan(force=args.force)
-    out = plan.file(args.out, "--out")
+    out = plan.file(args.out if args.out is not None else root / "reproduction.md",
+                    "--out" if args.out is not None else "the default --out")
     figures = plan.directory(out.parent / "figures", "--out", what="the figure directory next to it")
     for sweep in sweeps:
         plan_figures(plan, sweep.directory, figures, "--out", prefix="reproduction_")
@@ -40,14 +41,15 @@ def add_parser(subparsers) -> None:
     """The ``report`` subcommand."""
     p = subparsers.add_parser(
         "report",
-        help="write docs/reproduction.md: the paper's claims judged against the sweeps, with figures",
+        help="write DIR/reproduction.md: the paper's claims judged against the sweeps, with figures",
         description="Judge every claim of the paper's results and conclusions against the sweeps in DIR "
                     "(sweep directories shape, orientation, position, random; any subset) and write a "
-                    "markdown report with the figures (in figures/ next to it, reproduction_*.png).",
+                    "markdown report with the figures (in figures/ next to it, reproduction_*.png) and "
+                    "the validation document its notes cite (validation.md next to it).",
     )
     p.add_argument("root", metavar="DIR", help="a directory of sweep directories (or one sweep directory)")
-    p.add_argument("--out", default="docs/reproduction.md", metavar="FILE.md",
-                   help="the markdown file to write (default docs/reproduction.md); an existing file is an error "
+    p.add_argument("--out", default=None, metavar="FILE.md",
+                   help="the markdown file to write (default DIR/reproduction.md); an existing file is an error "
                         "unless --force")
     add_force_option(p, "the report and its figures")
     p.set_defaults(handler=run)

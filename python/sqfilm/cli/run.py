@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..core.config import Config, check_field
-from ..io.outputs import FileLock, OutputPlan
+from ..io.outputs import FileLock, OutputPlan, atomic_output
 from .options import (InputError, add_config_options, add_fall_options, add_force_option, add_pose_options,
                       config_from_args, steps_text)
 
@@ -79,11 +79,11 @@ def run(args: argparse.Namespace) -> int:
         raise KeyboardInterrupt(f"{out} keeps every finished step (status stopped); "
                                 f"continue with: sqfilm run --resume {out}") from None
     if len(traj.rows) >= 2:
-        from ..analysis.plotting import plot_trajectory
-        from ..io.h5io import load
+        from ..analysis.figures import fall_figure
 
-        plot_trajectory(load(out)["trajectory"], figure, title=f"lam = {cfg.lam}: fall from z0 = {cfg.z0:g}",
-                        overwrite=args.force or args.resume is not None)
+        fig = fall_figure(out)  # the figure `sqfilm plot RUN.h5` draws
+        with atomic_output(figure, overwrite=args.force or args.resume is not None) as tmp:
+            fig.savefig(tmp, format="png")
     events = list(traj.events)
     print(f"fall of lam = {cfg.lam} from z0 = {cfg.z0:g}: {len(traj.rows)} steps; attached at step "
           f"{steps_text(events, 'attach')}, detached at step {steps_text(events, 'detach')}; status "

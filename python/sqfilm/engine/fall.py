@@ -45,7 +45,7 @@ def simulate(cfg: Config, out=None, progress: bool = True, tracker: Optional[Fil
 def _simulate(cfg: Config, out, progress: bool, tracker: Optional[FilmTracker], overwrite: bool = False,
               lock=None) -> Trajectory:
     tracker = tracker or FilmTracker(cfg)
-    with Recorder(cfg, "run", out, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
+    with Recorder(cfg, "run", out, progress, total=None, snapshot_every=cfg.snapshot_every,
                   checkpoint=True, overwrite=overwrite, lock=lock) as rec:
         _fall(cfg, tracker, rec, cfg.initial_centre().astype(float), cfg.initial_rotation(), first_step=0)
     return rec.traj
@@ -126,7 +126,7 @@ def _resume(path: Path, progress: bool, overrides: dict, lock: FileLock) -> Traj
         except (ValueError, RuntimeError) as exc:
             raise RunFileError(f"{path} is damaged: its checkpoint of step {last_step} cannot be restored "
                                f"({' '.join(str(exc).split())})") from None
-    with Recorder(cfg, "run", path, progress, total=cfg.max_steps, snapshot_every=cfg.snapshot_every,
+    with Recorder(cfg, "run", path, progress, total=None, snapshot_every=cfg.snapshot_every,
                   append=True, checkpoint=True, lock=lock) as rec:
         if detached:
             rec.traj.status = RunStatus(Status.DETACHED)  # killed after recording its last (the detachment) step

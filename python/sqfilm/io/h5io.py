@@ -277,7 +277,7 @@ class TrajectoryWriter:
             self = cls.__new__(cls)
             self._init_state(path, data["kind"])
             self._lock = lock
-            self._target = lock.path
+            self._target = Path(os.path.realpath(path))  # a link stays a link: its file is replaced
             n = len(data["trajectory"]["step"])
             last_step = int(data["trajectory"]["step"][-1]) if n else -1
             kept = [(k, s) for k, s in data["events"] if s <= last_step]

@@ -418,6 +418,10 @@ def _lock_holders(st: os.stat_result) -> List[int]:
     return pids
 
 
+#: flock errors of file systems that have no locks (some network and FUSE file systems).
+_NO_LOCKS = (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL)
+
+
 class FileLock:
     """An exclusive, non-blocking ``flock`` on the file at a path, held until :meth:`release`.
 
@@ -442,7 +446,12 @@ class FileLock:
             try:
                 if fcntl is not None:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
+            except OSError as exc:
+                if exc.errno in _NO_LOCKS:  # a file system without locks: files still never replaced
+                    return cls(path, fd)
+                if not isinstance(exc, BlockingIOError):
+                    os.close(fd)
+                    raise
                 holder = cls._holder_of_fd(fd)
                 os.close(fd)
                 if time.monotonic() < deadline:

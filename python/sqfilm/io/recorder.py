@@ -54,6 +54,8 @@ class Recorder:
                 self.writer = TrajectoryWriter.reopen(out, cfg, lock=lock)
             else:
                 self.writer = TrajectoryWriter(out, cfg, kind=kind, overwrite=overwrite, lock=lock)
+        # A fall's length is not known in advance (it ends when the film detaches): its bar counts
+        # steps and shows z0, without a total or an estimate of the time left.
         if progress:  # nothing can fail between here and __enter__
             from tqdm import tqdm
 
@@ -66,9 +68,9 @@ class Recorder:
         film at the pose (``centre``, ``R``); returns the row."""
         f = res.forces
         row = dict(step=step, centre=np.array(centre, float), R=np.array(R, float),
-                   alpha=orientation_angles(R), Fn=f["Fn"], Fp=f["Fp"], taun=f["taun"], taup=f["taup"],
+                   alpha=orientation_angles(R), Fn=f.Fn, Fp=f.Fp, taun=f.taun, taup=f.taup,
                    area=res.area, dp=res.dp, volume_lower=res.volume_lower,
-                   contact_length=f["contact_length"], attached=res.attached,
+                   contact_length=f.contact_length, attached=res.attached,
                    n_vertices=tracker.film.n_vertices, solver_iterations=res.iterations,
                    seconds=res.seconds)
         self.traj.rows.append(row)
@@ -90,7 +92,7 @@ class Recorder:
                 self.writer.append(row)
         if self.bar is not None:
             self.bar.update(1)
-            self.bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state.value, Fnz=f"{f['Fn'][2]:+.3f}")
+            self.bar.set_postfix(z0=f"{centre[2]:.3f}", state=tracker.state.value, Fnz=f"{f.Fn[2]:+.3f}")
         return row
 
     def __enter__(self) -> "Recorder":

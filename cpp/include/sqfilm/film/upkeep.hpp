@@ -1,0 +1,33 @@
+// Mesh upkeep between solves: edge split / collapse / flip against the sizing field, then
+// tangential vertex averaging.  Every operation keeps boundary vertices on their exact surfaces
+// (free slip: a boundary vertex moves along its wall or object) and refuses changes that would
+// fold the film, with the mesh's flip_ok / collapse_ok guards first.
+#pragma once
+#include "sqfilm/film/film.hpp"
+
+namespace sqfilm {
+
+struct UpkeepOptions {
+  bool split = true;
+  bool collapse = true;
+  bool flip = true;
+  int smooth_passes = 2;  // tangential vertex averaging passes (0: none)
+  double smooth_relax = 0.5;
+  double split_ratio = 1.4;  // split edges longer than split_ratio * target
+  double collapse_ratio = 0.55;  // collapse edges shorter than collapse_ratio * target
+};
+
+struct UpkeepReport {
+  int splits = 0, collapses = 0, flips = 0;
+  bool topology_changed() const { return splits + collapses + flips > 0; }
+};
+
+// In order: split the long edges (longest first), collapse the short ones (shortest first),
+// flip towards Delaunay, then, with smooth_passes > 0, average and flip again.
+UpkeepReport upkeep(Film& film, const UpkeepOptions& opt);
+
+// Flips interior edges whose opposite angles sum beyond pi (up to max_passes passes, while any
+// edge flips); returns the number of flips.
+int equiangulate(Film& film, int max_passes = 6);
+
+}  // namespace sqfilm

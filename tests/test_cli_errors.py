@@ -6,7 +6,6 @@ writes files."""
 import argparse
 import errno
 import os
-import signal
 import subprocess
 import sys
 import textwrap

@@ -158,7 +158,10 @@ _DRIVER = textwrap.dedent(r"""
 
     rng = random.Random(seed)
     if level == "syscall":
-        chosen = [(rng.randint(1, total), rng.randint(0, 2)) for _ in range(points)]
+        if points > 0:
+            chosen = [(rng.randint(1, total), rng.randint(0, 2)) for _ in range(points)]
+        else:  # every write, every way
+            chosen = [(at, mode) for at in range(1, total + 1) for mode in (0, 1, 2)]
 
         def arming(at, mode):
             return lambda d, log: (shim.fault_set((d + "/").encode(), log.encode()), shim.fault_arm(at, mode))
@@ -238,7 +241,7 @@ def _drive(tmp_path, level, seed, points, shim=None):
     script = tmp_path / "driver.py"
     script.write_text(_DRIVER)
     proc = subprocess.run([sys.executable, str(script), str(tmp_path), str(seed), str(points), level], env=env,
-                          capture_output=True, text=True, timeout=900)
+                          capture_output=True, text=True, timeout=900 if points else 24 * 3600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     lines = [json.loads(line) for line in proc.stdout.splitlines()]
     return lines[0], lines[1:]
@@ -251,6 +254,10 @@ def _assert_every_kill_recovers(results):
     return sum(r["outcome"] == "equal" for r in results)
 
 
+#: SQFILM_FAULT_POINTS=all kills at every write, in each of the three ways (about 1500 kills; an hour).
+_POINTS = os.environ.get("SQFILM_FAULT_POINTS", "24")
+
+
 def test_sigkill_between_hdf5_writes_never_loses_the_run(tmp_path):
     """24 seeded kill points among the run's write calls (before, after or half-way through a
     write): every file left reads, resumes and equals the uninterrupted run (steps, events,
@@ -258,10 +265,14 @@ def test_sigkill_between_hdf5_writes_never_loses_the_run(tmp_path):
     kill before the file is first published leaves none (the next run simply starts). Kills land
     both in the file's in-place writes and in its temporary versions."""
     shim = _compile_shim(tmp_path)
-    info, results = _drive(tmp_path, "syscall", seed=20240517, points=24, shim=shim)
+    points = 0 if _POINTS == "all" else int(_POINTS)
+    info, results = _drive(tmp_path, "syscall", seed=20240517, points=points, shim=shim)
     assert info["reference_rows"] == 16 and [k for k, _ in info["reference_events"]] == ["attach"]
     assert info["total_writes"] > 200  # the run's writes, among which the points are drawn
-    assert _assert_every_kill_recovers(results) >= 16
+    recovered = _assert_every_kill_recovers(results)
+    assert recovered >= 2 * len(results) // 3
+    print(f"{len(results)} kills among {info['total_writes']} writes: {recovered} files resumed equal, "
+          f"{len(results) - recovered} not yet published")
     places = {"temporary" if Path(r["where"][0]).name.startswith(".") else "in place" for r in results if r["where"]}
     assert places == {"temporary", "in place"}, places
     assert any(r["point"][1] == 2 for r in results)  # torn writes among them

@@ -302,7 +302,8 @@ def test_report_keeps_a_validation_md_it_did_not_write(root, tmp_path):
     report.write_report(study, study / "reproduction.md")
     assert (study / "validation.md").read_text() == "my notes"
     (study / "validation.md").unlink()
-    report.write_report(study, study / "reproduction.md")  # now a copy of ours, refreshed by the next report
+    # now a copy of ours, refreshed by the next report (over the first report: overwrite, as --force)
+    report.write_report(study, study / "reproduction.md", overwrite=True)
     assert (study / "validation.md").read_text().startswith("<!-- copied here by sqfilm report")
 
 

@@ -17,14 +17,13 @@ import os
 import signal
 import tempfile
 import time
-import types
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, example, given, settings  # noqa: E402
+from hypothesis import HealthCheck, event, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from sqfilm import cli  # noqa: E402
@@ -54,15 +53,33 @@ TEXT = st.one_of(st.sampled_from(["abc", "", " ", "1+", "pi*", "2pie", "1e", "0x
                  st.text(max_size=12))
 VALUE = st.one_of(FINITE, HUGE, TINY, SPECIAL, TEXT)
 
+#: Values near each field's default (mostly valid, so that many command lines get through to
+#: the command's work and its outputs).
+TYPICAL = {
+    "lam": st.sampled_from([2, 4, 6, 10, 20, 40]), "r_s": st.floats(0.8, 1.2), "r_c": st.floats(3.0, 8.0),
+    "h": st.floats(8.0, 14.0), "bond": st.floats(0.5, 5.0), "gamma": st.floats(0.1, 2.0),
+    "epsilon": st.floats(1e-4, 1e-2), "d_c": st.floats(0.01, 0.2), "phi0": st.floats(-3.0, 3.0),
+    "theta0": st.floats(-3.0, 3.0), "psi0": st.floats(-3.0, 3.0), "x0": st.floats(-0.5, 0.5),
+    "y0": st.floats(-0.5, 0.5), "z0": st.floats(4.0, 7.5), "edge": st.floats(0.05, 0.5),
+    "edge_far": st.floats(0.1, 0.9), "curvature_angle": st.floats(0.0, 1.0), "tol": st.floats(1e-12, 1e-4),
+    "grad_tol": st.floats(1e-10, 1e-4), "seed": st.integers(0, 2**63 - 1), "max_steps": st.integers(1, 10**4),
+    "max_solver_iterations": st.integers(1, 10**4), "jiggle": st.floats(0.0, 0.5),
+    "method": st.sampled_from(["newton", "gradient"]), "snapshot_every": st.integers(0, 100),
+}
+
 #: Output paths of every kind: new, existing (someone's data), inside a file, in a missing
 #: directory, a directory, a device, a name too long, the config file.
 OUT = st.sampled_from(["out.h5", "victim.h5", "notes.txt", "notes.txt/x.h5", "missing/x.h5", "adir", "/dev/null",
                        "n" * 300 + ".h5", "c.toml", "fig.png", "out.vtu", "out.ply", "out.md"])
 OUT_DIR = st.sampled_from(["newdir", "adir", "notes.txt", "missing/d", "/dev/null", "n" * 300, "sweeps/shape"])
+# half the time a fresh name, so that commands also get as far as writing it
+OUT = st.one_of(st.just("out.h5"), OUT)
+OUT_DIR = st.one_of(st.just("newdir"), OUT_DIR)
 
 
 def _options(command: str) -> dict:
-    """The command's options: flag -> 'flag' (store_true), 'value', or the list of its choices."""
+    """The command's options: flag -> 'flag' (store_true), 'value', ('field', name) for a Config
+    field, or the list of its choices."""
     import argparse
 
     parser = cli.build_parser()
@@ -76,6 +93,8 @@ def _options(command: str) -> dict:
             options[flag] = "flag"
         elif action.choices is not None:
             options[flag] = list(action.choices)
+        elif action.dest.startswith("cfg_"):
+            options[flag] = ("field", action.dest[4:])
         else:
             options[flag] = "value"
     return options
@@ -96,12 +115,14 @@ def command_lines(draw):
     if command in POSITIONAL:
         argv.append(draw(POSITIONAL[command]))
     flags = sorted(OPTIONS[command])
-    for flag in draw(st.lists(st.sampled_from(flags), max_size=6, unique=True)):
+    for flag in draw(st.lists(st.sampled_from(flags), max_size=4, unique=True)):
         kind = OPTIONS[command][flag]
         if kind == "flag":
             argv.append(flag)
         elif isinstance(kind, list):
             argv += [flag, draw(st.one_of(st.sampled_from(kind), TEXT))]
+        elif isinstance(kind, tuple):
+            argv += [flag, draw(st.one_of(TYPICAL[kind[1]].map(str), VALUE))]
         elif flag == "--out":
             argv += [flag, draw(OUT_DIR if command in ("plot", "sweep") else OUT)]
         elif flag in ("--config", "--resume"):
@@ -292,6 +313,7 @@ def test_random_command_lines_end_cleanly(argv, stand_ins, capsys):
         _world(root)
         before = _files(root)
         code, out, err, elapsed = _run_in(root, argv, capsys)
+        event(f"{argv[0]}: exit {code}")  # the mix of outcomes, with --hypothesis-show-statistics
         _assert_clean_outcome(argv, code, err, before, _files(root))
         assert not [p for p in root.rglob("*.part")], argv  # no temporary left behind
 
@@ -336,6 +358,7 @@ def test_random_config_files_end_cleanly(table, sqfilm_table, command, stand_ins
         (root / "random.toml").write_text(text)
         before = _files(root)
         code, out, err, elapsed = _run_in(root, [*argv, "--config", "random.toml"], capsys)
+        event(f"exit {code}")
         _assert_clean_outcome(argv, code, err, before, _files(root))
 
 
@@ -347,21 +370,25 @@ CONFIG_VALUE = st.one_of(st.integers(-2**64, 2**64), st.floats(allow_nan=True, a
 
 
 @settings(max_examples=CONFIG_EXAMPLES, **PROFILE)
-@given(kwargs=st.dictionaries(st.sampled_from([p.name for p in PARAMETERS]), CONFIG_VALUE, max_size=6))
-def test_random_configs_are_valid_or_refused_in_one_line(kwargs):
+@given(kwargs=st.dictionaries(st.sampled_from([p.name for p in PARAMETERS]), CONFIG_VALUE, max_size=6),
+       typical=st.fixed_dictionaries({}, optional=TYPICAL))
+def test_random_configs_are_valid_or_refused_in_one_line(kwargs, typical):
     """Config(**random) is either valid (every field within its range, the mesh within the limit,
     the object inside the tube) or a ValueError/TypeError of one line naming a field or the mesh;
     never another exception, never a value silently changed in kind."""
     t0 = time.perf_counter()
+    kwargs = {**typical, **kwargs}
     try:
         cfg = Config(**kwargs)
     except (ValueError, TypeError) as exc:
+        event(f"refused ({type(exc).__name__})")
         message = str(exc)
         assert "\n" not in message and message
         assert any(p.name in message for p in PARAMETERS) or "faces" in message or "object" in message, message
         return
     finally:
         assert time.perf_counter() - t0 < 1.0
+    event("valid")
     for p in PARAMETERS:
         value = getattr(cfg, p.name)
         if value is None:

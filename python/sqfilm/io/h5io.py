@@ -56,7 +56,7 @@ import h5py
 import numpy as np
 
 from ..core.status import RunStatus, Status
-from .outputs import FileLock, OutputError, publish, remove_stale_temporaries, sigint_deferred, temporary_name
+from .outputs import FileLock, publish, remove_stale_temporaries, sigint_deferred, temporary_name
 
 __all__ = ["TrajectoryWriter", "RunFileError", "load", "load_checkpoint", "checkpoint_steps", "open_for_reading",
            "open_run_file", "read_run_file", "FIELDS", "ROW_CAPACITY"]
@@ -251,7 +251,7 @@ class TrajectoryWriter:
         self._lock: Optional[FileLock] = None
         self._datasets: Optional[dict] = None
         self._capacity = 0
-        self._slots: dict = {}  # slot name -> True once it has fixed-size attrs and room (checked)
+        self._slots: dict = {}  # slot name -> the (vertices, faces) room it was checked to have
 
     @classmethod
     def reopen(cls, path: Union[str, Path], cfg: Any = None, lock: Optional[FileLock] = None) -> "TrajectoryWriter":

@@ -143,3 +143,47 @@ def test_the_same_file_undamaged_resumes(stopped_run, tmp_path):
     data = load(path)
     assert np.array_equal(data["trajectory"]["step"], np.arange(24))
     assert load_checkpoint(path)["step"] == 23
+
+
+def _as_an_older_file(src, dst):
+    """The run file as the writer before the room-based one left it: datasets created with h5py's
+    defaults (chunks allocated as they are written), the checkpoint's state a variable-length
+    string, no n_vertices/n_faces."""
+    with h5py.File(src, "r") as f, h5py.File(dst, "w") as g:
+        for key, value in f.attrs.items():
+            g.attrs[key] = value
+
+        def copy(name, obj):
+            if isinstance(obj, h5py.Group):
+                group = g.require_group(name)
+            else:
+                string = h5py.check_string_dtype(obj.dtype) is not None
+                data = obj.asstr()[...] if string else obj[...]
+                group = g.create_dataset(name, data=data, maxshape=(None,) + obj.shape[1:],
+                                         chunks=(64,) + obj.shape[1:],
+                                         dtype=h5py.string_dtype() if string else obj.dtype)
+            for key, value in obj.attrs.items():
+                group.attrs[key] = value
+
+        f.visititems(copy)
+        for slot in g["checkpoint"].values():
+            slot.attrs["state"] = slot.attrs["state"].decode()
+            del slot.attrs["n_vertices"], slot.attrs["n_faces"]
+
+
+def test_a_file_of_the_earlier_writer_resumes_the_same(stopped_run, tmp_path):
+    """Files written before the writer allocated room (on disk from earlier sqfilm runs) read and
+    resume; their datasets are rebuilt with room on the way, and the resumed rows equal those of
+    the same run resumed from a new file (to 1e-12: the same checkpointed mesh)."""
+    new, old = tmp_path / "new.h5", tmp_path / "old.h5"
+    shutil.copy(stopped_run, new)
+    _as_an_older_file(stopped_run, old)
+    with h5py.File(old, "r") as f:
+        assert f["trajectory"]["centre"].id.get_create_plist().get_alloc_time() != h5py.h5d.ALLOC_TIME_EARLY
+    assert load(old)["events"] == load(new)["events"]
+    resume(new, progress=False, max_steps=24)
+    resume(old, progress=False, max_steps=24)
+    a, b = load(old)["trajectory"], load(new)["trajectory"]
+    assert np.array_equal(a["step"], np.arange(24))
+    for name in ("centre", "R", "Fn", "Fp", "area", "dp"):
+        assert np.abs(a[name] - b[name]).max() <= 1e-12, name

@@ -11,6 +11,8 @@ Two injectors, both seeded:
 * at the Python level: SIGKILL from inside h5py's dataset writes, attribute writes and flushes,
   and the rename that publishes a new version of the file.
 
+"Equals" includes: no temporary file of the killed writer is left once the run is resumed.
+
 Each killed run happens in a fork of one driver process (so the imports are paid once); the fall is
 short (the sphere on a coarse mesh, 16 steps with attachment at step 4, a snapshot every 5 steps,
 room for 8 rows at a time so that the rows' room grows twice)."""
@@ -150,7 +152,8 @@ _DRIVER = textwrap.dedent(r"""
         a, b = load(path), reference
         diff = max(float(np.abs(a["trajectory"][k] - b["trajectory"][k]).max())
                    for k in ("centre", "R", "Fn", "Fp", "taun", "taup", "area", "dp", "volume_lower"))
-        same = (a["status"] == b["status"] and a["events"] == b["events"]
+        leftovers = [n for n in os.listdir(os.path.dirname(path)) if n.endswith(".part")]
+        same = (not leftovers and a["status"] == b["status"] and a["events"] == b["events"]
                 and np.array_equal(a["trajectory"]["step"], b["trajectory"]["step"])
                 and sorted(a["snapshots"]) == sorted(b["snapshots"])
                 and load_checkpoint(path)["step"] == int(b["trajectory"]["step"][-1]))

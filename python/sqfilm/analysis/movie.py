@@ -18,8 +18,9 @@ import numpy as np
 
 from ..core.config import Config
 from ..core.surface import object_surface
+from ..io.outputs import atomic_output, check_output_file
 
-__all__ = ["make_movie", "MOVIE_FORMATS"]
+__all__ = ["make_movie", "movie_format", "MOVIE_FORMATS"]
 
 #: The movie formats (file suffixes) :func:`make_movie` writes.
 MOVIE_FORMATS = ("mp4", "gif")
@@ -32,15 +33,29 @@ _OBJECT_GREY = np.array([0.78, 0.78, 0.80])
 _LIGHT = np.array([-0.4, -0.6, 0.7]) / np.linalg.norm([-0.4, -0.6, 0.7])
 
 
-def _check_out(out: Path) -> str:
+def movie_format(out: Union[str, Path]) -> str:
+    """The format of a movie file, from its suffix.
+
+    Parameters
+    ----------
+    out : str or Path
+        The movie file.
+
+    Returns
+    -------
+    str
+        ``"mp4"`` or ``"gif"``.
+
+    Raises
+    ------
+    ValueError
+        For any other suffix.
+    """
+    out = Path(out)
     fmt = out.suffix.lower().lstrip(".")
     if fmt not in MOVIE_FORMATS:
         what = f"the suffix {out.suffix}" if out.suffix else "no suffix"
         raise ValueError(f"cannot write the movie {out}: {what} is not a movie format (use .mp4 or .gif)")
-    if out.is_dir():
-        raise ValueError(f"{out} is a directory, not a file")
-    if not out.resolve().parent.is_dir():
-        raise ValueError(f"cannot write {out}: the directory {out.resolve().parent} does not exist")
     return fmt
 
 
@@ -123,7 +138,7 @@ class _Frames:
 
 
 def make_movie(path: Union[str, Path], out: Union[str, Path], fps: float = 8.0,
-               steps: Optional[list] = None) -> Path:
+               steps: Optional[list] = None, overwrite: bool = False) -> Path:
     """Write a movie of a run's fall, one frame per snapshot.
 
     Parameters
@@ -136,6 +151,9 @@ def make_movie(path: Union[str, Path], out: Union[str, Path], fps: float = 8.0,
         Frames per second (default 8).
     steps : list of int, optional
         The snapshot steps to show (default: every snapshot of a recorded step).
+    overwrite : bool, optional
+        Replace ``out`` if it exists (else an OutputError, before any frame is drawn). The movie is
+        written whole or not at all (:func:`sqfilm.io.outputs.atomic_output`).
 
     Returns
     -------
@@ -158,7 +176,8 @@ def make_movie(path: Union[str, Path], out: Union[str, Path], fps: float = 8.0,
     from ..io.h5io import load
 
     path, out = Path(path), Path(out)
-    fmt = _check_out(out)
+    fmt = movie_format(out)
+    check_output_file(out, "out", force=overwrite)
     if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0.1 <= fps <= 60):
         raise ValueError(f"fps must be a number between 0.1 and 60, got {fps!r}")
     available = snapshot_steps(path)  # ValueError for a file that is not a run file
@@ -194,13 +213,15 @@ def make_movie(path: Union[str, Path], out: Union[str, Path], fps: float = 8.0,
     canvas = FigureCanvasAgg(fig)
     frames = _Frames(fig, cfg, z_range, norm)
     if fmt == "mp4":
+        # the temporary file has no .mp4 suffix: ffmpeg is told the container
         options = dict(fps=fps, codec="libx264", quality=7, pixelformat="yuv420p", macro_block_size=16,
-                       ffmpeg_log_level="error")
+                       ffmpeg_log_level="error", output_params=["-f", "mp4"])
     else:
         options = dict(duration=1000.0 / fps, loop=0)
-    with imageio.get_writer(out, format="FFMPEG" if fmt == "mp4" else "GIF", mode="I", **options) as writer:
-        for film, (centre, R), step in zip(films, poses, wanted):
-            frames.draw(film, centre, R, rows[step])
-            canvas.draw()
-            writer.append_data(np.asarray(canvas.buffer_rgba())[..., :3].copy())
+    with atomic_output(out, overwrite=overwrite) as tmp:
+        with imageio.get_writer(tmp, format="." + fmt, mode="I", **options) as writer:  # the format by name: tmp has no suffix
+            for film, (centre, R), step in zip(films, poses, wanted):
+                frames.draw(film, centre, R, rows[step])
+                canvas.draw()
+                writer.append_data(np.asarray(canvas.buffer_rgba())[..., :3].copy())
     return out

@@ -7,6 +7,8 @@ from typing import Optional, Sequence, Union
 
 import numpy as np
 
+from ..io.outputs import atomic_output
+
 __all__ = ["plot_film", "superquadric_outline", "draw_film", "trajectory_figure",
            "new_figure"]
 
@@ -150,12 +152,15 @@ def plot_film(
     path: Union[str, Path],
     title: Optional[str] = None,
     object_outline: Optional[Sequence[np.ndarray]] = None,
+    overwrite: bool = False,
 ) -> Path:
     """Draw the film as a 3D surface coloured by height and write it to ``path`` (PNG).
 
     vertices: (N, 3) float; faces: (M, 3) int; object_outline: optional sequence of (K, 3)
     polylines (e.g. from :func:`superquadric_outline`) drawn in black. Returns the path.
-    Bad shapes are a ValueError (from :func:`draw_film`), before anything is written.
+    Bad shapes are a ValueError (from :func:`draw_film`), before anything is written. The file is
+    written whole or not at all, and an existing one is replaced only if ``overwrite``
+    (:func:`sqfilm.io.outputs.atomic_output`).
 
     Parameters
     ----------
@@ -169,6 +174,8 @@ def plot_film(
         The figure's title.
     object_outline : sequence of ndarray, optional
         Polylines drawn in black.
+    overwrite : bool, optional
+        Replace ``path`` if it exists.
 
     Returns
     -------
@@ -186,7 +193,8 @@ def plot_film(
     fig.colorbar(surface, ax=ax, shrink=0.6, pad=0.12, label="z")
     if title:
         ax.set_title(title)
-    fig.savefig(path, format="png")
+    with atomic_output(path, overwrite=overwrite) as tmp:
+        fig.savefig(tmp, format="png")
     return path
 
 

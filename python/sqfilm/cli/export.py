@@ -5,13 +5,17 @@ from __future__ import annotations
 
 import argparse
 
-from .options import InputError, parse_int
+from ..io.outputs import OutputPlan
+from .options import InputError, add_force_option, parse_int
 
 __all__ = ['add_parser', 'run']
 
 
 def run(args: argparse.Namespace) -> int:
     """``sqfilm export``: one snapshot of a run as a mesh file, or every snapshot as a series.
+
+    Every file it writes is checked before anything is written (an existing one is refused unless
+    ``--force``).
 
     Parameters
     ----------
@@ -23,18 +27,27 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit code, 0 (bad input raises, for exit code 2).
     """
+    plan = OutputPlan(force=args.force)
+    plan.input(args.run, "RUN.h5")
     if args.all:  # no core needed: h5py and meshio only
         given = [flag for flag, value in (("--step", args.step), ("--format", args.format)) if value is not None]
         if given:
             raise InputError(f"--all writes every snapshot as VTU files and a .pvd collection: "
                              f"{' and '.join(given)} cannot be given with it")
-        from ..io.series import export_series
+        from ..io.series import export_series, series_files
 
-        print(export_series(args.run, out=args.out))  # ValueError: exit 2
+        directory, files = series_files(args.run, out=args.out)  # ValueError: exit 2
+        option = "--out" if args.out is not None else "the default --out"
+        plan.directory(directory, option)
+        for path in files:
+            plan.file(path, option)
+        print(export_series(args.run, out=directory, overwrite=args.force))
         return 0
-    from ..io.export import export_snapshot
+    from ..io.export import export_snapshot, export_target
 
-    print(export_snapshot(args.run, step=args.step, out=args.out, fmt=args.format))  # ValueError: exit 2
+    step, out, fmt = export_target(args.run, step=args.step, out=args.out, fmt=args.format)  # ValueError: exit 2
+    plan.file(out, "--out" if args.out is not None else "the default --out")
+    print(export_snapshot(args.run, step=step, out=out, fmt=fmt, overwrite=args.force))
     return 0
 
 
@@ -63,7 +76,9 @@ def add_parser(subparsers) -> None:
                    help="the step of the snapshot (default: the last snapshot)")
     p.add_argument("--out", default=None, metavar="FILE.vtu|.ply|.obj|DIR",
                    help="the mesh file to write (default: <RUN>_step<N>.vtu next to RUN.h5); with --all "
-                        "the directory (default: <RUN>_series next to RUN.h5)")
+                        "the directory (default: <RUN>_series next to RUN.h5); an existing file is an error "
+                        "unless --force")
     p.add_argument("--format", default=None, choices=FORMATS,
                    help="the mesh format (default: from the suffix of --out, else vtu)")
+    add_force_option(p, "the mesh files")
     p.set_defaults(handler=run)

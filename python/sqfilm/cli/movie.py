@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .options import parse_float
+from ..io.outputs import OutputPlan
+from .options import add_force_option, parse_float
 
 __all__ = ['add_parser', 'run']
 
@@ -23,10 +24,14 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit code, 0 (bad input raises ValueError, for exit code 2).
     """
-    from ..analysis.movie import make_movie  # no core needed: h5py, matplotlib, imageio
+    from ..analysis.movie import make_movie, movie_format  # no core needed: h5py, matplotlib, imageio
 
     out = Path(args.out) if args.out is not None else Path(args.run).with_suffix(".mp4")
-    print(make_movie(args.run, out, fps=args.fps))
+    movie_format(out)  # ValueError: exit 2
+    plan = OutputPlan(force=args.force)
+    plan.input(args.run, "RUN.h5")
+    plan.file(out, "--out" if args.out is not None else "the default --out")
+    print(make_movie(args.run, out, fps=args.fps, overwrite=args.force))
     return 0
 
 
@@ -47,6 +52,8 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument("run", metavar="RUN.h5", help="the run file")
     p.add_argument("--out", default=None, metavar="FILE.mp4|.gif",
-                   help="the movie to write (default: RUN.mp4 next to RUN.h5)")
+                   help="the movie to write (default: RUN.mp4 next to RUN.h5); an existing file is an error "
+                        "unless --force")
     p.add_argument("--fps", type=parse_float, default=8.0, metavar="N", help="frames per second (default 8)")
+    add_force_option(p, "the movie")
     p.set_defaults(handler=run)

@@ -23,9 +23,10 @@ import numpy as np
 
 from ..core.config import Config
 from ..core.surface import object_surface
-from .export import open_run_file, read_film, snapshot_steps
+from .export import read_film, snapshot_steps
+from .outputs import OutputError, atomic_output, check_output_directory, check_output_file
 
-__all__ = ["export_series", "SERIES_FIELDS"]
+__all__ = ["export_series", "series_files", "SERIES_FIELDS"]
 
 #: The field data of every VTU file of a series (trajectory values of its step).
 SERIES_FIELDS = ("step", "z0", "attached", "area", "dp", "Fn", "Fp", "F", "taun", "taup")
@@ -76,11 +77,13 @@ def _add_field_data(path: Path, fields: Dict[str, np.ndarray]) -> None:
     path.write_text(text[:at] + block + text[at:], encoding="utf-8")
 
 
-def _write_vtu(path: Path, vertices: np.ndarray, faces: np.ndarray, point_data: dict, fields: dict) -> None:
+def _write_vtu(path: Path, vertices: np.ndarray, faces: np.ndarray, point_data: dict, fields: dict,
+               overwrite: bool) -> None:
     import meshio
 
-    meshio.write(path, meshio.Mesh(vertices, [("triangle", faces)], point_data=point_data), file_format="vtu")
-    _add_field_data(path, fields)
+    with atomic_output(path, overwrite=overwrite) as tmp:
+        meshio.write(tmp, meshio.Mesh(vertices, [("triangle", faces)], point_data=point_data), file_format="vtu")
+        _add_field_data(tmp, fields)
 
 
 def _collection(entries: List[tuple]) -> str:
@@ -94,9 +97,63 @@ def _collection(entries: List[tuple]) -> str:
     return '<?xml version="1.0"?>\n' + ElementTree.tostring(root, encoding="unicode") + "\n"
 
 
-def export_series(path: Union[str, Path], out: Union[str, Path, None] = None,
-                  object_grid: int = _OBJECT_GRID) -> Path:
+def _series_plan(path: Path, out) -> Tuple[Path, List[int], Dict[int, dict], Config]:
+    """The directory, the snapshot steps with a recorded row, those rows and the config."""
+    steps = snapshot_steps(path)  # the file's own errors first (missing, not a run file, damaged)
+    if not steps:
+        raise ValueError(f"{path} has no snapshots (write them with --snapshot-every N)")
+    rows, cfg = _rows_by_step(path)
+    steps = [s for s in steps if s in rows]  # a snapshot of a step whose row a kill cut off has no pose
+    if not steps:
+        raise ValueError(f"{path} has no snapshot of a recorded step")
+    directory = Path(out) if out is not None else path.with_name(f"{path.stem}_series")
+    return directory, steps, rows, cfg
+
+
+def _names(path: Path, steps: List[int]) -> Tuple[Dict[int, Tuple[str, str]], str]:
+    width = len(str(steps[-1]))
+    names = {step: (f"{path.stem}_film_{step:0{width}d}.vtu", f"{path.stem}_object_{step:0{width}d}.vtu")
+             for step in steps}
+    return names, f"{path.stem}.pvd"
+
+
+def series_files(path: Union[str, Path], out: Union[str, Path, None] = None) -> Tuple[Path, List[Path]]:
+    """The directory and the files :func:`export_series` would write, from the run file's
+    snapshot list alone (what a command checks before it writes).
+
+    Parameters
+    ----------
+    path : str or Path
+        The run file.
+    out : str or Path, optional
+        The directory (default ``<run>_series`` next to the run file).
+
+    Returns
+    -------
+    directory : Path
+        The directory.
+    files : list of Path
+        Every VTU file, then the ``.pvd`` collection.
+
+    Raises
+    ------
+    ValueError
+        One line, if the file is not a run file or holds no snapshot of a recorded step.
+    """
+    path = Path(path)
+    directory, steps, _, _ = _series_plan(path, out)
+    names, collection = _names(path, steps)
+    files = [directory / name for step in steps for name in names[step]]
+    return directory, files + [directory / collection]
+
+
+def export_series(path: Union[str, Path], out: Union[str, Path, None] = None, object_grid: int = _OBJECT_GRID,
+                  overwrite: bool = False) -> Path:
     """Write every snapshot of a run, film and object, as a ParaView time series.
+
+    Every file is checked before any is written (an existing one is refused unless
+    ``overwrite``) and then written whole or not at all
+    (:func:`sqfilm.io.outputs.atomic_output`).
 
     Parameters
     ----------
@@ -107,6 +164,8 @@ def export_series(path: Union[str, Path], out: Union[str, Path, None] = None,
         directory ``<run>_series`` next to the run file.
     object_grid : int, optional
         Intervals per cube edge of the object's surface mesh (:func:`sqfilm.core.surface.object_surface`).
+    overwrite : bool, optional
+        Replace files of the series that exist.
 
     Returns
     -------
@@ -116,40 +175,36 @@ def export_series(path: Union[str, Path], out: Union[str, Path, None] = None,
     Raises
     ------
     ValueError
-        One line, if the file is not a run file, holds no snapshot of a recorded step, or ``out``
-        cannot be a directory.
+        One line, if the file is not a run file or holds no snapshot of a recorded step, or if
+        ``out`` cannot be a directory or a file of the series exists (without ``overwrite``).
     """
     path = Path(path)
-    with open_run_file(path):
-        pass  # the file's own errors first, before any directory is made
-    steps = snapshot_steps(path)
-    if not steps:
-        raise ValueError(f"{path} has no snapshots (write them with --snapshot-every N)")
-    rows, cfg = _rows_by_step(path)
-    steps = [s for s in steps if s in rows]  # a snapshot of a step whose row a kill cut off has no pose
-    if not steps:
-        raise ValueError(f"{path} has no snapshot of a recorded step")
-    directory = Path(out) if out is not None else path.with_name(f"{path.stem}_series")
-    if directory.exists() and not directory.is_dir():
-        raise ValueError(f"cannot write the series into {directory}: it is a file, not a directory")
-    if not directory.exists():
-        if not directory.resolve().parent.is_dir():
-            raise ValueError(f"cannot write the series into {directory}: the directory "
-                             f"{directory.resolve().parent} does not exist")
+    directory, steps, rows, cfg = _series_plan(path, out)
+    check_output_directory(directory, "out")
+    names, collection_name = _names(path, steps)
+    planned = [directory / name for step in steps for name in names[step]] + [directory / collection_name]
+    if directory.is_dir():
+        for file in planned:
+            check_output_file(file, "out", force=overwrite)
+    else:
         directory.mkdir()
-    width = len(str(steps[-1]))
     entries = []
     for step in steps:
         film = read_film(path, step)
         row = rows[step]
         fields = _field_data(row, cfg)
-        film_name = f"{path.stem}_film_{step:0{width}d}.vtu"
+        film_name, object_name = names[step]
         _write_vtu(directory / film_name, film.vertices, film.faces,
-                   {"z": film.vertices[:, 2].copy(), "tag": film.tags}, fields)
+                   {"z": film.vertices[:, 2].copy(), "tag": film.tags}, fields, overwrite)
         vertices, faces = object_surface(cfg.lam, cfg.r_s, row["centre"], row["R"], object_grid)
-        object_name = f"{path.stem}_object_{step:0{width}d}.vtu"
-        _write_vtu(directory / object_name, vertices, faces, {"z": vertices[:, 2].copy()}, fields)
+        _write_vtu(directory / object_name, vertices, faces, {"z": vertices[:, 2].copy()}, fields, overwrite)
         entries += [(step, 0, "film", film_name), (step, 1, "object", object_name)]
-    collection = directory / f"{path.stem}.pvd"
-    collection.write_text(_collection(entries), encoding="utf-8")
+    collection = directory / collection_name
+    try:
+        with atomic_output(collection, overwrite=overwrite) as tmp:
+            tmp.write_text(_collection(entries), encoding="utf-8")
+    except OutputError:
+        raise
+    except OSError as exc:
+        raise ValueError(f"cannot write {collection}: {exc.strerror or exc}") from None
     return collection

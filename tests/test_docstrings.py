@@ -61,22 +61,22 @@ def _objects():
 OBJECTS = _objects()
 
 
-def _is_enum(name):
-    import enum
-
+def _foreign_signature(name):
+    """A class whose constructor is not sqfilm's (an Enum's, argparse's): its parameters are not
+    the class's to document."""
     module, _, attr = name.rpartition(".")
     try:
         obj = getattr(importlib.import_module(module), attr)
     except ImportError:  # a method: module.Class.method
         return False
-    return inspect.isclass(obj) and issubclass(obj, enum.Enum)
+    return inspect.isclass(obj) and not getattr(obj.__init__, "__module__", "").startswith("sqfilm")
 
 
 @pytest.mark.parametrize("name", OBJECTS)
 def test_public_objects_have_numpydoc_docstrings(name):
-    """numpydoc's own validation of the object finds none of the errors in CHECKS (an Enum's
-    signature is the enum machinery's, so its parameters are not checked)."""
-    checks = CHECKS - {"PR01", "PR02"} if _is_enum(name) else CHECKS
+    """numpydoc's own validation of the object finds none of the errors in CHECKS (the parameters
+    of a class whose constructor is the enum machinery's or argparse's are not checked)."""
+    checks = CHECKS - {"PR01", "PR02"} if _foreign_signature(name) else CHECKS
     errors = [f"{code}: {message}" for code, message in numpydoc_validate.validate(name)["errors"]
               if code in checks]
     assert not errors, "\n".join(errors)
@@ -97,11 +97,11 @@ def test_every_config_field_is_documented_with_units_or_range():
 
     documented = ClassDoc(Config)["Parameters"]
     assert [n for p in documented for n in p.name.split(", ")] == list(Config.field_names())
-    quantity = re.compile(r"\[(r_s|r_s\^2|r_s\^3|gamma|gamma r_s|rad|1)\]|between|>=|one of|positive|even")
     for p in documented:
         text = " ".join(p.desc)
         assert p.type, p.name
-        assert quantity.search(text), f"{p.name}: {text}"
+        assert re.search(r"\[[^\]]+\]", text), f"{p.name} has no [unit]: {text}"
+        assert re.search(r"between|one of", text), f"{p.name} has no range: {text}"
 
 
 def test_every_module_has_a_page_in_the_sphinx_sources():

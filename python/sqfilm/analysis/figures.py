@@ -594,7 +594,22 @@ def figure_files(source: Union[str, Path], out_dir: Union[str, Path], prefix: st
     """Every file :func:`make_figures` may write for ``source`` into ``out_dir`` (each figure whose
     data may be present, PNG and PDF), found from names alone (the kind in ``sweep.json``, the
     directory and file names) without reading a trajectory: what a command checks before drawing.
-    ValueError for a source that is none of a trajectory file, a sweep or a directory of sweeps."""
+    ValueError for a source that is none of a trajectory file, a sweep or a directory of sweeps.
+
+    Parameters
+    ----------
+    source : str or Path
+        A sweep directory, a directory of sweeps, or a run file.
+    out_dir : str or Path
+        Where the figures go.
+    prefix : str, optional
+        Put before every file name.
+
+    Returns
+    -------
+    list of Path
+        The files.
+    """
     source, out_dir = Path(source), Path(out_dir)
     if source.is_file():
         stems = [(prefix + _safe_tag(source.stem), ("fall", "films"))]

@@ -64,7 +64,18 @@ _PATH_ERRORS = (PermissionError, FileNotFoundError, NotADirectoryError, IsADirec
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run the command line; returns the exit code (see the module docstring)."""
+    """Run the command line; returns the exit code (see the module docstring).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code (0, 1, 2, 3 or 130).
+    """
     try:
         from . import commands  # numpy, the Config, the parsers: may take a moment, may be interrupted
 

@@ -16,7 +16,13 @@ COMMANDS = (equilibrium, probe, run, sweep, info, export, movie, plot, report)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``sqfilm`` argument parser (one subparser per command)."""
+    """The ``sqfilm`` argument parser (one subparser per command).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser.
+    """
     from .. import __version__ as version
 
     parser = Parser(prog=PROG, description="A super-quadric object falling through a soap film in a tube. "
@@ -34,7 +40,18 @@ _NEGATIVE_VALUE = re.compile(r"^-(?:\d|\.\d|pi|π|inf|nan)", re.IGNORECASE)
 
 def join_negative_values(argv: Sequence[str]) -> list:
     """``--psi0 -0.25pi`` -> ``--psi0=-0.25pi``: argparse takes ``-0.25pi``, ``-pi/4`` and
-    ``-1e-2`` for option names, so a negative value is glued to the option before it."""
+    ``-1e-2`` for option names, so a negative value is glued to the option before it.
+
+    Parameters
+    ----------
+    argv : sequence of str
+        The command-line words.
+
+    Returns
+    -------
+    list of str
+        The words with negative values joined to their options.
+    """
     out: list = []
     for token in argv:
         if (out and _NEGATIVE_VALUE.match(token) and out[-1].startswith("--") and "=" not in out[-1]
@@ -47,7 +64,18 @@ def join_negative_values(argv: Sequence[str]) -> list:
 
 def run(argv: Sequence[str]) -> int:
     """Parse ``argv`` and run its command; bad input is one line and exit code 2, a failed
-    computation exit code 1 (``KeyboardInterrupt`` and other errors are left to :func:`sqfilm.cli.main`)."""
+    computation exit code 1 (``KeyboardInterrupt`` and other errors are left to :func:`sqfilm.cli.main`).
+
+    Parameters
+    ----------
+    argv : sequence of str
+        The command-line words after ``sqfilm``.
+
+    Returns
+    -------
+    int
+        The exit code.
+    """
     try:
         args = build_parser().parse_args(join_negative_values(argv))
         return int(args.handler(args))

@@ -37,7 +37,18 @@ def _summary(result, cfg: Config) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``sqfilm equilibrium``: one equilibrium, printed (or as JSON), optionally drawn."""
+    """``sqfilm equilibrium``: one equilibrium, printed (or as JSON), optionally drawn.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the subcommand.
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 1 a solver failure (bad input raises, for exit code 2).
+    """
     cfg = config_from_args(args)
     png = None
     if args.png is not None:
@@ -88,7 +99,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> None:
-    """The ``equilibrium`` subcommand."""
+    """The ``equilibrium`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of ``sqfilm``.
+    """
     p = subparsers.add_parser(
         "equilibrium",
         help="equilibrate the film for one fixed pose of the object",

@@ -21,14 +21,38 @@ class InputError(Exception):
 
 
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line, raised to :func:`sqfilm.cli.main` (no usage dump)."""
+    """An ArgumentParser whose errors are one line, raised to :func:`sqfilm.cli.main` (no usage dump).
+    """
 
     def error(self, message: str):  # type: ignore[override]
+        """Raise the parser's error as an :class:`InputError` (one line, exit code 2).
+
+        Parameters
+        ----------
+        message : str
+            What argparse found wrong.
+
+        Raises
+        ------
+        InputError
+            Always.
+        """
         raise InputError(message)
 
 
 def parse_angle_text(text: str) -> float:
-    """An angle option: radians or a multiple of pi (``0.3pi``, ``pi/4``)."""
+    """An angle option: radians or a multiple of pi (``0.3pi``, ``pi/4``).
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+
+    Returns
+    -------
+    float
+        The angle [rad].
+    """
     try:
         return parse_angle(text)
     except ValueError as exc:
@@ -36,7 +60,18 @@ def parse_angle_text(text: str) -> float:
 
 
 def parse_float(text: str) -> float:
-    """A real-number option."""
+    """A real-number option.
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+
+    Returns
+    -------
+    float
+        The number.
+    """
     try:
         return float(text)
     except ValueError:
@@ -44,7 +79,18 @@ def parse_float(text: str) -> float:
 
 
 def parse_int(text: str) -> int:
-    """An integer option."""
+    """An integer option.
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+
+    Returns
+    -------
+    int
+        The integer.
+    """
     try:
         return int(text)
     except ValueError:
@@ -53,7 +99,23 @@ def parse_int(text: str) -> int:
 
 def add_option(group, flag: str, field: str, kind: Callable, help: str, **kwargs) -> None:
     """An option that sets the Config field ``field`` (dest ``cfg_<field>``); default None, so only
-    options given on the command line override the config file."""
+    options given on the command line override the config file.
+
+    Parameters
+    ----------
+    group : argparse._ArgumentGroup
+        Where the option goes.
+    flag : str
+        The option (``--edge``).
+    field : str
+        The Config field it sets.
+    kind : callable
+        Parses the option's text.
+    help : str
+        The help text.
+    **kwargs
+        More arguments of ``add_argument``.
+    """
     if "choices" not in kwargs:
         kwargs.setdefault("metavar", field.upper())
     group.add_argument(flag, dest=f"cfg_{field}", type=kind, default=None, help=help, **kwargs)
@@ -61,12 +123,29 @@ def add_option(group, flag: str, field: str, kind: Callable, help: str, **kwargs
 
 def config_help(field: str) -> str:
     """The option help of a Config field: meaning, unit, allowed range and default (from the one
-    parameter table, :data:`sqfilm.core.config.PARAMETERS`)."""
+    parameter table, :data:`sqfilm.core.config.PARAMETERS`).
+
+    Parameters
+    ----------
+    field : str
+        A Config field.
+
+    Returns
+    -------
+    str
+        The help text.
+    """
     return next(p for p in PARAMETERS if p.name == field).help()
 
 
 def add_config_options(parser: argparse.ArgumentParser) -> None:
-    """The model, mesh and solver parameters of :class:`~sqfilm.Config`, and ``--config``."""
+    """The model, mesh and solver parameters of :class:`~sqfilm.Config`, and ``--config``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("--config", metavar="FILE.toml", default=None,
                         help="read parameters from a TOML file (options given here override it; every value in "
                              "it is checked all the same)")
@@ -86,7 +165,13 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_pose_options(parser: argparse.ArgumentParser) -> None:
-    """The object's (initial) pose: centre and the angles of ``R = Rz(psi0) Ry(theta0) Rx(phi0)``."""
+    """The object's (initial) pose: centre and the angles of ``R = Rz(psi0) Ry(theta0) Rx(phi0)``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     pose = parser.add_argument_group("pose (angles in radians or as 0.3pi, pi/4)")
     for flag, field in (("--x0", "x0"), ("--y0", "y0"), ("--z0", "z0")):
         add_option(pose, flag, field, parse_float, config_help(field))
@@ -95,7 +180,15 @@ def add_pose_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_fall_options(parser: argparse.ArgumentParser, title: str) -> None:
-    """The parameters of the quasi-static fall itself (``run`` and ``sweep``)."""
+    """The parameters of the quasi-static fall itself (``run`` and ``sweep``).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    title : str
+        The title of the option group.
+    """
     fall = parser.add_argument_group(title)
     add_option(fall, "--epsilon", "epsilon", parse_float, config_help("epsilon"))
     add_option(fall, "--max-steps", "max_steps", parse_int, config_help("max_steps"), metavar="N")
@@ -104,7 +197,15 @@ def add_fall_options(parser: argparse.ArgumentParser, title: str) -> None:
 
 def add_force_option(parser: argparse.ArgumentParser, what: str = "the files this command writes") -> None:
     """``--force``: replace existing outputs (never a directory, a device, or a file another
-    process is writing)."""
+    process is writing).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    what : str, optional
+        What ``--force`` replaces, for the help text.
+    """
     parser.add_argument("--force", action="store_true",
                         help=f"replace {what} if they exist (without it an existing file is an error, "
                              f"exit 2, and is left untouched); never a directory, a device or a file that "
@@ -113,7 +214,18 @@ def add_force_option(parser: argparse.ArgumentParser, what: str = "the files thi
 
 def config_values(args: argparse.Namespace) -> dict:
     """The Config values of the parsed options: the ``--config`` file's values, each checked on its
-    own (even those an option overrides; an error names the file), overridden by given options."""
+    own (even those an option overrides; an error names the file), overridden by given options.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+
+    Returns
+    -------
+    dict
+        Field -> value.
+    """
     values: dict = {}
     path = getattr(args, "config", None)
     if path is not None:
@@ -135,7 +247,20 @@ def config_values(args: argparse.Namespace) -> dict:
 
 
 def config_from_args(args: argparse.Namespace, **fixed) -> Config:
-    """The Config of the parsed options (:func:`config_values`, then ``fixed`` values)."""
+    """The Config of the parsed options (:func:`config_values`, then ``fixed`` values).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    **fixed
+        Values that the command sets itself (over any option).
+
+    Returns
+    -------
+    Config
+        The validated config.
+    """
     values = config_values(args)
     values.update(fixed)
     try:
@@ -146,13 +271,39 @@ def config_from_args(args: argparse.Namespace, **fixed) -> Config:
 
 
 def steps_text(events, kind: str) -> str:
-    """The steps of the events of ``kind``, as text (``"never"`` if none)."""
+    """The steps of the events of ``kind``, as text (``"never"`` if none).
+
+    Parameters
+    ----------
+    events : sequence of (str, int)
+        ``(kind, step)`` of the events.
+    kind : str
+        The kind to list.
+
+    Returns
+    -------
+    str
+        The steps, comma-separated.
+    """
     steps = [str(step) for name, step in events if name == kind]
     return ", ".join(steps) if steps else "never"
 
 
 def fail(message: str, code: int) -> int:
-    """Print ``message`` as the one error line and return the exit code ``code``."""
+    """Print ``message`` as the one error line and return the exit code ``code``.
+
+    Parameters
+    ----------
+    message : str
+        The error.
+    code : int
+        The exit code.
+
+    Returns
+    -------
+    int
+        ``code``.
+    """
     line = " ".join(message.split())  # exactly one line
     print(f"{PROG}: error: {line}", file=sys.stderr)
     return code

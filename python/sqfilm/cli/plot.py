@@ -27,7 +27,21 @@ def notes_to_stderr() -> None:
 
 def plan_figures(plan: OutputPlan, source: Path, out: Path, option: str, prefix: str = "") -> None:
     """Add every figure file drawing ``source`` into ``out`` may write to ``plan`` (each checked:
-    an existing one is an error unless --force)."""
+    an existing one is an error unless --force).
+
+    Parameters
+    ----------
+    plan : OutputPlan
+        The command's outputs.
+    source : Path
+        What is drawn.
+    out : Path
+        The figures' directory.
+    option : str
+        The option that named it (for messages).
+    prefix : str, optional
+        Put before every file name.
+    """
     from ..analysis.figures import figure_files
 
     for path in figure_files(source, out, prefix=prefix):
@@ -35,7 +49,18 @@ def plan_figures(plan: OutputPlan, source: Path, out: Path, option: str, prefix:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``sqfilm plot``: the paper's figures from a run file or sweeps."""
+    """``sqfilm plot``: the paper's figures from a run file or sweeps.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the subcommand.
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 1 a solver failure (bad input raises, for exit code 2).
+    """
     source = Path(args.source)
     if not source.exists():
         raise InputError(f"no such file or directory: {args.source}")
@@ -55,7 +80,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> None:
-    """The ``plot`` subcommand."""
+    """The ``plot`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of ``sqfilm``.
+    """
     p = subparsers.add_parser(
         "plot",
         help="draw the paper's figures from a run file, a sweep directory or a directory of sweeps",

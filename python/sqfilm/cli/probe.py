@@ -32,7 +32,18 @@ def _probe_config(args: argparse.Namespace) -> Config:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``sqfilm probe``: the film along a prescribed vertical path, written to HDF5."""
+    """``sqfilm probe``: the film along a prescribed vertical path, written to HDF5.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the subcommand.
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 1 a solver failure (bad input raises, for exit code 2).
+    """
     cfg = _probe_config(args)
     from ..engine.paths import check_path  # no core: the path's size is checked before any core import
 
@@ -59,7 +70,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> None:
-    """The ``probe`` subcommand."""
+    """The ``probe`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of ``sqfilm``.
+    """
     from ..engine.paths import MAX_PROBE_POSES, MIN_DZ
 
     p = subparsers.add_parser(

@@ -13,7 +13,18 @@ __all__ = ['add_parser', 'run']
 
 
 def run(args: argparse.Namespace) -> int:
-    """``sqfilm report``: the reproduction report of a directory of sweeps."""
+    """``sqfilm report``: the reproduction report of a directory of sweeps.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the subcommand.
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 1 a solver failure (bad input raises, for exit code 2).
+    """
     root = Path(args.root)
     if not root.is_dir():
         raise InputError(f"no such directory: {args.root}" if not root.exists() else
@@ -38,7 +49,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> None:
-    """The ``report`` subcommand."""
+    """The ``report`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of ``sqfilm``.
+    """
     p = subparsers.add_parser(
         "report",
         help="write DIR/reproduction.md: the paper's claims judged against the sweeps, with figures",

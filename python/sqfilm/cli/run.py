@@ -84,7 +84,18 @@ def _resume_plan(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
-    """``sqfilm run``: the quasi-static fall (or its resumption), written to HDF5 with its figure."""
+    """``sqfilm run``: the quasi-static fall (or its resumption), written to HDF5 with its figure.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the subcommand.
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 1 a solver failure (bad input raises, for exit code 2).
+    """
     if args.resume is not None:
         out, figure, overrides = _resume_plan(args)
     else:
@@ -132,7 +143,13 @@ def _stored_config(path: Path) -> dict:
 
 
 def add_parser(subparsers) -> None:
-    """The ``run`` subcommand."""
+    """The ``run`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of ``sqfilm``.
+    """
     p = subparsers.add_parser(
         "run",
         help="drop the object through the film (the quasi-static fall) and record it",

@@ -22,7 +22,18 @@ _ADDRESS = re.compile(rf"^(?:(?:tcp|tls|ucx|ws|wss)://{_HOST}(?::\d{{1,5}})?/?|{
 
 
 def check_scheduler(address: str) -> str:
-    """A Dask scheduler address (``tcp://host:8786``, ``host:8786``), checked by its form alone."""
+    """A Dask scheduler address (``tcp://host:8786``, ``host:8786``), checked by its form alone.
+
+    Parameters
+    ----------
+    address : str
+        The address given.
+
+    Returns
+    -------
+    str
+        The address, with ``tcp://`` if it had no scheme.
+    """
     if not _ADDRESS.match(address):
         shown = address if len(address) <= 60 else address[:57] + "..."
         raise InputError(f"--scheduler must be a Dask scheduler address such as tcp://host:8786, got {shown!r}")
@@ -30,7 +41,13 @@ def check_scheduler(address: str) -> str:
 
 
 def physical_memory() -> float:
-    """The machine's memory in bytes (inf if unknown)."""
+    """The machine's memory in bytes (inf if unknown).
+
+    Returns
+    -------
+    float
+        Bytes.
+    """
     try:
         return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (ValueError, OSError, AttributeError):
@@ -38,7 +55,18 @@ def physical_memory() -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``sqfilm sweep``: one of the studies, on a local pool or a Dask cluster."""
+    """``sqfilm sweep``: one of the studies, on a local pool or a Dask cluster.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the subcommand.
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 1 a solver failure (bad input raises, for exit code 2).
+    """
     from ..studies.catalogue import runs_of, select
     from ..studies.outcomes import class_fractions
 
@@ -96,7 +124,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> None:
-    """The ``sweep`` subcommand."""
+    """The ``sweep`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of ``sqfilm``.
+    """
     from ..studies.catalogue import KINDS
 
     p = subparsers.add_parser(

@@ -94,7 +94,24 @@ def estimated_faces(r_c: float, r_s: float, edge: float, edge_far: float) -> flo
     free one far below the object), with the target edge ``min(edge + 0.3 d, edge_far)`` at a
     distance d from that disk, and 5 faces per ``edge^2`` of area (the core's meshes). Within
     0.92-1.33 of the meshes the core builds (free and attached films of 1000 to 630000 faces,
-    tests/test_limits.py)."""
+    tests/test_limits.py).
+
+    Parameters
+    ----------
+    r_c : float
+        The tube radius [L].
+    r_s : float
+        The object size [L].
+    edge : float
+        The target edge length at the object [L].
+    edge_far : float
+        The target edge length far from it [L].
+
+    Returns
+    -------
+    float
+        The estimated number of faces.
+    """
     r_s = min(r_s, r_c)
     g = SIZING_GROWTH
     # edge + g d grows until it reaches edge_far at d_far, then stays there
@@ -127,6 +144,25 @@ class Param:
     such as ``0.3pi``) or ``"choice"``. ``low``/``high``: the bounds of the value on its own
     (inclusive); ``relation``: how it is bounded by other fields (checked on the whole config);
     ``optional``: the default used when the value is None (the field may then be None).
+
+    Parameters
+    ----------
+    name : str
+        The field.
+    meaning : str
+        What it is, in a few words.
+    unit : str
+        Its unit (``L`` the length unit, ``F`` the force unit; empty for a plain number).
+    kind : str
+        ``"real"``, ``"int"``, ``"even"``, ``"angle"`` or ``"choice"``.
+    low, high : float, optional
+        The inclusive bounds of the value on its own.
+    relation : str, optional
+        How other fields bound it, in words.
+    optional : str, optional
+        What None stands for, if the field may be None.
+    choices : tuple of str, optional
+        The allowed values of a choice.
     """
 
     name: str
@@ -141,10 +177,23 @@ class Param:
 
     @property
     def default(self) -> Any:
+        """The field's default value in :class:`Config`.
+
+        Returns
+        -------
+        object
+            The default.
+        """
         return next(f.default for f in fields(Config) if f.name == self.name)
 
     def bounds_text(self) -> str:
-        """The range on its own: ``"an even integer between 2 and 40"``."""
+        """The range on its own: ``"an even integer between 2 and 40"``.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         if self.kind == "choice":
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.kind == "angle":
@@ -153,7 +202,13 @@ class Param:
         return f"{what} between {_num(self.low)} and {_num(self.high)}"
 
     def range_text(self) -> str:
-        """The whole allowed range, relations and the meaning of None included."""
+        """The whole allowed range, relations and the meaning of None included.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         text = self.bounds_text()
         if self.relation:
             text += f", {self.relation}"
@@ -162,19 +217,43 @@ class Param:
         return text
 
     def default_text(self) -> str:
+        """The default as text (what None stands for, for an optional field).
+
+        Returns
+        -------
+        str
+            The text.
+        """
         if self.optional:
             return self.optional
         value = self.default
         return repr(value) if isinstance(value, str) else _num(value)
 
     def help(self) -> str:
-        """The option help of the command line: meaning, unit, range, default."""
+        """The option help of the command line: meaning, unit, range, default.
+
+        Returns
+        -------
+        str
+            The help text.
+        """
         unit = f" [{self.unit}]" if self.unit else ""
         text = self.bounds_text() + (f", {self.relation}" if self.relation else "")
         return f"{self.meaning}{unit}: {text} (default {self.default_text()})".replace("%", "%%")
 
     def check(self, value: object) -> Any:
-        """``value`` normalised (float, int or str), or ValueError naming the field and its range."""
+        """``value`` normalised (float, int or str), or ValueError naming the field and its range.
+
+        Parameters
+        ----------
+        value : object
+            A value of the field.
+
+        Returns
+        -------
+        object
+            The value normalised.
+        """
         if value is None and self.optional:
             return None
         if self.kind == "choice":
@@ -249,7 +328,20 @@ _BY_NAME = {p.name: p for p in PARAMETERS}
 
 def check_field(name: str, value: object) -> Any:
     """The value of field ``name`` checked on its own (type and bounds) and normalised; relations
-    to other fields are checked by :class:`Config`. ValueError (one line) naming the field."""
+    to other fields are checked by :class:`Config`. ValueError (one line) naming the field.
+
+    Parameters
+    ----------
+    name : str
+        The field.
+    value : object
+        Its value.
+
+    Returns
+    -------
+    object
+        The value normalised.
+    """
     if name not in _BY_NAME:
         raise ValueError(f"unknown config key {name!r}; known keys: {', '.join(_BY_NAME)}")
     return _BY_NAME[name].check(value)
@@ -257,7 +349,18 @@ def check_field(name: str, value: object) -> Any:
 
 def require_config(cfg: object) -> "Config":
     """``cfg`` if it is a :class:`Config`; a TypeError saying what to pass instead otherwise (the
-    library's entry points check their config with it)."""
+    library's entry points check their config with it).
+
+    Parameters
+    ----------
+    cfg : object
+        What was passed as a config.
+
+    Returns
+    -------
+    Config
+        ``cfg``.
+    """
     if not isinstance(cfg, Config):
         raise TypeError(f"cfg must be a sqfilm.Config (for example sqfilm.Config(lam=10), or "
                         f"sqfilm.Config.from_dict(d) for a dict), got {type(cfg).__name__}")
@@ -608,7 +711,18 @@ class Config:
 
 def parameter_table(markdown: bool = True) -> str:
     """The table of :data:`PARAMETERS`: name, meaning, unit, default, allowed range. Markdown (the
-    table of docs/model.md) or plain text (the one in :class:`Config`'s docstring)."""
+    table of docs/model.md) or plain text (the one in :class:`Config`'s docstring).
+
+    Parameters
+    ----------
+    markdown : bool, optional
+        Markdown (True) or plain text.
+
+    Returns
+    -------
+    str
+        The table.
+    """
     if markdown:
         lines = ["| name | meaning | unit | default | allowed range |", "|---|---|---|---|---|"]
         for p in PARAMETERS:

@@ -57,7 +57,18 @@ def solver_options(cfg: Config, upkeep: bool = True):
 
 def as_centre(centre) -> np.ndarray:
     """``centre`` as a finite (3,) float array; ValueError for any other shape or value (a (1, 3)
-    array is not silently flattened)."""
+    array is not silently flattened).
+
+    Parameters
+    ----------
+    centre : array_like
+        A centre.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The centre.
+    """
     try:
         c = np.array(centre, dtype=float)
     except (TypeError, ValueError):
@@ -69,7 +80,18 @@ def as_centre(centre) -> np.ndarray:
 
 def as_rotation(R) -> np.ndarray:
     """``R`` as a (3, 3) rotation matrix (orthonormal to 1e-9, det +1); ValueError otherwise (a
-    flat 9-vector is not silently reshaped)."""
+    flat 9-vector is not silently reshaped).
+
+    Parameters
+    ----------
+    R : array_like
+        A rotation matrix.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation.
+    """
     try:
         m = np.array(R, dtype=float)
     except (TypeError, ValueError):
@@ -82,7 +104,18 @@ def as_rotation(R) -> np.ndarray:
 
 
 def as_attached(attached) -> Optional[bool]:
-    """``attached`` as None, True or False; ValueError for anything else (``"yes"`` is not True)."""
+    """``attached`` as None, True or False; ValueError for anything else (``"yes"`` is not True).
+
+    Parameters
+    ----------
+    attached : object
+        The contact state asked for.
+
+    Returns
+    -------
+    bool or None
+        The contact state.
+    """
     if attached is None or isinstance(attached, (bool, np.bool_)):
         return None if attached is None else bool(attached)
     raise ValueError(f"attached must be None (attached iff the object crosses the rest plane), True or "

@@ -36,6 +36,24 @@ def simulate(cfg: Config, out=None, progress: bool = True, tracker: Optional[Fil
     (:class:`~sqfilm.core.status.RunStatus`): detached (the normal end), completed (max_steps
     reached first), stopped (interrupted), reached_boundary (the object came within d_c of the tube
     wall or base) or failed (the solver failed).
+
+    Parameters
+    ----------
+    cfg : Config
+        The parameters; the fall starts at its initial pose.
+    out : str or Path, optional
+        The run file to write.
+    progress : bool, optional
+        Whether to show a progress bar.
+    tracker : FilmTracker, optional
+        The tracker to use (default: a new one).
+    overwrite : bool, optional
+        Replace ``out`` if it exists.
+
+    Returns
+    -------
+    Trajectory
+        The status, events and one row per step.
     """
     cfg = require_config(cfg)
     cfg.check_fall_start()  # before any file is written
@@ -71,6 +89,20 @@ def resume(path, progress: bool = True, **overrides) -> Trajectory:
     never written, a checkpoint that cannot be read or restored) a
     :class:`~sqfilm.io.h5io.RunFileError`, a finished one or bad overrides a ValueError; each leaves
     the file exactly as it was.
+
+    Parameters
+    ----------
+    path : str or Path
+        The run file.
+    progress : bool, optional
+        Whether to show a progress bar.
+    **overrides
+        ``max_steps`` and ``max_solver_iterations``.
+
+    Returns
+    -------
+    Trajectory
+        The whole fall.
     """
     path = Path(path)
     if not path.is_file():
@@ -145,7 +177,22 @@ def _resume(path: Path, progress: bool, overrides: dict, lock: FileLock) -> Traj
 
 
 def next_pose(cfg: Config, row) -> tuple:
-    """The pose after a recorded step: ``c + eps F`` and ``R_j R`` (docs/model.md)."""
+    """The pose after a recorded step: ``c + eps F`` and ``R_j R`` (docs/model.md).
+
+    Parameters
+    ----------
+    cfg : Config
+        The parameters (epsilon, the weight).
+    row : mapping
+        The recorded step (centre, R, Fn, Fp, taun, taup).
+
+    Returns
+    -------
+    centre : ndarray, shape (3,)
+        The next centre [r_s].
+    R : ndarray, shape (3, 3)
+        The next orientation.
+    """
     eps = cfg.epsilon_value
     force = np.array([0.0, 0.0, -cfg.weight]) + row["Fn"] + row["Fp"]
     c = np.asarray(row["centre"], float) + eps * force

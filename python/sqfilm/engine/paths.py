@@ -17,7 +17,20 @@ MIN_DZ = 1e-5
 
 def pose_count(z_from: float, z_to: float, dz: float) -> int:
     """The number of poses of the path ``z_from -> z_to`` in steps of ``dz`` (both ends included,
-    the last step shorter if ``dz`` does not divide the path)."""
+    the last step shorter if ``dz`` does not divide the path).
+
+    Parameters
+    ----------
+    z_from, z_to : float
+        The first and last height [L].
+    dz : float
+        The step [L].
+
+    Returns
+    -------
+    int
+        The number of poses.
+    """
     span = abs(z_to - z_from)
     n = int(math.floor(span / dz + 1e-9))
     return n + 1 + (1 if abs(span - n * dz) > 1e-12 else 0)
@@ -26,7 +39,24 @@ def pose_count(z_from: float, z_to: float, dz: float) -> int:
 def check_path(cfg: Config, z_from: float, z_to: float, dz: float, names=("z_from", "z_to", "dz")) -> int:
     """Check a vertical path (each end inside the tube, a step between MIN_DZ and the tube height,
     at most MAX_PROBE_POSES poses) before any work; returns its number of poses. ValueError (one
-    line) naming the bad value by ``names``."""
+    line) naming the bad value by ``names``.
+
+    Parameters
+    ----------
+    cfg : Config
+        The parameters (the tube, the object).
+    z_from, z_to : float
+        The first and last height [L].
+    dz : float
+        The step [L].
+    names : tuple of str, optional
+        How the three values are named in messages.
+
+    Returns
+    -------
+    int
+        The number of poses.
+    """
     n_from, n_to, n_dz = names
     for name, value in ((n_from, z_from), (n_to, z_to), (n_dz, dz)):
         if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(float(value)):

@@ -287,6 +287,19 @@ class TrajectoryWriter:
     it returns. Use as a context manager: leaving the block normally closes with ``"completed"``
     (unless :meth:`close` was already called), an exception closes with ``"failed: <message>"``
     (``"stopped"`` for KeyboardInterrupt) and propagates.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to create.
+    cfg : Config or mapping
+        The run's parameters.
+    kind : str, optional
+        What writes the file.
+    overwrite : bool, optional
+        Replace an existing file at ``path`` (else an OutputError).
+    lock : FileLock, optional
+        A lock already held on ``path``, handed to the writer.
     """
 
     def __init__(self, path: Union[str, Path], cfg: Any, kind: str = "probe", overwrite: bool = False,
@@ -336,6 +349,20 @@ class TrajectoryWriter:
         and events and snapshots of steps after the last complete row. The status becomes
         ``running`` again until :meth:`close`. ``cfg``, if given, replaces the stored config (a
         resumed run may raise ``max_steps``).
+
+        Parameters
+        ----------
+        path : str or Path
+            The run file.
+        cfg : Config or mapping, optional
+            The config to store instead.
+        lock : FileLock, optional
+            A lock already held on ``path``.
+
+        Returns
+        -------
+        TrajectoryWriter
+            The writer, open to append.
         """
         path = Path(path)
         own = lock is None
@@ -461,6 +488,13 @@ class TrajectoryWriter:
     # ------------------------------------------------------------------ state
     @property
     def closed(self) -> bool:
+        """Whether the writer has closed its file.
+
+        Returns
+        -------
+        bool
+            True after :meth:`close`.
+        """
         return self._file is None
 
     def _open_file(self) -> h5py.File:
@@ -471,7 +505,13 @@ class TrajectoryWriter:
     # ------------------------------------------------------------------ writing
     def append(self, row: Mapping[str, Any]) -> None:
         """Write one row (keys exactly :data:`FIELDS`); on disk when it returns. The row is checked
-        in full before anything is written, so a bad row leaves the file unchanged."""
+        in full before anything is written, so a bad row leaves the file unchanged.
+
+        Parameters
+        ----------
+        row : mapping
+            Field -> value of one step (:data:`sqfilm.io.schema.FIELDS`).
+        """
         self._open_file()
         keys = set(row)
         if keys != set(FIELDS):
@@ -509,7 +549,15 @@ class TrajectoryWriter:
         return self._datasets
 
     def event(self, kind: str, step: int) -> None:
-        """Record an event (``"attach"``, ``"detach"``, ...) at ``step``; on disk when it returns."""
+        """Record an event (``"attach"``, ``"detach"``, ...) at ``step``; on disk when it returns.
+
+        Parameters
+        ----------
+        kind : str
+            What happened.
+        step : int
+            When.
+        """
         self._open_file()
         if not isinstance(kind, str) or not kind:
             raise ValueError(f"an event kind must be a non-empty string, got {kind!r}")
@@ -574,7 +622,25 @@ class TrajectoryWriter:
         Two slots, rewritten in place in turn (the file does not grow with the steps). A slot is
         marked invalid (step -1) on disk before its film is overwritten and valid again only after,
         so a process killed at any moment leaves the other slot intact: written before a step's
-        row, the checkpoint of the last complete row is always on disk."""
+        row, the checkpoint of the last complete row is always on disk.
+
+        Parameters
+        ----------
+        step : int
+            The step just equilibrated.
+        state : str
+            The tracker's state (``above``, ``attached``, ``below``).
+        vertices : array_like, shape (N, 3)
+            The film's vertices [r_s].
+        faces : array_like of int, shape (M, 3)
+            Its triangles.
+        tags : array_like of int, shape (N,)
+            Its vertex tags.
+        dp : float
+            Its pressure jump [gamma/r_s].
+        object_below : bool
+            Whether the object is in the lower bubble.
+        """
         f = self._open_file()
         v = np.asarray(vertices, dtype=np.float64)
         t = np.asarray(faces, dtype=np.int64)
@@ -612,7 +678,13 @@ class TrajectoryWriter:
 
     def close(self, status: str) -> None:
         """Set the final status (``detached``, ``stopped``, ``completed`` or ``failed: <reason>``)
-        and close the file (trimmed to its rows and films). Closing a closed writer does nothing."""
+        and close the file (trimmed to its rows and films). Closing a closed writer does nothing.
+
+        Parameters
+        ----------
+        status : str
+            The final status.
+        """
         if self._file is None:
             return
         parsed = RunStatus.parse(status)  # ValueError for text that is not a status
@@ -680,13 +752,35 @@ def _attr_str(value: Any) -> str:
 
 def open_for_reading(path: Union[str, Path]) -> h5py.File:
     """The HDF5 file at ``path`` open for reading, also while a writer has it (readers take no
-    lock; they see the version of the file in place when they open it)."""
+    lock; they see the version of the file in place when they open it).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    h5py.File
+        Open read-only.
+    """
     return h5py.File(path, "r", locking=False)
 
 
 def open_run_file(path: Union[str, Path]) -> h5py.File:
     """``path`` open for reading, or a RunFileError saying why not (one line): no such file, a
-    directory or a device (never opened: a pipe would block), not HDF5, unreadable."""
+    directory or a device (never opened: a pipe would block), not HDF5, unreadable.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    h5py.File
+        Open read-only.
+    """
     path = Path(path)
     if not path.exists():
         raise RunFileError(f"{path}: no such file")
@@ -815,7 +909,20 @@ def _read(path: Path, f: h5py.File) -> dict:
 
 def read_run_file(path: Union[str, Path], read: Callable[[h5py.File], Any]) -> Any:
     """``read(f)`` on the file opened by :func:`open_run_file`; any failure of HDF5 inside (a
-    damaged file) becomes one RunFileError line."""
+    damaged file) becomes one RunFileError line.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    read : callable
+        ``read(f) -> value`` on the open file.
+
+    Returns
+    -------
+    object
+        What ``read`` returned.
+    """
     path = Path(path)
     with open_run_file(path) as f:
         try:
@@ -841,6 +948,16 @@ def load(path: Union[str, Path]) -> dict:
     (a row half-written when the process died is not one of them). A file without rows gives
     zero-length arrays of the right shapes. A missing, foreign or damaged file (a dataset missing,
     ``n_rows`` beyond the datasets, a row never written) is a :class:`RunFileError`.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run or probe file.
+
+    Returns
+    -------
+    dict
+        As above.
     """
     path = Path(path)
     return read_run_file(path, lambda f: _read(path, f))
@@ -890,7 +1007,18 @@ def _slot_film(path: Path, name: str, g, step: int) -> dict:
 
 def checkpoint_steps(path: Union[str, Path]) -> list:
     """The steps whose film a run file's checkpoint holds, sorted ([] without a checkpoint);
-    RunFileError for a damaged checkpoint."""
+    RunFileError for a damaged checkpoint.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run file.
+
+    Returns
+    -------
+    list of int
+        The steps.
+    """
     path = Path(path)
 
     def read(f):
@@ -908,6 +1036,18 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
          "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}
 
     A slot that cannot be read, or whose mesh is inconsistent, is a :class:`RunFileError`.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run file.
+    step : int, optional
+        The step of the film wanted.
+
+    Returns
+    -------
+    dict or None
+        As above.
     """
     path = Path(path)
 

@@ -183,7 +183,28 @@ def check_output_file(path: PathLike, option: str = "out", force: bool = False, 
                       in_place: bool = False, planned_directories: Tuple[str, ...] = ()) -> Path:
     """Check one output file (see :class:`OutputPlan`); returns it as a Path. ``what`` names a file
     the command derives from ``option`` (``"its figure"``); ``planned_directories`` are directories
-    the command will create (a file in one of them needs no existing parent)."""
+    the command will create (a file in one of them needs no existing parent).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    option : str, optional
+        The option that names it (for messages).
+    force : bool, optional
+        An existing regular file may be replaced.
+    what : str, optional
+        What the file is, when derived from ``option``.
+    in_place : bool, optional
+        Refuse a file another process writes.
+    planned_directories : tuple of str, optional
+        Directories the command will create.
+
+    Returns
+    -------
+    Path
+        The path.
+    """
     path = _as_path(path, option)
     label = f"{option} {path}" if what is None else f"{path} ({what}, from {option})"
     _check_names(path, label)
@@ -208,7 +229,22 @@ def check_output_file(path: PathLike, option: str = "out", force: bool = False, 
 
 def check_output_directory(path: PathLike, option: str = "out", what: Optional[str] = None) -> Path:
     """Check a directory a command writes into: an existing writable directory, or a name whose
-    parent directory exists and is writable (the command creates it)."""
+    parent directory exists and is writable (the command creates it).
+
+    Parameters
+    ----------
+    path : str or Path
+        The directory.
+    option : str, optional
+        The option that names it.
+    what : str, optional
+        What the directory is, when derived from ``option``.
+
+    Returns
+    -------
+    Path
+        The path.
+    """
     path = _as_path(path, option)
     label = f"{option} {path}" if what is None else f"{path} ({what}, from {option})"
     _check_names(path, label)
@@ -231,7 +267,13 @@ def check_output_directory(path: PathLike, option: str = "out", what: Optional[s
 class OutputPlan:
     """The outputs and inputs of one command, checked as they are added (see the module docstring).
 
-    ``force``: existing regular files may be replaced (the command line's ``--force``)."""
+    ``force``: existing regular files may be replaced (the command line's ``--force``).
+
+    Parameters
+    ----------
+    force : bool, optional
+        Existing regular files may be replaced.
+    """
 
     def __init__(self, force: bool = False):
         self.force = bool(force)
@@ -248,7 +290,20 @@ class OutputPlan:
         self._taken[key] = label
 
     def input(self, path: Optional[PathLike], option: str) -> Optional[Path]:
-        """A file the command reads (no output may be it); None is ignored."""
+        """A file the command reads (no output may be it); None is ignored.
+
+        Parameters
+        ----------
+        path : str or Path or None
+            The file read.
+        option : str
+            The option that names it.
+
+        Returns
+        -------
+        Path or None
+            The path.
+        """
         if path is None:
             return None
         path = _as_path(path, option)
@@ -256,7 +311,25 @@ class OutputPlan:
         return path
 
     def file(self, path: PathLike, option: str, what: Optional[str] = None, in_place: bool = False) -> Path:
-        """An output file, checked now; returns it as a Path."""
+        """An output file, checked now; returns it as a Path.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write.
+        option : str
+            The option that names it.
+        what : str, optional
+            What the file is, when the command derives it from ``option``.
+        in_place : bool, optional
+            The file is written in place over a long time (a run file): one another process writes is
+            refused, ``force`` or not.
+
+        Returns
+        -------
+        Path
+            The path.
+        """
         path = check_output_file(path, option, force=self.force, what=what, in_place=in_place,
                                  planned_directories=tuple(self._directories))
         self._claim(path, f"{option} {path}" if what is None else f"{path} ({what}, from {option})")
@@ -264,7 +337,22 @@ class OutputPlan:
         return path
 
     def directory(self, path: PathLike, option: str, what: Optional[str] = None) -> Path:
-        """A directory the command writes into (created if missing), checked now."""
+        """A directory the command writes into (created if missing), checked now.
+
+        Parameters
+        ----------
+        path : str or Path
+            The directory.
+        option : str
+            The option that names it.
+        what : str, optional
+            What the directory is, when the command derives it from ``option``.
+
+        Returns
+        -------
+        Path
+            The path.
+        """
         path = check_output_directory(path, option, what=what)
         self._directories.append(_identity(path))
         self.directories.append(path)
@@ -296,7 +384,18 @@ def sigint_deferred():
 
 def temporary_name(path: PathLike) -> Path:
     """A fresh hidden name in the directory of ``path`` for writing it: ``.<name>.<pid>-<token>.part``
-    (short whatever the length of ``path``'s name)."""
+    (short whatever the length of ``path``'s name).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to be written.
+
+    Returns
+    -------
+    Path
+        The temporary name.
+    """
     path = Path(path)
     stem = path.name[:_TEMPORARY_STEM]
     return path.with_name(f".{stem}.{os.getpid()}-{secrets.token_hex(4)}{TEMPORARY_SUFFIX}")
@@ -305,7 +404,18 @@ def temporary_name(path: PathLike) -> Path:
 def remove_stale_temporaries(path: PathLike) -> List[Path]:
     """Delete the temporary files of ``path`` left by processes that died while writing it (a
     temporary name carries its writer's pid); returns those removed. Safe at any time: a live
-    writer's temporary is never touched."""
+    writer's temporary is never touched.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    list of Path
+        The files removed.
+    """
     path = Path(path)
     removed = []
     prefix = f".{path.name[:_TEMPORARY_STEM]}."
@@ -346,7 +456,22 @@ def publish(tmp: PathLike, path: PathLike, overwrite: bool = False) -> Path:
 
     Unless ``overwrite``, an existing ``path`` is never replaced (OutputError, ``tmp`` is left
     for the caller to remove). Only a regular file is ever replaced: a directory, a device or a
-    link to nothing is refused whatever ``overwrite`` says."""
+    link to nothing is refused whatever ``overwrite`` says.
+
+    Parameters
+    ----------
+    tmp : str or Path
+        The complete file.
+    path : str or Path
+        Its name.
+    overwrite : bool, optional
+        Replace an existing ``path``.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     tmp, path = Path(tmp), Path(path)
     kind = _existing_kind(path)
     if kind == "directory":
@@ -380,7 +505,20 @@ def publish(tmp: PathLike, path: PathLike, overwrite: bool = False) -> Path:
 def atomic_output(path: PathLike, overwrite: bool = False) -> Iterator[Path]:
     """Yield a temporary path to write ``path`` through; on leaving the block normally it is
     renamed into place (see :func:`publish`), on an exception (or Ctrl-C) it is removed and
-    ``path`` is left as it was."""
+    ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    overwrite : bool, optional
+        Replace an existing ``path``.
+
+    Yields
+    ------
+    Path
+        The temporary file to write.
+    """
     path = Path(path)
     tmp = temporary_name(path)
     try:
@@ -429,6 +567,13 @@ class FileLock:
     checks that the path still names the file it locked (a writer may have renamed a new version
     into place meanwhile; then it tries again). The lock belongs to the open file, so it dies
     with the process however it ends; it does not stop programs that do not ask for it.
+
+    Parameters
+    ----------
+    path : Path
+        The locked file.
+    fd : int
+        The file descriptor that holds the lock.
     """
 
     def __init__(self, path: Path, fd: int):
@@ -438,7 +583,22 @@ class FileLock:
     @classmethod
     def acquire(cls, path: PathLike, wait: float = 0.0, what: Optional[str] = None) -> "FileLock":
         """Lock the existing file ``path``; OutputError if another process holds it (after trying
-        for ``wait`` seconds). ``what`` names the file in the message (default: the path)."""
+        for ``wait`` seconds). ``what`` names the file in the message (default: the path).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file.
+        wait : float, optional
+            How long to keep trying [s].
+        what : str, optional
+            How to name the file in the message.
+
+        Returns
+        -------
+        FileLock
+            The lock, held.
+        """
         path = Path(path)
         deadline = time.monotonic() + max(0.0, float(wait))
         while True:
@@ -482,7 +642,18 @@ class FileLock:
     @classmethod
     def holder_text(cls, path: PathLike) -> Optional[str]:
         """None if nobody holds a lock on ``path`` (or it does not exist); else ``" (pid N)"`` or
-        ``""`` (a holder whose pid is unknown). Takes the lock for an instant to find out."""
+        ``""`` (a holder whose pid is unknown). Takes the lock for an instant to find out.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file.
+
+        Returns
+        -------
+        str or None
+            See above.
+        """
         try:
             lock = cls.acquire(path)
         except OutputError:
@@ -498,10 +669,23 @@ class FileLock:
 
     @property
     def held(self) -> bool:
+        """Whether the lock is still held.
+
+        Returns
+        -------
+        bool
+            False after :meth:`release`.
+        """
         return self._fd is not None
 
     def moved_to(self, path: PathLike) -> None:
-        """The locked file was renamed to ``path`` (the lock follows the file)."""
+        """The locked file was renamed to ``path`` (the lock follows the file).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file's new name.
+        """
         self.path = Path(path)
 
     def release(self) -> None:

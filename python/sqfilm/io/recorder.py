@@ -97,6 +97,29 @@ class Recorder:
     A context manager: the file is closed with the trajectory's status however the loop ends, and
     an interrupt leaves status ``stopped``. ``overwrite``: replace an existing ``out`` (else it is
     an OutputError); ``lock``: a FileLock already held on ``out``, handed to the writer.
+
+    Parameters
+    ----------
+    cfg : Config
+        The parameters.
+    kind : str
+        ``"probe"`` or ``"run"``.
+    out : str or Path, optional
+        The run file (none: rows in memory only).
+    progress : bool, optional
+        Whether to show a progress bar.
+    total : int, optional
+        The number of rows expected (a probe's poses; None for a fall).
+    snapshot_every : int, optional
+        Store the film mesh every this many steps.
+    append : bool, optional
+        Continue the file ``out`` (a resumed run).
+    checkpoint : bool, optional
+        Save the film after every step (runs).
+    overwrite : bool, optional
+        Replace an existing ``out``.
+    lock : FileLock, optional
+        A lock already held on ``out``, handed to the writer.
     """
 
     def __init__(self, cfg: Config, kind: str, out=None, progress: bool = False, total: Optional[int] = None,
@@ -131,7 +154,26 @@ class Recorder:
 
     def record(self, step: int, centre, R, res, tracker) -> dict:
         """Record the step ``res`` (a :class:`~sqfilm.engine.tracker.StepResult`) of ``tracker``'s
-        film at the pose (``centre``, ``R``); returns the row."""
+        film at the pose (``centre``, ``R``); returns the row.
+
+        Parameters
+        ----------
+        step : int
+            The step.
+        centre : array_like, shape (3,)
+            The object's centre [r_s].
+        R : array_like, shape (3, 3)
+            Its orientation.
+        res : StepResult
+            The step's equilibrium.
+        tracker : FilmTracker
+            The tracker that made it (its film is saved).
+
+        Returns
+        -------
+        dict
+            The row.
+        """
         f = res.forces
         row = dict(step=step, centre=np.array(centre, float), R=np.array(R, float),
                    alpha=orientation_angles(R), Fn=f.Fn, Fp=f.Fp, taun=f.taun, taup=f.taup,

@@ -198,7 +198,17 @@ def check_sweep_directory(directory: Union[str, Path], kind: str, force: bool = 
     """Refuse (OutputError, one line) a ``directory`` a sweep of ``kind`` must not write into unless
     ``force``: one holding the sweep of another study, or files a sweep writes (summary.csv, ...)
     without being a sweep. A missing or empty directory, or a sweep of the same study (to complete
-    it), is fine."""
+    it), is fine.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The sweep directory.
+    kind : str
+        The study.
+    force : bool, optional
+        Skip the check.
+    """
     directory = Path(directory)
     if not directory.is_dir() or force:
         return
@@ -329,7 +339,13 @@ def die_with_parent(parent: int) -> None:
     """Worker initializer: the worker ends when the process ``parent`` (the sweep) does, however it
     ends. On Linux the kernel kills it (``prctl(PR_SET_PDEATHSIG, SIGKILL)``); everywhere a
     watchdog thread checks the parent once a second. A worker whose parent died before this
-    runs ends at once."""
+    runs ends at once.
+
+    Parameters
+    ----------
+    parent : int
+        The pid of the sweep.
+    """
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL(None, use_errno=True)

@@ -102,7 +102,22 @@ FIGURE_CAPTIONS = {
 def report_files(root: Union[str, Path], out_md: Union[str, Path],
                  figures_dir: Optional[Union[str, Path]] = None) -> List[Path]:
     """Every file :func:`write_report` may write (the markdown, then the figures), without
-    drawing anything: what a command checks before it starts."""
+    drawing anything: what a command checks before it starts.
+
+    Parameters
+    ----------
+    root : str or Path
+        A sweep directory or a directory of them.
+    out_md : str or Path
+        The report to write.
+    figures_dir : str or Path, optional
+        Where its figures go.
+
+    Returns
+    -------
+    list of Path
+        The files.
+    """
     root, out_md = Path(root), Path(out_md)
     figures_dir = Path(figures_dir) if figures_dir is not None else out_md.parent / "figures"
     files = [out_md]

@@ -368,3 +368,28 @@ def test_a_lock_is_exclusive_and_released(tmp_path):
         FileLock.acquire(path)
     lock.release()
     FileLock.acquire(path).release()
+
+
+def test_force_never_replaces_a_file_another_process_writes(tmp_path, capsys, monkeypatch, no_work):
+    """`equilibrium --png run.h5 --force`, or any file written whole over run.h5 with overwrite,
+    while a run writes run.h5: refused (a rename over it would leave the run writing a file nobody
+    can see)."""
+    monkeypatch.chdir(tmp_path)
+    writer = _start_writer(tmp_path / "run.h5", rows=40, pause=0.05)
+    try:
+        one_line_exit_2(capsys, cli.main(["equilibrium", "--png", "run.h5", "--force"]), "--png", "being written")
+        with pytest.raises(OutputError, match="being written"):
+            with atomic_output(tmp_path / "run.h5", overwrite=True) as tmp:
+                tmp.write_text("not a run")
+    finally:
+        assert writer.wait(timeout=60) == 0
+    assert len(load(tmp_path / "run.h5")["trajectory"]["step"]) == 40
+
+
+def test_the_same_file_under_two_names_collides(tmp_path):
+    (tmp_path / "a.toml").write_text("lam = 2\n")
+    os.link(tmp_path / "a.toml", tmp_path / "b.h5")
+    plan = OutputPlan(force=True)
+    plan.input(tmp_path / "a.toml", "--config")
+    with pytest.raises(OutputError, match="same file"):
+        plan.file(tmp_path / "b.h5", "--out")

@@ -331,7 +331,7 @@ class TrajectoryWriter:
                     build(f)
                 new = FileLock.acquire(tmp)
                 try:
-                    target = publish(tmp, self.path, overwrite=overwrite or old is not None)
+                    target = publish(tmp, self.path, overwrite=overwrite or old is not None, locked=old is not None)
                 except BaseException:
                     new.release()
                     raise

@@ -14,13 +14,17 @@ tools:
         out = plan.file(args.out, "--out", in_place=True)
         figure = plan.file(out.with_suffix(".png"), "--out", what="its figure")
 
+    A command that writes many files (every snapshot, every frame of a movie) adds each of them
+    to the plan before it writes the first; an option that names a directory is added with
+    :meth:`OutputPlan.directory`, the files in it with :meth:`OutputPlan.file` as usual.
+
     Each check fails with an :class:`OutputError`: one line naming the option and the path. A
     file is refused when it exists (unless ``force``), when it is a directory, a device such as
     ``/dev/null`` or any other non-regular file (even with ``force``), when its directory is
     missing, not a directory or not writable, when a name is longer than the file system allows,
     when two outputs of the command are the same file, or an output is one of its inputs. With
-    ``in_place=True`` (a file written over a long time, such as a run file) an existing file that
-    another process is writing is refused too, ``force`` or not.
+    ``force`` an existing file that another process is writing (holds a lock on) is refused all
+    the same.
 
 :func:`atomic_output`
     A file written under a temporary name in its directory and renamed into place when it is
@@ -183,7 +187,9 @@ def check_output_file(path: PathLike, option: str = "out", force: bool = False, 
                       in_place: bool = False, planned_directories: Tuple[str, ...] = ()) -> Path:
     """Check one output file (see :class:`OutputPlan`); returns it as a Path. ``what`` names a file
     the command derives from ``option`` (``"its figure"``); ``planned_directories`` are directories
-    the command will create (a file in one of them needs no existing parent)."""
+    the command will create (a file in one of them needs no existing parent). ``in_place`` marks a
+    file written in place over a long time (a run file); every existing file is checked for a
+    writer anyway, so it changes nothing in the checks."""
     path = _as_path(path, option)
     label = f"{option} {path}" if what is None else f"{path} ({what}, from {option})"
     _check_names(path, label)
@@ -199,10 +205,9 @@ def check_output_file(path: PathLike, option: str = "out", force: bool = False, 
     if kind == "file":
         if not force:
             raise OutputError(f"{label} already exists (--force replaces it)")
-        if in_place:
-            holder = FileLock.holder_text(path)
-            if holder is not None:
-                raise OutputError(f"{label} is being written by another process{holder}; it was not touched")
+        holder = FileLock.holder_text(path)  # not even --force replaces a file another process writes
+        if holder is not None:
+            raise OutputError(f"{label} is being written by another process{holder}; it was not touched")
     return path
 
 
@@ -241,11 +246,18 @@ class OutputPlan:
         self.directories: List[Path] = []
 
     def _claim(self, path: Path, label: str) -> None:
-        key = _identity(path)
-        if key in self._taken:
-            other = self._taken[key]
-            raise OutputError(f"{label} and {other} are the same file: one command's files must differ")
-        self._taken[key] = label
+        keys = [_identity(path)]
+        try:  # the same file under another name (a hard link) too
+            st = os.stat(path)
+            keys.append((st.st_dev, st.st_ino))
+        except OSError:
+            pass
+        for key in keys:
+            if key in self._taken:
+                other = self._taken[key]
+                raise OutputError(f"{label} and {other} are the same file: one command's files must differ")
+        for key in keys:
+            self._taken[key] = label
 
     def input(self, path: Optional[PathLike], option: str) -> Optional[Path]:
         """A file the command reads (no output may be it); None is ignored."""
@@ -341,12 +353,13 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def publish(tmp: PathLike, path: PathLike, overwrite: bool = False) -> Path:
+def publish(tmp: PathLike, path: PathLike, overwrite: bool = False, locked: bool = False) -> Path:
     """Rename the complete file ``tmp`` to ``path`` (same directory), atomically.
 
     Unless ``overwrite``, an existing ``path`` is never replaced (OutputError, ``tmp`` is left
-    for the caller to remove). Only a regular file is ever replaced: a directory, a device or a
-    link to nothing is refused whatever ``overwrite`` says."""
+    for the caller to remove). Only a regular file that no other process is writing is ever
+    replaced: a directory, a device, a link to nothing or a locked file is refused whatever
+    ``overwrite`` says (``locked``: the caller itself holds the lock of ``path``)."""
     tmp, path = Path(tmp), Path(path)
     kind = _existing_kind(path)
     if kind == "directory":
@@ -358,6 +371,9 @@ def publish(tmp: PathLike, path: PathLike, overwrite: bool = False) -> Path:
     if os.path.islink(path):  # write the file the link names, keep the link
         path = Path(os.path.realpath(path))
     if overwrite:
+        holder = FileLock.holder_text(path) if kind == "file" and not locked else None
+        if holder is not None:
+            raise OutputError(f"{path} is being written by another process{holder}; it was not replaced")
         os.replace(tmp, path)
         return path
     try:

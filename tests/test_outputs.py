@@ -393,3 +393,21 @@ def test_the_same_file_under_two_names_collides(tmp_path):
     plan.input(tmp_path / "a.toml", "--config")
     with pytest.raises(OutputError, match="same file"):
         plan.file(tmp_path / "b.h5", "--out")
+
+
+def test_a_reader_does_not_block_a_replacement_but_a_writer_does(tmp_path):
+    """h5py readers (locking on) hold a shared lock: a file replaced whole under them is fine
+    (they keep reading the old version), so only an exclusive lock (a writer's) stops --force; a
+    writer that must lock the file itself is told that a reader has it open."""
+    import h5py
+
+    path = synthetic_run(tmp_path / "run.h5")
+    with h5py.File(path, "r", locking=True):
+        assert FileLock.holder_text(path) is None
+        with atomic_output(path, overwrite=True) as tmp:
+            tmp.write_text("replaced")
+    assert path.read_text() == "replaced"
+    synthetic_run(tmp_path / "other.h5")
+    with h5py.File(tmp_path / "other.h5", "r", locking=True):
+        with pytest.raises(OutputError, match="locks it for reading"):
+            FileLock.acquire(tmp_path / "other.h5")

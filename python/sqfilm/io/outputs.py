@@ -469,12 +469,16 @@ class FileLock:
                     os.close(fd)
                     raise
                 holder = cls._holder_of_fd(fd)
+                writer = cls._exclusively_held(fd)
                 os.close(fd)
                 if time.monotonic() < deadline:
                     time.sleep(0.05)
                     continue
                 name = what or str(path)
-                raise OutputError(f"{name} is being written by another process{holder}; it was not touched") from None
+                if writer:
+                    raise OutputError(f"{name} is being written by another process{holder}; it was not touched") from None
+                raise OutputError(f"{name} is open in another process that locks it for reading{holder} (h5py "
+                                  f"does, unless locking=False); close it there first. It was not touched") from None
             except BaseException:
                 os.close(fd)
                 raise
@@ -495,22 +499,34 @@ class FileLock:
         pids = [p for p in pids if p != os.getpid()]
         return f" (pid {pids[0]})" if pids else ""
 
+    @staticmethod
+    def _exclusively_held(fd: int) -> bool:
+        """Whether another open file holds an exclusive lock (a writer's) on the file of ``fd``;
+        shared locks (readers') do not count."""
+        if fcntl is None:
+            return False
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        except OSError:
+            return False
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return False
+
     @classmethod
     def holder_text(cls, path: PathLike) -> Optional[str]:
-        """None if nobody holds a lock on ``path`` (or it does not exist); else ``" (pid N)"`` or
-        ``""`` (a holder whose pid is unknown). Takes the lock for an instant to find out."""
+        """None if no process is writing ``path`` (holds an exclusive lock on it; readers' shared
+        locks do not count) or it does not exist; else ``" (pid N)"``, or ``""`` for a writer whose
+        pid is unknown."""
         try:
-            lock = cls.acquire(path)
-        except OutputError:
             fd = os.open(path, os.O_RDONLY | getattr(os, "O_CLOEXEC", 0))
-            try:
-                return cls._holder_of_fd(fd)
-            finally:
-                os.close(fd)
         except OSError:
             return None
-        lock.release()
-        return None
+        try:
+            return cls._holder_of_fd(fd) if cls._exclusively_held(fd) else None
+        finally:
+            os.close(fd)
 
     @property
     def held(self) -> bool:

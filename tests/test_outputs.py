@@ -368,3 +368,46 @@ def test_a_lock_is_exclusive_and_released(tmp_path):
         FileLock.acquire(path)
     lock.release()
     FileLock.acquire(path).release()
+
+
+def test_force_never_replaces_a_file_another_process_writes(tmp_path, capsys, monkeypatch, no_work):
+    """`equilibrium --png run.h5 --force`, or any file written whole over run.h5 with overwrite,
+    while a run writes run.h5: refused (a rename over it would leave the run writing a file nobody
+    can see)."""
+    monkeypatch.chdir(tmp_path)
+    writer = _start_writer(tmp_path / "run.h5", rows=40, pause=0.05)
+    try:
+        one_line_exit_2(capsys, cli.main(["equilibrium", "--png", "run.h5", "--force"]), "--png", "being written")
+        with pytest.raises(OutputError, match="being written"):
+            with atomic_output(tmp_path / "run.h5", overwrite=True) as tmp:
+                tmp.write_text("not a run")
+    finally:
+        assert writer.wait(timeout=60) == 0
+    assert len(load(tmp_path / "run.h5")["trajectory"]["step"]) == 40
+
+
+def test_the_same_file_under_two_names_collides(tmp_path):
+    (tmp_path / "a.toml").write_text("lam = 2\n")
+    os.link(tmp_path / "a.toml", tmp_path / "b.h5")
+    plan = OutputPlan(force=True)
+    plan.input(tmp_path / "a.toml", "--config")
+    with pytest.raises(OutputError, match="same file"):
+        plan.file(tmp_path / "b.h5", "--out")
+
+
+def test_a_reader_does_not_block_a_replacement_but_a_writer_does(tmp_path):
+    """h5py readers (locking on) hold a shared lock: a file replaced whole under them is fine
+    (they keep reading the old version), so only an exclusive lock (a writer's) stops --force; a
+    writer that must lock the file itself is told that a reader has it open."""
+    import h5py
+
+    path = synthetic_run(tmp_path / "run.h5")
+    with h5py.File(path, "r", locking=True):
+        assert FileLock.holder_text(path) is None
+        with atomic_output(path, overwrite=True) as tmp:
+            tmp.write_text("replaced")
+    assert path.read_text() == "replaced"
+    synthetic_run(tmp_path / "other.h5")
+    with h5py.File(tmp_path / "other.h5", "r", locking=True):
+        with pytest.raises(OutputError, match="locks it for reading"):
+            FileLock.acquire(tmp_path / "other.h5")

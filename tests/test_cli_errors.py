@@ -91,7 +91,7 @@ def _subcommands():
     return sub.choices
 
 
-WRITERS = {"run", "probe", "equilibrium", "export", "plot", "report", "sweep"}
+WRITERS = {"run", "probe", "equilibrium", "export", "movie", "plot", "report", "sweep"}
 
 
 def test_every_writing_command_offers_force():

@@ -55,3 +55,18 @@ def test_bad_movie_requests_are_one_line_exit_2(small_fall, tmp_path, assert_one
     TrajectoryWriter(tmp_path / "bare.h5", sqfilm.Config()).close("stopped")
     assert_one_line_error(run("bare.h5", "--out", "bare.gif"), "no snapshots")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bare.h5"]
+
+
+def test_an_existing_movie_is_refused_unless_force(small_fall, tmp_path, assert_one_line_error):
+    """`sqfilm movie` onto an existing file: exit 2, one line, the file untouched; --force replaces it
+    with a movie that decodes."""
+    (tmp_path / "fall.gif").write_bytes(b"not a movie")
+    proc = subprocess.run([sys.executable, "-m", "sqfilm", "movie", str(small_fall), "--out", "fall.gif"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert_one_line_error(proc, "already exists (--force replaces it)")
+    assert (tmp_path / "fall.gif").read_bytes() == b"not a movie"
+    proc = subprocess.run([sys.executable, "-m", "sqfilm", "movie", str(small_fall), "--out", "fall.gif", "--force"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert _decode(tmp_path / "fall.gif").shape[0] == 9
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fall.gif"]  # no temporary left behind

@@ -136,4 +136,22 @@ def test_bad_series_requests_are_one_line_exit_2(small_fall, tmp_path, assert_on
     assert_one_line_error(run("bare.h5", "--all", "--out", "d"), "has no snapshots")
     assert not (tmp_path / "d").exists()
     (tmp_path / "afile").write_text("x")
-    assert_one_line_error(run(str(small_fall), "--all", "--out", "afile"), "not a directory")
+    assert_one_line_error(run(str(small_fall), "--all", "--out", "afile"), "must be a directory, got the file afile")
+
+
+def test_an_existing_series_is_refused_unless_force(small_fall, tmp_path, assert_one_line_error):
+    """A second `export --all` into the same directory refuses (exit 2, one line, every file as it
+    was) until --force, which rewrites the series (the .pvd's time stamp changes, the files stay
+    the same set)."""
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "sqfilm", "export", str(small_fall), "--all", "--out", "s",
+                               *args], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+
+    assert run().returncode == 0
+    before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "s").iterdir()}
+    assert_one_line_error(run(), "already exists (--force replaces it)")
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "s").iterdir()} == before
+    proc = run("--force")
+    assert proc.returncode == 0, proc.stderr
+    after = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "s").iterdir()}
+    assert set(after) == set(before) and after["fall.pvd"] > before["fall.pvd"]

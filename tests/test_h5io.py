@@ -54,7 +54,8 @@ def make_row(i, attached=None):
 
 
 def assert_rows_equal(trajectory, rows):
-    for name, (dtype, shape) in FIELDS.items():
+    for name, field in FIELDS.items():
+        dtype, shape = field.dtype, field.shape
         got = trajectory[name]
         assert got.dtype == dtype, name
         assert got.shape == (len(rows),) + shape, name
@@ -114,7 +115,8 @@ def test_datasets_are_chunked_and_extendable(tmp_path):
         writer.append(make_row(1))
         writer.event("attach", 1)
     with h5py.File(path, "r") as f:
-        for name, (dtype, shape) in FIELDS.items():
+        for name, field in FIELDS.items():
+            dtype, shape = field.dtype, field.shape
             ds = f["trajectory"][name]
             assert ds.chunks is not None, name
             assert ds.maxshape[0] is None, name
@@ -134,7 +136,8 @@ def test_empty_file_loads_as_zero_rows(tmp_path):
     TrajectoryWriter(path, Config()).close("stopped")
     data = load(path)
     assert data["status"] == "stopped"
-    for name, (dtype, shape) in FIELDS.items():
+    for name, field in FIELDS.items():
+        dtype, shape = field.dtype, field.shape
         assert data["trajectory"][name].shape == (0,) + shape
         assert data["trajectory"][name].dtype == dtype
 
@@ -321,8 +324,9 @@ def fake_probe(monkeypatch):
         n = int(round(abs(z_to - z_from) / dz)) + 1
         return [(np.array([cfg.x0, cfg.y0, z]), cfg.initial_rotation()) for z in np.linspace(z_from, z_to, n)]
 
-    def probe(cfg, poses, out=None, progress=True, snapshot_every=0):
-        calls["probe"] = dict(cfg=cfg, poses=poses, out=out, progress=progress, snapshot_every=snapshot_every)
+    def probe(cfg, poses, out=None, progress=True, snapshot_every=0, overwrite=False):
+        calls["probe"] = dict(cfg=cfg, poses=poses, out=out, progress=progress, snapshot_every=snapshot_every,
+                              overwrite=overwrite)
         return types.SimpleNamespace(status=RunStatus.parse(calls.get("status", "detached")),
                                      events=[("attach", 2), ("detach", 7)],
                                      rows=[make_row(i) for i in range(len(poses))])
@@ -345,6 +349,7 @@ def test_probe_passes_the_path_and_options(fake_probe, capsys, tmp_path):
     call = fake_probe["probe"]
     assert call["cfg"] is cfg and len(call["poses"]) == 7
     assert call["out"] == out and call["progress"] is False and call["snapshot_every"] == 3
+    assert call["overwrite"] is False  # no --force: an existing --out is refused, not replaced
     text = capsys.readouterr().out
     assert "7 poses" in text and "attached at step 2" in text and "detached at step 7" in text
     assert "detached" in text

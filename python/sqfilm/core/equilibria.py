@@ -13,13 +13,13 @@ from typing import Optional
 
 import numpy as np
 
-from .config import SIZING_GROWTH, Config
+from .config import SIZING_GROWTH, Config, require_config
 from .native import native
 from .results import EquilibriumResult, FilmForces
 from .rotations import axis_rotation
 
-__all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
-           "build_film", "solve", "sizing", "pierces", "film_forces"]
+__all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object", "as_centre", "as_rotation",
+           "as_attached", "build_film", "solve", "sizing", "pierces", "film_forces"]
 
 # How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
 # attached state (a shallower hole can fall onto the small-neck saddle and close again).
@@ -29,7 +29,20 @@ _CONTINUATION_STEP = 0.05
 
 
 def solver_options(cfg: Config, upkeep: bool = True):
-    """The core's SolverOptions for ``cfg`` (tolerances, method, jiggle, seed)."""
+    """The core's SolverOptions for ``cfg`` (tolerances, method, jiggle, seed).
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    upkeep : bool, optional
+        Whether the mesh upkeep (split, collapse, flip, averaging) runs between solver sweeps.
+
+    Returns
+    -------
+    sqfilm._core.SolverOptions
+        The options of one solve.
+    """
     C = native()
     o = C.SolverOptions()
     o.method = C.Method.newton if cfg.method == "newton" else C.Method.gradient
@@ -42,15 +55,98 @@ def solver_options(cfg: Config, upkeep: bool = True):
     return o
 
 
-def make_object(cfg: Config, centre, R):
-    """The super-quadric at ``centre`` (3,) with rotation ``R`` (3, 3), checked to fit the tube."""
-    C = native()
-    centre = np.asarray(centre, dtype=float).reshape(3)
-    R = np.asarray(R, dtype=float).reshape(3, 3)
-    if not np.all(np.isfinite(centre)):
-        raise ValueError(f"centre must be finite, got {centre.tolist()}")
-    if not np.all(np.isfinite(R)) or np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+def as_centre(centre) -> np.ndarray:
+    """``centre`` as a finite (3,) float array; ValueError for any other shape or value (a (1, 3)
+    array is not silently flattened).
+
+    Parameters
+    ----------
+    centre : array_like
+        A centre.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The centre.
+    """
+    try:
+        c = np.array(centre, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"centre must be 3 finite numbers (x, y, z), got {centre!r}") from None
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise ValueError(f"centre must be 3 finite numbers (x, y, z), got shape {c.shape}: {c.tolist()}")
+    return c
+
+
+def as_rotation(R) -> np.ndarray:
+    """``R`` as a (3, 3) rotation matrix (orthonormal to 1e-9, det +1); ValueError otherwise (a
+    flat 9-vector is not silently reshaped).
+
+    Parameters
+    ----------
+    R : array_like
+        A rotation matrix.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation.
+    """
+    try:
+        m = np.array(R, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"R must be a 3x3 rotation matrix, got {R!r}") from None
+    if m.shape != (3, 3):
+        raise ValueError(f"R must be a 3x3 rotation matrix, got shape {m.shape}")
+    if not np.all(np.isfinite(m)) or np.abs(m.T @ m - np.eye(3)).max() > 1e-9 or np.linalg.det(m) < 0:
         raise ValueError("R must be a rotation matrix (orthonormal, det +1)")
+    return m
+
+
+def as_attached(attached) -> Optional[bool]:
+    """``attached`` as None, True or False; ValueError for anything else (``"yes"`` is not True).
+
+    Parameters
+    ----------
+    attached : object
+        The contact state asked for.
+
+    Returns
+    -------
+    bool or None
+        The contact state.
+    """
+    if attached is None or isinstance(attached, (bool, np.bool_)):
+        return None if attached is None else bool(attached)
+    raise ValueError(f"attached must be None (attached iff the object crosses the rest plane), True or "
+                     f"False, got {attached!r}")
+
+
+def make_object(cfg: Config, centre, R):
+    """The super-quadric at ``centre`` (3,) with rotation ``R`` (3, 3), checked to fit the tube.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    centre : array_like, shape (3,)
+        The object's centre [r_s].
+    R : array_like, shape (3, 3)
+        Its orientation; column k is the body axis N_k.
+
+    Returns
+    -------
+    sqfilm._core.SuperQuadric
+        The object.
+
+    Raises
+    ------
+    ValueError
+        If the object at that pose does not fit in the tube.
+    """
+    C = native()
+    centre = as_centre(centre)
+    R = as_rotation(R)
     obj = C.SuperQuadric(cfg.lam, cfg.r_s, centre, R)
     if obj.max_radius() >= cfg.r_c:
         raise ValueError(f"the object at (x0, y0) = ({centre[0]:g}, {centre[1]:g}) reaches the tube wall "
@@ -61,12 +157,39 @@ def make_object(cfg: Config, centre, R):
 
 
 def sizing(cfg: Config):
-    """The core's Sizing (target edge length field) for ``cfg``."""
+    """The core's Sizing (target edge length field) for ``cfg``.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+
+    Returns
+    -------
+    sqfilm._core.Sizing
+        The target edge length: ``edge`` at the object, growing by 0.3 per unit distance up to
+        ``edge_far``.
+    """
     return native().Sizing(cfg.edge, cfg.edge_far_value, SIZING_GROWTH, cfg.curvature_angle)
 
 
 def pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
-    """Whether the rest plane z = h/2 cuts the object ``obj``, at least ``margin`` deep."""
+    """Whether the rest plane z = h/2 cuts the object ``obj``, at least ``margin`` deep.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    obj : sqfilm._core.SuperQuadric
+        The object at its pose.
+    margin : float, optional
+        How deep [r_s] the plane must cut it.
+
+    Returns
+    -------
+    bool
+        True if ``z_min + margin < h/2 < z_max - margin``.
+    """
     plane = 0.5 * cfg.h
     return obj.z_min() + margin < plane < obj.z_max() - margin
 
@@ -78,6 +201,22 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     attached state, reached by continuation from a pose whose cut by the rest plane is deep
     enough. ``False``: the free flat film (above or below the object).
     Returns ``(film, report)`` with the last solver report of the continuation (or None).
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    obj : sqfilm._core.SuperQuadric
+        The object at its pose.
+    attached : bool or None, optional
+        The contact state wanted (see above).
+
+    Returns
+    -------
+    film : sqfilm._core.Film
+        The initial film.
+    report : sqfilm._core.SolveReport or None
+        The last solver report of the continuation, None without one.
     """
     C = native()
     wall = C.Cylinder(cfg.r_c, cfg.h)
@@ -121,7 +260,22 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
 
 
 def solve(cfg: Config, film, upkeep: bool = True):
-    """Equilibrate ``film`` in place with the options of ``cfg``; returns the core's report."""
+    """Equilibrate ``film`` in place with the options of ``cfg``; returns the core's report.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    film : sqfilm._core.Film
+        The film, changed in place.
+    upkeep : bool, optional
+        Whether the mesh upkeep runs between solver sweeps.
+
+    Returns
+    -------
+    sqfilm._core.SolveReport
+        Status, iterations, residuals and time of the solve.
+    """
     return film.equilibrate(solver_options(cfg, upkeep=upkeep))
 
 
@@ -131,6 +285,18 @@ def film_forces(cfg: Config, film) -> FilmForces:
 
     The core works with the tension 2γ = 1 (its energy is the film area); every force, torque and
     pressure scales with the tension, so they are multiplied by 2γ here, in one place.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    film : sqfilm._core.Film
+        An equilibrated film.
+
+    Returns
+    -------
+    FilmForces
+        Forces [gamma r_s], torques [gamma r_s^2], dp [gamma/r_s] and the contact length [r_s].
     """
     tension = 2.0 * cfg.gamma
     f = film.forces()
@@ -165,12 +331,34 @@ def _result(cfg: Config, film, report, iterations: int, seconds: float) -> Equil
 def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = None) -> EquilibriumResult:
     """The equilibrated film for the object at ``centre`` with orientation ``R``.
 
-    ``centre`` defaults to ``cfg.initial_centre()``, ``R`` to ``cfg.initial_rotation()``.
-    Raises ValueError for a pose outside the tube (or a free film through the object) and
+    ``centre`` (3 numbers) defaults to ``cfg.initial_centre()``, ``R`` (a 3x3 rotation) to
+    ``cfg.initial_rotation()``; ``attached`` is None, True or False. Raises TypeError for a
+    ``cfg`` that is not a :class:`~sqfilm.Config`, ValueError for any other bad argument (a
+    centre or R of the wrong shape, a pose outside the tube, a free film through the object) and
     RuntimeError when an attached state was asked for where none exists.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    centre : array_like, shape (3,), optional
+        The object's centre [r_s].
+    R : array_like, shape (3, 3), optional
+        Its orientation; column k is the body axis N_k.
+    attached : bool or None, optional
+        None: attached iff the object crosses the rest plane z = h/2; True: the attached state,
+        also where it is only metastable (by continuation from a piercing pose); False: the free
+        flat film.
+
+    Returns
+    -------
+    EquilibriumResult
+        The film and the forces on the object.
     """
-    centre = cfg.initial_centre() if centre is None else centre
-    R = cfg.initial_rotation() if R is None else R
+    cfg = require_config(cfg)
+    centre = cfg.initial_centre() if centre is None else as_centre(centre)
+    R = cfg.initial_rotation() if R is None else as_rotation(R)
+    attached = as_attached(attached)
     obj = make_object(cfg, centre, R)
     film, cont = build_film(cfg, obj, attached)
     report = solve(cfg, film)
@@ -188,6 +376,19 @@ class VirtualWork:
     differences of equilibria at fixed volumes (same mesh, no remeshing, so that the discrete
     area is a smooth function of the pose). ``direct_force`` = Fn + Fp and ``direct_torque`` =
     taun + taup of the base equilibrium.
+
+    Parameters
+    ----------
+    force : ndarray, shape (3,)
+        ``-2γ dA/dc`` at fixed volumes [gamma r_s].
+    torque : ndarray, shape (3,)
+        ``-2γ dA/dθ`` for rotations about x, y, z through the centre [gamma r_s^2].
+    direct_force : ndarray, shape (3,)
+        ``Fn + Fp`` of the equilibrium [gamma r_s].
+    direct_torque : ndarray, shape (3,)
+        ``taun + taup`` of the equilibrium [gamma r_s^2].
+    step : float
+        The central-difference step [r_s, and rad for the rotations].
     """
 
     force: np.ndarray
@@ -198,19 +399,56 @@ class VirtualWork:
 
     @property
     def force_difference(self) -> np.ndarray:
+        """``direct_force - force`` [gamma r_s]: the discretisation's disagreement.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            The difference.
+        """
         return self.direct_force - self.force
 
     @property
     def torque_difference(self) -> np.ndarray:
+        """``direct_torque - torque`` [gamma r_s^2]: the discretisation's disagreement.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            The difference.
+        """
         return self.direct_torque - self.torque
 
 
 def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = None,
                  step: float = 2e-3) -> VirtualWork:
-    """Independent estimate of the film's force and torque: -2γ dA/dpose at fixed bubble volumes."""
+    """Independent estimate of the film's force and torque: -2γ dA/dpose at fixed bubble volumes.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    centre : array_like, shape (3,), optional
+        The object's centre [r_s]; default the initial centre.
+    R : array_like, shape (3, 3), optional
+        Its orientation; default the initial one.
+    attached : bool or None, optional
+        The contact state, as for :func:`equilibrium`.
+    step : float, optional
+        The central-difference step [r_s, and rad for the rotations].
+
+    Returns
+    -------
+    VirtualWork
+        Both estimates of the force and torque.
+    """
     C = native()
-    centre = np.asarray(cfg.initial_centre() if centre is None else centre, dtype=float)
-    R = np.asarray(cfg.initial_rotation() if R is None else R, dtype=float)
+    cfg = require_config(cfg)
+    centre = cfg.initial_centre() if centre is None else as_centre(centre)
+    R = cfg.initial_rotation() if R is None else as_rotation(R)
+    attached = as_attached(attached)
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not 1e-6 <= step <= 0.1:
+        raise ValueError(f"step must be a number between 1e-06 and 0.1 (the finite-difference step), got {step!r}")
     obj = make_object(cfg, centre, R)
     film, _ = build_film(cfg, obj, attached)
     solve(cfg, film)

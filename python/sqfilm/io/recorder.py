@@ -2,50 +2,92 @@
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import threading
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
 from ..core.config import Config
 from ..core.rotations import orientation_angles
 from ..core.status import RunStatus, Status
+from .outputs import sigint_deferred
 
 __all__ = ["Recorder", "Trajectory", "sigint_deferred"]
 
 
-@contextlib.contextmanager
-def sigint_deferred():
-    """Hold back Ctrl-C (SIGINT) until the block is done, then raise it: the writes of one step are
-    not torn apart by an interrupt. Only the main thread can handle signals; elsewhere (a Dask
-    worker thread) this does nothing."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
-    try:
-        yield
-    finally:
-        # None: a handler installed outside Python, which cannot be put back; the default instead
-        signal.signal(signal.SIGINT, previous if previous is not None else signal.default_int_handler)
-    if caught and previous is not signal.SIG_IGN:
-        if callable(previous):
-            previous(signal.SIGINT, None)
-        else:  # SIG_DFL or a handler installed outside Python: Python's meaning of Ctrl-C
-            raise KeyboardInterrupt
-
-
 @dataclass
 class Trajectory:
-    """A probe's or a fall's status, events [(kind, step)] and rows (dicts of the run-file fields)."""
+    """A probe's or a fall's status, events and rows, as :func:`sqfilm.simulate` returns them.
+
+    The same data as a run file: :meth:`columns` is what :func:`sqfilm.load` reads from the file
+    (``load(path)["trajectory"]``), :meth:`to_pandas` one table row per step, and
+    :meth:`from_file` reads a run file back into a Trajectory.
+
+    Parameters
+    ----------
+    status : RunStatus
+        How the run stands or ended.
+    events : list of (str, int)
+        ``(kind, step)`` of each attach and detach.
+    rows : list of dict
+        One dict per step, keyed by the run-file fields (:data:`sqfilm.io.schema.FIELDS`).
+    """
 
     status: RunStatus = field(default_factory=lambda: RunStatus(Status.RUNNING))
     events: List[Tuple[str, int]] = field(default_factory=list)
     rows: List[dict] = field(default_factory=list)
+
+    def columns(self) -> Dict[str, np.ndarray]:
+        """The rows as one array per field, exactly as :func:`sqfilm.load` returns a file's rows.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``field -> array`` of shape ``(n,) + shape`` and the field's dtype (the run-file
+            layout, :data:`sqfilm.io.schema.FIELDS`), zero-length for no rows.
+        """
+        from .schema import FIELDS
+
+        n = len(self.rows)
+        return {name: (np.array([np.asarray(row[name]) for row in self.rows], dtype=f.dtype).reshape((n,) + f.shape)
+                       if n else np.zeros((0,) + f.shape, dtype=f.dtype))
+                for name, f in FIELDS.items()}
+
+    def to_pandas(self):
+        """The rows as a :class:`pandas.DataFrame`, one row per step (index ``step``).
+
+        Returns
+        -------
+        pandas.DataFrame
+            The scalar fields as columns of their name; vectors split by component (``centre_x``,
+            ``centre_y``, ``centre_z``, likewise ``Fn``, ``Fp``, ``taun``, ``taup``; ``alpha_1`` ..
+            ``alpha_3`` by body axis); ``R_ij`` the entry of row i and column j of R (1-based:
+            column j is the body axis N_j). Units as in :data:`sqfilm.io.schema.FIELDS`.
+        """
+        from .tables import trajectory_frame
+
+        return trajectory_frame(self.columns())
+
+    @classmethod
+    def from_file(cls, path) -> "Trajectory":
+        """The Trajectory stored in a run file (its complete rows, events and status).
+
+        Parameters
+        ----------
+        path : str or Path
+            A run or probe file.
+
+        Returns
+        -------
+        Trajectory
+            Equal to what the run that wrote the file returned.
+        """
+        from .h5io import load
+
+        data = load(path)
+        columns = data["trajectory"]
+        rows = [{name: columns[name][i] for name in columns} for i in range(len(columns["step"]))]
+        return cls(RunStatus.parse(data["status"]), list(data["events"]), rows)
 
 
 class Recorder:
@@ -53,23 +95,42 @@ class Recorder:
     flushed row per pose, events, snapshots every ``snapshot_every`` steps) and the progress bar.
 
     A context manager: the file is closed with the trajectory's status however the loop ends, and
-    an interrupt leaves status ``stopped``.
+    an interrupt leaves status ``stopped``. ``overwrite``: replace an existing ``out`` (else it is
+    an OutputError); ``lock``: a FileLock already held on ``out``, handed to the writer.
+
+    Parameters
+    ----------
+    cfg : Config
+        The parameters.
+    kind : str
+        ``"probe"`` or ``"run"``.
+    out : str or Path, optional
+        The run file (none: rows in memory only).
+    progress : bool, optional
+        Whether to show a progress bar.
+    total : int, optional
+        The number of rows expected (a probe's poses; None for a fall).
+    snapshot_every : int, optional
+        Store the film mesh every this many steps.
+    append : bool, optional
+        Continue the file ``out`` (a resumed run).
+    checkpoint : bool, optional
+        Save the film after every step (runs).
+    overwrite : bool, optional
+        Replace an existing ``out``.
+    lock : FileLock, optional
+        A lock already held on ``out``, handed to the writer.
     """
 
     def __init__(self, cfg: Config, kind: str, out=None, progress: bool = False, total: Optional[int] = None,
-                 snapshot_every: int = 0, append: bool = False, checkpoint: bool = False):
+                 snapshot_every: int = 0, append: bool = False, checkpoint: bool = False, overwrite: bool = False,
+                 lock=None):
         self.traj = Trajectory()
         self.snapshot_every = snapshot_every
         self.checkpoint = checkpoint
         self.writer = None
         self.bar = None
-        # A fall's length is not known in advance (it ends when the film detaches): its bar counts
-        # steps and shows z0, without a total or an estimate of the time left.
-        if progress:  # before the file: nothing can fail between opening the file and __enter__
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, unit="pose" if kind == "probe" else "step", desc=kind)
-        if out is not None:
+        if out is not None:  # before the progress bar: a file that cannot be written leaves no bar behind
             from .h5io import TrajectoryWriter, load
 
             if append:
@@ -79,15 +140,40 @@ class Recorder:
                 self.traj.rows = [{name: rows[name][i] for name in rows} for i in range(len(rows["step"]))]
                 last = int(rows["step"][-1]) if len(rows["step"]) else -1
                 self.traj.events = [(k, s) for k, s in data["events"] if s <= last]
-                self.writer = TrajectoryWriter.reopen(out, cfg)
+                self.writer = TrajectoryWriter.reopen(out, cfg, lock=lock)
             else:
-                self.writer = TrajectoryWriter(out, cfg, kind=kind)
+                self.writer = TrajectoryWriter(out, cfg, kind=kind, overwrite=overwrite, lock=lock)
+        # A fall's length is not known in advance (it ends when the film detaches): its bar counts
+        # steps and shows z0, without a total or an estimate of the time left.
+        if progress:  # nothing can fail between here and __enter__
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="pose" if kind == "probe" else "step", desc=kind)
         if self.bar is not None and self.traj.rows:
             self.bar.update(len(self.traj.rows))
 
     def record(self, step: int, centre, R, res, tracker) -> dict:
         """Record the step ``res`` (a :class:`~sqfilm.engine.tracker.StepResult`) of ``tracker``'s
-        film at the pose (``centre``, ``R``); returns the row."""
+        film at the pose (``centre``, ``R``); returns the row.
+
+        Parameters
+        ----------
+        step : int
+            The step.
+        centre : array_like, shape (3,)
+            The object's centre [r_s].
+        R : array_like, shape (3, 3)
+            Its orientation.
+        res : StepResult
+            The step's equilibrium.
+        tracker : FilmTracker
+            The tracker that made it (its film is saved).
+
+        Returns
+        -------
+        dict
+            The row.
+        """
         f = res.forces
         row = dict(step=step, centre=np.array(centre, float), R=np.array(R, float),
                    alpha=orientation_angles(R), Fn=f.Fn, Fp=f.Fp, taun=f.taun, taup=f.taup,
@@ -110,7 +196,7 @@ class Recorder:
                 if res.event:
                     self.writer.event(res.event, step)
                 if self.snapshot_every and step % self.snapshot_every == 0:
-                    self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces)
+                    self.writer.snapshot(step, tracker.film.vertices, tracker.film.faces, tracker.film.tags)
                 self.writer.append(row)
         if self.bar is not None:
             self.bar.update(1)

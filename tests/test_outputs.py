@@ -177,6 +177,24 @@ def test_bad_output_paths_are_refused_before_any_work(tmp_path, monkeypatch, cap
     assert snapshot_dir(tmp_path) == before
 
 
+def test_an_output_directory_is_made_with_its_parents_but_never_inside_a_file(tmp_path):
+    """A directory output (a sweep's or the figures' --out) may name missing parents, as mkdir -p
+    (making directories destroys nothing: the README's `sweep shape --out study/shape` works in an
+    empty directory), while a file among its ancestors or a read-only ancestor is refused; the
+    check itself creates nothing."""
+    (tmp_path / "notes.txt").write_text("x")
+    plan = OutputPlan()
+    assert plan.directory(tmp_path / "study" / "shape", "--out") == tmp_path / "study" / "shape"
+    assert not (tmp_path / "study").exists()
+    with pytest.raises(OutputError, match="notes.txt is not a directory"):
+        OutputPlan().directory(tmp_path / "notes.txt" / "a" / "b", "--out")
+    if os.geteuid() != 0:  # root writes anywhere
+        ro = tmp_path / "ro"
+        ro.mkdir(mode=0o500)
+        with pytest.raises(OutputError, match="is not writable"):
+            OutputPlan().directory(ro / "a" / "b", "--out")
+
+
 def test_a_directory_where_the_png_goes_is_refused(tmp_path, monkeypatch, capsys, no_work):
     """`equilibrium --png x.png` with a directory x.png, and `run --out x.h5` whose figure x.png is
     a directory: refused before the equilibrium or the fall."""

@@ -234,7 +234,7 @@ def check_output_file(path: PathLike, option: str = "out", force: bool = False, 
 
 def check_output_directory(path: PathLike, option: str = "out", what: Optional[str] = None) -> Path:
     """Check a directory a command writes into: an existing writable directory, or a name whose
-    parent directory exists and is writable (the command creates it).
+    nearest existing ancestor is a writable directory (the command creates it and its parents).
 
     Parameters
     ----------
@@ -265,8 +265,19 @@ def check_output_directory(path: PathLike, option: str = "out", what: Optional[s
         raise OutputError(f"{label} is {_special_text(path)}, not a directory")
     if kind == "dangling link":
         raise OutputError(f"{label} is a symbolic link to a missing directory")
-    _check_directory_of(path, label)
+    _check_creatable_directory(path, label)
     return path
+
+
+def _check_creatable_directory(path: Path, label: str) -> None:
+    """A missing directory can be made with its missing parents (as ``mkdir -p``): the nearest
+    existing ancestor is a writable directory. Creating directories destroys nothing, so a study
+    directory (``--out study/shape``) need not exist beforehand, unlike the directory of a file."""
+    ancestor = _existing_ancestor(Path(os.path.abspath(path)))
+    if not ancestor.is_dir():
+        raise OutputError(f"{label}: {ancestor} is not a directory")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise OutputError(f"{label}: the directory {ancestor} is not writable")
 
 
 class OutputPlan:

@@ -187,7 +187,7 @@ def export_series(path: Union[str, Path], out: Union[str, Path, None] = None, ob
         for file in planned:
             check_output_file(file, "out", force=overwrite)
     else:
-        directory.mkdir()
+        directory.mkdir(parents=True)
     entries = []
     for step in steps:
         film = read_film(path, step)

@@ -83,9 +83,10 @@ def test_config_of_a_foam():
 def far_apart():
     """A flat lam = 10 cube, off-centre (x0 = 0.3, so the forces have all three components),
     lowered through three films spaced by 4 (it leaves each ~2.1 below its rest plane, long before
-    the next), at edge 0.2, in steps of 0.04: the probe and its poses."""
+    the next), at edge 0.2, in steps of 0.04, down to z0 = 1.6 (the lowest height a path may
+    reach: the object's reach over all orientations, 1.55, above the base): the probe and its poses."""
     cfg = sqfilm.Config.from_dict(dict(lam=10, edge=0.2, films=3, bubble_length=4.0, x0=0.3))
-    poses = descent_poses(cfg, cfg.z0, 1.2, 0.04)
+    poses = descent_poses(cfg, cfg.z0, 1.6, 0.04)
     return cfg, poses, probe(cfg, poses)
 
 

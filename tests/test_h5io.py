@@ -69,7 +69,8 @@ def make_row(i, attached=None):
 
 
 def assert_rows_equal(trajectory, rows, fields=ONE):
-    for name, (dtype, shape) in fields.items():
+    for name, field in fields.items():
+        dtype, shape = field.dtype, field.shape
         got = trajectory[name]
         assert got.dtype == dtype, name
         assert got.shape == (len(rows),) + shape, name
@@ -129,7 +130,8 @@ def test_datasets_are_chunked_and_extendable(tmp_path):
         writer.append(make_row(1))
         writer.event("attach", 1)
     with h5py.File(path, "r") as f:
-        for name, (dtype, shape) in ONE.items():
+        for name, field in ONE.items():
+            dtype, shape = field.dtype, field.shape
             ds = f["trajectory"][name]
             assert ds.chunks is not None, name
             assert ds.maxshape[0] is None, name
@@ -149,7 +151,8 @@ def test_empty_file_loads_as_zero_rows(tmp_path):
     TrajectoryWriter(path, Config()).close("stopped")
     data = load(path)
     assert data["status"] == "stopped"
-    for name, (dtype, shape) in ONE.items():
+    for name, field in ONE.items():
+        dtype, shape = field.dtype, field.shape
         assert data["trajectory"][name].shape == (0,) + shape
         assert data["trajectory"][name].dtype == dtype
 
@@ -175,8 +178,8 @@ def test_a_foam_run_file_has_a_column_per_film_and_events_with_their_film(tmp_pa
 
     def row(i):
         r = {k: v for k, v in make_row(i).items() if not k.startswith("film_")}
-        r.update({name: rng.normal(size=shape).astype(dtype) if dtype is np.float64 else np.full(shape, i % 3, dtype)
-                  for name, (dtype, shape) in fields.items() if name.startswith("film_")})
+        r.update({name: rng.normal(size=f.shape).astype(f.dtype) if f.dtype is np.float64 else
+                  np.full(f.shape, i % 3, f.dtype) for name, f in fields.items() if name.startswith("film_")})
         return r
 
     rows = [row(i) for i in range(3)]
@@ -419,8 +422,9 @@ def fake_probe(monkeypatch):
         n = int(round(abs(z_to - z_from) / dz)) + 1
         return [(np.array([cfg.x0, cfg.y0, z]), cfg.initial_rotation()) for z in np.linspace(z_from, z_to, n)]
 
-    def probe(cfg, poses, out=None, progress=True, snapshot_every=0):
-        calls["probe"] = dict(cfg=cfg, poses=poses, out=out, progress=progress, snapshot_every=snapshot_every)
+    def probe(cfg, poses, out=None, progress=True, snapshot_every=0, overwrite=False):
+        calls["probe"] = dict(cfg=cfg, poses=poses, out=out, progress=progress, snapshot_every=snapshot_every,
+                              overwrite=overwrite)
         return types.SimpleNamespace(status=RunStatus.parse(calls.get("status", "detached")),
                                      events=[("attach", 2), ("detach", 7)],
                                      rows=[make_row(i) for i in range(len(poses))])
@@ -443,6 +447,7 @@ def test_probe_passes_the_path_and_options(fake_probe, capsys, tmp_path):
     call = fake_probe["probe"]
     assert call["cfg"] is cfg and len(call["poses"]) == 7
     assert call["out"] == out and call["progress"] is False and call["snapshot_every"] == 3
+    assert call["overwrite"] is False  # no --force: an existing --out is refused, not replaced
     text = capsys.readouterr().out
     assert "7 poses" in text and "attached at step 2" in text and "detached at step 7" in text
     assert "detached" in text

@@ -306,15 +306,18 @@ class FoamTracker:
             The vertices [r_s].
         faces : ndarray, shape (M, 3)
             The triangles, 0-based.
+        tags : ndarray, shape (N,)
+            The vertex tags (0 interior, 1 wall, 2 object).
         """
-        vertices, faces, offset = [], [], 0
+        vertices, faces, tags, offset = [], [], [], 0
         for t in self.trackers:
             if t.film is None:
                 continue
             vertices.append(t.film.vertices)
             faces.append(t.film.faces.astype(np.int64) + offset)
+            tags.append(np.asarray(t.film.tags))
             offset += t.film.n_vertices
-        return np.concatenate(vertices), np.concatenate(faces)
+        return np.concatenate(vertices), np.concatenate(faces), np.concatenate(tags)
 
     # ------------------------------------------------------------------ resuming
     def restore(self, states: Sequence[FilmState], centre, R) -> None:

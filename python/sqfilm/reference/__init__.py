@@ -7,7 +7,9 @@ Modules:
   cube-map quadrature), cube-sphere triangulation of the object;
 - :mod:`.loop` -- S_lower integrals by clipped facet sums (and exact ones for a sphere), cap
   column volume, network force and torque, the cone-volume change between two loops;
-- :mod:`.minimize` -- a projected-gradient minimiser of a free film.
+- :mod:`.minimize` -- a projected-gradient minimiser of a free film;
+- :mod:`.axisymmetric` -- the exact film around an object of revolution on the tube's axis (a
+  shooting solution of the meridian ODE): the truth the convergence studies measure against.
 """
 from .film import (FD_STEP, boundary_edges, curvature_sizes, disk_mesh, perturbed_disk_mesh, film_area, film_area_gradient,
                    film_column_volume, film_column_volume_gradient, triangle_area_gradient,

@@ -23,6 +23,8 @@ add_library(sqfilm_core STATIC
   cpp/src/upkeep.cpp
   cpp/src/minimizer.cpp
   cpp/src/quality.cpp
+  cpp/src/interpolation_error.cpp
+  cpp/src/consistency.cpp
 )
 target_include_directories(sqfilm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(sqfilm_core PUBLIC Eigen3::Eigen CGAL::CGAL)

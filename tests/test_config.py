@@ -149,6 +149,8 @@ BAD_VALUES = [
     ("z0", NAN), ("z0", INF), ("z0", 0.5), ("z0", 1.5), ("z0", 9.5), ("z0", -1.0), ("z0", 20.0),
     ("edge", 0.0), ("edge", 0.004), ("edge", 0.6), ("edge", NAN), ("edge", -0.08), ("edge", None),
     ("edge_far", 0.05), ("edge_far", NAN), ("edge_far", 0.0), ("edge_far", 5.0), ("edge_far", "big"),
+    ("grading", 0.0), ("grading", 0.01), ("grading", 20.0), ("grading", NAN), ("grading", "1"),
+    ("correction", 1), ("correction", "yes"), ("correction", None),
     ("curvature_angle", -0.1), ("curvature_angle", 1.5), ("curvature_angle", NAN), ("curvature_angle", "0.3"),
     ("tol", 0.0), ("tol", 1e-15), ("tol", 1e-2), ("tol", NAN), ("tol", -1e-9),
     ("grad_tol", 0.0), ("grad_tol", -1e-7), ("grad_tol", NAN), ("grad_tol", INF),

@@ -371,21 +371,16 @@ def _make_loop(obj, c, kind, spacing=0.05):
     return np.ascontiguousarray(obj.project(L))
 
 
-def _chord_sums(lam, c, R, loop):
-    nxt = np.roll(loop, -1, axis=0)
-    return np.linalg.norm(nxt - loop, axis=1).sum()
-
-
 @pytest.mark.parametrize("kind", list(LOOP_KINDS))
 @pytest.mark.parametrize("pose", list(POSES))
 @pytest.mark.parametrize("lam", LAMS)
 def test_plane_section_and_same_maths_loop_terms(lam, pose, kind):
     """Loops from plane_section (and the wavy one) lie on the object (|level| < 1e-13), are
     counter-clockwise from above (positive xy signed area), and for them loop_integrals'
-    length, cap_column_volume, network_force and network_torque equal the reference's chord
-    sums, fan column volume and chord-midpoint normal sums, and sliver_area its numpy twin
-    (same maths: 1e-12 relative to the quantity's natural scale: length, cap volume, |F|+1,
-    max(sliver, 1e-3)).  For lam = 2 the cone volume, vector
+    cap_column_volume equals the reference's fan column volume and sliver_area its numpy twin
+    (same maths: 1e-12 relative to the cap volume, max(sliver, 1e-3)); length, network_force
+    and network_torque equal the twin's Gauss rules along the chords' projections (the same
+    projection and difference quotient in numpy: 1e-11 relative to length and |F| + 1).  For lam = 2 the cone volume, vector
     area and moment equal the exact geodesic-polygon formulas of sphere_loop_integrals_exact
     (C++ uses solid angles and chord Gauss rules whose integrand is smooth for the sphere;
     measured <= 1e-13, bound 1e-10)."""
@@ -396,14 +391,14 @@ def test_plane_section_and_same_maths_loop_terms(lam, pose, kind):
     x, y = loop[:, 0], loop[:, 1]
     assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0
     li = C.loop_integrals(obj, loop)
-    length = _chord_sums(lam, c, R, loop)
-    assert abs(li["length"] - length) <= 1e-12 * length
+    length = ref.arc_length(lam, 1.0, c, R, loop)
+    assert abs(li["length"] - length) <= 1e-11 * length
     cap = ref.cap_column_volume(c, loop)
     assert abs(li["cap_column_volume"] - cap) <= 1e-12 * max(abs(cap), 1.0)
     Fn, taun = ref.network_force(lam, 1.0, c, R, loop)
     scale = np.abs(Fn).max() + 1.0
-    assert np.abs(np.asarray(li["network_force"]) - Fn).max() <= 1e-12 * scale
-    assert np.abs(np.asarray(li["network_torque"]) - taun).max() <= 1e-12 * scale
+    assert np.abs(np.asarray(li["network_force"]) - Fn).max() <= 1e-11 * scale
+    assert np.abs(np.asarray(li["network_torque"]) - taun).max() <= 1e-11 * scale
     sl = _sliver_twin(obj, loop)
     assert abs(li["sliver_area"] - sl) <= 1e-12 * max(sl, 1e-3)
     if lam == 2:

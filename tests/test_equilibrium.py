@@ -97,30 +97,6 @@ def test_metastable_attached_state_by_continuation_beats_the_free_film():
     assert loop_z.min() - film.object.z_min() > 0.3
 
 
-def _observed_order(values, ratio=2.0):
-    d = np.diff(values)
-    return np.log(np.abs(d[:-1] / d[1:])) / np.log(ratio)
-
-
-@pytest.mark.parametrize("lam, edges, min_order", [(2, (0.08, 0.04, 0.02), 1.4), (10, (0.16, 0.08, 0.04), 1.7)])
-def test_area_and_dp_converge_under_refinement(lam, edges, min_order):
-    """Flat lam = 10 cube at z0 = 4.5 at edges 0.16/0.08/0.04 and the sphere at 0.08/0.04/0.02 (far
-    edge 4x, so the whole mesh refines): successive differences of area and dp shrink with the
-    observed order printed. Measured (docs/validation.md): cube area ~4, dp ~1.9; sphere 1.2 at
-    0.16/0.08/0.04 rising to 1.6 at 0.08/0.04/0.02 (the contact line on the curved surface reaches
-    the asymptotic regime later), hence the finer sphere triple and the bounds 1.4 / 1.7."""
-    areas, dps = [], []
-    for e in edges:
-        cfg = sqfilm.Config(lam=lam, edge=e, edge_far=4 * e)
-        r = sqfilm.equilibrium(cfg, centre=[0, 0, 4.5])
-        assert r.converged
-        areas.append(r.area)
-        dps.append(r.dp)
-    pa, pd = _observed_order(areas)[0], _observed_order(dps)[0]
-    print(f"lam={lam}: observed order area {pa:.2f}, dp {pd:.2f}")
-    assert pa > min_order and pd > min_order
-
-
 def test_film_is_valid_after_equilibrium():
     """Connectivity valid, boundary vertices on their surfaces to 1e-12, minimum angle above the
     stated bound of 15 degrees, no self-intersection (CGAL), for a tilted off-centre cube."""

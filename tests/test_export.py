@@ -81,7 +81,7 @@ def test_default_is_the_last_snapshot_as_vtu_next_to_the_run(local_run):
     proc = run_sqfilm(["export", "run.h5"], path.parent)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "run_step4.vtu"
-    assert len(snapshots[4][0]) != len(snapshots[2][0])  # so the check below tells them apart
+    assert not np.array_equal(snapshots[4][0], snapshots[2][0])  # so the check below tells them apart
     assert_mesh_is(path.parent / "run_step4.vtu", *snapshots[4], "vtu")
 
 

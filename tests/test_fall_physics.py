@@ -21,6 +21,12 @@ from sqfilm.simulate import simulate
 pytestmark = pytest.mark.slow
 
 EDGE = 0.2
+#: These falls run at a coarse edge for speed.  They keep the target edge growing by 0.3 per unit
+#: distance from the object (the grading length EDGE / 0.3), which at this edge resolves the film
+#: next to the object more finely than the self-similar default (growth EDGE / 0.267): with the
+#: default the mesh asymmetry the symmetric falls amplify grows (rotated 6.2e-4 -> 1.0e-3, diagonal
+#: 4.5e-4 -> 4.9e-3).
+GRADING = EDGE / 0.3
 EPS = 1.0 / (400.0 * 1.95)  # SPEC's eps = 1/(400 Bo)
 DIAGONAL = dict(phi0=math.pi / 4)
 ROTATED = dict(phi0=math.pi / 4, theta0=-math.atan(1.0 / math.sqrt(2.0)))
@@ -81,7 +87,7 @@ def fall():
     def run(**kw):
         key = tuple(sorted(kw.items()))
         if key not in cache:
-            cfg = sqfilm.Config(**{"lam": 10, "edge": EDGE, **kw})
+            cfg = sqfilm.Config(**{"lam": 10, "edge": EDGE, "grading": GRADING, **kw})
             cfg = cfg.replace(z0=start_height(cfg))
             cache[key] = Fall(cfg, simulate(cfg, progress=False))
         return cache[key]
@@ -113,7 +119,7 @@ def test_diagonal_and_rotated_starts_have_the_papers_angles():
 def test_rotated_cube_keeps_its_orientation(fall):
     """The rotated lam = 10 cube dropped centrally keeps its orientation (the film stays
     three-fold symmetric, so the torques vanish): max |delta alpha| <= 1e-3 rad over the fall
-    (measured 7.1e-4 at edge 0.2, 6.2e-4 at 0.16: the residue is mesh asymmetry, torques of
+    (measured 6.2e-4 at edge 0.2; 7.1e-4 before the contact-curve force rule, 6.2e-4 at 0.16: the residue is mesh asymmetry, torques of
     order 1e-3 against |F^n_z| ~ 4)."""
     f = fall(**ROTATED)
     assert f.status == "detached"
@@ -125,8 +131,9 @@ def test_diagonal_cube_keeps_its_orientation(fall):
     """The diagonal lam = 10 cube dropped centrally keeps its orientation up to mesh noise that
     the film amplifies: max |delta alpha| <= 3e-3 rad.
 
-    The issue asked for 1e-3; that bound is NOT met at any edge tried: 1.11e-3 (edge 0.2),
-    1.01e-3 (0.16), 2.55e-3 (0.12, drifting the other way). The diagonal orientation is an
+    The issue asked for 1e-3; that bound was NOT met at any edge tried with the chord-midpoint
+    force rule: 1.11e-3 (edge 0.2), 1.01e-3 (0.16), 2.55e-3 (0.12, drifting the other way); with
+    the contact-curve rule, 4.5e-4 at edge 0.2. The diagonal orientation is an
     equilibrium by symmetry but unstable over the lower half of the fall (static torques at
     phi = pi/4 +- 0.03, edge 0.12: restoring, -8 per rad, at z0 = 5.0; destabilising, +18, +8 and
     +1.7 per rad at z0 = 4.0, 3.6 and 3.3), so a start 0.001 rad off the diagonal ends 0.018 rad

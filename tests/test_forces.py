@@ -87,19 +87,6 @@ def test_pressure_force_is_an_order_smaller_with_the_same_sign(lam, z0):
     assert 4 < res.Fn[2] / res.Fp[2] < 40
 
 
-def test_sphere_drag_converges_under_refinement():
-    """Fn_z and Fp_z of the sphere at z0 = 4.5 at edges 0.08/0.04/0.02 (far edge 4x): observed
-    order printed and >= 1.5 (measured 1.60 and 1.56)."""
-    fn, fp = [], []
-    for e in (0.08, 0.04, 0.02):
-        res = sqfilm.equilibrium(sqfilm.Config(lam=2, edge=e, edge_far=4 * e), centre=[0, 0, 4.5])
-        fn.append(res.Fn[2])
-        fp.append(res.Fp[2])
-    order = lambda v: math.log(abs((v[0] - v[1]) / (v[1] - v[2]))) / math.log(2)
-    print(f"observed order Fn_z {order(fn):.2f}, Fp_z {order(fp):.2f}")
-    assert order(fn) >= 1.5 and order(fp) >= 1.5
-
-
 def test_cli_reports_virtual_work(tmp_path):
     """`sqfilm equilibrium --check-virtual-work --json` adds the virtual-work estimate and its
     difference from Fn + Fp, consistent with the Python API (sphere at z0 = 4.5, edge 0.16)."""

@@ -335,16 +335,54 @@ def test_cap_column_volume_horizontal_loop():
 def test_network_force_sphere_closed_form():
     """Sphere, horizontal loop of m points at z = c_z - 0.5 with radius rho: each chord has length
     2 rho sin(pi/m), midpoint offset (rho cos(pi/m) e_r, -0.5), so Fn = (0, 0, -0.5 m l / |m - c|)
-    and taun = 0 (n parallel to m - c) exactly; 1e-12.  Its m -> infinity limit is -pi rho."""
+    and taun = 0 (n parallel to m - c) exactly, which the arc rule reproduces to its quadrature
+    error (3e-11; the projected chords are great-circle arcs).  Its m -> infinity limit is
+    -pi rho."""
     m = 40
     loop = ref.horizontal_loop(2, 1.0, C0, np.eye(3), C0[2] - 0.5, m)
     rho = math.sqrt(0.75)
     l = 2 * rho * math.sin(math.pi / m)
     d = math.sqrt((rho * math.cos(math.pi / m)) ** 2 + 0.25)
     Fn, taun = ref.network_force(2, 1.0, C0, np.eye(3), loop)
-    assert np.abs(Fn - [0, 0, -0.5 * m * l / d]).max() < 1e-12
+    assert np.abs(Fn - [0, 0, -0.5 * m * l / d]).max() < 1e-10  # the 4-point Gauss rule on the arcs
     assert np.abs(taun).max() < 1e-12
     assert abs(Fn[2] + math.pi * rho) < 5e-3   # O(1/m^2) chord error
+
+
+def test_network_force_arcs_equal_midpoint_rule_on_the_sphere():
+    """On a sphere the projected chords are great-circle arcs, and int over one of the unit
+    normal is 2 sin(dtheta/2) times the midpoint direction = l n(m) exactly: the arc rule and
+    the chord midpoint rule agree on a wavy, tilted loop to the 4-point Gauss rule's error on
+    arcs of ~0.17 rad (measured 6e-11 relative, bound 1e-10)."""
+    R = ref.rotation_zyx(0.3, -0.2, 0.5)
+    loop = _wavy_loop(2, C0, R, 37)
+    a = ref.network_force(2, 1.0, C0, R, loop)
+    b = ref.network_force_midpoint(2, 1.0, C0, R, loop)
+    scale = np.abs(b[0]).max()  # the force; the torque is ~0 on a sphere
+    for u, v in zip(a, b):
+        assert np.abs(u - v).max() < 1e-10 * scale
+
+
+def test_network_force_arc_rule_converges_with_the_loop():
+    """lam = 10, horizontal sections through the rounded top edges (z = c_z + 0.84): the arc rule
+    and the chord-midpoint rule converge to the same limit (a 8192-point loop) at second order in
+    the spacing (error ratio 3.9-4.1 per doubling of the points; the arcs and the section differ
+    by O(spacing^2)), and 4 Gauss points per chord agree with 8 to 1e-5 |F| (measured 2e-6 on
+    the 80-point loop, whose chords turn by up to ~0.3 rad at the rounded corners: far below the
+    rule's O(spacing^2) error)."""
+    z = C0[2] + 0.84
+    fine = ref.network_force(10, 1.0, C0, np.eye(3), ref.horizontal_loop(10, 1.0, C0, np.eye(3), z, 8192))[0]
+    errs = {"arc": [], "mid": []}
+    for m in (80, 160, 320):
+        loop = ref.horizontal_loop(10, 1.0, C0, np.eye(3), z, m)
+        errs["arc"].append(abs(ref.network_force(10, 1.0, C0, np.eye(3), loop)[0][2] - fine[2]))
+        errs["mid"].append(abs(ref.network_force_midpoint(10, 1.0, C0, np.eye(3), loop)[0][2] - fine[2]))
+    for e in errs.values():
+        assert 3.7 < e[0] / e[1] < 4.3 and 3.7 < e[1] / e[2] < 4.3
+    loop = ref.horizontal_loop(10, 1.0, C0, np.eye(3), z, 80)
+    a4 = ref.network_force(10, 1.0, C0, np.eye(3), loop)[0]
+    a8 = ref.network_force(10, 1.0, C0, np.eye(3), loop, points=8)[0]
+    assert np.abs(a4 - a8).max() < 1e-5 * np.abs(a8).max()
 
 
 def test_network_force_symmetric_cube_has_no_lateral_force_or_torque():

@@ -34,6 +34,8 @@ OUT_OF_RANGE = {
     "z0": ["20", "1.2", "5.0"],               # above the lid, through the base, through the film
     "edge": ["0.004", "0.6", "0"],
     "edge_far": ["0.05", "5"],                # below edge, above r_c/4
+    "grading": ["0", "20"],
+    "correction": ["maybe", "1"],
     "curvature_angle": ["-0.1", "2"],
     "tol": ["0", "1e-2", "1e-15"],
     "grad_tol": ["0", "-1e-7"],

@@ -3,7 +3,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "sqfilm/consistency.hpp"
 #include "sqfilm/initial_mesh.hpp"
+#include "sqfilm/interpolation_error.hpp"
 #include "sqfilm/minimizer.hpp"
 #include "sqfilm/quality.hpp"
 
@@ -12,11 +14,15 @@ using namespace sqfilm;
 
 void bind_film(py::module_& m) {
   py::class_<Sizing>(m, "Sizing", "Target edge length: edge_near at the object, + growth * distance, <= edge_far.")
-      .def(py::init([](double near, double far, double growth, double curvature_angle, double edge_min) {
-             return Sizing{near, far, growth, curvature_angle, edge_min};
+      .def(py::init([](double near, double far, double growth, double curvature_angle, double edge_min,
+                       double edge_contact, double contact_growth) {
+             return Sizing{near, far, growth, curvature_angle, edge_min, edge_contact, contact_growth};
            }),
            py::arg("edge_near"), py::arg("edge_far"), py::arg("growth") = 0.3, py::arg("curvature_angle") = 0.0,
-           py::arg("edge_min") = 0.0)
+           py::arg("edge_min") = 0.0, py::arg("edge_contact") = 0.0, py::arg("contact_growth") = 0.5)
+      .def("at", &Sizing::at, py::arg("x"), py::arg("object"), "target edge length at the point x")
+      .def_readwrite("edge_contact", &Sizing::edge_contact)
+      .def_readwrite("contact_growth", &Sizing::contact_growth)
       .def_readwrite("edge_near", &Sizing::edge_near)
       .def_readwrite("edge_far", &Sizing::edge_far)
       .def_readwrite("growth", &Sizing::growth)
@@ -166,6 +172,39 @@ void bind_film(py::module_& m) {
         return curvature_sizes(HalfedgeMesh(F, static_cast<int>(X.rows())), X, angle, min_edge);
       }, py::arg("vertices"), py::arg("faces"), py::arg("angle"), py::arg("min_edge"),
       "curvature_sizes of a bare mesh (the kernel the reference twin checks)");
+  py::class_<Correction>(m, "Correction", "Amounts to add to area, dp, total force and torque (consistency.hpp).")
+      .def_readonly("area", &Correction::area)
+      .def_readonly("dp", &Correction::dp)
+      .def_readonly("force", &Correction::force)
+      .def_readonly("torque", &Correction::torque)
+      .def_readonly("excess", &Correction::excess)
+      .def_readonly("max_response", &Correction::max_response);
+  m.def("consistency_correction", [](const Film& f, double step, double volume_step, int response_steps) {
+        CorrectionOptions o;
+        o.step = step;
+        o.volume_step = volume_step;
+        o.response_steps = response_steps;
+        py::gil_scoped_release release;
+        return consistency_correction(f, o);
+      }, py::arg("film"), py::arg("step") = 1e-5, py::arg("volume_step") = 1e-5, py::arg("response_steps") = 2,
+      "the a-posteriori correction of an equilibrated film for its leading discretisation error");
+  m.def("corrected_forces", [](const Film& f, const Correction& c) {
+        const Forces F = corrected_forces(f, c);
+        py::dict d;
+        d["Fn"] = F.Fn;
+        d["Fp"] = F.Fp;
+        d["taun"] = F.taun;
+        d["taup"] = F.taup;
+        d["contact_length"] = F.contact_length;
+        return d;
+      }, py::arg("film"), py::arg("correction"));
+  m.def("face_opposite_vertices", &face_opposite_vertices, py::arg("faces"), py::arg("n_vertices"),
+        "(m, 3): the vertex across the edge facing each corner, -1 on the boundary");
+  m.def("interpolation_excess", [](const RowMatX3d& X, const RowMatX3i& F, const RowMatX3i& opp) {
+        VecXd per;
+        const double total = interpolation_excess(X, F, opp, &per);
+        return py::make_tuple(total, per);
+      }, py::arg("vertices"), py::arg("faces"), py::arg("opposite"), "-> (total, per_face)");
   m.def("newton_directions", &newton_directions, py::arg("film"));
   m.def("newton_hessian", &newton_hessian, py::arg("film"), py::arg("mu"),
         "dense reduced Hessian of A - mu V along newton_directions (small films only)");

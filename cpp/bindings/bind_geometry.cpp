@@ -87,6 +87,7 @@ void bind_geometry(py::module_& m) {
       .def_readwrite("first_panel", &ConeQuadrature::first_panel)
       .def_readwrite("growth", &ConeQuadrature::growth)
       .def_readwrite("chord_points", &ConeQuadrature::chord_points)
+      .def_readwrite("arc_points", &ConeQuadrature::arc_points)
       .def_readwrite("strip_spacing", &ConeQuadrature::strip_spacing)
       .def_static("reference_fan", &ConeQuadrature::reference_fan,
                   "the rule of the fan a Film adds its cone-volume strips to");

@@ -210,13 +210,32 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
     const Vec3 X = loop.row(i).transpose(), Y = loop.row(j).transpose();
     const Vec3 axb = ai.cross(aj);
     n_up += axb;
-    // Network force and torque from the chord.
     const double l = (Y - X).norm();
     const Vec3 mid = 0.5 * (X + Y);
-    const Vec3 nm = sq.normal(mid);
-    out.length += l;
-    out.network_force += l * nm;
-    out.network_torque += l * (mid - c).cross(nm);
+    // Network force and torque along the chord's projection onto the surface (SuperQuadric::
+    // project, along the normal), the contact curve the film's triangles see between a_i and
+    // a_j: the slivers are measured along the same normals.  On the rounded edges and corners of
+    // a large-lam object the normal turns fast along a chord and the midpoint rule l n(m) errs by
+    // O(l^2 kappa^2); for the sphere the projection is radial and both are exact.
+    {
+      const double* ax;
+      const double* aw;
+      gauss_legendre01(q.arc_points, ax, aw);
+      // Five-point difference of the projection along the chord parameter: truncation h^4 ~1e-8
+      // times (l kappa)^4, rounding ~1e-13.
+      const double hs = 1e-2;
+      auto at = [&](double t) { return sq.project(X + t * (Y - X)); };
+      for (int k = 0; k < q.arc_points; ++k) {
+        const double t = ax[k];
+        const Vec3 P = at(t);
+        const Vec3 dP = (at(t - 2 * hs) - 8.0 * at(t - hs) + 8.0 * at(t + hs) - at(t + 2 * hs)) / (12.0 * hs);
+        const double ds = aw[k] * dP.norm();
+        const Vec3 n = sq.normal(P);
+        out.length += ds;
+        out.network_force += ds * n;
+        out.network_torque += ds * (P - c).cross(n);
+      }
+    }
     {
       // Sag of the chord midpoint below the surface, to first order in the sag:
       // sag = -phi(m)/|grad phi(m)|, d sag/dm = -n + phi H n / |grad phi|^2.

@@ -7,7 +7,9 @@ namespace sqfilm {
 
 double Sizing::at(const Vec3& x, const SuperQuadric& sq) const {
   const double d = std::max(0.0, sq.distance_estimate(x));
-  return std::clamp(edge_near + growth * d, edge_near, edge_far);
+  double h = edge_near + growth * d;
+  if (edge_contact > 0) h = std::min(h, edge_contact + contact_growth * d);
+  return std::clamp(h, contact_edge(), std::max(edge_far, contact_edge()));
 }
 
 Film::Film(HalfedgeMesh mesh, RowMatX3d X, std::vector<VertexTag> tags, const Cylinder& wall,
@@ -131,12 +133,24 @@ Forces Film::forces() const {
 
 void Film::set_object_pose(const Vec3& centre, const Mat3& R) {
   const Vec3 c0 = object_.centre();
-  const Mat3 dR = R * object_.rotation().transpose();
+  const Mat3 R0 = object_.rotation();
+  const Mat3 dR = R * R0.transpose();
   object_ = SuperQuadric(object_.lam(), object_.r_s(), centre, R);
   for (int v = 0; v < n_vertices(); ++v) {
     if (tags_[v] != VertexTag::Object) continue;
     const Vec3 x = X_.row(v).transpose();
     X_.row(v) = object_.project(centre + dR * (x - c0)).transpose();
+  }
+  // The cone volume of a loop is invariant when loop and object move together, so the fan of
+  // the reference loop carries over to the new pose with its loop moved rigidly.
+  ConeReference& ref = cone_ref_;
+  if (ref.valid && ref.centre == c0 && ref.R == R0) {
+    for (Eigen::Index i = 0; i < ref.loop.rows(); ++i)
+      ref.loop.row(i) = (centre + dR * (ref.loop.row(i).transpose() - c0)).transpose();
+    ref.centre = centre;
+    ref.R = R;
+  } else {
+    ref.valid = false;
   }
 }
 

@@ -227,7 +227,7 @@ Film make_free_film(const Cylinder& wall, const SuperQuadric& object, double z_p
 
 Film make_attached_film(const Cylinder& wall, const SuperQuadric& object, double z_plane,
                         double target_volume, const Sizing& sizing) {
-  const RowMatX3d hole = plane_section(object, z_plane, sizing.edge_near);
+  const RowMatX3d hole = plane_section(object, z_plane, sizing.contact_edge());
   if (hole.rows() == 0)
     throw Error("the plane z = " + std::to_string(z_plane) + " does not cut the object");
   const Vec3 s0 = deepest_point_in_plane(object, z_plane);

@@ -387,6 +387,12 @@ Eigen::MatrixXd newton_hessian(const Film& film, double mu) {
   return Eigen::MatrixXd(assemble_hessian(film, e, red, mu));
 }
 
+Eigen::SparseMatrix<double> newton_hessian_sparse(const Film& film, double mu) {
+  const FilmEval e = film.evaluate(true);
+  const Reduced red = reduce(film, e);
+  return assemble_hessian(film, e, red, mu);
+}
+
 SolveReport equilibrate(Film& f, const SolverOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;

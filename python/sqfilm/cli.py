@@ -57,6 +57,12 @@ def _int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
 
 
+def _on_off(text: str) -> bool:
+    if text in ("on", "off"):
+        return text == "on"
+    raise argparse.ArgumentTypeError(f"'{text}' is not on or off")
+
+
 def _option(group, flag: str, field: str, kind: Callable, help: str, **kwargs) -> None:
     # default=None: only options given on the command line override the config file
     if "choices" not in kwargs:
@@ -79,6 +85,12 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
     mesh = parser.add_argument_group("mesh and solver")
     _option(mesh, "--edge", "edge", _float, "target edge length near the object (default 0.08)")
     _option(mesh, "--edge-far", "edge_far", _float, "target edge length far from it (default min(0.5, 5 edge))")
+    _option(mesh, "--grading", "grading", _float,
+            "distance from the object over which the target edge grows by one edge (default 0.267; "
+            "a length, so that the mesh refines self-similarly with --edge)")
+    _option(mesh, "--correction", "correction", _on_off,
+            "correct area, dp, forces and torques of attached films for the leading error of the "
+            "piecewise-linear film (on/off, default off)", metavar="on|off")
     _option(mesh, "--curvature-angle", "curvature_angle", _float,
             "refine where the film is strongly curved: largest turning across one edge, radians (default 0 = off)")
     _option(mesh, "--tol", "tol", _float, "relative area change for convergence (default 1e-9)")
@@ -174,13 +186,33 @@ def _cmd_equilibrium(args: argparse.Namespace) -> int:
                                              np.linalg.norm(vw.torque_difference)) / scale),
             "step": vw.step,
         }
+    extrapolated = None
+    if args.richardson is not None:
+        from .equilibria import richardson
+
+        try:
+            extrapolated = richardson(cfg, centre=cfg.initial_centre(), R=cfg.initial_rotation(),
+                                      attached=args.attached, levels=args.richardson, ratio=args.richardson_ratio)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
     if args.json:
         out = result.to_json_dict()
         if check is not None:
             out["virtual_work"] = check
+        if extrapolated is not None:
+            out["richardson"] = extrapolated.to_json_dict()
         print(json.dumps(out))
     else:
         print(_summary(result, cfg))
+        if extrapolated is not None:
+            x = extrapolated
+            print(f"  richardson     edges {', '.join(f'{e:g}' for e in x.edges)} "
+                  f"({', '.join(str(r.n_faces) for r in x.results)} faces), order {x.order:g}")
+            for k in ("area", "dp"):
+                print(f"    {k:<12} {x.values[k]:.8f} +- {x.errors[k]:.1e}")
+            for k in ("Fn", "Fp", "taun", "taup"):
+                v, e = x.values[k], x.errors[k]
+                print(f"    {k:<12} ({', '.join(f'{a:+.6f}' for a in v)}) +- ({', '.join(f'{b:.1e}' for b in e)})")
         if check is not None:
             print(f"  virtual work   F = {np.round(check['force'], 6).tolist()}, "
                   f"tau = {np.round(check['torque'], 6).tolist()}, "
@@ -216,6 +248,12 @@ def _add_equilibrium(subparsers) -> None:
                        help="the free film")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--png", metavar="PATH", default=None, help="save a picture of the film")
+    p.add_argument("--richardson", nargs="?", type=_int, const=2, default=None, metavar="LEVELS",
+                   help="also solve at LEVELS (2, default, or 3) edges edge * ratio^k and print the Richardson "
+                        "extrapolation at order 2 with an error estimate (key 'richardson' in --json; needs "
+                        "--correction off)")
+    p.add_argument("--richardson-ratio", type=_float, default=2.0, metavar="RATIO",
+                   help="edge ratio between Richardson levels (default 2)")
     p.add_argument("--check-virtual-work", action="store_true",
                    help="also estimate force and torque as -dA/dpose at fixed volumes and report "
                         "the difference (key 'virtual_work' in --json)")

@@ -110,7 +110,9 @@ class Config:
     # the mesh
     edge: float = 0.08
     edge_far: Optional[float] = None
+    grading: float = 0.08 / 0.3
     curvature_angle: float = 0.0
+    correction: bool = False
     # the solver
     tol: float = 1e-9
     grad_tol: float = 1e-7
@@ -167,6 +169,14 @@ class Config:
         if not 0.005 <= edge <= 0.5:
             raise ValueError(f"edge must be a number between 0.005 and 0.5, got {_fmt(self.edge)}")
         put("edge", edge)
+
+        grading = _real("grading", self.grading, "a length between 0.05 and 10")
+        if not 0.05 <= grading <= 10.0:
+            raise ValueError(f"grading must be a length between 0.05 and 10, got {_fmt(self.grading)}")
+        put("grading", grading)
+
+        if not isinstance(self.correction, bool):
+            raise ValueError(f"correction must be true or false, got {_fmt(self.correction)}")
 
         bend = _real("curvature_angle", self.curvature_angle, "a number between 0 and 1 (radians; 0 = off)")
         if not 0.0 <= bend <= 1.0:
@@ -338,7 +348,9 @@ class Config:
         for name, value in self.to_dict().items():
             if value is None:
                 continue
-            if isinstance(value, str):
+            if isinstance(value, bool):
+                text = "true" if value else "false"
+            elif isinstance(value, str):
                 text = json.dumps(value)
             elif isinstance(value, float):
                 text = repr(value)

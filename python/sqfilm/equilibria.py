@@ -8,6 +8,7 @@ the minimiser, and packs forces and mesh into an :class:`~sqfilm.results.Equilib
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Optional
 
@@ -17,7 +18,7 @@ from .config import Config
 from .results import EquilibriumResult
 
 __all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
-           "build_film", "solve"]
+           "build_film", "solve", "corrected_state", "richardson", "Richardson", "RICHARDSON_KEYS"]
 
 # How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
 # attached state (a shallower hole can fall onto the small-neck saddle and close again).
@@ -65,7 +66,28 @@ def make_object(cfg: Config, centre, R):
 
 
 def _sizing(cfg: Config):
-    return _core().Sizing(cfg.edge, cfg.edge_far_value, 0.3, cfg.curvature_angle)
+    # edge at the object, growing as edge (1 + d / grading) with the distance d: the grading is a
+    # length, so the sizing field scales with the edge and refinement is self-similar.
+    return _core().Sizing(cfg.edge, cfg.edge_far_value, cfg.edge / cfg.grading, cfg.curvature_angle)
+
+
+def corrected_state(cfg: Config, film, report):
+    """``(area, dp, forces, correction)`` of an equilibrated film: with ``cfg.correction`` and a
+    converged attached film, corrected for the leading error of the piecewise-linear film (see
+    the C++ consistency.hpp; ``correction`` is then a dict of the amounts added: ``area``,
+    ``dp``, ``force``, ``torque``, and the estimated ``excess``); otherwise the plain values and
+    ``None``."""
+    C = _core()
+    forces = film.forces()
+    if not (cfg.correction and film.attached and report.status == C.SolveStatus.converged):
+        return report.area, report.dp, forces, None
+    try:
+        c = C.consistency_correction(film)
+    except RuntimeError:  # reduced Hessian not factorisable: no first-order response to use
+        return report.area, report.dp, forces, None
+    amounts = {"area": c.area, "dp": c.dp, "force": np.array(c.force), "torque": np.array(c.torque),
+               "excess": c.excess}
+    return report.area + c.area, report.dp + c.dp, C.corrected_forces(film, c), amounts
 
 
 def _pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
@@ -127,12 +149,14 @@ def solve(cfg: Config, film, upkeep: bool = True):
     return film.equilibrate(solver_options(cfg, upkeep=upkeep))
 
 
-def _result(film, report, iterations: int, seconds: float) -> EquilibriumResult:
-    forces = film.forces()
+def _result(cfg: Config, film, report, iterations: int, seconds: float) -> EquilibriumResult:
+    t0 = time.perf_counter()
+    area, dp, forces, correction = corrected_state(cfg, film, report)
+    seconds += time.perf_counter() - t0
     C = _core()
     return EquilibriumResult(
-        area=report.area,
-        dp=report.dp,
+        area=area,
+        dp=dp,
         Fn=forces["Fn"],
         Fp=forces["Fp"],
         taun=forces["taun"],
@@ -148,6 +172,7 @@ def _result(film, report, iterations: int, seconds: float) -> EquilibriumResult:
         reason=report.reason,
         vertices=film.vertices,
         faces=film.faces,
+        correction=correction,
     )
 
 
@@ -166,7 +191,7 @@ def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = Non
     if report.status == _core().SolveStatus.loop_collapsed:
         raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the contact loop collapsed")
     iterations = report.iterations + (cont.iterations if cont is not None else 0)
-    return _result(film, report, iterations, report.seconds)
+    return _result(cfg, film, report, iterations, report.seconds)
 
 
 @dataclass(frozen=True)
@@ -176,7 +201,10 @@ class VirtualWork:
     ``force`` = -dA/dc and ``torque`` = -dA/d(rotation angle about x, y, z), by central
     differences of equilibria at fixed volumes (same mesh, no remeshing, so that the discrete
     area is a smooth function of the pose). ``direct_force`` = Fn + Fp and ``direct_torque`` =
-    taun + taup of the base equilibrium.
+    taun + taup of the base equilibrium. With ``cfg.correction`` both sides are corrected: A is
+    the corrected area (discrete area minus its estimated excess, from each re-solved film) and
+    the direct values are the corrected forces, whose correction comes from linear responses
+    instead of re-solves.
     """
 
     force: np.ndarray
@@ -217,16 +245,25 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
     # Polish on the final mesh without upkeep, so every perturbed film shares its connectivity.
     tight = cfg.replace(grad_tol=min(cfg.grad_tol, 1e-10))
     report = solve(tight, film, upkeep=False)
-    forces = film.forces()
+    _, _, forces, correction = corrected_state(cfg, film, report)
+    opposite = C.face_opposite_vertices(film.faces, film.n_vertices)
 
     def area_at(c, Rm):
+        # The object moves and its contact vertices are projected onto it from where they are
+        # (not carried along, which for a rotation would slide them all along the contact line
+        # and shear the mesh: a turning sphere would change the discrete area).
         g = film.copy()
+        X0 = g.vertices
         g.set_object_pose(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float))
+        g.set_vertices(X0)
+        g.project_boundary()
         r = solve(tight, g, upkeep=False)
         if r.status != C.SolveStatus.converged:
             raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason}, "
                                f"residual {r.residual:.2e})")
-        return r.area
+        if correction is None:
+            return r.area
+        return r.area - C.interpolation_excess(g.vertices, g.faces, opposite)[0]
 
     F = np.zeros(3)
     T = np.zeros(3)
@@ -237,3 +274,89 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
         T[k] = -(area_at(centre, _axis_rotation(k, step) @ R) - area_at(centre, _axis_rotation(k, -step) @ R)) / (2 * step)
     return VirtualWork(force=F, torque=T, direct_force=forces["Fn"] + forces["Fp"],
                        direct_torque=forces["taun"] + forces["taup"], step=step)
+
+
+RICHARDSON_KEYS = ("area", "dp", "Fn", "Fp", "taun", "taup")
+
+
+@dataclass(frozen=True)
+class Richardson:
+    """Richardson extrapolation of an equilibrium over self-similar meshes.
+
+    ``edges`` run from the finest (``cfg.edge``) to the coarsest, each ``ratio`` times the last,
+    with ``edge_far`` scaled alike (the grading is a length, so the whole sizing field scales).
+    ``results`` are the plain equilibria there. ``values[k]`` is the extrapolation of quantity k
+    (``area``, ``dp``, ``Fn``, ``Fp``, ``taun``, ``taup``) from the two finest levels at the
+    assumed ``order``; ``errors[k]`` estimates its error: with three levels, the difference from
+    the extrapolation of the two coarsest levels scaled down by ``ratio**(order + 1) - 1`` (the
+    next term of the error expansion); with two levels, the size of the extrapolation step
+    itself (a bound, not an estimate). ``observed_order[k]`` (three levels) is
+    log(|F2 - F1| / |F1 - F0|) / log(ratio) for F0 the finest, for the largest component.
+    """
+
+    edges: tuple
+    results: tuple
+    order: float
+    ratio: float
+    values: dict
+    errors: dict
+    observed_order: dict
+
+    def to_json_dict(self) -> dict:
+        def plain(v):
+            return [float(x) for x in np.ravel(v)] if np.ndim(v) else float(v)
+
+        out = {"edges": list(self.edges), "n_faces": [r.n_faces for r in self.results], "order": self.order,
+               "ratio": self.ratio}
+        for k in RICHARDSON_KEYS:
+            out[k] = plain(self.values[k])
+            out[k + "_error"] = plain(self.errors[k])
+            if k in self.observed_order:
+                out[k + "_observed_order"] = self.observed_order[k]
+        return out
+
+
+def richardson(cfg: Config, centre=None, R=None, attached: Optional[bool] = None, levels: int = 2,
+               ratio: float = 2.0, order: float = 2.0) -> Richardson:
+    """Equilibria at ``levels`` (2 or 3) edges ``cfg.edge * ratio**k`` and their Richardson
+    extrapolation at ``order`` (2: the piecewise-linear film's). Needs ``cfg.correction`` off
+    (the corrected film's error is of higher, mesh-dependent order). ValueError for bad
+    arguments, including a coarsest level whose edge or far edge leaves Config's range."""
+    if cfg.correction:
+        raise ValueError("richardson extrapolates the plain film: set correction off")
+    if levels not in (2, 3):
+        raise ValueError(f"levels must be 2 or 3, got {levels!r}")
+    if not (math.isfinite(ratio) and 1.2 <= ratio <= 4.0):
+        raise ValueError(f"ratio must be a number between 1.2 and 4, got {ratio!r}")
+    if not (math.isfinite(order) and 0.5 <= order <= 6.0):
+        raise ValueError(f"order must be a number between 0.5 and 6, got {order!r}")
+    far = cfg.edge_far_value
+    cfgs = []
+    for k in range(levels):
+        try:
+            cfgs.append(cfg.replace(edge=cfg.edge * ratio ** k, edge_far=far * ratio ** k))
+        except ValueError as exc:
+            raise ValueError(f"richardson level {k} (edge {cfg.edge * ratio ** k:.4g}, edge_far "
+                             f"{far * ratio ** k:.4g}): {exc}; use a smaller ratio or fewer levels") from None
+    results = tuple(equilibrium(c, centre=centre, R=R, attached=attached) for c in cfgs)
+    q = ratio ** order - 1.0
+    values, errors, observed = {}, {}, {}
+
+    def val(r, k):
+        return np.asarray(getattr(r, k), dtype=float)
+
+    for k in RICHARDSON_KEYS:
+        f = [val(r, k) for r in results]
+        values[k] = f[0] + (f[0] - f[1]) / q
+        if levels == 3:
+            coarse = f[1] + (f[1] - f[2]) / q
+            errors[k] = np.abs(values[k] - coarse) / (ratio ** (order + 1) - 1.0)
+            i = int(np.argmax(np.abs(np.atleast_1d(f[0]))))
+            d01, d12 = np.atleast_1d(f[0] - f[1])[i], np.atleast_1d(f[1] - f[2])[i]
+            observed[k] = float(math.log(abs(d12 / d01)) / math.log(ratio)) if d01 != 0 and d12 != 0 else float("nan")
+        else:
+            errors[k] = np.abs(values[k] - f[0])
+        if np.ndim(values[k]) == 0:
+            values[k], errors[k] = float(values[k]), float(errors[k])
+    return Richardson(edges=tuple(c.edge for c in cfgs), results=results, order=order, ratio=ratio,
+                      values=values, errors=errors, observed_order=observed)

@@ -168,8 +168,8 @@ class FilmTracker:
             report = self.film.equilibrate(self._options())
             iterations += report.iterations
             evaluations += report.gradient_evaluations
-        forces = self.film.forces()
-        return StepResult(attached=self.state == ATTACHED, event=event, area=report.area, dp=report.dp,
+        area, dp, forces, _ = equilibria.corrected_state(cfg, self.film, report)
+        return StepResult(attached=self.state == ATTACHED, event=event, area=area, dp=dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,
                           converged=report.status == C.SolveStatus.converged, reason=report.reason,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -57,6 +57,8 @@ class EquilibriumResult:
     ``faces`` (M, 3) int64 (indices into ``vertices``). Arrays are read-only views.
     ``Fn``/``taun`` are the network force/torque, ``Fp``/``taup`` the pressure force/torque
     (what the film and bubbles exert on the object; torques about the object's centre).
+    ``area``, ``dp`` and the forces include the consistency correction when ``correction`` is
+    set (then ``--json`` has a ``correction`` key with the amounts added).
     """
 
     area: float
@@ -76,6 +78,9 @@ class EquilibriumResult:
     reason: str
     vertices: np.ndarray
     faces: np.ndarray
+    #: The amounts the consistency correction added (``area``, ``dp``, ``force``, ``torque``,
+    #: and the estimated ``excess`` of the discrete area), or None when it was not applied.
+    correction: Optional[dict] = None
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -104,6 +109,9 @@ class EquilibriumResult:
                 out[name] = _plain_float(value)
             else:
                 out[name] = value
+        if self.correction is not None:
+            out["correction"] = {k: ([_plain_float(x) for x in v] if isinstance(v, np.ndarray) else _plain_float(v))
+                                 for k, v in self.correction.items()}
         if include_mesh:
             out["vertices"] = self.vertices.tolist()
             out["faces"] = self.faces.tolist()

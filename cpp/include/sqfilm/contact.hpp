@@ -20,13 +20,18 @@
 namespace sqfilm {
 
 struct LoopIntegrals {
-  double length = 0.0;
+  double length = 0.0;  // of the contact curve of network_force
   double cap_column_volume = 0.0;  // column volume of the fan triangles (a_i, a_{i+1}, c)
   double cone_volume_lower = 0.0;  // object volume inside the cone from c over S_lower
   Vec3 vector_area_lower = Vec3::Zero();  // int_{S_lower} n dA
   Vec3 moment_lower = Vec3::Zero();  // int_{S_lower} (x - c) x n dA
-  Vec3 network_force = Vec3::Zero();  // sum l_i n(m_i)   (times 2 gamma = 1)
-  Vec3 network_torque = Vec3::Zero();  // sum l_i (m_i - c) x n(m_i)
+  // int n ds and int (x - c) x n ds (times 2 gamma = 1) along the contact curve: each chord
+  // projected onto the surface along the normal (SuperQuadric::project), arc_points Gauss points
+  // per chord, the arc element by a difference quotient of the projection; for the sphere these
+  // equal sum l_i n(m_i) and sum l_i (m_i - c) x n(m_i) over the chords (l_i length, m_i
+  // midpoint).
+  Vec3 network_force = Vec3::Zero();
+  Vec3 network_torque = Vec3::Zero();
   // Film strip between each chord and the object surface (the chord lies inside the convex
   // object, so the triangles overshoot the true contact line by it): 2/3 * chord * sag.
   double sliver_area = 0.0;
@@ -41,6 +46,7 @@ struct ConeQuadrature {
   double first_panel = 0.08;  // length of the radial panels next to a break, world units
   double growth = 3.0;  // geometric growth of the panels away from a break
   int chord_points = 8;  // Gauss points for the 1D chord integrals
+  int arc_points = 4;  // Gauss points per chord for the network force and torque (see LoopIntegrals)
   // cone_volume_change: Gauss points across a strip, width / this (>= 2); along it, chord / (2 this)
   // (>= edge_points).
   double strip_spacing = 0.01;

@@ -2,6 +2,7 @@
 // target.  Evaluation of the constrained energy (area + wall gaps) and of the lower-bubble volume
 // lives here so that the minimiser, the upkeep and the bindings share one definition.
 #pragma once
+#include <algorithm>
 #include <vector>
 
 #include "sqfilm/contact.hpp"
@@ -15,14 +16,21 @@ namespace sqfilm {
 // at edge_far; and, where the film is strongly curved, no longer than curvature_angle / kappa (an
 // edge spans at most that angle of the surface's turning; 0 switches it off), but not below
 // edge_min (0: edge_near / 2), which bounds the cost of a thin neck.
+// A contact band (edge_contact > 0): edge_contact on the contact line, growing by contact_growth
+// per unit distance until it meets the law above, so that the contact line can be resolved more
+// finely than the film next to it at the cost of a few rows of triangles.
 struct Sizing {
   double edge_near = 0.08;
   double edge_far = 0.4;
   double growth = 0.3;
   double curvature_angle = 0.0;
   double edge_min = 0.0;
+  double edge_contact = 0.0;
+  double contact_growth = 0.5;
   double at(const Vec3& x, const SuperQuadric& sq) const;
   double min_edge() const { return edge_min > 0 ? edge_min : 0.5 * edge_near; }
+  // Target edge length on the contact line.
+  double contact_edge() const { return edge_contact > 0 ? std::min(edge_contact, edge_near) : edge_near; }
 };
 
 struct FilmEval {

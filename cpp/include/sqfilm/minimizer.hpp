@@ -7,6 +7,7 @@
 //  * projected gradient with Polak-Ribiere conjugate directions (reference method).
 // Tangential mesh quality is kept between Newton solves by the upkeep (sweeps).
 #pragma once
+#include <Eigen/SparseCore>
 #include <cstdint>
 #include <string>
 
@@ -50,5 +51,7 @@ SolveReport equilibrate(Film& film, const SolverOptions& opt);
 // reduced Hessian of the Lagrangian A - mu V (dense, for small films only).
 RowMatX3d newton_directions(const Film& film);
 Eigen::MatrixXd newton_hessian(const Film& film, double mu);
+// The same reduced Hessian, sparse (for linear responses of an equilibrium, see consistency.hpp).
+Eigen::SparseMatrix<double> newton_hessian_sparse(const Film& film, double mu);
 
 }  // namespace sqfilm

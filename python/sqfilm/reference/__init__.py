@@ -15,10 +15,10 @@ from .film import (FD_STEP, boundary_edges, curvature_sizes, disk_mesh, perturbe
                    film_column_volume, film_column_volume_gradient, triangle_area_gradient,
                    triangle_area_hessian, triangle_column_volume_gradient,
                    triangle_column_volume_hessian, wall_gap)
-from .loop import (cap_column_volume, cone_volume_change, horizontal_loop, loop_integrals_facets, network_force,
-                   sphere_loop_integrals_exact)
+from .loop import (arc_length, cap_column_volume, cone_volume_change, horizontal_loop, loop_integrals_facets,
+                   network_force, network_force_midpoint, sphere_loop_integrals_exact)
 from .minimize import film_energy_volume, minimize_projected_gradient
-from .superquadric import (cube_sphere, lam_norm, level, level_gradient, outward_normal,
+from .superquadric import (cube_sphere, lam_norm, level, level_gradient, outward_normal, project,
                            rotation_x, rotation_y, rotation_z, rotation_zyx, superquadric_volume,
                            radial_point, superquadric_volume_numeric, triangulate_superquadric)
 
@@ -26,9 +26,10 @@ __all__ = [
     "FD_STEP", "boundary_edges", "curvature_sizes", "disk_mesh", "perturbed_disk_mesh", "film_area", "film_area_gradient",
     "film_column_volume", "film_column_volume_gradient", "triangle_area_gradient",
     "triangle_area_hessian", "triangle_column_volume_gradient", "triangle_column_volume_hessian",
-    "wall_gap", "cap_column_volume", "cone_volume_change", "horizontal_loop", "loop_integrals_facets", "network_force",
+    "wall_gap", "arc_length", "cap_column_volume", "cone_volume_change", "horizontal_loop", "loop_integrals_facets", "network_force",
+    "network_force_midpoint",
     "sphere_loop_integrals_exact", "film_energy_volume", "minimize_projected_gradient",
-    "cube_sphere", "lam_norm", "level", "level_gradient", "outward_normal", "rotation_x",
+    "cube_sphere", "lam_norm", "level", "level_gradient", "outward_normal", "project", "rotation_x",
     "radial_point", "rotation_y", "rotation_z", "rotation_zyx", "superquadric_volume",
     "superquadric_volume_numeric", "triangulate_superquadric",
 ]

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .film import film_column_volume
-from .superquadric import lam_norm, outward_normal, triangulate_superquadric
+from .superquadric import lam_norm, outward_normal, project, radial_point, triangulate_superquadric
 
 # Tiny fixed tilt of the crossing-test target, so that the arc u -> n_ref never runs exactly
 # through a loop vertex or is antipodal to a mesh vertex (both happen for symmetric meshes).
@@ -297,18 +297,55 @@ def cap_column_volume(c, loop):
     return film_column_volume(X, F)
 
 
-def network_force(lam, r_s, c, R, loop):
-    """(Fn, taun): Fn = sum_i l_i n(m_i), taun = sum_i l_i (m_i - c) x n(m_i) over the chords of
-    the loop (l_i length, m_i midpoint, n the object's outward unit normal at m_i)."""
+def network_force(lam, r_s, c, R, loop, points=4):
+    """(Fn, taun): Fn = int n ds, taun = int (x - c) x n ds along the contact curve made of the
+    chords projected onto the surface along the normal (``project``), by ``points``
+    Gauss-Legendre points per chord; the arc element |dx/ds| by a five-point difference of the
+    projection (step 1e-2 of the chord parameter, the C++ rule: error ~1e-8 (kappa l)^4)."""
+    loop = np.asarray(loop, dtype=float)
+    c = np.asarray(c, dtype=float)
+    Fn = np.zeros(3)
+    taun = np.zeros(3)
+    for P, ds in _arc_points(lam, r_s, c, R, loop, points):
+        n = outward_normal(P, lam, r_s, c, R)
+        Fn += (ds[:, None] * n).sum(axis=0)
+        taun += (ds[:, None] * np.cross(P - c, n)).sum(axis=0)
+    return Fn, taun
+
+
+def network_force_midpoint(lam, r_s, c, R, loop):
+    """The chord-midpoint rule sum_i l_i n(m_i), sum_i l_i (m_i - c) x n(m_i) (l_i chord length,
+    m_i its midpoint): equal to network_force for the sphere, O(l^2 kappa^2) off where the normal
+    turns fast along a chord."""
     loop = np.asarray(loop, dtype=float)
     c = np.asarray(c, dtype=float)
     nxt = np.roll(loop, -1, axis=0)
     l = np.linalg.norm(nxt - loop, axis=1)
     mid = 0.5 * (loop + nxt)
     nrm = outward_normal(mid, lam, r_s, c, R)
-    Fn = (l[:, None] * nrm).sum(axis=0)
-    taun = (l[:, None] * np.cross(mid - c, nrm)).sum(axis=0)
-    return Fn, taun
+    return (l[:, None] * nrm).sum(axis=0), (l[:, None] * np.cross(mid - c, nrm)).sum(axis=0)
+
+
+def arc_length(lam, r_s, c, R, loop, points=4):
+    """Total length of the contact curve of network_force (same points and arc element)."""
+    return sum(ds.sum() for _, ds in _arc_points(lam, r_s, c, R, np.asarray(loop, dtype=float), points))
+
+
+def _arc_points(lam, r_s, c, R, loop, points, h=1e-2):
+    """For each Gauss point s_k on every chord (a_i, a_{i+1}): the projected points (m, 3) and
+    their weights times the arc element (m,), by the five-point difference quotient."""
+    nxt = np.roll(loop, -1, axis=0)
+    x, w = np.polynomial.legendre.leggauss(points)
+    x, w = 0.5 * (x + 1.0), 0.5 * w
+
+    def at(t):
+        return project(lam, r_s, c, R, loop + t * (nxt - loop))
+
+    out = []
+    for sk, wk in zip(x, w):
+        d = (at(sk - 2 * h) - 8 * at(sk - h) + 8 * at(sk + h) - at(sk + 2 * h)) / (12 * h)
+        out.append((at(sk), wk * np.linalg.norm(d, axis=1)))
+    return out
 
 
 def horizontal_loop(lam, r_s, c, R, z, m, phase=0.0):

@@ -149,3 +149,23 @@ def radial_point(lam, r_s, c, R, U):
     U = U / np.linalg.norm(U, axis=1)[:, None]
     rho = r_s / lam_norm(U @ np.asarray(R, dtype=float), lam)
     return np.asarray(c, dtype=float)[None, :] + rho[:, None] * U
+
+
+def project(lam, r_s, c, R, X, tol=1e-15):
+    """Points of the surface near X (k, 3): Newton on phi along grad phi from each point (from its
+    radial projection first when |phi| > 0.1 r_s), the C++ SuperQuadric::project rule."""
+    X = np.atleast_2d(np.asarray(X, dtype=float)).copy()
+    c = np.asarray(c, dtype=float)
+    phi = level(X, lam, r_s, c, R)
+    far = np.abs(phi) > 0.1 * r_s
+    if far.any():
+        X[far] = radial_point(lam, r_s, c, R, X[far] - c)
+        phi = level(X, lam, r_s, c, R)
+    for _ in range(50):
+        active = np.abs(phi) > tol * r_s
+        if not active.any():
+            break
+        g = level_gradient(X[active], lam, r_s, c, R)
+        X[active] -= (phi[active] / (g * g).sum(axis=1))[:, None] * g
+        phi = level(X, lam, r_s, c, R)
+    return X

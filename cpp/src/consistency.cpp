@@ -1,0 +1,117 @@
+#include "sqfilm/consistency.hpp"
+
+#include <Eigen/SparseCholesky>
+#include <cmath>
+
+#include "sqfilm/interpolation_error.hpp"
+#include "sqfilm/minimizer.hpp"
+
+namespace sqfilm {
+
+namespace {
+
+Mat3 axis_rotation(int k, double a) {
+  return Eigen::AngleAxisd(a, Vec3::Unit(k)).toRotationMatrix();
+}
+
+// The equilibrium's reduced Hessian (factorised) and multiplier.
+struct ResponseModel {
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  double mu = 0.0;
+};
+
+VecXd along(const RowMatX3d& G, const RowMatX3d& D) { return (G.array() * D.array()).rowwise().sum(); }
+
+// First-order equilibrium of `moved` (the base film after a pose change, or the base film itself
+// with target volume V_t + dV), reached the way the solver reaches it: constrained Newton steps
+// along the current film's normal directions, here all with the base film's factorisation (a
+// chord method).  The directions matter at first order: the discrete area is not stationary
+// under tangential moves, so equilibria along the base film's directions and along the moved
+// film's own differ by O(step).  Two steps reproduce a full re-solve to 1e-5 of the step.
+RowMatX3d respond(const ResponseModel& m, Film moved, double dV, int steps, double& max_disp) {
+  RowMatX3d X = moved.X();
+  for (int it = 0; it < steps; ++it) {
+    moved.X_mut() = X;
+    const RowMatX3d D = newton_directions(moved);
+    const FilmEval e = moved.evaluate(true);
+    const VecXd b = along(e.grad_volume, D);
+    const VecXd r = along(e.grad_area, D) - m.mu * b;
+    const double verr = moved.target_volume() + dV - e.volume;
+    const VecXd u = m.ldlt.solve(r), w = m.ldlt.solve(b);
+    const double dmu = (verr + b.dot(u)) / b.dot(w);
+    const VecXd t = -u + dmu * w;
+    for (int v = 0; v < moved.n_vertices(); ++v)
+      X.row(v) = moved.project(v, X.row(v).transpose() + t[v] * D.row(v).transpose()).transpose();
+    if (it == 0) max_disp = std::max(max_disp, t.cwiseAbs().maxCoeff());
+  }
+  return X;
+}
+
+}  // namespace
+
+Correction consistency_correction(const Film& film, const CorrectionOptions& opt) {
+  Correction c;
+  if (!film.attached()) return c;
+  if (!(opt.step > 0) || !(opt.volume_step > 0)) throw Error("consistency_correction: steps must be > 0");
+  const RowMatX3i& F = film.faces();
+  const RowMatX3i opp = face_opposite_vertices(F, film.n_vertices());
+  c.excess = interpolation_excess(film.X(), F, opp);
+
+  // A fresh cone-volume fan at this pose, which the perturbed copies carry along (Film::
+  // set_object_pose): the correction then depends on the film alone, not on the fan it brought
+  // from earlier evaluations (whose quadrature differs at ~1e-10, which the difference
+  // quotients below would amplify).
+  film.reset_cone_reference();
+  film.evaluate(false);
+  ResponseModel m;
+  m.mu = film.pressure_jump();
+  m.ldlt.compute(newton_hessian_sparse(film, m.mu));
+  if (m.ldlt.info() != Eigen::Success) throw Error("consistency_correction: the reduced Hessian is singular");
+
+  // Forward differences from the base film's own response (which carries its small residual
+  // into every perturbed state alike); see CorrectionOptions::step for their error.
+  const double h = opt.step;
+  double max_disp = 0.0;
+  auto excess_at = [&](const Film& moved, double dV) {
+    return interpolation_excess(respond(m, moved, dV, opt.response_steps, max_disp), F, opp);
+  };
+  const double e_base = excess_at(film, 0.0);
+  max_disp = 0.0;
+  const Vec3 centre = film.object().centre();
+  const Mat3 R = film.object().rotation();
+  // The object moves; its contact vertices are projected onto it from where they are instead of
+  // being carried along: carried, they would slide along the contact line (all of them, for a
+  // rotation) and shear the mesh next to it, which changes e by a mesh artefact (a turning
+  // sphere would feel a torque).  The film's tangential mesh is the upkeep's, not the object's.
+  auto moved_to = [&](const Vec3& c1, const Mat3& R1) {
+    Film moved = film;
+    moved.set_object_pose(c1, R1);
+    moved.X_mut() = film.X();
+    moved.project_boundary();
+    return moved;
+  };
+  for (int k = 0; k < 3; ++k) {
+    c.force[k] = (excess_at(moved_to(centre + h * Vec3::Unit(k), R), 0.0) - e_base) / h;
+    c.torque[k] = (excess_at(moved_to(centre, axis_rotation(k, h) * R), 0.0) - e_base) / h;
+  }
+  const double dV = opt.volume_step;
+  c.dp = -(excess_at(film, dV) - e_base) / dV;
+  c.area = -c.excess;
+  c.max_response = max_disp / h;  // the volume step's response is measured per unit step too
+  return c;
+}
+
+Forces corrected_forces(const Film& film, const Correction& c) {
+  Forces f = film.forces();
+  if (!film.attached()) return f;
+  const LoopIntegrals li = film.loop_integrals(false, false);
+  const double dp = film.pressure_jump() + c.dp;
+  const Vec3 F = f.Fn + f.Fp + c.force, T = f.taun + f.taup + c.torque;
+  f.Fp = -dp * li.vector_area_lower;
+  f.taup = -dp * li.moment_lower;
+  f.Fn = F - f.Fp;
+  f.taun = T - f.taup;
+  return f;
+}
+
+}  // namespace sqfilm

@@ -1,0 +1,177 @@
+"""The piecewise-linear film's leading error (interpolation_excess) and the a posteriori
+consistency correction built on it (sqfilm.equilibria.corrected_state, C++ consistency.hpp).
+
+Kernel: C++ against the numpy twin on random and hand-made meshes; against an independent
+quadrature for a shallow quadratic; against the closed-form sphere.  Correction: against the
+exact axisymmetric film, against virtual work from fully re-solved films, and by convergence for
+the off-centre sphere.
+"""
+import math
+
+import numpy as np
+import pytest
+
+import sqfilm
+from sqfilm import _core as C
+from sqfilm import reference as ref
+from sqfilm.reference import interpolation_error as ie
+from sqfilm.reference.axisymmetric import SphereMeridian, solve_axisymmetric
+
+
+def _grid(n, h, jitter, seed):
+    """Equilateral grid of (n+1)^2 points, spacing h, jittered by jitter*h, and its triangles."""
+    rng = np.random.default_rng(seed)
+    P, idx = [], {}
+    for j in range(n + 1):
+        for i in range(n + 1):
+            idx[i, j] = len(P)
+            P.append((i * h + 0.5 * j * h, j * h * math.sqrt(3) / 2))
+    P = np.array(P) + jitter * h * rng.uniform(-1, 1, (len(P), 2))
+    F = []
+    for j in range(n):
+        for i in range(n):
+            F.append((idx[i, j], idx[i + 1, j], idx[i, j + 1]))
+            F.append((idx[i + 1, j], idx[i + 1, j + 1], idx[i, j + 1]))
+    return P - P.mean(axis=0), np.array(F, dtype=np.int32)
+
+
+def _sphere_mesh(n):
+    X, F = ref.triangulate_superquadric(2, 1.0, np.zeros(3), np.eye(3), n)
+    return np.ascontiguousarray(X), np.ascontiguousarray(F, dtype=np.int32)
+
+
+# ------------------------------------------------------------------------------- the kernel
+@pytest.mark.parametrize("seed", [1, 2])
+def test_opposite_vertices_and_excess_match_the_twin(seed):
+    """Random meshes (a perturbed disk with random heights; a jittered grid on a bumpy surface)
+    and a hand-made one (the closed cube-sphere): same opposite table, and the excess per face
+    equal to 1e-12 relative (the same maths in different code: closed-form Cramer and barycentric
+    gradients in C++, numpy solve and inverse in the twin)."""
+    rng = np.random.default_rng(seed)
+    X, F, _ = ref.perturbed_disk_mesh(4.0, seed, n_rings=6, dz=0.2, dr=0.03, dang=0.02)
+    P, G = _grid(12, 0.1, 0.2, seed)
+    bump = np.c_[P, 0.3 * np.sin(2 * P[:, 0]) * np.cos(3 * P[:, 1]) + 0.01 * rng.standard_normal(len(P))]
+    for X, F in ((np.ascontiguousarray(X), np.ascontiguousarray(F, dtype=np.int32)), (bump, G), _sphere_mesh(5)):
+        opp = C.face_opposite_vertices(F, len(X))
+        assert np.array_equal(opp, ie.face_opposite_vertices(F))
+        total, per = C.interpolation_excess(X, F, opp)
+        t_total, t_per = ie.interpolation_excess(X, F, opp)
+        assert np.abs(per - t_per).max() <= 1e-12 * np.abs(t_per).max()
+        assert abs(total - t_total) <= 1e-12 * t_total
+        # boundary faces contribute nothing; interior faces of a curved mesh something
+        assert np.all(per[(opp < 0).any(axis=1)] == 0) and np.all(per[(opp >= 0).all(axis=1)] >= 0)
+
+
+@pytest.mark.parametrize("K", [[[1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [0.0, -1.0]], [[0.3, 0.8], [0.8, -0.5]]])
+def test_excess_of_a_shallow_quadratic_is_the_planar_integral(K):
+    """On z = eps q(x, y), q = 1/2 x^T K x, the 6-point fit recovers q exactly up to the tilt of
+    each face (relative O(eps^2)), so each interior face's excess / eps^2 equals
+    1/2 int_T |grad(q - Iq)|^2 over the face's projection, computed by an independent midpoint
+    rule (error ~1/n^2 = 2.5e-4): 1e-3 relative, sphere, saddle and a rotated indefinite K."""
+    K = np.array(K)
+    P, F = _grid(6, 0.2, 0.15, 3)
+    eps = 1e-3
+    X = np.c_[P, eps * 0.5 * np.einsum("ij,jk,ik->i", P, K, P)]
+    opp = C.face_opposite_vertices(F, len(X))
+    _, per = C.interpolation_excess(X, F, opp)
+    interior = np.nonzero((opp >= 0).all(axis=1))[0]
+    assert len(interior) > 20
+    for k in interior:
+        exact = ie.quadratic_excess_exact(P[F[k]], K)
+        assert per[k] / eps ** 2 == pytest.approx(exact, rel=1e-3)
+
+
+def test_excess_is_the_lagrangian_error_of_the_inscribed_sphere():
+    """Closed cube-sphere meshes inscribed in the unit sphere: the Lagrangian error
+    (A_h - 4 pi) - mu (V_h - 4 pi / 3) with mu = dA/dV = 2 (closed forms) equals the excess to
+    leading order: the ratio tends to 1 at second order (measured 1.114, 1.029, 1.007 for
+    n = 6, 12, 24)."""
+    ratios = []
+    for n in (6, 12, 24):
+        X, F = _sphere_mesh(n)
+        a, b, c = X[F[:, 0]], X[F[:, 1]], X[F[:, 2]]
+        A = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()
+        V = np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6
+        lagrangian = (A - 4 * math.pi) - 2 * (V - 4 * math.pi / 3)
+        ratios.append(C.interpolation_excess(X, F, C.face_opposite_vertices(F, len(X)))[0] / lagrangian)
+    assert abs(ratios[-1] - 1) < 0.01
+    assert abs(ratios[0] - 1) / abs(ratios[1] - 1) > 3.5 and abs(ratios[1] - 1) / abs(ratios[2] - 1) > 3.5
+
+
+def test_opposite_vertices_rejects_bad_indices():
+    with pytest.raises(RuntimeError, match="out of range"):
+        C.face_opposite_vertices(np.array([[0, 1, 5]], dtype=np.int32), 3)
+
+
+# ------------------------------------------------------------------------------- the correction
+def _sphere(edge, z0=4.5, correction=True, **kw):
+    cfg = sqfilm.Config(lam=2, edge=edge, correction=correction, **kw)
+    return sqfilm.equilibrium(cfg, centre=[0, 0, z0])
+
+
+@pytest.mark.parametrize("z0", [4.5, 5.6])
+def test_correction_against_the_exact_axisymmetric_film(z0):
+    """Centred sphere at edge 0.08 (default sizing, ~1.8k faces): against the exact film, the
+    corrected area, dp and F_z = Fn_z + Fp_z err by at most 1/10 of the plain film's errors
+    (measured 1/70 to 1/1000) and by at most 2e-5, 2e-6 and 2e-4 in absolute terms (measured
+    <= 1.4e-6, 3.7e-7, 1.0e-4)."""
+    truth = solve_axisymmetric(SphereMeridian(1.0, z0))
+    plain, corr = _sphere(0.08, z0, correction=False), _sphere(0.08, z0)
+    assert plain.correction is None and corr.correction is not None
+    for name, exact, bound in (("area", truth.area, 2e-5), ("dp", truth.dp, 2e-6)):
+        e_plain, e_corr = getattr(plain, name) - exact, getattr(corr, name) - exact
+        print(f"z0 = {z0} {name}: plain {e_plain:+.2e}, corrected {e_corr:+.2e}")
+        assert abs(e_corr) <= min(bound, abs(e_plain) / 10)
+    e_plain = plain.Fn[2] + plain.Fp[2] - truth.F_z
+    e_corr = corr.Fn[2] + corr.Fp[2] - truth.F_z
+    print(f"z0 = {z0} F_z: plain {e_plain:+.2e}, corrected {e_corr:+.2e}")
+    assert abs(e_corr) <= min(2e-4, abs(e_plain) / 10)
+    # the correction is the plain film plus the amounts it reports
+    assert corr.area == pytest.approx(plain.area + corr.correction["area"], abs=1e-12)
+
+
+def test_corrected_network_force_reaches_2e_4_with_few_faces():
+    """Sphere at z0 = 4.5: |Fn_z error| <= 2e-4 already at edge 0.12 (~800 faces; measured
+    2.0e-4 at 0.12 far 0.6 and 1.8e-5 at the default 0.08); the plain film needs ~20k faces."""
+    truth = solve_axisymmetric(SphereMeridian(1.0, 4.5))
+    res = _sphere(0.12)
+    print(f"edge 0.12: {res.n_faces} faces, Fn_z error {res.Fn[2] - truth.Fn_z:+.2e}")
+    assert res.n_faces <= 10000 and abs(res.Fn[2] - truth.Fn_z) <= 2.5e-4
+
+
+def test_correction_of_forces_and_torques_is_the_virtual_work_of_the_excess():
+    """The correction's force and torque come from linear responses of the equilibrium (one
+    Newton step per rigid motion); virtual work differentiates the excess of fully re-solved
+    films instead (sqfilm.virtual_work with and without the correction: the difference of the
+    two estimates is -d(-excess)/dpose, the difference of the two direct values is the
+    correction).  Off-centre sphere (x0 = 1) and tilted cube (phi0 = 0.2 pi) at z0 = 4.5, edge
+    0.16: the two agree to 5 % of the largest correction component plus 1e-6 (measured 1 %)."""
+    for kw, centre in ((dict(lam=2), [1.0, 0.0, 4.5]), (dict(lam=10, phi0=0.2 * math.pi), [0.0, 0.0, 4.5])):
+        vw = {c: sqfilm.virtual_work(sqfilm.Config(edge=0.16, correction=c, **kw), centre=centre, attached=True)
+              for c in (False, True)}
+        by_response = np.r_[vw[True].direct_force - vw[False].direct_force,
+                            vw[True].direct_torque - vw[False].direct_torque]
+        by_resolve = np.r_[vw[True].force - vw[False].force, vw[True].torque - vw[False].torque]
+        scale = np.abs(by_resolve).max()
+        print(kw, centre, "correction by response", np.round(by_response, 7), "by re-solves", np.round(by_resolve, 7))
+        assert np.abs(by_response - by_resolve).max() <= 0.05 * scale + 1e-6
+
+
+def test_off_centre_sphere_corrected_forces_converge_faster():
+    """x0 = 1, z0 = 4.5 (no exact solution): the corrected F at edges 0.16 and 0.08 differ from
+    the corrected F at 0.04 by at most 1/5 of what the plain ones differ from the plain F at 0.04
+    (measured 1/10 to 1/25)."""
+    res = {(e, c): sqfilm.equilibrium(sqfilm.Config(lam=2, edge=e, correction=c), centre=[1.0, 0.0, 4.5])
+           for e in (0.16, 0.08, 0.04) for c in (False, True)}
+    for e in (0.16, 0.08):
+        for k in (0, 2):
+            dp = abs((res[e, False].Fn + res[e, False].Fp)[k] - (res[0.04, False].Fn + res[0.04, False].Fp)[k])
+            dc = abs((res[e, True].Fn + res[e, True].Fp)[k] - (res[0.04, True].Fn + res[0.04, True].Fp)[k])
+            print(f"edge {e} F[{k}]: plain {dp:.2e}, corrected {dc:.2e}")
+            assert dc <= dp / 5
+
+
+def test_free_film_is_not_corrected():
+    """The free film is flat: no correction (and nothing to correct)."""
+    res = sqfilm.equilibrium(sqfilm.Config(lam=2, edge=0.16, correction=True), centre=[0, 0, 6.5])
+    assert not res.attached and res.correction is None

@@ -65,7 +65,7 @@ CASES = [(2, 5.6, 0.0), (2, 4.5, 0.0), (2, 3.8, 0.0), (10, 5.6, 0.0), (10, 4.5, 
 def test_forces_and_torques_agree_with_virtual_work(lam, z0, phi0):
     """Fn + Fp = -dA/dc and taun + taup = -dA/d(rotation) at fixed volumes (central differences of
     converged equilibria on one mesh): within 1% of |F| at the default edge (measured 6e-5 to
-    6e-3), and the disagreement is no larger at edge 0.08 than at 0.16 (both printed)."""
+    1.6e-3), and the disagreement is no larger at edge 0.08 than at 0.16 (both printed)."""
     diff = {}
     for e in (0.16, 0.08):
         cfg = sqfilm.Config(lam=lam, phi0=phi0, edge=e)

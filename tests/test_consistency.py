@@ -1,5 +1,5 @@
 """The piecewise-linear film's leading error (interpolation_excess) and the a posteriori
-consistency correction built on it (sqfilm.equilibria.corrected_state, C++ consistency.hpp).
+consistency correction built on it (sqfilm.core.equilibria.corrected_state, C++ consistency.hpp).
 
 Kernel: C++ against the numpy twin on random and hand-made meshes; against an independent
 quadrature for a shallow quadratic; against the closed-form sphere.  Correction: against the

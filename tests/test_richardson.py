@@ -1,4 +1,4 @@
-"""Richardson extrapolation of an equilibrium (sqfilm.equilibria.richardson, sqfilm equilibrium
+"""Richardson extrapolation of an equilibrium (sqfilm.core.richardson, sqfilm equilibrium
 --richardson), checked against the exact axisymmetric film."""
 import json
 import os
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm.equilibria import RICHARDSON_KEYS, richardson
+from sqfilm.core.richardson import RICHARDSON_KEYS, richardson
 from sqfilm.reference.axisymmetric import SphereMeridian, solve_axisymmetric
 
 

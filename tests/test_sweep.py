@@ -1,4 +1,4 @@
-"""Sweeps (issue 6): the studies' run lists, the uniform orientation sample and its classes, and
+"""Sweeps: the studies' run lists, the uniform orientation sample and its classes, and
 the sweep machinery — the same summary on a real Dask LocalCluster and on the process pool,
 skipping finished runs, completing a killed sweep, surviving a failed run."""
 
@@ -14,10 +14,12 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm.h5io import load
-from sqfilm.studies import (CLASS_TOL, ORIENTATIONS, class_fractions, classify, euler_angles, runs_of, select,
-                            uniform_rotations, wilson_interval)
-from sqfilm.sweep import plan, read_summary, run_sweep
+from sqfilm.io.h5io import load
+from sqfilm.core.rotations import euler_angles, uniform_rotations
+from sqfilm.core.status import RunStatus, Status
+from sqfilm.studies.catalogue import runs_of, select
+from sqfilm.studies.outcomes import CLASS_TOL, ORIENTATIONS, class_fractions, classify, wilson_interval
+from sqfilm.studies.sweep import plan, read_summary, run_sweep
 
 # Reduced sweeps: the coarse mesh and four times the paper's step keep a run to a few seconds.
 BASE = sqfilm.Config(edge=0.2, epsilon=0.005)
@@ -127,7 +129,20 @@ def test_wilson_interval_matches_the_textbook_values():
     rows.append({"status": "failed: x", "class_end": "flat"})  # failed runs are not counted
     frac = class_fractions(rows)
     assert frac["flat"][0] == 7 and frac["flat"][1] == pytest.approx(0.7)
-    assert sum(v[0] for v in frac.values()) == 10
+    assert sum(v[0] for v in frac.classes.values()) == 10 and frac.n == 10
+
+
+def test_runs_stopped_at_max_steps_are_left_out_of_the_class_statistics():
+    """A run that reached max_steps before detaching (status completed) has no final orientation:
+    it is not in the sample of the fractions and intervals, and the result says how many were
+    left out and why."""
+    rows = [{"status": "detached", "class_end": c} for c in ["flat"] * 6 + ["other"] * 2]
+    rows += [{"status": "completed", "class_end": "flat"}] * 3 + [{"status": "failed: x", "class_end": ""}]
+    frac = class_fractions(rows)
+    assert frac.n == 8 and frac["flat"][:2] == (6, 0.75)
+    assert frac["flat"][2] == pytest.approx(wilson_interval(6, 8))
+    assert frac.left_out == {"completed": 3, "failed": 1}
+    assert frac.left_out_text() == "3 completed, 1 failed left out"
 
 
 def test_select_names_a_pattern_that_matches_nothing():
@@ -277,17 +292,27 @@ def test_sweep_command_prints_the_random_classes(tmp_path):
 
 
 def test_a_run_that_reaches_the_wall_is_an_outcome_not_a_failure(tmp_path):
-    """An object within d_c of the wall ends its fall at once with a status saying so (SPEC: an
+    """An object within d_c of the wall ends its fall at once with a status saying so (an
     end of the model, reported as such); the sweep counts it as done and does not retry it."""
-    from sqfilm.simulate import reached_wall_or_base, simulate
+    from sqfilm.engine.fall import simulate
 
     cfg = sqfilm.Config(lam=2, edge=0.2, x0=4.0 - 1.0 - 0.02)  # 0.02 from the wall, d_c = 0.05
     traj = simulate(cfg, progress=False)
-    assert reached_wall_or_base(traj.status) and "tube wall" in traj.status and traj.rows == []
+    assert traj.status.kind is Status.REACHED_BOUNDARY and "tube wall" in traj.status.reason and traj.rows == []
     run = type(_runs("shape")[0])("near_wall", cfg, {})
     result = run_sweep("shape", [run], tmp_path, base=cfg, workers=1)
-    assert result.failed == [] and reached_wall_or_base(result.rows[0]["status"])
+    assert result.failed == [] and RunStatus.parse(result.rows[0]["status"]).kind is Status.REACHED_BOUNDARY
     assert plan(run, tmp_path / "runs" / "near_wall.h5") == "skip"
+
+
+def test_a_failed_row_without_a_config_goes_into_the_summary(tmp_path):
+    """The row of a run that died before anything could be read (no config) still writes into the
+    summary table and reads back: integer columns get -1, not NaN."""
+    from sqfilm.studies.sweep import failed_row, write_summary
+
+    write_summary(tmp_path, [failed_row("lost", "worker died: killed")])
+    (row,) = read_summary(tmp_path)
+    assert row["name"] == "lost" and row["lam"] == -1 and row["status"] == "failed: worker died: killed"
 
 
 def test_a_dead_worker_becomes_a_failed_row():
@@ -296,10 +321,11 @@ def test_a_dead_worker_becomes_a_failed_row():
     from concurrent.futures import Future
     from concurrent.futures.process import BrokenProcessPool
 
-    from sqfilm.sweep import _result_or_failure
+    from sqfilm.studies.sweep import result_or_failure
 
     future = Future()
     future.set_exception(BrokenProcessPool("a child process terminated abruptly"))
-    row = _result_or_failure(future, ("lam10", "{}", "/nowhere/lam10.h5"))
+    row = result_or_failure(future, ("lam10", '{"lam": 10, "x0": 0.5}', "/nowhere/lam10.h5"))
     assert row["name"] == "lam10" and row["status"].startswith("failed: worker died: ")
     assert "\n" not in row["status"] and row["_action"] == "start"
+    assert row["lam"] == 10 and row["x0"] == 0.5  # from the run's config, so the table can hold it

@@ -1,0 +1,171 @@
+// The film: connectivity with its per-vertex positions and tags, the two constraint surfaces and
+// the volume target.  The constrained energy (area + wall gaps) and the lower-bubble volume are
+// evaluated here so that the minimiser, the upkeep and the bindings share one definition.
+//
+// The positions and tags are MeshData of the film's mesh: they follow every split, collapse and
+// compress.  Between operations the film is compact, so X() is the dense (n, 3) array of its
+// vertices and faces() the dense face array; both, the boundary loops and the wall edges are
+// rebuilt by edit_topology() after every change of the connectivity.
+#pragma once
+#include <vector>
+
+#include "sqfilm/film/sizing.hpp"
+#include "sqfilm/geometry/contact.hpp"
+#include "sqfilm/geometry/functionals.hpp"
+#include "sqfilm/geometry/surfaces.hpp"
+#include "sqfilm/mesh/halfedge_mesh.hpp"
+#include "sqfilm/mesh/mesh_data.hpp"
+
+namespace sqfilm {
+
+struct FilmEval {
+  double area = 0.0;  // film triangles + wall gaps (the energy, 2 gamma = 1)
+  double volume = 0.0;  // lower-bubble gas volume
+  RowMatX3d grad_area, grad_volume;  // Cartesian, (n, 3)
+};
+
+// The film's force and torque on the object (2 gamma = 1), torques about the object's centre.
+struct Forces {
+  Vec3 Fn = Vec3::Zero();  // network: the tension pulling along the contact line
+  Vec3 Fp = Vec3::Zero();  // pressure: -dp times the vector area of the object below the line
+  Vec3 taun = Vec3::Zero(), taup = Vec3::Zero();
+  double contact_length = 0.0;
+};
+
+using EdgeArray = Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>;
+
+class Film {
+ public:
+  // mesh: the connectivity; X: one row per vertex of mesh; tags: one per vertex.  Vertices that
+  // no face uses are dropped.
+  Film(HalfedgeMesh mesh, RowMatX3d X, std::vector<VertexTag> tags, const Cylinder& wall,
+       const SuperQuadric& object, double target_volume, const Sizing& sizing);
+  Film(const Film& other);
+  Film& operator=(const Film& other);
+  Film(Film&&) noexcept = default;
+  Film& operator=(Film&&) noexcept = default;
+
+  const HalfedgeMesh& mesh() const { return mesh_; }
+  int n_vertices() const { return static_cast<int>(X_.size()); }
+  // (n, 3) vertex positions, row v for Vertex(v).
+  const RowMatX3d& X() const { return X_.dense(); }
+  Vec3 position(Vertex v) const { return X_[v]; }
+  void set_position(Vertex v, const Vec3& x) { X_.set(v, x); }
+  void set_positions(const Eigen::Ref<const RowMatX3d>& X) { X_.assign(X); }
+  const VertexData<VertexTag>& tags() const { return tags_; }
+  VertexTag tag(Vertex v) const { return tags_[v]; }
+
+  const Cylinder& wall() const { return wall_; }
+  const SuperQuadric& object() const { return object_; }
+  double target_volume() const { return target_volume_; }
+  const Sizing& sizing() const { return sizing_; }
+  void set_sizing(const Sizing& s) { sizing_ = s; }
+  double pressure_jump() const { return dp_; }
+  void set_pressure_jump(double dp) { dp_ = dp; }
+
+  // (m, 3) vertex indices of the faces, counter-clockwise seen from the upper bubble.
+  const RowMatX3i& faces() const { return faces_; }
+  bool attached() const { return !object_loop_.empty(); }
+  // A free film with the object in the lower bubble (after detachment): its volume is excluded.
+  bool object_below() const { return object_below_; }
+  void set_object_below(bool below) { object_below_ = below; }
+  // The boundary loops as vertex indices in boundary-halfedge order.
+  const std::vector<int>& object_loop() const { return object_loop_; }
+  const std::vector<int>& wall_loop() const { return wall_loop_; }
+  // Consecutive wall-loop vertices, (k, 2).
+  const EdgeArray& wall_edges() const { return wall_edges_; }
+
+  // What an edit of the connectivity may change: the mesh and the per-vertex data that follows
+  // it.  The film's own surfaces and sizing stay readable through the film.
+  struct TopologyEdit {
+    HalfedgeMesh& mesh;
+    VertexPositions& X;
+    VertexData<VertexTag>& tags;
+  };
+  // Runs fn(TopologyEdit&), then compresses the mesh and rebuilds the faces, loops and wall
+  // edges from it (also when fn throws), so that they cannot be left out of step.  While fn
+  // runs, faces(), the loops and the wall edges are empty, and X() throws once the mesh has new
+  // or deleted vertices.
+  template <class Fn>
+  void edit_topology(Fn&& fn);
+
+  FilmEval evaluate(bool gradients, bool with_volume = true) const;
+  double area() const { return evaluate(false, false).area; }
+  double volume_lower() const { return evaluate(false).volume; }
+  RowMatX3d object_loop_points() const;
+  LoopIntegrals loop_integrals(bool gradients, bool with_cone = true) const;
+  Forces forces() const;  // from the current film and pressure jump
+  // The minimiser evaluates the cone volume many times per solve with the loop barely moving, so
+  // the film keeps one pole fan (its reference loop) and adds the strip swept since (see
+  // cone_volume_change).  The value depends on the reference only through quadrature error;
+  // resetting it at the start of every solve keeps a solve a function of its input film.
+  // The cache makes const evaluation write: one Film must not be evaluated from two threads.
+  void reset_cone_reference() const { cone_ref_.valid = false; }
+
+  // Move the object to a new pose; contact vertices are carried rigidly and re-projected.
+  void set_object_pose(const Vec3& centre, const Mat3& R);
+
+  // Project every boundary vertex onto its surface.
+  void project_boundary();
+  // x projected onto the constraint surface of v (x itself for an interior vertex).
+  Vec3 project(Vertex v, const Vec3& x) const;
+  Vec3 surface_normal(Vertex v, const Vec3& x) const;  // outward normal of v's constraint surface
+  double surface_curvature(Vertex v, const Vec3& x, const Vec3& d) const;
+
+  // Unit vertex normals (area weighted), (n, 3).
+  RowMatX3d vertex_normals() const;
+  // Lumped vertex areas (one third of the incident faces).
+  VecXd vertex_areas() const;
+
+  // Throws Error if connectivity is broken, a boundary vertex is off its surface by more than
+  // tol, a tag disagrees with the boundary structure, or a face is degenerate.
+  void validate(double tol = 1e-12) const;
+
+ private:
+  void refresh_topology();
+
+  // The mesh before the data attached to it: members are built, and moved, in this order.
+  HalfedgeMesh mesh_;
+  VertexPositions X_;
+  VertexData<VertexTag> tags_;
+  Cylinder wall_;
+  SuperQuadric object_;
+  double target_volume_;
+  Sizing sizing_;
+  double dp_ = 0.0;
+  bool object_below_ = false;
+  RowMatX3i faces_;
+  std::vector<int> object_loop_, wall_loop_;
+  EdgeArray wall_edges_;
+  struct ConeReference {
+    bool valid = false;
+    Vec3 centre = Vec3::Zero();
+    Mat3 R = Mat3::Identity();
+    RowMatX3d loop;
+    double volume = 0.0;
+  };
+  mutable ConeReference cone_ref_;
+  double cone_volume_lower(const RowMatX3d& loop) const;
+};
+
+template <class Fn>
+void Film::edit_topology(Fn&& fn) {
+  faces_.resize(0, 3);
+  object_loop_.clear();
+  wall_loop_.clear();
+  wall_edges_.resize(0, 2);
+  TopologyEdit edit{mesh_, X_, tags_};
+  try {
+    fn(edit);
+  } catch (...) {
+    refresh_topology();
+    throw;
+  }
+  refresh_topology();
+}
+
+// Detachment: the film with its contact hole closed by a fan around a new vertex at the loop's
+// centroid (every former contact vertex becomes interior), the object now in the lower bubble.
+Film close_contact_hole(const Film& attached);
+
+}  // namespace sqfilm

@@ -1,0 +1,269 @@
+#include "sqfilm/film/film.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sqfilm {
+
+namespace {
+RowMatX3d same_size(const HalfedgeMesh& mesh, RowMatX3d X, const std::vector<VertexTag>& tags) {
+  if (mesh.n_vertices_capacity() != X.rows() || static_cast<Eigen::Index>(tags.size()) != X.rows())
+    throw Error("Film: positions, tags and mesh disagree in size");
+  return X;
+}
+}  // namespace
+
+Film::Film(HalfedgeMesh mesh, RowMatX3d X, std::vector<VertexTag> tags, const Cylinder& wall,
+           const SuperQuadric& object, double target_volume, const Sizing& sizing)
+    : mesh_(std::move(mesh)),
+      X_(mesh_, same_size(mesh_, std::move(X), tags)),
+      tags_(mesh_, std::move(tags)),
+      wall_(wall),
+      object_(object),
+      target_volume_(target_volume),
+      sizing_(sizing) {
+  refresh_topology();
+}
+
+Film::Film(const Film& o)
+    : mesh_(o.mesh_),
+      X_(mesh_, o.X_),
+      tags_(mesh_, o.tags_),
+      wall_(o.wall_),
+      object_(o.object_),
+      target_volume_(o.target_volume_),
+      sizing_(o.sizing_),
+      dp_(o.dp_),
+      object_below_(o.object_below_),
+      faces_(o.faces_),
+      object_loop_(o.object_loop_),
+      wall_loop_(o.wall_loop_),
+      wall_edges_(o.wall_edges_),
+      cone_ref_(o.cone_ref_) {}
+
+Film& Film::operator=(const Film& o) {
+  if (this != &o) *this = Film(o);
+  return *this;
+}
+
+void Film::refresh_topology() {
+  mesh_.compress();  // X_ and tags_ are permuted along
+  faces_ = mesh_.to_face_array();
+  object_loop_.clear();
+  wall_loop_.clear();
+  for (const auto& loop : mesh_.boundary_loops()) {
+    const VertexTag t = tags_[mesh_.tail(loop.front())];
+    std::vector<int>& dst = (t == VertexTag::Object) ? object_loop_ : wall_loop_;
+    if (t == VertexTag::Interior) throw Error("Film: a boundary loop has an interior-tagged vertex");
+    if (!dst.empty()) throw Error("Film: more than one boundary loop on the same surface");
+    for (Halfedge h : loop) dst.push_back(mesh_.tail(h).idx());
+  }
+  wall_edges_.resize(static_cast<Eigen::Index>(wall_loop_.size()), 2);
+  for (size_t i = 0; i < wall_loop_.size(); ++i) {
+    wall_edges_(i, 0) = wall_loop_[i];
+    wall_edges_(i, 1) = wall_loop_[(i + 1) % wall_loop_.size()];
+  }
+}
+
+RowMatX3d Film::object_loop_points() const {
+  RowMatX3d P(static_cast<Eigen::Index>(object_loop_.size()), 3);
+  const RowMatX3d& X = this->X();
+  for (size_t i = 0; i < object_loop_.size(); ++i) P.row(i) = X.row(object_loop_[i]);
+  return P;
+}
+
+LoopIntegrals Film::loop_integrals(bool gradients, bool with_cone) const {
+  const RowMatX3d loop = object_loop_points();
+  LoopIntegrals li = sqfilm::loop_integrals(object_, loop, gradients, ConeQuadrature(), false);
+  if (with_cone) li.cone_volume_lower = cone_volume_lower(loop);
+  return li;
+}
+
+double Film::cone_volume_lower(const RowMatX3d& loop) const {
+  // A sphere's fan is closed-form solid angles: nothing to save.
+  if (object_.lam() == 2) return sqfilm::cone_volume_lower(object_, loop);
+  static const ConeQuadrature fan_rule = ConeQuadrature::reference_fan();
+  // The strip formula holds for any two loops of one length around one object; the displacement
+  // bound keeps the strips narrow, where they are cheap and as accurate as a new fan.
+  ConeReference& ref = cone_ref_;
+  const bool usable = ref.valid && loop.rows() >= 3 && ref.loop.rows() == loop.rows() &&
+                      ref.centre == object_.centre() && ref.R == object_.rotation() &&
+                      (loop - ref.loop).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s();
+  if (usable) return ref.volume + cone_volume_change(object_, ref.loop, loop);
+  ref.valid = true;
+  ref.centre = object_.centre();
+  ref.R = object_.rotation();
+  ref.loop = loop;
+  ref.volume = sqfilm::cone_volume_lower(object_, loop, fan_rule);
+  return ref.volume;
+}
+
+FilmEval Film::evaluate(bool gradients, bool with_volume) const {
+  FilmEval e;
+  RowMatX3d ga_gap, gv_gap;
+  const RowMatX3d& X = this->X();
+  e.area = film_area(X, faces_, gradients ? &e.grad_area : nullptr);
+  e.volume = with_volume ? film_column_volume(X, faces_, gradients ? &e.grad_volume : nullptr) : 0.0;
+  const GapTerms gap = wall_gap(X, wall_edges_, wall_.radius, gradients ? &ga_gap : nullptr,
+                                gradients ? &gv_gap : nullptr);
+  e.area += gap.area;
+  e.volume += gap.volume;
+  if (gradients) {
+    e.grad_area += ga_gap;
+    e.grad_volume += gv_gap;
+  }
+  if (!attached() && object_below_ && with_volume) e.volume -= object_.volume();
+  if (attached()) {
+    const LoopIntegrals li = loop_integrals(gradients, with_volume);
+    e.volume += li.cap_column_volume - li.cone_volume_lower;
+    e.area -= li.sliver_area;
+    if (gradients) {
+      for (size_t i = 0; i < object_loop_.size(); ++i) {
+        e.grad_volume.row(object_loop_[i]) +=
+            li.grad_cap_column_volume.row(i) - li.grad_cone_volume_lower.row(i);
+        e.grad_area.row(object_loop_[i]) -= li.grad_sliver_area.row(i);
+      }
+    }
+  }
+  return e;
+}
+
+Forces Film::forces() const {
+  Forces f;
+  if (!attached()) return f;
+  const LoopIntegrals li = loop_integrals(false, false);
+  f.Fn = li.network_force;
+  f.taun = li.network_torque;
+  f.Fp = -dp_ * li.vector_area_lower;
+  f.taup = -dp_ * li.moment_lower;
+  f.contact_length = li.length;
+  return f;
+}
+
+void Film::set_object_pose(const Vec3& centre, const Mat3& R) {
+  const Vec3 c0 = object_.centre();
+  const Mat3 R0 = object_.rotation();
+  const Mat3 dR = R * R0.transpose();
+  object_ = SuperQuadric(object_.lam(), object_.r_s(), centre, R);
+  for (Vertex v : mesh_.vertices()) {
+    if (tags_[v] != VertexTag::Object) continue;
+    X_.set(v, object_.project(centre + dR * (X_[v] - c0)));
+  }
+  // The cone volume of a loop is invariant when loop and object move together, so the fan of
+  // the reference loop carries over to the new pose with its loop moved rigidly.
+  ConeReference& ref = cone_ref_;
+  if (ref.valid && ref.centre == c0 && ref.R == R0) {
+    for (Eigen::Index i = 0; i < ref.loop.rows(); ++i)
+      ref.loop.row(i) = (centre + dR * (ref.loop.row(i).transpose() - c0)).transpose();
+    ref.centre = centre;
+    ref.R = R;
+  } else {
+    ref.valid = false;
+  }
+}
+
+Vec3 Film::project(Vertex v, const Vec3& x) const {
+  switch (tags_[v]) {
+    case VertexTag::Wall: return wall_.project(x);
+    case VertexTag::Object: return object_.project(x);
+    default: return x;
+  }
+}
+
+Vec3 Film::surface_normal(Vertex v, const Vec3& x) const {
+  switch (tags_[v]) {
+    case VertexTag::Wall: return wall_.normal(x);
+    case VertexTag::Object: return object_.normal(x);
+    default: return Vec3::Zero();
+  }
+}
+
+double Film::surface_curvature(Vertex v, const Vec3& x, const Vec3& d) const {
+  switch (tags_[v]) {
+    case VertexTag::Wall: return wall_.normal_curvature(x, d);
+    case VertexTag::Object: return object_.normal_curvature(x, d);
+    default: return 0.0;
+  }
+}
+
+void Film::project_boundary() {
+  for (Vertex v : mesh_.vertices())
+    if (tags_[v] != VertexTag::Interior) X_.set(v, project(v, X_[v]));
+}
+
+RowMatX3d Film::vertex_normals() const {
+  const RowMatX3d& X = this->X();
+  RowMatX3d N = RowMatX3d::Zero(X.rows(), 3);
+  for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
+    const Vec3 a = X.row(faces_(k, 0)), b = X.row(faces_(k, 1)), c = X.row(faces_(k, 2));
+    const Vec3 u = (b - a).cross(c - a);
+    for (int j = 0; j < 3; ++j) N.row(faces_(k, j)) += u.transpose();
+  }
+  for (Eigen::Index v = 0; v < N.rows(); ++v) {
+    const double n = N.row(v).norm();
+    if (n > 0) N.row(v) /= n;
+  }
+  return N;
+}
+
+VecXd Film::vertex_areas() const {
+  const RowMatX3d& X = this->X();
+  VecXd M = VecXd::Zero(X.rows());
+  for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
+    const Vec3 a = X.row(faces_(k, 0)), b = X.row(faces_(k, 1)), c = X.row(faces_(k, 2));
+    const double A = 0.5 * (b - a).cross(c - a).norm();
+    for (int j = 0; j < 3; ++j) M[faces_(k, j)] += A / 3.0;
+  }
+  return M;
+}
+
+void Film::validate(double tol) const {
+  mesh_.validate();
+  if (!mesh_.is_compact()) throw Error("film invalid: the mesh has tombstones");
+  const RowMatX3d& X = this->X();
+  for (Vertex v : mesh_.vertices()) {
+    const std::string name = std::to_string(v.idx());
+    const bool bd = mesh_.is_boundary(v);
+    const VertexTag t = tags_[v];
+    if (bd != (t != VertexTag::Interior))
+      throw Error("film invalid: vertex " + name + " tag disagrees with the boundary");
+    const Vec3 x = X_[v];
+    if (!x.allFinite()) throw Error("film invalid: vertex " + name + " is not finite");
+    if (t == VertexTag::Wall && std::abs(wall_.level(x)) > tol * wall_.radius)
+      throw Error("film invalid: wall vertex " + name + " is off the wall by " + std::to_string(wall_.level(x)));
+    if (t == VertexTag::Object && std::abs(object_.level(x)) > tol * object_.r_s())
+      throw Error("film invalid: contact vertex " + name + " is off the object by " +
+                  std::to_string(object_.level(x)));
+  }
+  for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
+    const Vec3 a = X.row(faces_(k, 0)), b = X.row(faces_(k, 1)), c = X.row(faces_(k, 2));
+    if (!((b - a).cross(c - a).norm() > 0.0))
+      throw Error("film invalid: face " + std::to_string(k) + " is degenerate");
+  }
+}
+
+Film close_contact_hole(const Film& f) {
+  if (!f.attached()) throw Error("close_contact_hole: the film has no contact loop");
+  const auto& loop = f.object_loop();
+  const int n = f.n_vertices(), m = static_cast<int>(loop.size());
+  RowMatX3d X(n + 1, 3);
+  X.topRows(n) = f.X();
+  Vec3 c = Vec3::Zero();
+  for (int v : loop) c += f.X().row(v).transpose();
+  X.row(n) = (c / m).transpose();
+  std::vector<VertexTag> tags = f.tags().values();
+  for (int v : loop) tags[v] = VertexTag::Interior;
+  tags.push_back(VertexTag::Interior);
+  const RowMatX3i& F0 = f.faces();
+  RowMatX3i F(F0.rows() + m, 3);
+  F.topRows(F0.rows()) = F0;
+  // The loop runs along the boundary halfedges, so (loop_i, loop_{i+1}, centre) pairs each
+  // boundary edge with the opposite direction of its film face: consistent orientation.
+  for (int i = 0; i < m; ++i) F.row(F0.rows() + i) << loop[i], loop[(i + 1) % m], n;
+  Film out(HalfedgeMesh(F, n + 1), std::move(X), std::move(tags), f.wall(), f.object(),
+           f.target_volume(), f.sizing());
+  out.set_object_below(true);
+  return out;
+}
+
+}  // namespace sqfilm

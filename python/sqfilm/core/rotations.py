@@ -1,0 +1,78 @@
+"""Rotations of the object: the one set of helpers every layer uses (on scipy's Rotation).
+
+Conventions (docs/model.md): ``R``'s columns are the body axes N_1, N_2, N_3 in world coordinates;
+the initial orientation is ``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``; a step of the fall turns the object
+by ``R_j = R_z(ε τ_z) R_y(ε τ_y) R_x(ε τ_x)`` about its centre (right-hand rule).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+__all__ = ["rotation_x", "rotation_y", "rotation_z", "axis_rotation", "rotation_zyx", "euler_angles",
+           "rotation_step", "orthonormalize", "orientation_angles", "uniform_rotations"]
+
+#: R = R_z(psi) R_y(theta) R_x(phi) is scipy's intrinsic "ZYX" sequence with angles (psi, theta, phi).
+_SEQUENCE = "ZYX"
+
+
+def axis_rotation(axis: int, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` (rad, right-hand rule) about world axis ``axis`` (0 = x, 1 = y, 2 = z)."""
+    rotvec = np.zeros(3)
+    rotvec[axis] = angle
+    return Rotation.from_rotvec(rotvec).as_matrix()
+
+
+def rotation_x(angle: float) -> np.ndarray:
+    """Rotation by ``angle`` (rad) about the x axis, (3, 3)."""
+    return axis_rotation(0, angle)
+
+
+def rotation_y(angle: float) -> np.ndarray:
+    """Rotation by ``angle`` (rad) about the y axis, (3, 3)."""
+    return axis_rotation(1, angle)
+
+
+def rotation_z(angle: float) -> np.ndarray:
+    """Rotation by ``angle`` (rad) about the z axis, (3, 3)."""
+    return axis_rotation(2, angle)
+
+
+def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
+    """``R_z(psi) R_y(theta) R_x(phi)``: the initial orientation from the three angles."""
+    return Rotation.from_euler(_SEQUENCE, [psi, theta, phi]).as_matrix()
+
+
+def euler_angles(R) -> tuple:
+    """``(phi, theta, psi)`` with ``R = R_z(psi) R_y(theta) R_x(phi)``, theta in [-pi/2, pi/2]
+    (at theta = ±pi/2 only phi ± psi is defined; then psi = 0)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Gimbal lock detected")
+        psi, theta, phi = Rotation.from_matrix(np.asarray(R, dtype=float)).as_euler(_SEQUENCE)
+    return float(phi), float(theta), float(psi)
+
+
+def rotation_step(tau, eps: float) -> np.ndarray:
+    """``R_j = R_z(eps tau_z) R_y(eps tau_y) R_x(eps tau_x)``: one step of the fall's turning."""
+    t = eps * np.asarray(tau, dtype=float)
+    return rotation_zyx(t[0], t[1], t[2])
+
+
+def orthonormalize(R) -> np.ndarray:
+    """The rotation nearest to ``R`` (in the Frobenius norm): keeps the product of thousands of
+    steps orthonormal to machine precision instead of letting round-off accumulate."""
+    return Rotation.from_matrix(np.asarray(R, dtype=float)).as_matrix()
+
+
+def orientation_angles(R) -> np.ndarray:
+    """``alpha_k = arccos(R[2, k])``: the angles of the body axes N_k with the z axis, (3,)."""
+    return np.arccos(np.clip(np.asarray(R, dtype=float)[2], -1.0, 1.0))
+
+
+def uniform_rotations(n: int, seed: int) -> np.ndarray:
+    """``n`` rotation matrices uniform on SO(3) (Haar measure), seeded; (n, 3, 3). The first
+    ``m`` of a sample of ``n`` are the sample of ``m`` for the same seed."""
+    return Rotation.random(n, random_state=np.random.default_rng(seed)).as_matrix().reshape(n, 3, 3)

@@ -131,12 +131,14 @@ def test_correction_against_the_exact_axisymmetric_film(z0):
 
 
 def test_corrected_network_force_reaches_2e_4_with_few_faces():
-    """Sphere at z0 = 4.5: |Fn_z error| <= 2e-4 already at edge 0.12 (~800 faces; measured
-    2.0e-4 at 0.12 far 0.6 and 1.8e-5 at the default 0.08); the plain film needs ~20k faces."""
+    """Sphere at z0 = 4.5: the corrected |Fn_z error| against the exact film is <= 2e-4 already at
+    edge 0.12 (under 1,000 faces; measured -5.4e-5 at 994 faces, so the bound has a margin of 4);
+    the plain film's error at 9,615 faces (edge 0.04, edge_far 0.16) is 6.7e-4, and it needs about
+    20,000 faces for 2e-4 (docs/validation.md section 3.3)."""
     truth = solve_axisymmetric(SphereMeridian(1.0, 4.5))
     res = _sphere(0.12)
     print(f"edge 0.12: {res.n_faces} faces, Fn_z error {res.Fn[2] - truth.Fn_z:+.2e}")
-    assert res.n_faces <= 10000 and abs(res.Fn[2] - truth.Fn_z) <= 2.5e-4
+    assert res.n_faces <= 10000 and abs(res.Fn[2] - truth.Fn_z) <= 2e-4
 
 
 def test_correction_of_forces_and_torques_is_the_virtual_work_of_the_excess():

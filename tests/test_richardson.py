@@ -36,6 +36,12 @@ def test_extrapolation_beats_the_finest_level(truth, levels, ratio):
         if levels == 3:
             assert e_x <= get(x.errors[name])
             assert 1.5 < x.observed_order[name] < 2.5
+    if levels == 2:
+        # the accuracy per face asked of the network force: 2e-4 with at most 10,000 faces in all
+        # (measured 1.0e-5 with 1,784 + 455 faces)
+        faces = sum(r.n_faces for r in x.results)
+        print(f"levels 2: {faces} faces in all, Fn_z error {x.values['Fn'][2] - truth.Fn_z:+.2e}")
+        assert faces <= 10000 and abs(x.values["Fn"][2] - truth.Fn_z) <= 2e-4
 
 
 def test_bad_arguments_are_rejected():

@@ -6,7 +6,7 @@
   :mod:`sqfilm.studies.sweep`), the figures of its study (dispatch on the ``kind`` in ``sweep.json``):
 
   - shape: Fn_z, Fp_z and film area versus z0, one line per lam (the paper's figure 2b, d, e);
-    |Fn_z| just after attachment and just before detachment versus lam (figure 2c);
+    ``|Fn_z|`` just after attachment and just before detachment versus lam (figure 2c);
   - orientation: Fn_z and Fp_z versus z0 for the flat, diagonal and rotated cubes (and the sphere,
     when a lam = 2 run is at hand; figure 4); alpha_2 versus z0 of the single-axis family (figure
     6a); the (alpha_2, alpha_3) map of every run: start, path, end (figure 6b);
@@ -35,10 +35,11 @@ from typing import Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
+from ..io.outputs import atomic_output
 from .plotting import draw_film, new_figure, superquadric_outline, trajectory_figure
 from .rundata import RunData, Sweep, events_of, find_sweeps, load_trajectory, read_snapshots
 
-__all__ = ["make_figures", "FIGSIZE", "DPI", "figure_name", "folded"]
+__all__ = ["make_figures", "figure_files", "STUDY_FIGURES", "FIGSIZE", "DPI", "figure_name", "folded"]
 
 log = logging.getLogger("sqfilm.figures")
 
@@ -63,7 +64,18 @@ PI = math.pi
 
 
 def figure_name(path: Union[str, Path]) -> str:
-    """The figure name (a key of :data:`FIGSIZE`) that ends a figure file's name."""
+    """The figure name (a key of :data:`FIGSIZE`) that ends a figure file's name.
+
+    Parameters
+    ----------
+    path : str or Path
+        A figure file.
+
+    Returns
+    -------
+    str
+        The figure's name ('' if none).
+    """
     stem = Path(path).stem
     for name in sorted(FIGSIZE, key=len, reverse=True):
         if stem == name or stem.endswith("_" + name):
@@ -72,16 +84,28 @@ def figure_name(path: Union[str, Path]) -> str:
 
 
 def folded(alpha) -> np.ndarray:
-    """alpha folded into [0, pi/2]: min(alpha, pi - alpha) (a cube looks the same upside down)."""
+    """alpha folded into [0, pi/2]: min(alpha, pi - alpha) (a cube looks the same upside down).
+
+    Parameters
+    ----------
+    alpha : array_like
+        Angles [rad].
+
+    Returns
+    -------
+    ndarray
+        The folded angles [rad].
+    """
     a = np.asarray(alpha, dtype=float)
     return np.minimum(a, PI - a)
 
 
 # ---------------------------------------------------------------------- helpers
-def _save(fig, out_dir: Path, stem: str) -> List[Path]:
+def _save(fig, out_dir: Path, stem: str, overwrite: bool = False) -> List[Path]:
     png, pdf = out_dir / f"{stem}.png", out_dir / f"{stem}.pdf"
-    fig.savefig(png, format="png", dpi=DPI)
-    fig.savefig(pdf, format="pdf", dpi=DPI)
+    for path, fmt in ((png, "png"), (pdf, "pdf")):
+        with atomic_output(path, overwrite=overwrite) as tmp:  # whole files; replaced only if asked
+            fig.savefig(tmp, format=fmt, dpi=DPI)
     return [png, pdf]
 
 
@@ -515,27 +539,38 @@ def _safe_tag(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "sweep"
 
 
-def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunData] = None) -> List[Path]:
+#: The figures of each study, by the name that ends their files (the film figure, "films", is
+#: drawn for every study; a trajectory file gets "fall" and "films").
+STUDY_FIGURES: Dict[str, tuple] = {
+    "shape": ("forces", "attach_detach"),
+    "orientation": ("stable_forces", "single_axis", "alpha_map"),
+    "position": ("radial",),
+    "random": ("classes", "start_end"),
+}
+
+
+def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunData] = None,
+                   overwrite: bool = False) -> List[Path]:
     kind = sweep.kind
-    makers = {
-        "shape": [("forces", lambda: shape_forces_figure(sweep)),
-                  ("attach_detach", lambda: shape_attach_detach_figure(sweep))],
-        "orientation": [("stable_forces", lambda: stable_forces_figure(sweep, sphere)),
-                        ("single_axis", lambda: single_axis_figure(sweep)),
-                        ("alpha_map", lambda: alpha_map_figure(sweep))],
-        "position": [("radial", lambda: radial_figure(sweep))],
-        "random": [("classes", lambda: classes_figure(sweep)),
-                   ("start_end", lambda: start_end_figure(sweep))],
+    draw = {
+        "forces": lambda: shape_forces_figure(sweep),
+        "attach_detach": lambda: shape_attach_detach_figure(sweep),
+        "stable_forces": lambda: stable_forces_figure(sweep, sphere),
+        "single_axis": lambda: single_axis_figure(sweep),
+        "alpha_map": lambda: alpha_map_figure(sweep),
+        "radial": lambda: radial_figure(sweep),
+        "classes": lambda: classes_figure(sweep),
+        "start_end": lambda: start_end_figure(sweep),
     }
-    if kind not in makers:
+    if kind not in STUDY_FIGURES:
         log.info("note: %s: unknown sweep kind %r; drawing only its film snapshots", sweep.directory, kind)
     if not sweep.present:
         log.info("note: %s: no run file with trajectory rows yet", sweep.directory)
     written: List[Path] = []
-    for name, make in makers.get(kind, []):
-        fig = make()
+    for name in STUDY_FIGURES.get(kind, ()):
+        fig = draw[name]()
         if fig is not None:
-            written += _save(fig, out_dir, f"{stem}_{name}")
+            written += _save(fig, out_dir, f"{stem}_{name}", overwrite)
     run = _snapshot_run(sweep)
     if run is None:
         log.info("note: %s: no run has film snapshots (sweep with --snapshot-every N); skipping the film figure",
@@ -543,7 +578,7 @@ def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunD
     else:
         fig = films_figure(run.path, run.data, title=f"{kind} study, run {run.name}: film coloured by height")
         if fig is not None:
-            written += _save(fig, out_dir, f"{stem}_films")
+            written += _save(fig, out_dir, f"{stem}_films", overwrite)
     return written
 
 
@@ -555,8 +590,42 @@ def _sphere_run(sweeps: Sequence[Sweep]) -> Optional[RunData]:
     return None
 
 
+def figure_files(source: Union[str, Path], out_dir: Union[str, Path], prefix: str = "") -> List[Path]:
+    """Every file :func:`make_figures` may write for ``source`` into ``out_dir`` (each figure whose
+    data may be present, PNG and PDF), found from names alone (the kind in ``sweep.json``, the
+    directory and file names) without reading a trajectory: what a command checks before drawing.
+    ValueError for a source that is none of a trajectory file, a sweep or a directory of sweeps.
+
+    Parameters
+    ----------
+    source : str or Path
+        A sweep directory, a directory of sweeps, or a run file.
+    out_dir : str or Path
+        Where the figures go.
+    prefix : str, optional
+        Put before every file name.
+
+    Returns
+    -------
+    list of Path
+        The files.
+    """
+    source, out_dir = Path(source), Path(out_dir)
+    if source.is_file():
+        stems = [(prefix + _safe_tag(source.stem), ("fall", "films"))]
+    elif (source / "sweep.json").is_file():
+        sweep = Sweep(source)
+        stems = [(prefix + _safe_tag(sweep.kind), STUDY_FIGURES.get(sweep.kind, ()) + ("films",))]
+    elif source.is_dir():
+        stems = [(prefix + _safe_tag(s.directory.name), STUDY_FIGURES.get(s.kind, ()) + ("films",))
+                 for s in find_sweeps(source)]
+    else:
+        raise ValueError(f"no such file or directory: {source}")
+    return [out_dir / f"{stem}_{name}.{ext}" for stem, names in stems for name in names for ext in ("png", "pdf")]
+
+
 def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: str = "",
-                 sphere: Optional[Union[str, Path]] = None) -> List[Path]:
+                 sphere: Optional[Union[str, Path]] = None, overwrite: bool = False) -> List[Path]:
     """Draw the figures of ``source`` into ``out_dir`` (created if needed); returns the files
     written, each figure's PNG followed by its PDF.
 
@@ -565,7 +634,27 @@ def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: st
     each sweep in a directory of sweeps) or ``<prefix><file stem>_<figure>`` (a trajectory), with
     ``<figure>`` a key of :data:`FIGSIZE`. ``sphere``: a lam = 2 trajectory file to add to the
     orientation study's force figure (found automatically in a directory of sweeps).
-    ValueError for a source that is none of these (or an unreadable file).
+    ValueError for a source that is none of these (or an unreadable file). Each file is written
+    whole or not at all; an existing one is replaced only if ``overwrite`` (else an OutputError,
+    which :func:`figure_files` lets a caller avoid before drawing anything).
+
+    Parameters
+    ----------
+    source : str or Path
+        A sweep directory, a directory of sweeps, or a run file.
+    out_dir : str or Path
+        Where the figures go.
+    prefix : str, optional
+        Put before every file name.
+    sphere : str or Path, optional
+        A sphere's run file for the orientation study's force figure.
+    overwrite : bool, optional
+        Replace figure files that exist.
+
+    Returns
+    -------
+    list of Path
+        The files written.
     """
     source = Path(source)
     out_dir = Path(out_dir)
@@ -583,15 +672,15 @@ def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: st
         written: List[Path] = []
         fig = fall_figure(source, data)
         if fig is not None:
-            written += _save(fig, out_dir, f"{stem}_fall")
+            written += _save(fig, out_dir, f"{stem}_fall", overwrite)
         fig = films_figure(source, data)
         if fig is not None:
-            written += _save(fig, out_dir, f"{stem}_films")
+            written += _save(fig, out_dir, f"{stem}_films", overwrite)
         return written
     if (source / "sweep.json").is_file():
         sweep = Sweep(source)
         out_dir.mkdir(parents=True, exist_ok=True)
-        return _sweep_figures(sweep, out_dir, prefix + _safe_tag(sweep.kind), sphere_run)
+        return _sweep_figures(sweep, out_dir, prefix + _safe_tag(sweep.kind), sphere_run, overwrite)
     sweeps = find_sweeps(source)
     out_dir.mkdir(parents=True, exist_ok=True)
     if sphere_run is None:
@@ -599,7 +688,7 @@ def make_figures(source: Union[str, Path], out_dir: Union[str, Path], prefix: st
     written = []
     for sweep in sweeps:
         written += _sweep_figures(sweep, out_dir, prefix + _safe_tag(sweep.directory.name),
-                                  sphere_run if sweep.kind == "orientation" else None)
+                                  sphere_run if sweep.kind == "orientation" else None, overwrite)
     return written
 
 

@@ -9,7 +9,9 @@ import sys
 import numpy as np
 
 from ..core.config import Config
-from .options import PROG, InputError, add_config_options, add_pose_options, config_from_args, parse_float, parse_int
+from ..io.outputs import OutputPlan
+from .options import (PROG, InputError, add_config_options, add_force_option, add_pose_options, config_from_args,
+                      parse_float, parse_int)
 
 __all__ = ['add_parser', 'run']
 
@@ -47,8 +49,31 @@ def _richardson_summary(x) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``sqfilm equilibrium``: one equilibrium, printed (or as JSON), optionally drawn."""
+    """``sqfilm equilibrium``: one equilibrium, printed (or as JSON), optionally drawn.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the subcommand.
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 1 a solver failure (bad input raises, for exit code 2).
+    """
     cfg = config_from_args(args)
+    if args.richardson is not None:
+        from ..core.richardson import richardson_levels
+
+        try:  # checked before any work
+            richardson_levels(cfg, levels=args.richardson, ratio=args.richardson_ratio)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+    png = None
+    if args.png is not None:
+        plan = OutputPlan(force=args.force)
+        plan.input(args.config, "--config")
+        png = plan.file(args.png, "--png")
     try:  # lazy: the C++ core is needed only from here on
         from ..core.equilibria import equilibrium
     except ImportError as exc:
@@ -73,11 +98,8 @@ def run(args: argparse.Namespace) -> int:
     if args.richardson is not None:
         from ..core.richardson import richardson
 
-        try:
-            extrapolated = richardson(cfg, centre=cfg.initial_centre(), R=cfg.initial_rotation(),
-                                      attached=args.attached, levels=args.richardson, ratio=args.richardson_ratio)
-        except ValueError as exc:
-            raise InputError(str(exc)) from None
+        extrapolated = richardson(cfg, centre=cfg.initial_centre(), R=cfg.initial_rotation(), attached=args.attached,
+                                  levels=args.richardson, ratio=args.richardson_ratio, finest=result)
     if args.json:
         out = result.to_json_dict()
         if check is not None:
@@ -93,15 +115,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"  virtual work   F = {np.round(check['force'], 6).tolist()}, "
                   f"tau = {np.round(check['torque'], 6).tolist()}, "
                   f"relative difference {check['relative_difference']:.2e}")
-    if args.png is not None:
+    if png is not None:
         from ..analysis.plotting import plot_film, superquadric_outline
 
         outline = superquadric_outline(cfg.lam, cfg.r_s, cfg.initial_centre(), cfg.initial_rotation())
         title = f"lam = {cfg.lam}, z0 = {cfg.z0:g}, area = {result.area:.5f}"
-        try:
-            plot_film(result.vertices, result.faces, args.png, title=title, object_outline=outline)
-        except OSError as exc:
-            raise InputError(f"cannot write {args.png}: {exc.strerror or exc}") from None
+        plot_film(result.vertices, result.faces, png, title=title, object_outline=outline, overwrite=args.force)
     if not result.converged:
         print(f"{PROG}: warning: the equilibrium did not converge: {result.reason}", file=sys.stderr)
         return 1
@@ -109,7 +128,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> None:
-    """The ``equilibrium`` subcommand."""
+    """The ``equilibrium`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of ``sqfilm``.
+    """
     p = subparsers.add_parser(
         "equilibrium",
         help="equilibrate the film for one fixed pose of the object",
@@ -124,13 +149,15 @@ def add_parser(subparsers) -> None:
     state.add_argument("--free", dest="attached", action="store_const", const=False,
                        help="the free film")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--png", metavar="PATH", default=None, help="save a picture of the film")
+    p.add_argument("--png", metavar="PATH", default=None,
+                   help="save a picture of the film (PNG); an existing file is an error unless --force")
+    add_force_option(p, "--png")
     p.add_argument("--richardson", nargs="?", type=parse_int, const=2, default=None, metavar="LEVELS",
                    help="also solve at LEVELS (2, default, or 3) edges edge * ratio^k and print the Richardson "
                         "extrapolation at order 2 with an error estimate (key 'richardson' in --json; needs "
                         "--correction off)")
     p.add_argument("--richardson-ratio", type=parse_float, default=2.0, metavar="RATIO",
-                   help="edge ratio between Richardson levels (default 2)")
+                   help="edge ratio between Richardson levels, 1.2 to 4 (default 2)")
     p.add_argument("--check-virtual-work", action="store_true",
                    help="also estimate force and torque as -dA/dpose at fixed volumes and report "
                         "the difference (key 'virtual_work' in --json)")

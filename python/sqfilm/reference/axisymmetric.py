@@ -24,7 +24,7 @@ wall, film back to the contact line, object meridian down to its bottom pole, ax
     V_below(t) = -int_t^pi pi r_o^2 z_o' dt   (the object's volume below its contact parallel).
 
 Forces on the object: the film pulls along its own tangent at the contact line,
-Fn_z = 2 pi r_cl sin(psi_cl) (at 90 degrees the object's normal, sqfilm's sum l_i n(m_i)); the
+Fn_z = 2 pi r_cl sin(psi_cl) (at 90 degrees the object's normal, sqfilm's integral of n ds); the
 pressure pushes on the part below the contact parallel, Fp_z = dp pi r_cl^2 (minus dp times the
 vector area of S_lower, which is -pi r_cl^2 e_z because S_lower and the disk of the contact
 parallel close).
@@ -50,25 +50,83 @@ class Meridian:
     """
 
     def point(self, t):
-        """(r_o, z_o) at t."""
+        """(r_o, z_o) at t.
+
+        Parameters
+        ----------
+        t : float or ndarray
+            The meridian parameter, 0 (top pole) to pi (bottom pole).
+
+        Returns
+        -------
+        r_o, z_o : float or ndarray
+            The meridian point [L].
+        """
         raise NotImplementedError
 
     def derivative(self, t):
-        """(dr_o/dt, dz_o/dt) at t."""
+        """(dr_o/dt, dz_o/dt) at t.
+
+        Parameters
+        ----------
+        t : float or ndarray
+            The meridian parameter, 0 (top pole) to pi (bottom pole).
+
+        Returns
+        -------
+        dr_o, dz_o : float or ndarray
+            The derivatives [L].
+        """
         raise NotImplementedError
 
     def down_tangent(self, t):
-        """Unit tangent (T_r, T_z) at t, pointing towards the bottom pole."""
+        """Unit tangent (T_r, T_z) at t, pointing towards the bottom pole.
+
+        Parameters
+        ----------
+        t : float or ndarray
+            The meridian parameter, 0 (top pole) to pi (bottom pole).
+
+        Returns
+        -------
+        T_r, T_z : float or ndarray
+            The unit tangent.
+        """
         dr, dz = self.derivative(t)
         n = np.hypot(dr, dz)
         return dr / n, dz / n
 
     def outward_normal(self, t):
-        """Unit outward normal (n_r, n_z) at t: the down tangent turned counter-clockwise."""
+        """Unit outward normal (n_r, n_z) at t: the down tangent turned counter-clockwise.
+
+        Parameters
+        ----------
+        t : float or ndarray
+            The meridian parameter, 0 (top pole) to pi (bottom pole).
+
+        Returns
+        -------
+        n_r, n_z : float or ndarray
+            The unit normal.
+        """
         tr, tz = self.down_tangent(t)
         return -tz, tr
 
     def volume_below(self, t, nodes: int = 96):
+        """The object's volume below its parallel at t, -int_t^pi pi r_o^2 z_o' dt.
+
+        Parameters
+        ----------
+        t : float
+            The parallel's meridian parameter.
+        nodes : int, optional
+            Gauss-Legendre nodes of the quadrature.
+
+        Returns
+        -------
+        float
+            The volume [L^3].
+        """
         x, w = np.polynomial.legendre.leggauss(nodes)
         tt = t + (math.pi - t) * 0.5 * (x + 1.0)
         r, _ = self.point(tt)
@@ -76,10 +134,30 @@ class Meridian:
         return float(-0.5 * (math.pi - t) * np.sum(w * math.pi * r * r * dz))
 
     def volume(self) -> float:
+        """The object's volume.
+
+        Returns
+        -------
+        float
+            The volume [L^3].
+        """
         return self.volume_below(0.0)
 
     def area_below(self, t, nodes: int = 96):
-        """Surface area of the object below the contact parallel at t."""
+        """Surface area of the object below the contact parallel at t.
+
+        Parameters
+        ----------
+        t : float
+            The parallel's meridian parameter.
+        nodes : int, optional
+            Gauss-Legendre nodes of the quadrature.
+
+        Returns
+        -------
+        float
+            The area [L^2].
+        """
         x, w = np.polynomial.legendre.leggauss(nodes)
         tt = t + (math.pi - t) * 0.5 * (x + 1.0)
         r, _ = self.point(tt)
@@ -87,13 +165,29 @@ class Meridian:
         return float(0.5 * (math.pi - t) * np.sum(w * 2.0 * math.pi * r * np.hypot(dr, dz)))
 
     def z_range(self):
-        """(lowest, highest) z of the object (its poles)."""
+        """(lowest, highest) z of the object (its poles).
+
+        Returns
+        -------
+        tuple of float
+            The two heights [L].
+        """
         return float(self.point(math.pi)[1]), float(self.point(0.0)[1])
 
 
 @dataclass(frozen=True)
 class SpheroidMeridian(Meridian):
-    """The spheroid (r / a)^2 + ((z - z_centre) / b)^2 = 1 with a vertical axis."""
+    """The spheroid (r / a)^2 + ((z - z_centre) / b)^2 = 1 with a vertical axis.
+
+    Parameters
+    ----------
+    a : float
+        The horizontal semi-axis [L].
+    b : float
+        The vertical semi-axis [L].
+    z_centre : float
+        The centre's height [L].
+    """
 
     a: float = 1.0
     b: float = 1.0
@@ -104,28 +198,82 @@ class SpheroidMeridian(Meridian):
             raise ValueError(f"spheroid semi-axes must be > 0, got a = {self.a!r}, b = {self.b!r}")
 
     def point(self, t):
+        """(r_o, z_o) at t.
+
+        Parameters
+        ----------
+        t : float or ndarray
+            The meridian parameter, 0 (top pole) to pi (bottom pole).
+
+        Returns
+        -------
+        r_o, z_o : float or ndarray
+            The meridian point [L].
+        """
         return self.a * np.sin(t), self.z_centre + self.b * np.cos(t)
 
     def derivative(self, t):
+        """(dr_o/dt, dz_o/dt) at t.
+
+        Parameters
+        ----------
+        t : float or ndarray
+            The meridian parameter, 0 (top pole) to pi (bottom pole).
+
+        Returns
+        -------
+        dr_o, dz_o : float or ndarray
+            The derivatives [L].
+        """
         return self.a * np.cos(t), -self.b * np.sin(t)
 
     def volume_below(self, t, nodes: int = 0):
+        """The volume below the parallel at t, in closed form.
+
+        Parameters
+        ----------
+        t : float
+            The parallel's meridian parameter.
+        nodes : int, optional
+            Unused (the closed form needs no quadrature).
+
+        Returns
+        -------
+        float
+            The volume [L^3].
+        """
         # -int pi a^2 sin^2 (-b sin) dt = pi a^2 b int_t^pi sin^3
         c = math.cos(t)
         return math.pi * self.a ** 2 * self.b * (2.0 / 3.0 + c - c ** 3 / 3.0)
 
     def volume(self) -> float:
+        """The spheroid's volume, 4/3 pi a^2 b.
+
+        Returns
+        -------
+        float
+            The volume [L^3].
+        """
         return 4.0 / 3.0 * math.pi * self.a ** 2 * self.b
 
 
 class SphereMeridian(SpheroidMeridian):
-    """The sphere of radius ``radius`` centred on the axis at height ``z_centre``."""
+    """The sphere of radius ``radius`` centred on the axis at height ``z_centre``.
+
+    Parameters
+    ----------
+    radius : float, optional
+        The radius [L].
+    z_centre : float, optional
+        The centre's height [L].
+    """
 
     def __init__(self, radius: float = 1.0, z_centre: float = 5.0):
         super().__init__(a=radius, b=radius, z_centre=z_centre)
 
     @property
     def radius(self) -> float:
+        """The sphere's radius [L]."""
         return self.a
 
     def __repr__(self):
@@ -133,14 +281,55 @@ class SphereMeridian(SpheroidMeridian):
 
 
 def volume_target(r_c: float, h: float, object_volume: float) -> float:
-    """V_t = (pi r_c^2 h - V_obj) / 2: each bubble holds half the gas."""
+    """V_t = (pi r_c^2 h - V_obj) / 2: each bubble holds half the gas.
+
+    Parameters
+    ----------
+    r_c : float
+        The tube radius [L].
+    h : float
+        The tube height [L].
+    object_volume : float
+        The object's volume [L^3].
+
+    Returns
+    -------
+    float
+        V_t [L^3].
+    """
     return 0.5 * (math.pi * r_c ** 2 * h - object_volume)
 
 
 @dataclass(frozen=True)
 class AxisymmetricFilm:
     """The solved film.  ``r``, ``z``, ``psi`` are the meridian at the ``steps + 1`` nodes of
-    s = L tau (contact line first, wall last)."""
+    s = L tau (contact line first, wall last).
+
+    Parameters
+    ----------
+    area : float
+        The film area [L^2] (2 gamma = 1: the energy).
+    dp : float
+        p_lower - p_upper [1/L, tension 1].
+    Fn_z, Fp_z : float
+        Vertical network and pressure force on the object [tension times L].
+    r_contact, z_contact : float
+        The contact parallel [L].
+    z_wall : float
+        The height of the film at the wall [L].
+    t_contact : float
+        The object's meridian parameter of the contact parallel.
+    length : float
+        The meridian's arc length from the contact line to the wall [L].
+    volume_lower : float
+        The lower bubble's gas volume [L^3].
+    r, z, psi : ndarray
+        The meridian at the nodes [L, L, rad]: psi the angle of its tangent to the horizontal.
+    steps : int
+        RK4 steps over the meridian.
+    residual : float
+        The norm of Newton's residual at the solution.
+    """
 
     area: float
     dp: float
@@ -165,12 +354,25 @@ class AxisymmetricFilm:
 
     @property
     def contact_length(self) -> float:
+        """The contact line's length 2 pi r_contact [L]."""
         return 2.0 * math.pi * self.r_contact
 
     def closest_points(self, r, z):
         """For points (r_k, z_k) of the half plane, the nearest points of the meridian and their
         unit normals (upward side), by Newton on the cubic Hermite interpolant of the nodes (whose
-        error is O(ds^4), ~1e-15 at the default steps).  Returns (r*, z*, n_r, n_z, distance)."""
+        error is O(ds^4), ~1e-15 at the default steps).
+
+        Parameters
+        ----------
+        r, z : array_like
+            The points [L], of one shape.
+
+        Returns
+        -------
+        r_star, z_star, n_r, n_z, distance : ndarray
+            The nearest meridian points, their unit normals and the signed distances, shaped
+            like ``r``.
+        """
         r = np.asarray(r, dtype=float)
         z = np.asarray(z, dtype=float)
         shape = r.shape
@@ -269,6 +471,28 @@ def solve_axisymmetric(obj: Meridian, r_c: float = 4.0, h: float = 10.0, V_t: fl
     the object's surface measured inside the lower bubble (pi/2: the wetted object).  ``guess``
     = (t_c, dp, L) starts Newton's method; by default the contact parallel nearest the flat film.
     Raises RuntimeError when Newton's method does not converge (no attached state there).
+
+    Parameters
+    ----------
+    obj : Meridian
+        The object.
+    r_c, h : float, optional
+        The tube radius and height [L].
+    V_t : float, optional
+        The lower bubble's gas volume [L^3]; default half the gas.
+    contact_angle : float, optional
+        The contact angle [rad].
+    steps : int, optional
+        RK4 steps over the meridian (fourth order in them).
+    tol : float, optional
+        Newton's tolerance on the residual.
+    guess : tuple, optional
+        (t_c, dp, L) to start Newton's method from.
+
+    Returns
+    -------
+    AxisymmetricFilm
+        The film.
     """
     if not (r_c > 0 and h > 0):
         raise ValueError(f"r_c and h must be > 0, got r_c = {r_c!r}, h = {h!r}")
@@ -326,7 +550,20 @@ def solve_axisymmetric(obj: Meridian, r_c: float = 4.0, h: float = 10.0, V_t: fl
 def track_axisymmetric(objects, **kw) -> list:
     """Solutions along a sequence of objects (e.g. a sphere at decreasing heights), each Newton
     solve started from the previous solution: the way to reach metastable attached states (a
-    sphere below the rest plane) on the branch a descent follows.  ``kw`` as solve_axisymmetric."""
+    sphere below the rest plane) on the branch a descent follows.
+
+    Parameters
+    ----------
+    objects : iterable of Meridian
+        The objects, in the order of the path.
+    **kw
+        As for :func:`solve_axisymmetric` (``guess`` starts the first solve).
+
+    Returns
+    -------
+    list of AxisymmetricFilm
+        One film per object.
+    """
     out, guess = [], kw.pop("guess", None)
     for obj in objects:
         f = solve_axisymmetric(obj, guess=guess, **kw)

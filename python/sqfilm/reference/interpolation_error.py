@@ -19,7 +19,18 @@ PAIRS = ((1, 2), (2, 0), (0, 1))
 
 def face_opposite_vertices(F):
     """(m, 3): for face k and corner j, the vertex across the edge (F[k, j+1], F[k, j+2]), or -1
-    on a boundary edge (a dictionary of directed edges)."""
+    on a boundary edge (a dictionary of directed edges).
+
+    Parameters
+    ----------
+    F : array_like, shape (m, 3)
+        Consistently oriented faces.
+
+    Returns
+    -------
+    ndarray of int, shape (m, 3)
+        The opposite vertices.
+    """
     F = np.asarray(F)
     owner = {}
     for k, f in enumerate(F):
@@ -64,7 +75,26 @@ def _grad_integral(P2, beta):
 def interpolation_excess(X, F, opposite=None, det_tol=1e-6):
     """(total, per_face): per face 1/2 int_T |grad q_T|^2, zero for faces with a boundary edge
     and for faces whose 3 x 3 fit is ill-conditioned (|det| < det_tol times the product of the
-    row sums of |A|, the C++ rule)."""
+    row sums of |A|, the C++ rule).
+
+    Parameters
+    ----------
+    X : array_like, shape (n, 3)
+        The vertices.
+    F : array_like, shape (m, 3)
+        The faces.
+    opposite : array_like, shape (m, 3), optional
+        :func:`face_opposite_vertices` of F (computed when not given).
+    det_tol : float, optional
+        The conditioning threshold of the fit.
+
+    Returns
+    -------
+    total : float
+        The estimated excess [L^2].
+    per_face : ndarray, shape (m,)
+        Its terms.
+    """
     X = np.asarray(X, dtype=float)
     F = np.asarray(F)
     opp = face_opposite_vertices(F) if opposite is None else np.asarray(opposite)
@@ -93,7 +123,22 @@ def interpolation_excess(X, F, opposite=None, det_tol=1e-6):
 def quadratic_excess_exact(P2, K, n=64):
     """1/2 int_T |grad(q - I q)|^2 for the quadratic q(x) = 1/2 x^T K x over the planar triangle
     P2 (3, 2), by an n x n midpoint rule on the barycentric grid (independent of the formulas
-    above; error O(1/n^2))."""
+    above; error O(1/n^2)).
+
+    Parameters
+    ----------
+    P2 : array_like, shape (3, 2)
+        The triangle's corners in its plane.
+    K : array_like, shape (2, 2)
+        The quadratic's Hessian.
+    n : int, optional
+        Midpoint-rule cells per side.
+
+    Returns
+    -------
+    float
+        The integral.
+    """
     P2 = np.asarray(P2, dtype=float)
     K = np.asarray(K, dtype=float)
     qv = 0.5 * np.einsum("ij,jk,ik->i", P2, K, P2)

@@ -34,7 +34,7 @@ class Richardson:
     three levels, the difference from the extrapolation of the two coarsest levels scaled down by
     ``ratio**(order + 1) - 1`` (the next term of the error expansion); with two levels, the size
     of the extrapolation step itself (a bound, not an estimate). ``observed_order[k]`` (three
-    levels) is log(|F2 - F1| / |F1 - F0|) / log(ratio) for F0 the finest, for the largest
+    levels) is ``log(|F2 - F1| / |F1 - F0|) / log(ratio)`` for F0 the finest, for the largest
     component.
 
     Parameters

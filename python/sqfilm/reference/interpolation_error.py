@@ -3,7 +3,7 @@
 Over a triangle T of a mesh whose vertices lie on a smooth surface, the surface's height above
 T's plane is, to second order, the quadratic q_T that vanishes at T's vertices and passes
 through the three vertices opposite T across its edges.  The discrete Lagrangian A_h - mu V_h of
-the mesh exceeds the smooth surface's by sum_T 1/2 int_T |grad q_T|^2 to leading order; this
+the mesh exceeds the smooth surface's by ``sum_T 1/2 int_T |grad q_T|^2`` to leading order; this
 module computes that sum with plain linear algebra per face (a 3 x 3 solve for q_T's second
 differences, and the integral from the barycentric gradients).
 """
@@ -73,9 +73,9 @@ def _grad_integral(P2, beta):
 
 
 def interpolation_excess(X, F, opposite=None, det_tol=1e-6):
-    """(total, per_face): per face 1/2 int_T |grad q_T|^2, zero for faces with a boundary edge
-    and for faces whose 3 x 3 fit is ill-conditioned (|det| < det_tol times the product of the
-    row sums of |A|, the C++ rule).
+    """(total, per_face): per face ``1/2 int_T |grad q_T|^2``, zero for faces with a boundary edge
+    and for faces whose 3 x 3 fit is ill-conditioned (``|det| < det_tol`` times the product of the
+    row sums of ``|A|``, the C++ rule).
 
     Parameters
     ----------
@@ -121,7 +121,7 @@ def interpolation_excess(X, F, opposite=None, det_tol=1e-6):
 
 
 def quadratic_excess_exact(P2, K, n=64):
-    """1/2 int_T |grad(q - I q)|^2 for the quadratic q(x) = 1/2 x^T K x over the planar triangle
+    """``1/2 int_T |grad(q - I q)|^2`` for the quadratic q(x) = 1/2 x^T K x over the planar triangle
     P2 (3, 2), by an n x n midpoint rule on the barycentric grid (independent of the formulas
     above; error O(1/n^2)).
 

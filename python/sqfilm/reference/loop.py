@@ -351,7 +351,7 @@ def cap_column_volume(c, loop):
 def network_force(lam, r_s, c, R, loop, points=4):
     """(Fn, taun): Fn = int n ds, taun = int (x - c) x n ds along the contact curve made of the
     chords projected onto the surface along the normal (``project``), by ``points``
-    Gauss-Legendre points per chord; the arc element |dx/ds| by a five-point difference of the
+    Gauss-Legendre points per chord; the arc element ``|dx/ds|`` by a five-point difference of the
     projection (step 1e-2 of the chord parameter, the C++ rule: error ~1e-8 (kappa l)^4).
 
     Parameters

@@ -285,7 +285,7 @@ def radial_point(lam, r_s, c, R, U):
 
 def project(lam, r_s, c, R, X, tol=1e-15):
     """Points of the surface near X (k, 3): Newton on phi along grad phi from each point (from its
-    radial projection first when |phi| > 0.1 r_s), the C++ SuperQuadric::project rule.
+    radial projection first when ``|phi| > 0.1 r_s``), the C++ SuperQuadric::project rule.
 
     Parameters
     ----------
@@ -300,7 +300,7 @@ def project(lam, r_s, c, R, X, tol=1e-15):
     X : array_like, shape (k, 3)
         The points.
     tol : float, optional
-        Newton's tolerance on |phi| relative to r_s.
+        Newton's tolerance on ``|phi|`` relative to r_s.
 
     Returns
     -------

@@ -22,6 +22,7 @@ add_library(sqfilm_core STATIC
   cpp/src/geometry/surfaces.cpp
   cpp/src/geometry/functionals.cpp
   cpp/src/geometry/contact.cpp
+  cpp/src/geometry/interpolation_error.cpp
   cpp/src/film/sizing.cpp
   cpp/src/film/film.cpp
   cpp/src/film/initial_mesh.cpp
@@ -30,6 +31,7 @@ add_library(sqfilm_core STATIC
   cpp/src/film/upkeep.cpp
   cpp/src/film/quality.cpp
   cpp/src/solver/minimizer.cpp
+  cpp/src/solver/consistency.cpp
 )
 target_include_directories(sqfilm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(sqfilm_core PUBLIC Eigen3::Eigen CGAL::CGAL)

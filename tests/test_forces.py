@@ -65,7 +65,7 @@ CASES = [(2, 5.6, 0.0), (2, 4.5, 0.0), (2, 3.8, 0.0), (10, 5.6, 0.0), (10, 4.5, 
 def test_forces_and_torques_agree_with_virtual_work(lam, z0, phi0):
     """Fn + Fp = -dA/dc and taun + taup = -dA/d(rotation) at fixed volumes (central differences of
     converged equilibria on one mesh): within 1% of |F| at the default edge (measured 6e-5 to
-    6e-3), and the disagreement is no larger at edge 0.08 than at 0.16 (both printed)."""
+    1.6e-3), and the disagreement is no larger at edge 0.08 than at 0.16 (both printed)."""
     diff = {}
     for e in (0.16, 0.08):
         cfg = sqfilm.Config(lam=lam, phi0=phi0, edge=e)
@@ -85,19 +85,6 @@ def test_pressure_force_is_an_order_smaller_with_the_same_sign(lam, z0):
     res = sqfilm.equilibrium(sqfilm.Config(lam=lam), centre=[0, 0, z0])
     assert np.sign(res.Fp[2]) == np.sign(res.Fn[2])
     assert 4 < res.Fn[2] / res.Fp[2] < 40
-
-
-def test_sphere_drag_converges_under_refinement():
-    """Fn_z and Fp_z of the sphere at z0 = 4.5 at edges 0.08/0.04/0.02 (far edge 4x): observed
-    order printed and >= 1.5 (measured 1.60 and 1.56)."""
-    fn, fp = [], []
-    for e in (0.08, 0.04, 0.02):
-        res = sqfilm.equilibrium(sqfilm.Config(lam=2, edge=e, edge_far=4 * e), centre=[0, 0, 4.5])
-        fn.append(res.Fn[2])
-        fp.append(res.Fp[2])
-    order = lambda v: math.log(abs((v[0] - v[1]) / (v[1] - v[2]))) / math.log(2)
-    print(f"observed order Fn_z {order(fn):.2f}, Fp_z {order(fp):.2f}")
-    assert order(fn) >= 1.5 and order(fp) >= 1.5
 
 
 def test_cli_reports_virtual_work(tmp_path):

@@ -61,7 +61,8 @@ TYPICAL = {
     "epsilon": st.floats(1e-4, 1e-2), "d_c": st.floats(0.01, 0.2), "phi0": st.floats(-3.0, 3.0),
     "theta0": st.floats(-3.0, 3.0), "psi0": st.floats(-3.0, 3.0), "x0": st.floats(-0.5, 0.5),
     "y0": st.floats(-0.5, 0.5), "z0": st.floats(4.0, 7.5), "edge": st.floats(0.05, 0.5),
-    "edge_far": st.floats(0.1, 0.9), "curvature_angle": st.floats(0.0, 1.0), "tol": st.floats(1e-12, 1e-4),
+    "edge_far": st.floats(0.1, 0.9), "grading": st.floats(0.1, 2.0), "curvature_angle": st.floats(0.0, 1.0),
+    "correction": st.booleans(), "tol": st.floats(1e-12, 1e-4),
     "grad_tol": st.floats(1e-10, 1e-4), "seed": st.integers(0, 2**63 - 1), "max_steps": st.integers(1, 10**4),
     "max_solver_iterations": st.integers(1, 10**4), "jiggle": st.floats(0.0, 0.5),
     "method": st.sampled_from(["newton", "gradient"]), "snapshot_every": st.integers(0, 100),
@@ -399,6 +400,8 @@ def test_random_configs_are_valid_or_refused_in_one_line(kwargs, typical):
                 assert p.low <= value <= p.high, p.name
         elif p.kind in ("int", "even"):
             assert type(value) is int and p.low <= value <= p.high, p.name
+        elif p.kind == "switch":
+            assert type(value) is bool, p.name
         else:
             assert value in p.choices
     assert cfg.estimated_faces <= MAX_FACES

@@ -5,8 +5,10 @@
 
 #include "sqfilm/film/curvature_sizing.hpp"
 #include "sqfilm/film/initial_mesh.hpp"
-#include "sqfilm/solver/minimizer.hpp"
 #include "sqfilm/film/quality.hpp"
+#include "sqfilm/geometry/interpolation_error.hpp"
+#include "sqfilm/solver/consistency.hpp"
+#include "sqfilm/solver/minimizer.hpp"
 
 namespace py = pybind11;
 using namespace sqfilm;
@@ -187,6 +189,30 @@ void bind_film(py::module_& m) {
         return curvature_sizes(HalfedgeMesh(F, static_cast<int>(X.rows())), X, angle, min_edge);
       }, py::arg("vertices"), py::arg("faces"), py::arg("angle"), py::arg("min_edge"),
       "curvature_sizes of a bare mesh (the kernel the reference twin checks)");
+  py::class_<Correction>(m, "Correction", "Amounts to add to area, dp, total force and torque (consistency.hpp).")
+      .def_readonly("area", &Correction::area)
+      .def_readonly("dp", &Correction::dp)
+      .def_readonly("force", &Correction::force)
+      .def_readonly("torque", &Correction::torque)
+      .def_readonly("excess", &Correction::excess);
+  m.def("consistency_correction", [](const Film& f, double step, double volume_step, int response_steps) {
+        CorrectionOptions o;
+        o.step = step;
+        o.volume_step = volume_step;
+        o.response_steps = response_steps;
+        py::gil_scoped_release release;
+        return consistency_correction(f, o);
+      }, py::arg("film"), py::arg("step") = 1e-5, py::arg("volume_step") = 1e-5, py::arg("response_steps") = 2,
+      "the a-posteriori correction of an equilibrated film for its leading discretisation error");
+  m.def("corrected_forces", &corrected_forces, py::arg("film"), py::arg("correction"),
+        "the film's forces with a correction applied (Fp on the corrected dp, Fn the rest)");
+  m.def("face_opposite_vertices", &face_opposite_vertices, py::arg("faces"), py::arg("n_vertices"),
+        "(m, 3): the vertex across the edge facing each corner, -1 on the boundary");
+  m.def("interpolation_excess", [](const RowMatX3d& X, const RowMatX3i& F, const RowMatX3i& opp) {
+        VecXd per;
+        const double total = interpolation_excess(X, F, opp, &per);
+        return py::make_tuple(total, per);
+      }, py::arg("vertices"), py::arg("faces"), py::arg("opposite"), "-> (total, per_face)");
   m.def("newton_directions", &newton_directions, py::arg("film"));
   m.def("newton_hessian", &newton_hessian, py::arg("film"), py::arg("mu"),
         "dense reduced Hessian of A - mu V along newton_directions (small films only)");

@@ -10,7 +10,8 @@ import numpy as np
 
 from ..core.config import Config
 from ..io.outputs import OutputPlan
-from .options import PROG, add_config_options, add_force_option, add_pose_options, config_from_args
+from .options import (PROG, InputError, add_config_options, add_force_option, add_pose_options, config_from_args,
+                      parse_float, parse_int)
 
 __all__ = ['add_parser', 'run']
 
@@ -36,6 +37,17 @@ def _summary(result, cfg: Config) -> str:
     ])
 
 
+def _richardson_summary(x) -> str:
+    lines = [f"  richardson     edges {', '.join(f'{e:g}' for e in x.edges)} "
+             f"({', '.join(str(r.n_faces) for r in x.results)} faces), order {x.order:g}"]
+    for k in ("area", "dp"):
+        lines.append(f"    {k:<12} {x.values[k]:.8f} +- {x.errors[k]:.1e}")
+    for k in ("Fn", "Fp", "taun", "taup"):
+        v, e = x.values[k], x.errors[k]
+        lines.append(f"    {k:<12} ({', '.join(f'{a:+.6f}' for a in v)}) +- ({', '.join(f'{b:.1e}' for b in e)})")
+    return "\n".join(lines)
+
+
 def run(args: argparse.Namespace) -> int:
     """``sqfilm equilibrium``: one equilibrium, printed (or as JSON), optionally drawn.
 
@@ -50,6 +62,13 @@ def run(args: argparse.Namespace) -> int:
         The exit code: 0 done, 1 a solver failure (bad input raises, for exit code 2).
     """
     cfg = config_from_args(args)
+    if args.richardson is not None:
+        from ..core.richardson import richardson_levels
+
+        try:  # checked before any work
+            richardson_levels(cfg, levels=args.richardson, ratio=args.richardson_ratio)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
     png = None
     if args.png is not None:
         plan = OutputPlan(force=args.force)
@@ -75,13 +94,23 @@ def run(args: argparse.Namespace) -> int:
                                              np.linalg.norm(vw.torque_difference)) / scale),
             "step": vw.step,
         }
+    extrapolated = None
+    if args.richardson is not None:
+        from ..core.richardson import richardson
+
+        extrapolated = richardson(cfg, centre=cfg.initial_centre(), R=cfg.initial_rotation(), attached=args.attached,
+                                  levels=args.richardson, ratio=args.richardson_ratio, finest=result)
     if args.json:
         out = result.to_json_dict()
         if check is not None:
             out["virtual_work"] = check
+        if extrapolated is not None:
+            out["richardson"] = extrapolated.to_json_dict()
         print(json.dumps(out))
     else:
         print(_summary(result, cfg))
+        if extrapolated is not None:
+            print(_richardson_summary(extrapolated))
         if check is not None:
             print(f"  virtual work   F = {np.round(check['force'], 6).tolist()}, "
                   f"tau = {np.round(check['torque'], 6).tolist()}, "
@@ -123,6 +152,12 @@ def add_parser(subparsers) -> None:
     p.add_argument("--png", metavar="PATH", default=None,
                    help="save a picture of the film (PNG); an existing file is an error unless --force")
     add_force_option(p, "--png")
+    p.add_argument("--richardson", nargs="?", type=parse_int, const=2, default=None, metavar="LEVELS",
+                   help="also solve at LEVELS (2, default, or 3) edges edge * ratio^k and print the Richardson "
+                        "extrapolation at order 2 with an error estimate (key 'richardson' in --json; needs "
+                        "--correction off)")
+    p.add_argument("--richardson-ratio", type=parse_float, default=2.0, metavar="RATIO",
+                   help="edge ratio between Richardson levels, 1.2 to 4 (default 2)")
     p.add_argument("--check-virtual-work", action="store_true",
                    help="also estimate force and torque as -dA/dpose at fixed volumes and report "
                         "the difference (key 'virtual_work' in --json)")

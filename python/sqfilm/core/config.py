@@ -34,15 +34,17 @@ else:  # pragma: no cover - exercised on Python < 3.11 only
     import tomli as tomllib
 
 __all__ = ["Config", "Param", "PARAMETERS", "check_field", "require_config", "METHODS", "ANGLE_FIELDS", "read_toml",
-           "default_epsilon", "default_edge_far", "estimated_faces", "SIZING_GROWTH", "MAX_FACES", "BYTES_PER_FACE",
+           "default_epsilon", "default_edge_far", "estimated_faces", "DEFAULT_GRADING", "MAX_FACES", "BYTES_PER_FACE",
            "MAX_CONFIG_BYTES", "parameter_table"]
 
 #: Minimisation methods of the core.
 METHODS = ("newton", "gradient")
 #: Fields that may be given as angle strings (``"0.3pi"``, ``"pi/4"``).
 ANGLE_FIELDS = ("phi0", "theta0", "psi0")
-#: Growth of the target edge length with the distance from the object (per unit length).
-SIZING_GROWTH = 0.3
+#: Distance from the object over which the target edge length grows by one edge: a length, so
+#: that the whole sizing field scales with the edge and refinement is self-similar (at the default
+#: edge 0.08 it is a growth of 0.3 per unit distance).
+DEFAULT_GRADING = 0.08 / 0.3
 #: The largest film mesh a config may ask for (estimated faces, :func:`estimated_faces`): about a
 #: gigabyte of memory and minutes per equilibrium; the finest edge at the default tube is 0.4 million.
 MAX_FACES = 1_000_000
@@ -88,11 +90,11 @@ def default_edge_far(edge: float) -> float:
     return min(0.5, 5.0 * edge)
 
 
-def estimated_faces(r_c: float, r_s: float, edge: float, edge_far: float) -> float:
+def estimated_faces(r_c: float, r_s: float, edge: float, edge_far: float, grading: float = DEFAULT_GRADING) -> float:
     """The number of faces of the film mesh, estimated before it is built: the film as the tube's
     cross-section outside a disk of radius ``r_s`` (the hole of an attached film, the part of a
-    free one far below the object), with the target edge ``min(edge + 0.3 d, edge_far)`` at a
-    distance d from that disk, and 5 faces per ``edge^2`` of area (the core's meshes). Within
+    free one far below the object), with the target edge ``min(edge (1 + d / grading), edge_far)``
+    at a distance d from that disk, and 5 faces per ``edge^2`` of area (the core's meshes). Within
     0.92-1.33 of the meshes the core builds (free and attached films of 1000 to 630000 faces,
     tests/test_limits.py).
 
@@ -106,6 +108,8 @@ def estimated_faces(r_c: float, r_s: float, edge: float, edge_far: float) -> flo
         The target edge length at the object [L].
     edge_far : float
         The target edge length far from it [L].
+    grading : float, optional
+        The distance over which the target edge grows by one edge [L].
 
     Returns
     -------
@@ -113,7 +117,7 @@ def estimated_faces(r_c: float, r_s: float, edge: float, edge_far: float) -> flo
         The estimated number of faces.
     """
     r_s = min(r_s, r_c)
-    g = SIZING_GROWTH
+    g = edge / grading
     # edge + g d grows until it reaches edge_far at d_far, then stays there
     d_far = max(0.0, (edge_far - edge) / g)
     d_mid = min(d_far, r_c - r_s)
@@ -141,7 +145,7 @@ class Param:
     """One Config field: its meaning, unit, the default text and the range its values must lie in.
 
     ``kind``: ``"real"``, ``"int"``, ``"even"`` (an even integer), ``"angle"`` (radians, or text
-    such as ``0.3pi``) or ``"choice"``. ``low``/``high``: the bounds of the value on its own
+    such as ``0.3pi``), ``"choice"`` or ``"switch"`` (true or false). ``low``/``high``: the bounds of the value on its own
     (inclusive); ``relation``: how it is bounded by other fields (checked on the whole config);
     ``optional``: the default used when the value is None (the field may then be None).
 
@@ -154,7 +158,7 @@ class Param:
     unit : str
         Its unit (``L`` the length unit, ``F`` the force unit; empty for a plain number).
     kind : str
-        ``"real"``, ``"int"``, ``"even"``, ``"angle"`` or ``"choice"``.
+        ``"real"``, ``"int"``, ``"even"``, ``"angle"``, ``"choice"`` or ``"switch"``.
     low, high : float, optional
         The inclusive bounds of the value on its own.
     relation : str, optional
@@ -196,6 +200,8 @@ class Param:
         """
         if self.kind == "choice":
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "switch":
+            return "one of true, false"
         if self.kind == "angle":
             return "an angle between -2pi and 2pi (radians, or as 0.3pi, pi/4)"
         what = {"real": "a number", "int": "an integer", "even": "an even integer"}[self.kind]
@@ -227,6 +233,8 @@ class Param:
         if self.optional:
             return self.optional
         value = self.default
+        if isinstance(value, bool):
+            return "true" if value else "false"
         return repr(value) if isinstance(value, str) else _num(value)
 
     def help(self) -> str:
@@ -256,6 +264,10 @@ class Param:
         """
         if value is None and self.optional:
             return None
+        if self.kind == "switch":
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+            return bool(value)
         if self.kind == "choice":
             if not isinstance(value, str) or value not in self.choices:
                 raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
@@ -310,8 +322,12 @@ PARAMETERS: Tuple[Param, ...] = (
           relation=f"at most r_s/2; the mesh at most {MAX_FACES} faces"),
     Param("edge_far", "target edge length far from the object", "L", "real", 0.005, 25,
           relation="between edge and r_c/4", optional="min(0.5, 5 edge)"),
+    Param("grading", "distance from the object over which the target edge grows by one edge (a length: the mesh "
+          "refines self-similarly with edge)", "L", "real", 0.05, 10),
     Param("curvature_angle", "refine where the film turns by more than this across an edge (0 = off)", "rad", "real",
           0, 1),
+    Param("correction", "correct area, dp, forces and torques of attached films for the leading error of the "
+          "piecewise-linear film", "", "switch", choices=(False, True)),
     Param("tol", "convergence: relative area change between solver sweeps", "", "real", 1e-14, 1e-3),
     Param("grad_tol", "convergence: projected area gradient per vertex area (a curvature residual)", "1/L", "real",
           1e-12, 1e-3),
@@ -444,7 +460,9 @@ class Config:
     # the mesh
     edge: float = 0.08
     edge_far: Optional[float] = None
+    grading: float = DEFAULT_GRADING
     curvature_angle: float = 0.0
+    correction: bool = False
     # the solver
     tol: float = 1e-9
     grad_tol: float = 1e-7
@@ -505,7 +523,7 @@ class Config:
     @property
     def estimated_faces(self) -> float:
         """The estimated number of faces of the film mesh (:func:`estimated_faces`)."""
-        return estimated_faces(self.r_c, self.r_s, self.edge, self.edge_far_value)
+        return estimated_faces(self.r_c, self.r_s, self.edge, self.edge_far_value, self.grading)
 
     @property
     def estimated_memory(self) -> float:
@@ -739,7 +757,7 @@ def parameter_table(markdown: bool = True) -> str:
 def _parameters_section() -> str:
     """Config's numpydoc Parameters section, from :data:`PARAMETERS`: each field's type, meaning,
     unit, default and range (the range verbatim, as inline literal text)."""
-    types = {"real": "float", "int": "int", "even": "int", "angle": "float or str", "choice": "str"}
+    types = {"real": "float", "int": "int", "even": "int", "angle": "float or str", "choice": "str", "switch": "bool"}
     lines = ["    Parameters", "    ----------"]
     for p in PARAMETERS:
         meaning = (p.meaning[0].upper() + p.meaning[1:]).replace("|", "\\|").replace("*", "\\*")

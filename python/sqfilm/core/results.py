@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -134,6 +134,11 @@ class EquilibriumResult:
         The film's vertices [r_s].
     faces : ndarray of int64, shape (M, 3)
         Its triangles.
+    correction : dict or None
+        The amounts the consistency correction added (``area``, ``dp``, ``force``, ``torque``,
+        and the estimated ``excess`` of the discrete area), already included in ``area``, ``dp``
+        and the forces; None when it was not applied. ``to_json_dict`` then has a
+        ``correction`` key.
     """
 
     area: float
@@ -153,6 +158,9 @@ class EquilibriumResult:
     reason: str
     vertices: np.ndarray
     faces: np.ndarray
+    #: The amounts the consistency correction added (``area``, ``dp``, ``force``, ``torque``,
+    #: and the estimated ``excess`` of the discrete area), or None when it was not applied.
+    correction: Optional[dict] = None
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -192,6 +200,9 @@ class EquilibriumResult:
                 out[name] = _plain_float(value)
             else:
                 out[name] = value
+        if self.correction is not None:
+            out["correction"] = {k: ([_plain_float(x) for x in v] if isinstance(v, np.ndarray) else _plain_float(v))
+                                 for k, v in self.correction.items()}
         if include_mesh:
             out["vertices"] = self.vertices.tolist()
             out["faces"] = self.faces.tolist()

@@ -60,7 +60,7 @@ from typing import Any, Callable, Mapping, Optional, Union
 import h5py
 import numpy as np
 
-from ..core.config import SIZING_GROWTH, Config
+from ..core.config import Config
 from ..core.status import RunStatus, Status
 from .outputs import FileLock, publish, remove_stale_temporaries, sigint_deferred, temporary_name
 from .schema import CONVENTIONS, EVENT_FIELDS, FIELDS, MESH_FIELDS, TRAJECTORY_NOTE, UNITS, VALID_ROWS, Field
@@ -115,7 +115,8 @@ def _as_config(cfg: Any) -> Optional[Config]:
 
 def resolved_config(cfg: Any) -> Optional[dict]:
     """The values a run uses: every Config field with its default filled in (``epsilon``,
-    ``edge_far``) and the growth of the target edge length (``sizing_growth``).
+    ``edge_far``) and the growth of the target edge length per unit distance (``sizing_growth`` =
+    edge / grading).
 
     Parameters
     ----------
@@ -131,7 +132,7 @@ def resolved_config(cfg: Any) -> Optional[dict]:
     if cfg is None:
         return None
     values = cfg.to_dict()
-    values.update(epsilon=cfg.epsilon_value, edge_far=cfg.edge_far_value, sizing_growth=SIZING_GROWTH)
+    values.update(epsilon=cfg.epsilon_value, edge_far=cfg.edge_far_value, sizing_growth=cfg.edge / cfg.grading)
     return values
 
 

@@ -108,3 +108,23 @@ def test_every_writing_command_offers_force():
 def test_help_exits_0(name, capsys):
     assert cli.main([name, "--help"]) == 0
     assert "usage: sqfilm" in capsys.readouterr().out
+
+
+def test_figure_notes_go_to_the_stderr_of_the_moment(monkeypatch):
+    """The figures' notes reach the sys.stderr current when they are logged, also after the stream
+    current at the first command was replaced and closed (a second command in one process, or a
+    test's capture): no logging traceback, the note in the new stream."""
+    import io
+    import logging
+
+    from sqfilm.cli.plot import notes_to_stderr
+
+    first = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", first)
+    notes_to_stderr()
+    first.close()
+    second = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", second)
+    notes_to_stderr()  # a second command: still one handler
+    logging.getLogger("sqfilm.figures").info("note: a figure was skipped")
+    assert second.getvalue() == "note: a figure was skipped\n"

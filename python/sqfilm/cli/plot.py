@@ -16,11 +16,24 @@ def notes_to_stderr() -> None:
     """Print the figure modules' notes (a figure skipped for missing data) as ``note: ...`` lines."""
     import logging
 
+    class CurrentStderr(logging.StreamHandler):
+        """Writes to the ``sys.stderr`` of the moment: a stream held from the first call goes stale
+        when the caller (a test's capture, an embedding program) replaces and closes it."""
+
+        _sqfilm_cli = True
+
+        @property
+        def stream(self):
+            return sys.stderr
+
+        @stream.setter
+        def stream(self, value):  # StreamHandler.__init__ sets it; the property ignores it
+            pass
+
     logger = logging.getLogger("sqfilm.figures")
     if not any(getattr(h, "_sqfilm_cli", False) for h in logger.handlers):
-        handler = logging.StreamHandler(sys.stderr)
+        handler = CurrentStderr()
         handler.setFormatter(logging.Formatter("%(message)s"))
-        handler._sqfilm_cli = True  # type: ignore[attr-defined]
         logger.addHandler(handler)
     logger.setLevel(logging.INFO)
 

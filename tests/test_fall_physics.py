@@ -21,6 +21,10 @@ from sqfilm.engine.fall import simulate
 pytestmark = pytest.mark.slow
 
 EDGE = 0.2
+#: These falls run at a coarse edge for speed.  They keep the target edge growing by 0.3 per unit
+#: distance from the object (the grading length EDGE / 0.3), the sizing their bounds were measured
+#: with; the self-similar default (grading 0.267) grades this coarse mesh faster.
+GRADING = EDGE / 0.3
 EPS = 1.0 / (400.0 * 1.95)  # the paper's eps = 1/(400 Bo)
 DIAGONAL = dict(phi0=math.pi / 4)
 ROTATED = dict(phi0=math.pi / 4, theta0=-math.atan(1.0 / math.sqrt(2.0)))
@@ -81,7 +85,7 @@ def fall():
     def run(**kw):
         key = tuple(sorted(kw.items()))
         if key not in cache:
-            cfg = sqfilm.Config(**{"lam": 10, "edge": EDGE, **kw})
+            cfg = sqfilm.Config(**{"lam": 10, "edge": EDGE, "grading": GRADING, **kw})
             cfg = cfg.replace(z0=start_height(cfg))
             cache[key] = Fall(cfg, simulate(cfg, progress=False))
         return cache[key]

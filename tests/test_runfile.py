@@ -60,7 +60,8 @@ def test_the_root_states_the_conventions_units_and_the_values_used(small_fall):
     """Root attributes: convention_<name> and units_<kind> as in the code's tables; `config` is the
     user's fields (epsilon given, edge_far not: None), so Config.from_dict(stored) is the run's
     Config (what a sweep compares to skip a finished run); `resolved` has the values used:
-    edge_far = min(0.5, 5 edge) = 0.5 for edge 0.2, the given epsilon, and sizing_growth 0.3."""
+    edge_far = min(0.5, 5 edge) = 0.5 for edge 0.2, the given epsilon, and sizing_growth =
+    edge / grading = 0.2 / (0.08 / 0.3) = 0.75 (to rounding)."""
     with h5py.File(small_fall, "r") as f:
         attrs = dict(f.attrs)
     for name, text in CONVENTIONS.items():
@@ -72,7 +73,7 @@ def test_the_root_states_the_conventions_units_and_the_values_used(small_fall):
     cfg = Config(lam=10, edge=0.2, epsilon=0.005, snapshot_every=20)
     assert Config.from_dict(load(small_fall)["config"]) == cfg
     resolved = json.loads(attrs["resolved"])
-    assert resolved["edge_far"] == 0.5 and resolved["epsilon"] == 0.005 and resolved["sizing_growth"] == 0.3
+    assert resolved["edge_far"] == 0.5 and resolved["epsilon"] == 0.005 and resolved["sizing_growth"] == pytest.approx(0.75, rel=1e-15)
     assert {k: v for k, v in resolved.items() if k not in ("edge_far", "sizing_growth")} == \
         {k: v for k, v in given.items() if k != "edge_far"}
     assert load(small_fall)["resolved"] == resolved

@@ -28,6 +28,8 @@ _LAZY = {
     "equilibrium": ("sqfilm.core.equilibria", "equilibrium"),
     "virtual_work": ("sqfilm.core.equilibria", "virtual_work"),
     "VirtualWork": ("sqfilm.core.equilibria", "VirtualWork"),
+    "richardson": ("sqfilm.core.richardson", "richardson"),
+    "Richardson": ("sqfilm.core.richardson", "Richardson"),
     "FilmTracker": ("sqfilm.engine.tracker", "FilmTracker"),
     "FilmState": ("sqfilm.engine.tracker", "FilmState"),
     "probe": ("sqfilm.engine.probe", "probe"),

@@ -92,6 +92,7 @@ class ConeQuadrature:
     first_panel: float
     growth: float
     chord_points: int
+    arc_points: int
     strip_spacing: float
     def __init__(self) -> None: ...
     @staticmethod
@@ -315,6 +316,38 @@ class Film:
 
 def curvature_sizes(film: Film) -> List[float]: ...
 def curvature_sizes_of(vertices: ArrayLike, faces: ArrayLike, angle: float, min_edge: float) -> List[float]: ...
+class Correction:
+    """Amounts to add to area, dp, total force and torque of an equilibrated film (2 gamma = 1)."""
+
+    @property
+    def area(self) -> float:
+        """-excess"""
+    @property
+    def dp(self) -> float: ...
+    @property
+    def force(self) -> FloatArray:
+        """(3,)"""
+    @property
+    def torque(self) -> FloatArray:
+        """(3,) about the object's centre."""
+    @property
+    def excess(self) -> float:
+        """Estimated excess of the discrete Lagrangian over the smooth film's."""
+
+def consistency_correction(film: Film, step: float = 1e-5, volume_step: float = 1e-5,
+                           response_steps: int = 2) -> Correction:
+    """The a-posteriori correction of an equilibrated film for its leading discretisation error
+    (zero for a free film); RuntimeError if the reduced Hessian cannot be factorised."""
+
+def corrected_forces(film: Film, correction: Correction) -> Forces:
+    """The film's forces with a correction applied (Fp on the corrected dp, Fn the rest)."""
+
+def face_opposite_vertices(faces: IntArray, n_vertices: int) -> IntArray:
+    """faces (m, 3) -> (m, 3): the vertex across the edge facing each corner, -1 on the boundary."""
+
+def interpolation_excess(vertices: FloatArray, faces: IntArray, opposite: IntArray) -> Tuple[float, FloatArray]:
+    """-> (total, per_face (m,))"""
+
 def newton_directions(film: Film) -> FloatArray:
     """(n, 3)"""
 

@@ -142,11 +142,23 @@ Forces Film::forces() const {
 
 void Film::set_object_pose(const Vec3& centre, const Mat3& R) {
   const Vec3 c0 = object_.centre();
-  const Mat3 dR = R * object_.rotation().transpose();
+  const Mat3 R0 = object_.rotation();
+  const Mat3 dR = R * R0.transpose();
   object_ = SuperQuadric(object_.lam(), object_.r_s(), centre, R);
   for (Vertex v : mesh_.vertices()) {
     if (tags_[v] != VertexTag::Object) continue;
     X_.set(v, object_.project(centre + dR * (X_[v] - c0)));
+  }
+  // The cone volume of a loop is invariant when loop and object move together, so the fan of
+  // the reference loop carries over to the new pose with its loop moved rigidly.
+  ConeReference& ref = cone_ref_;
+  if (ref.valid && ref.centre == c0 && ref.R == R0) {
+    for (Eigen::Index i = 0; i < ref.loop.rows(); ++i)
+      ref.loop.row(i) = (centre + dR * (ref.loop.row(i).transpose() - c0)).transpose();
+    ref.centre = centre;
+    ref.R = R;
+  } else {
+    ref.valid = false;
   }
 }
 

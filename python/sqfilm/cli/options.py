@@ -97,6 +97,25 @@ def parse_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
 
 
+def parse_on_off(text: str) -> bool:
+    """A switch option: ``on``/``true`` or ``off``/``false`` (any case).
+
+    Parameters
+    ----------
+    text : str
+        The option's text.
+
+    Returns
+    -------
+    bool
+        The switch.
+    """
+    word = text.strip().lower()
+    if word in ("on", "true", "off", "false"):
+        return word in ("on", "true")
+    raise argparse.ArgumentTypeError(f"'{text}' is not on, off, true or false")
+
+
 def add_option(group, flag: str, field: str, kind: Callable, help: str, **kwargs) -> None:
     """An option that sets the Config field ``field`` (dest ``cfg_<field>``); default None, so only
     options given on the command line override the config file.
@@ -161,6 +180,7 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
         add_option(model, flag, field, kind, config_help(field))
     mesh = parser.add_argument_group("mesh and solver")
     for flag, field, kind in (("--edge", "edge", parse_float), ("--edge-far", "edge_far", parse_float),
+                              ("--grading", "grading", parse_float), ("--correction", "correction", parse_on_off),
                               ("--curvature-angle", "curvature_angle", parse_float), ("--tol", "tol", parse_float),
                               ("--grad-tol", "grad_tol", parse_float),
                               ("--max-solver-iterations", "max_solver_iterations", parse_int),

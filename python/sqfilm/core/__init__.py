@@ -5,6 +5,8 @@
 * :mod:`.rotations` — the one set of rotation helpers (initial orientation, fall step, sampling);
 * :mod:`.status` — how a run stands or ended (:class:`~sqfilm.core.status.RunStatus`);
 * :mod:`.native` — the C++ core, loaded on first use;
-* :mod:`.equilibria` — one pose: the initial film, continuation, the solve, virtual work;
+* :mod:`.equilibria` — one pose: the initial film, continuation, the solve, virtual work, the
+  consistency correction;
+* :mod:`.richardson` — one pose at two or three self-similar resolutions, extrapolated;
 * :mod:`.results` — the result of one equilibrium.
 """

@@ -8,19 +8,21 @@ the minimiser, and packs forces and mesh into an :class:`~sqfilm.results.Equilib
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Optional, Sequence, Union
 
 import numpy as np
 
-from .config import SIZING_GROWTH, Config, require_config
+from .config import Config, require_config
 from .foam import FilmSpec
 from .native import native
 from .results import EquilibriumResult, FilmForces
 from .rotations import axis_rotation
 
 __all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object", "as_centre", "as_rotation",
-           "as_attached", "build_film", "solve", "sizing", "pierces", "film_forces", "film_spec", "films_virtual_work"]
+           "as_attached", "build_film", "solve", "sizing", "pierces", "film_forces", "corrected_state", "film_spec",
+           "films_virtual_work"]
 
 # How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
 # attached state (a shallower hole can fall onto the small-neck saddle and close again).
@@ -168,10 +170,11 @@ def sizing(cfg: Config):
     Returns
     -------
     sqfilm._core.Sizing
-        The target edge length: ``edge`` at the object, growing by 0.3 per unit distance up to
-        ``edge_far``.
+        The target edge length: ``edge`` at the object, growing as edge (1 + d / grading) with the
+        distance d up to ``edge_far``. The grading is a length, so the field scales with the edge
+        and refinement is self-similar.
     """
-    return native().Sizing(cfg.edge, cfg.edge_far_value, SIZING_GROWTH, cfg.curvature_angle)
+    return native().Sizing(cfg.edge, cfg.edge_far_value, cfg.edge / cfg.grading, cfg.curvature_angle)
 
 
 def film_spec(cfg: Config, film: Union[int, FilmSpec, None] = None, obj=None) -> FilmSpec:
@@ -343,17 +346,63 @@ def film_forces(cfg: Config, film) -> FilmForces:
     FilmForces
         Forces [gamma r_s], torques [gamma r_s^2], dp [gamma/r_s] and the contact length [r_s].
     """
+    return _scaled(cfg, film.forces(), film.dp)
+
+
+def _scaled(cfg: Config, f, dp: float) -> FilmForces:
     tension = 2.0 * cfg.gamma
-    f = film.forces()
     return FilmForces(Fn=tension * f.Fn, Fp=tension * f.Fp, taun=tension * f.taun, taup=tension * f.taup,
-                      dp=tension * film.dp, contact_length=f.contact_length)
+                      dp=tension * dp, contact_length=f.contact_length)
+
+
+def corrected_state(cfg: Config, film, report):
+    """``(area, forces, correction)`` of an equilibrated film (``report`` its last solve).
+
+    With ``cfg.correction`` and a converged attached film, area, Δp, forces and torques are
+    corrected for the leading error of the piecewise-linear film (the C++ consistency.hpp), and
+    ``correction`` is a dict of the amounts added, in the units of the result: ``area``, ``dp``,
+    ``force``, ``torque``, and the estimated ``excess`` of the discrete area. Otherwise the plain
+    values and ``None``.
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    film : sqfilm._core.Film
+        An equilibrated film.
+    report : sqfilm._core.SolveReport
+        Its last solve.
+
+    Returns
+    -------
+    area : float
+        The film area [r_s^2].
+    forces : FilmForces
+        Forces, torques, dp and contact length, in the units of :func:`film_forces`.
+    correction : dict or None
+        The amounts the correction added, or None when it was not applied.
+    """
+    C = native()
+    plain = report.area, film_forces(cfg, film), None
+    if not (cfg.correction and film.attached and report.status == C.SolveStatus.converged):
+        return plain
+    try:
+        c = C.consistency_correction(film)
+    except RuntimeError:  # reduced Hessian not factorisable: no first-order response to use
+        return plain
+    tension = 2.0 * cfg.gamma
+    amounts = {"area": c.area, "dp": tension * c.dp, "force": tension * np.array(c.force),
+               "torque": tension * np.array(c.torque), "excess": c.excess}
+    return report.area + c.area, _scaled(cfg, C.corrected_forces(film, c), film.dp + c.dp), amounts
 
 
 def _result(cfg: Config, film, report, iterations: int, seconds: float) -> EquilibriumResult:
-    forces = film_forces(cfg, film)
+    t0 = time.perf_counter()
+    area, forces, correction = corrected_state(cfg, film, report)
+    seconds += time.perf_counter() - t0
     C = native()
     return EquilibriumResult(
-        area=report.area,
+        area=area,
         dp=forces.dp,
         Fn=forces.Fn,
         Fp=forces.Fp,
@@ -370,6 +419,7 @@ def _result(cfg: Config, film, report, iterations: int, seconds: float) -> Equil
         reason=report.reason,
         vertices=film.vertices,
         faces=film.faces,
+        correction=correction,
     )
 
 
@@ -424,7 +474,10 @@ class VirtualWork:
     ``force`` = -2γ dA/dc and ``torque`` = -2γ dA/d(rotation angle about x, y, z), by central
     differences of equilibria at fixed volumes (same mesh, no remeshing, so that the discrete
     area is a smooth function of the pose). ``direct_force`` = Fn + Fp and ``direct_torque`` =
-    taun + taup of the base equilibrium.
+    taun + taup of the base equilibrium. With ``cfg.correction`` both sides are corrected: A is
+    the corrected area (discrete area minus its estimated excess, from each re-solved film) and
+    the direct values are the corrected forces, whose correction comes from linear responses
+    instead of re-solves.
 
     Parameters
     ----------
@@ -545,19 +598,29 @@ def films_virtual_work(cfg: Config, films: Sequence, centre, R, step: float = 2e
     for given in films:
         film = given.copy()
         film.set_object_pose(centre, R)
-        solve(tight, film, upkeep=False)
-        forces = film_forces(cfg, film)
+        # Polish on the final mesh without upkeep, so every perturbed film shares its connectivity.
+        report = solve(tight, film, upkeep=False)
+        _, forces, correction = corrected_state(cfg, film, report)
+        opposite = C.face_opposite_vertices(film.faces, film.n_vertices)
         direct_force += forces.force
         direct_torque += forces.torque
 
-        def area_at(c, Rm, film=film):
+        def area_at(c, Rm, film=film, correction=correction, opposite=opposite):
+            # The object moves and its contact vertices are projected onto it from where they are
+            # (not carried along, which for a rotation would slide them all along the contact line
+            # and shear the mesh: a turning sphere would change the discrete area).
             g = film.copy()
+            X0 = g.vertices
             g.set_object_pose(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float))
+            g.set_vertices(X0)
+            g.project_boundary()
             r = solve(tight, g, upkeep=False)
             if r.status != C.SolveStatus.converged:
                 raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason}, "
                                    f"residual {r.residual:.2e})")
-            return r.area
+            if correction is None:
+                return r.area
+            return r.area - C.interpolation_excess(g.vertices, g.faces, opposite)[0]
 
         for k in range(3):
             e = np.zeros(3)

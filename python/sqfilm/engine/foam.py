@@ -23,7 +23,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..core import equilibria
-from ..core.config import SIZING_GROWTH, Config
+from ..core.config import Config
 from ..core.results import FilmForces
 from .tracker import FilmState, FilmTracker, StepResult
 
@@ -169,7 +169,7 @@ class FoamTracker:
         # How far from a free film the object must be for the film's mesh to have nothing to adapt
         # to: where the target edge length has grown to the far one, and two far edges more.
         far = cfg.edge_far_value
-        self.reach = (far - cfg.edge) / SIZING_GROWTH + 2.0 * far
+        self.reach = (far - cfg.edge) * cfg.grading / cfg.edge + 2.0 * far
         self._last: List[Optional[FilmRecord]] = [None] * cfg.films
         self._far: List[bool] = [False] * cfg.films
         # what a checkpoint needs to tell a changed film from one left alone

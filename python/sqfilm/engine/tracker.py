@@ -279,8 +279,8 @@ class FilmTracker:
                     report = self.film.equilibrate(options)
                     iterations += report.iterations
                     evaluations += report.gradient_evaluations
-        forces = equilibria.film_forces(cfg, self.film)
-        return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=report.area, dp=forces.dp,
+        area, forces, _ = equilibria.corrected_state(cfg, self.film, report)
+        return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=area, dp=forces.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,
                           converged=report.status == C.SolveStatus.converged, reason=report.reason,

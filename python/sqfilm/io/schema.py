@@ -66,8 +66,8 @@ FIELDS: Dict[str, Field] = {
                "in world coordinates"),
     "alpha": Field(np.float64, (3,), ANGLE, "angles alpha_k = arccos(R[2, k]) between the body axes N_k and "
                    "the z axis"),
-    "Fn": Field(np.float64, (3,), FORCE, "network force of the films on the object, 2 gamma sum_i l_i n(m_i) "
-                "over the contact lines"),
+    "Fn": Field(np.float64, (3,), FORCE, "network force of the films on the object, 2 gamma times the integral "
+                "of n ds along the contact lines (their chords projected onto the object)"),
     "Fp": Field(np.float64, (3,), FORCE, "pressure force on the object, -dp times the integral of n dA over "
                 "its part in the lower bubble (summed over the films)"),
     "taun": Field(np.float64, (3,), TORQUE, "network torque of the films on the object about its centre"),

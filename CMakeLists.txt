@@ -21,7 +21,10 @@ add_library(sqfilm_core STATIC
   cpp/src/film.cpp
   cpp/src/initial_mesh.cpp
   cpp/src/upkeep.cpp
-  cpp/src/minimizer.cpp
+  cpp/src/solver/newton.cpp
+  cpp/src/solver/predictor.cpp
+  cpp/src/solver/continuation.cpp
+  cpp/src/solver/minimizer.cpp
   cpp/src/quality.cpp
 )
 target_include_directories(sqfilm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)

@@ -79,8 +79,7 @@ def python_timings(lams, edges, warm: int, cold_repeats: int) -> dict:
 
     wall = core.Cylinder(R_C, H)
     opts = core.SolverOptions()
-    warm_opts = core.SolverOptions()
-    warm_opts.smooth_sweeps = 1  # the production warm path (sqfilm.probe.FilmTracker), as in C++
+    warm_opts = core.SolverOptions()  # the production warm path (sqfilm.probe.FilmTracker), as in C++
     out = {}
     for lam in lams:
         vt = 0.5 * (math.pi * R_C**2 * H - core.superquadric_volume(lam, R_S))
@@ -101,8 +100,7 @@ def python_timings(lams, edges, warm: int, cold_repeats: int) -> dict:
             for _ in range(warm):
                 c = np.array(film.object.centre)
                 t0 = time.perf_counter()
-                film.set_object_pose(c - np.array([0.0, 0.0, DZ]), R)
-                rep = film.equilibrate(warm_opts)
+                rep = film.equilibrate_at(c - np.array([0.0, 0.0, DZ]), R, warm_opts)
                 walls.append(time.perf_counter() - t0)
                 inner.append(rep.seconds)
                 its.append(rep.iterations)

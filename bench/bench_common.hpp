@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "sqfilm/initial_mesh.hpp"
-#include "sqfilm/minimizer.hpp"
+#include "sqfilm/solver/minimizer.hpp"
 
 namespace bench {
 

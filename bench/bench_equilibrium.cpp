@@ -44,10 +44,9 @@ Row measure(int lam, double edge, double edge_far, int cold_repeats, int warm_st
   r.edge = edge;
   r.edge_far = edge_far_for(edge, edge_far);
   const SolverOptions opt;
-  // Warm steps use the options of the production warm path (sqfilm.probe.FilmTracker): one
-  // averaging sweep, more only when an angle falls below the bound.
-  SolverOptions warm_opt;
-  warm_opt.smooth_sweeps = 1;
+  // Warm steps take the production warm path (sqfilm.probe.FilmTracker): equilibrate_at, the
+  // predictor from the previous equilibrium and upkeep only when the mesh asks for it.
+  const SolverOptions warm_opt;
   Film best = make_case(lam, edge, edge_far);  // placeholder, replaced by the fastest repeat
   double best_total = 1e300;
   for (int k = 0; k < cold_repeats; ++k) {
@@ -77,8 +76,7 @@ Row measure(int lam, double edge, double edge_far, int cold_repeats, int warm_st
     const Vec3 c = best.object().centre();
     const Mat3 R = best.object().rotation();
     const double t0 = now_s();
-    best.set_object_pose(c - Vec3(0.0, 0.0, dz), R);
-    const SolveReport rep = equilibrate(best, warm_opt);
+    const SolveReport rep = equilibrate_at(best, c - Vec3(0.0, 0.0, dz), R, warm_opt);
     times.push_back(now_s() - t0);
     it += rep.iterations;
     ev += rep.gradient_evaluations;

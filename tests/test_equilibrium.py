@@ -133,10 +133,13 @@ def test_film_is_valid_after_equilibrium():
 
 def test_gradient_method_reaches_the_newton_area():
     """The projected conjugate-gradient reference method and Newton reach the same area, to the
-    1e-5 relative that their different remeshing histories allow at this coarse edge (0.16)."""
+    1e-5 relative that their different remeshing histories allow at this coarse edge (0.16).  The
+    attached film is reached by the core's Newton continuation in both cases; the gradient method
+    then solves from that film jiggled along the normals by 0.3 local edge lengths (area 1e-3 above
+    the equilibrium), so it has a real descent to do."""
     cfg = sqfilm.Config(lam=2, edge=0.16)
     newton = sqfilm.equilibrium(cfg, centre=[0, 0, 4.5])
-    grad = sqfilm.equilibrium(cfg.replace(method="gradient", grad_tol=1e-5), centre=[0, 0, 4.5])
+    grad = sqfilm.equilibrium(cfg.replace(method="gradient", grad_tol=1e-5, jiggle=0.3), centre=[0, 0, 4.5])
     assert grad.area == pytest.approx(newton.area, rel=1e-5)
 
 

@@ -3,8 +3,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <optional>
+
 #include "sqfilm/initial_mesh.hpp"
-#include "sqfilm/minimizer.hpp"
+#include "sqfilm/solver/minimizer.hpp"
 #include "sqfilm/quality.hpp"
 
 namespace py = pybind11;
@@ -44,35 +46,109 @@ void bind_film(py::module_& m) {
       .value("max_iterations", SolveStatus::MaxIterations)
       .value("loop_collapsed", SolveStatus::LoopCollapsed)
       .value("stalled", SolveStatus::Stalled);
+  py::enum_<Strategy>(m, "Strategy", "which rung of equilibrate_at's ladder produced a result")
+      .value("direct", Strategy::Direct)
+      .value("warm", Strategy::Warm)
+      .value("substeps", Strategy::Substeps)
+      .value("descent_flow", Strategy::DescentFlow);
+
+  py::class_<RegularisationOptions>(m, "RegularisationOptions",
+                                    "inertia correction of the KKT matrix (IPOPT's rule; shifts in units of the "
+                                    "mean diagonal of the mass-scaled Hessian)")
+      .def(py::init<>())
+      .def_readwrite("first", &RegularisationOptions::first)
+      .def_readwrite("minimum", &RegularisationOptions::minimum)
+      .def_readwrite("maximum", &RegularisationOptions::maximum)
+      .def_readwrite("increase_first", &RegularisationOptions::increase_first)
+      .def_readwrite("increase", &RegularisationOptions::increase)
+      .def_readwrite("decrease", &RegularisationOptions::decrease)
+      .def_readwrite("tiny_pivot", &RegularisationOptions::tiny_pivot);
+  py::class_<LineSearchOptions>(m, "LineSearchOptions", "backtracking on the merit function, and the face guard")
+      .def(py::init<>())
+      .def_readwrite("armijo", &LineSearchOptions::armijo)
+      .def_readwrite("backtrack", &LineSearchOptions::backtrack)
+      .def_readwrite("max_backtracks", &LineSearchOptions::max_backtracks)
+      .def_readwrite("roundoff", &LineSearchOptions::roundoff)
+      .def_readwrite("face_turn_cos", &LineSearchOptions::face_turn_cos)
+      .def_readwrite("face_quality", &LineSearchOptions::face_quality)
+      .def_readwrite("quality_loss", &LineSearchOptions::quality_loss);
+  py::class_<UpkeepPolicy>(m, "UpkeepPolicy", "when the mesh asks for upkeep between sweeps")
+      .def(py::init<>())
+      .def_readwrite("min_angle_deg", &UpkeepPolicy::min_angle_deg)
+      .def_readwrite("after_convergence", &UpkeepPolicy::after_convergence)
+      .def_readwrite("hard_min_angle_deg", &UpkeepPolicy::hard_min_angle_deg);
+  py::class_<PredictorOptions>(m, "PredictorOptions", "first-order continuation of the equilibrium in the pose")
+      .def(py::init<>())
+      .def_readwrite("enabled", &PredictorOptions::enabled)
+      .def_readwrite("fd_displacement", &PredictorOptions::fd_displacement)
+      .def_readwrite("max_shift", &PredictorOptions::max_shift)
+      .def_readwrite("corrector_reuses", &PredictorOptions::corrector_reuses);
+  py::class_<ContinuationOptions>(m, "ContinuationOptions", "continuation in the pose with step control")
+      .def(py::init<>())
+      .def_readwrite("first_step", &ContinuationOptions::first_step)
+      .def_readwrite("max_step", &ContinuationOptions::max_step)
+      .def_readwrite("min_step", &ContinuationOptions::min_step)
+      .def_readwrite("grow", &ContinuationOptions::grow)
+      .def_readwrite("easy_iterations", &ContinuationOptions::easy_iterations)
+      .def_readwrite("hard_iterations", &ContinuationOptions::hard_iterations)
+      .def_readwrite("slow_down", &ContinuationOptions::slow_down)
+      .def_readwrite("shrink", &ContinuationOptions::shrink)
+      .def_readwrite("max_step_iterations", &ContinuationOptions::max_step_iterations)
+      .def_readwrite("start_slope", &ContinuationOptions::start_slope)
+      .def_readwrite("start_smoothing", &ContinuationOptions::start_smoothing);
+  py::class_<FallbackOptions>(m, "FallbackOptions", "the ladder equilibrate_at climbs when a warm solve fails")
+      .def(py::init<>())
+      .def_readwrite("substeps", &FallbackOptions::substeps)
+      .def_readwrite("descent_flow", &FallbackOptions::descent_flow)
+      .def_readwrite("flow_max_iterations", &FallbackOptions::flow_max_iterations);
 
   py::class_<SolverOptions>(m, "SolverOptions")
       .def(py::init<>())
       .def_readwrite("method", &SolverOptions::method)
       .def_readwrite("tol_area_rel", &SolverOptions::tol_area_rel)
       .def_readwrite("tol_grad", &SolverOptions::tol_grad)
+      .def_readwrite("tol_volume_rel", &SolverOptions::tol_volume_rel)
       .def_readwrite("max_iterations", &SolverOptions::max_iterations)
       .def_readwrite("max_sweeps", &SolverOptions::max_sweeps)
       .def_readwrite("sweep_iterations", &SolverOptions::sweep_iterations)
-      .def_readwrite("smooth_sweeps", &SolverOptions::smooth_sweeps)
-      .def_readwrite("smooth_below_deg", &SolverOptions::smooth_below_deg)
-      .def_readwrite("max_smoothings", &SolverOptions::max_smoothings)
+      .def_readwrite("stall_retries", &SolverOptions::stall_retries)
+      .def_readwrite("reuse_steps", &SolverOptions::reuse_steps)
+      .def_readwrite("reuse_contraction", &SolverOptions::reuse_contraction)
       .def_readwrite("jiggle", &SolverOptions::jiggle)
       .def_readwrite("seed", &SolverOptions::seed)
       .def_readwrite("upkeep", &SolverOptions::upkeep)
       .def_readwrite("upkeep_options", &SolverOptions::upkeep_options)
+      .def_readwrite("upkeep_policy", &SolverOptions::upkeep_policy)
+      .def_readwrite("regularisation", &SolverOptions::regularisation)
+      .def_readwrite("line_search", &SolverOptions::line_search)
+      .def_readwrite("predictor", &SolverOptions::predictor)
+      .def_readwrite("fallback", &SolverOptions::fallback)
+      .def_readwrite("continuation", &SolverOptions::continuation)
       .def_readwrite("collapse_length_factor", &SolverOptions::collapse_length_factor);
+
+  py::class_<SolveTimings>(m, "SolveTimings", "wall time of a solve's parts (seconds)")
+      .def_readonly("evaluate", &SolveTimings::evaluate)
+      .def_readonly("assemble", &SolveTimings::assemble)
+      .def_readonly("factorise", &SolveTimings::factorise)
+      .def_readonly("upkeep", &SolveTimings::upkeep)
+      .def_readonly("predictor", &SolveTimings::predictor);
 
   py::class_<SolveReport>(m, "SolveReport")
       .def_readonly("status", &SolveReport::status)
+      .def_readonly("strategy", &SolveReport::strategy)
       .def_readonly("reason", &SolveReport::reason)
       .def_readonly("iterations", &SolveReport::iterations)
       .def_readonly("gradient_evaluations", &SolveReport::gradient_evaluations)
+      .def_readonly("factorisations", &SolveReport::factorisations)
       .def_readonly("sweeps", &SolveReport::sweeps)
+      .def_readonly("upkeeps", &SolveReport::upkeeps)
+      .def_readonly("continuation_steps", &SolveReport::continuation_steps)
       .def_readonly("area", &SolveReport::area)
       .def_readonly("volume", &SolveReport::volume)
       .def_readonly("dp", &SolveReport::dp)
       .def_readonly("residual", &SolveReport::residual)
       .def_readonly("seconds", &SolveReport::seconds)
+      .def_readonly("timings", &SolveReport::timings)
       .def_property_readonly("converged", [](const SolveReport& r) { return r.status == SolveStatus::Converged; });
 
   py::class_<MeshQuality>(m, "MeshQuality")
@@ -153,6 +229,23 @@ void bind_film(py::module_& m) {
         py::gil_scoped_release release;
         return equilibrate(f, o);
       }, py::arg("options"))
+      .def("equilibrate_at", [](Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o) {
+        py::gil_scoped_release release;
+        return equilibrate_at(f, centre, R, o);
+      }, py::arg("centre"), py::arg("R"), py::arg("options"),
+      "move the object to (centre, R) and equilibrate there, warm (predictor, then the fallback ladder)")
+      .def_static("attached_by_continuation", [](const Cylinder& wall, const SuperQuadric& obj, double vt,
+                                                 const Sizing& s, const SolverOptions& o) {
+        SolveReport rep;
+        std::optional<Film> film;
+        {
+          py::gil_scoped_release release;
+          film.emplace(attached_by_continuation(wall, obj, vt, s, o, rep));
+        }
+        return py::make_tuple(std::move(*film), rep);
+      }, py::arg("wall"), py::arg("object"), py::arg("target_volume"), py::arg("sizing"), py::arg("options"),
+      "the attached equilibrium at the object's pose from scratch -> (film, report); report.converged is "
+      "False when the attached branch ended before the pose (no attached state there)")
       .def("upkeep", &upkeep, py::arg("options"))
       .def("validate", &Film::validate, py::arg("tol") = 1e-12)
       .def("quality", &mesh_quality)
@@ -167,6 +260,8 @@ void bind_film(py::module_& m) {
       }, py::arg("vertices"), py::arg("faces"), py::arg("angle"), py::arg("min_edge"),
       "curvature_sizes of a bare mesh (the kernel the reference twin checks)");
   m.def("newton_directions", &newton_directions, py::arg("film"));
+  m.def("symmetric_start_rotation", &symmetric_start_rotation, py::arg("lam"), py::arg("R"),
+        "the rotation with R's surface whose body axes are the world's, nearest to R");
   m.def("newton_hessian", &newton_hessian, py::arg("film"), py::arg("mu"),
         "dense reduced Hessian of A - mu V along newton_directions (small films only)");
   m.def("plane_section", &plane_section, py::arg("object"), py::arg("z_plane"), py::arg("spacing"));

@@ -73,6 +73,16 @@ void bind_geometry(py::module_& m) {
         }, py::arg("X").noconvert(), py::arg("F").noconvert());
   m.def("triangle_area_hessian", &triangle_area_hessian);
   m.def("triangle_column_volume_hessian", &triangle_column_volume_hessian);
+  m.def("triangle_area_hessian_along", [](const Vec3& x1, const Vec3& x2, const Vec3& x3, const Vec3& d1,
+                                          const Vec3& d2, const Vec3& d3) {
+        const Vec3 x[3] = {x1, x2, x3}, d[3] = {d1, d2, d3};
+        return triangle_area_hessian_along(x, d);
+      }, "d2 A / dt_i dt_j for x_i + t_i d_i (3 x 3)");
+  m.def("triangle_column_volume_hessian_along", [](const Vec3& x1, const Vec3& x2, const Vec3& x3, const Vec3& d1,
+                                                   const Vec3& d2, const Vec3& d3) {
+        const Vec3 x[3] = {x1, x2, x3}, d[3] = {d1, d2, d3};
+        return triangle_column_volume_hessian_along(x, d);
+      }, "d2 V / dt_i dt_j for x_i + t_i d_i (3 x 3)");
   m.def("wall_gap", [](const CRefX3d& X, const Eigen::Ref<const EdgeMat>& E, double r) {
           RowMatX3d ga, gv;
           const GapTerms g = wall_gap(X, E, r, &ga, &gv);

@@ -74,16 +74,19 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
   if (object_.lam() == 2) return sqfilm::cone_volume_lower(object_, loop);
   static const ConeQuadrature fan_rule = ConeQuadrature::reference_fan();
   // The strip formula holds for any two loops of one length around one object; the displacement
-  // bound keeps the strips narrow, where they are cheap and as accurate as a new fan.
+  // bound keeps the strips narrow, where they are cheap and as accurate as a new fan.  The
+  // reference is kept in the object's body frame: a loop carried rigidly with the object has the
+  // same cone volume, so a new pose needs no new fan.
   ConeReference& ref = cone_ref_;
-  const bool usable = ref.valid && loop.rows() >= 3 && ref.loop.rows() == loop.rows() &&
-                      ref.centre == object_.centre() && ref.R == object_.rotation() &&
-                      (loop - ref.loop).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s();
-  if (usable) return ref.volume + cone_volume_change(object_, ref.loop, loop);
+  const Vec3& c = object_.centre();
+  const Mat3& R = object_.rotation();
+  if (ref.valid && loop.rows() >= 3 && ref.loop_body.rows() == loop.rows()) {
+    RowMatX3d ref_world = (ref.loop_body * R.transpose()).rowwise() + c.transpose();
+    if ((loop - ref_world).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s())
+      return ref.volume + cone_volume_change(object_, ref_world, loop);
+  }
   ref.valid = true;
-  ref.centre = object_.centre();
-  ref.R = object_.rotation();
-  ref.loop = loop;
+  ref.loop_body = (loop.rowwise() - c.transpose()) * R;
   ref.volume = sqfilm::cone_volume_lower(object_, loop, fan_rule);
   return ref.volume;
 }

@@ -113,6 +113,56 @@ Mat9 triangle_column_volume_hessian(const Vec3& x1, const Vec3& x2, const Vec3& 
   return H;
 }
 
+// u = (x1 - x0) x (x2 - x0) is quadratic in the t_i: du/dt_i = a_i = d_i x (x_{i+1} - x_{i+2}),
+// d2u/dt_i dt_{i+1} = d_i x d_{i+1} (indices cyclic), d2u/dt_i^2 = 0.
+namespace {
+struct TriangleAlong {
+  Vec3 u, a[3], U[3];  // U[i] = d2u / dt_i dt_{i+1}
+  TriangleAlong(const Vec3 x[3], const Vec3 d[3]) {
+    u = (x[1] - x[0]).cross(x[2] - x[0]);
+    for (int i = 0; i < 3; ++i) {
+      a[i] = d[i].cross(x[(i + 1) % 3] - x[(i + 2) % 3]);
+      U[i] = d[i].cross(d[(i + 1) % 3]);
+    }
+  }
+  const Vec3& second(int i, int j) const {  // d2u / dt_i dt_j, i != j
+    return (j == (i + 1) % 3) ? U[i] : U[j];
+  }
+};
+}  // namespace
+
+Mat3 triangle_area_hessian_along(const Vec3 x[3], const Vec3 d[3]) {
+  // A = |u|/2: d2A = (a_i . a_j - (n . a_i)(n . a_j)) / (2 |u|) + n . d2u / 2.
+  const TriangleAlong T(x, d);
+  Mat3 H = Mat3::Zero();
+  const double nu = T.u.norm();
+  if (nu == 0.0) return H;
+  const Vec3 n = T.u / nu;
+  double na[3];
+  for (int i = 0; i < 3; ++i) na[i] = n.dot(T.a[i]);
+  for (int i = 0; i < 3; ++i)
+    for (int j = i; j < 3; ++j) {
+      double h = (T.a[i].dot(T.a[j]) - na[i] * na[j]) / (2.0 * nu);
+      if (i != j) h += 0.5 * n.dot(T.second(i, j));
+      H(i, j) = H(j, i) = h;
+    }
+  return H;
+}
+
+Mat3 triangle_column_volume_hessian_along(const Vec3 x[3], const Vec3 d[3]) {
+  // V = zs u_z / 6 with zs = z0 + z1 + z2: d2V = (dz_i a_j,z + dz_j a_i,z + zs d2u_z) / 6.
+  const TriangleAlong T(x, d);
+  const double zs = x[0].z() + x[1].z() + x[2].z();
+  Mat3 H;
+  for (int i = 0; i < 3; ++i)
+    for (int j = i; j < 3; ++j) {
+      double h = d[i].z() * T.a[j].z() + d[j].z() * T.a[i].z();
+      if (i != j) h += zs * T.second(i, j).z();
+      H(i, j) = H(j, i) = h / 6.0;
+    }
+  return H;
+}
+
 GapTerms wall_gap(const RowMatX3d& X, const Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>& E,
                   double r, RowMatX3d* grad_area, RowMatX3d* grad_volume) {
   GapTerms out;

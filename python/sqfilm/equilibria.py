@@ -1,8 +1,9 @@
 """The equilibrated film for one fixed pose of the object (SPEC section 3).
 
 This is the thin layer between :class:`~sqfilm.Config` and the C++ core: it builds the constraint
-surfaces and the initial film, reaches attached states by continuation from a piercing pose, runs
-the minimiser, and packs forces and mesh into an :class:`~sqfilm.results.EquilibriumResult`.
+surfaces and the initial film (an attached one by the core's continuation from a pose where the
+attached state is known exactly), runs the minimiser, and packs forces and mesh into an
+:class:`~sqfilm.results.EquilibriumResult`.
 """
 
 from __future__ import annotations
@@ -18,12 +19,6 @@ from .results import EquilibriumResult
 
 __all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
            "build_film", "solve"]
-
-# How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
-# attached state (a shallower hole can fall onto the small-neck saddle and close again).
-_CUT_MARGIN = 0.3
-# Largest vertical move of the object between two equilibria of a continuation.
-_CONTINUATION_STEP = 0.05
 
 
 def _core():
@@ -74,16 +69,16 @@ def _pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
 
 
 def build_film(cfg: Config, obj, attached: Optional[bool] = None):
-    """An initial film for the pose of ``obj`` (not yet equilibrated except along a continuation).
+    """An initial film for the pose of ``obj``.
 
     ``attached=None``: attached iff the object crosses the rest plane z = h/2. ``True``: the
-    attached state, reached by continuation from a pose whose cut by the rest plane is deep
-    enough. ``False``: the free flat film (above or below the object).
-    Returns ``(film, report)`` with the last solver report of the continuation (or None).
+    attached state, equilibrated, reached by continuation from the object centred on the rest plane
+    (RuntimeError if the attached branch ends before the pose: no attached state there).
+    ``False``: the free flat film (above or below the object).
+    Returns ``(film, report)`` with the continuation's solver report (None for a free film).
     """
     C = _core()
     wall = C.Cylinder(cfg.r_c, cfg.h)
-    plane = 0.5 * cfg.h
     if attached is None:
         attached = _pierces(cfg, obj)
     if not attached:
@@ -98,27 +93,13 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
                              f"film (z = {cfg.flat_height_above:.4f} above it, {cfg.flat_height_below:.4f} below)")
         return C.Film.make_free(wall, obj, z_film, cfg.target_volume, _sizing(cfg)), None
 
-    # Attached: start where the rest plane cuts the object at least _CUT_MARGIN deep, then move the
-    # object back to the requested height in small steps, re-equilibrating each time.
-    c = np.array(obj.centre)
-    below = c[2] - obj.z_min()  # extent of the object below / above its centre
-    above = obj.z_max() - c[2]
-    m = _CUT_MARGIN * cfg.r_s
-    z_start = min(max(c[2], plane - above + m), plane + below - m)
-    start_obj = C.SuperQuadric(cfg.lam, cfg.r_s, np.array([c[0], c[1], z_start]), obj.R)
-    film = C.Film.make_attached(wall, start_obj, plane, cfg.target_volume, _sizing(cfg))
-    if z_start == c[2]:
-        return film, None
-    report = None
-    opts = solver_options(cfg)
-    n = max(1, int(math.ceil(abs(c[2] - z_start) / _CONTINUATION_STEP)))
-    for k in range(n + 1):
-        z = z_start + (c[2] - z_start) * k / n
-        film.set_object_pose(np.array([c[0], c[1], z]), obj.R)
-        report = film.equilibrate(opts)
-        if report.status == C.SolveStatus.loop_collapsed:
-            raise RuntimeError(f"no attached state at z0 = {c[2]:g}: the contact loop collapsed at z0 = {z:.4f} "
-                               "during the continuation from a piercing pose")
+    # Attached: the core's continuation from the object centred on the rest plane with its axes on
+    # the world's (the flat film is then an exact equilibrium), rotated and moved to the pose.
+    film, report = C.Film.attached_by_continuation(wall, obj, cfg.target_volume, _sizing(cfg), solver_options(cfg))
+    if report.status != C.SolveStatus.converged:
+        reached = film.object.centre
+        raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the attached branch ends at "
+                           f"z0 = {reached[2]:.4f} ({report.reason}) on the way from the centred pose")
     return film, report
 
 

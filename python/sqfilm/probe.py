@@ -75,11 +75,9 @@ class FilmTracker:
         self._C = equilibria._core()
 
     def _options(self, warm: bool = False):
-        o = equilibria.solver_options(self.cfg)
-        if warm:
-            # A warm start from the previous pose's film needs one averaging sweep, not three.
-            o.smooth_sweeps = 1
-        return o
+        """The core's SolverOptions for this tracker's config (``warm`` is kept for callers: the
+        core's warm path, Film.equilibrate_at, needs no options of its own)."""
+        return equilibria.solver_options(self.cfg)
 
     def fixed_mesh_options(self, jiggle: float = 0.0, seed: int = 0):
         """Solver options that equilibrate the film on its mesh as it stands (no upkeep, every
@@ -140,27 +138,16 @@ class FilmTracker:
                 iterations += cont.iterations if cont is not None else 0
                 self.state = ATTACHED
                 event = "attach"
+        if self.state == ATTACHED and event is None:
+            # The core's warm path: the predicted film at the new pose, Newton, and when that fails
+            # the ladder of sub-steps and descent flow that tells a hard step from detachment.
+            report = self.film.equilibrate_at(np.asarray(centre, float), np.asarray(R, float), self._options())
         else:
-            self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
-        report = self.film.equilibrate(self._options(warm=event is None))
+            if self.state == BELOW:
+                self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
+            report = self.film.equilibrate(self._options())
         iterations += report.iterations
         evaluations += report.gradient_evaluations
-        if self.state == ATTACHED and report.status not in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
-            # Near detachment the contact loop runs fast over the object and the remeshing between
-            # sweeps can keep moving the discrete equilibrium by more than the sweep tolerance. The
-            # mesh is good (upkeep just ran); equilibrate on it as it stands.
-            report = self.film.equilibrate(self.fixed_mesh_options())
-            iterations += report.iterations
-            evaluations += report.gradient_evaluations
-        if self.state == ATTACHED and report.status != C.SolveStatus.converged:
-            # No attached equilibrium near here: follow the descent (gradient flow) and see whether
-            # the loop collapses over the top of the object.
-            flow = self._options()
-            flow.method = C.Method.gradient
-            flow.max_iterations = 2000
-            report = self.film.equilibrate(flow)
-            iterations += report.iterations
-            evaluations += report.gradient_evaluations
         if self.state == ATTACHED and report.status == C.SolveStatus.loop_collapsed:
             self.film = self.film.closed()
             self.state = BELOW

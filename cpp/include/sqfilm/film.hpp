@@ -115,9 +115,7 @@ class Film {
   Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor> wall_edges_;
   struct ConeReference {
     bool valid = false;
-    Vec3 centre = Vec3::Zero();
-    Mat3 R = Mat3::Identity();
-    RowMatX3d loop;
+    RowMatX3d loop_body;  // R^T (loop - c): the reference loop in the object's body frame
     double volume = 0.0;
   };
   mutable ConeReference cone_ref_;

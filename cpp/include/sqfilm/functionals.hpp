@@ -20,6 +20,10 @@ double film_column_volume(const RowMatX3d& X, const RowMatX3i& F, RowMatX3d* gra
 // Per-triangle exact Hessians (9x9, vertex-major xyz blocks).
 Mat9 triangle_area_hessian(const Vec3& x1, const Vec3& x2, const Vec3& x3);
 Mat9 triangle_column_volume_hessian(const Vec3& x1, const Vec3& x2, const Vec3& x3);
+// The same Hessians along one direction per vertex: H_ij = d2 A / dt_i dt_j for x_i + t_i d_i
+// (3 x 3; what the Newton method on normal displacements needs, without the 9 x 9 detour).
+Mat3 triangle_area_hessian_along(const Vec3 x[3], const Vec3 d[3]);
+Mat3 triangle_column_volume_hessian_along(const Vec3 x[3], const Vec3 d[3]);
 
 // Chord/arc "gap" of the wall edges E (k x 2, vertex indices, both on the cylinder of radius r):
 // the film strip between a boundary chord and the wall circle, which the triangles miss.

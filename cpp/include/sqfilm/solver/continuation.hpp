@@ -1,0 +1,61 @@
+// Continuation in the object's pose with automatic step control, and the attached equilibrium
+// from scratch by continuation from a pose where it is known exactly.
+//
+// Each step is a warm solve (predictor + Newton, solver/predictor.hpp) from the previous
+// converged film.  A solve in at most easy_iterations Newton iterations lets the next step grow,
+// one in more than hard_iterations makes it shrink; a failed one is undone and retried at a
+// shorter step; a step that would have to shrink below min_step ends the branch there (near a
+// fold of the attached state, where it ceases to exist).
+#pragma once
+#include "sqfilm/film.hpp"
+
+namespace sqfilm {
+
+// Steps are measured by the largest displacement of a contact vertex carried with the object.
+struct ContinuationOptions {
+  double first_step = 0.05;
+  double max_step = 0.4;
+  double min_step = 1e-3;
+  double grow = 1.6;
+  int easy_iterations = 4;
+  int hard_iterations = 8;
+  double slow_down = 0.7;  // after a hard step
+  double shrink = 0.5;  // after a failed step
+  int max_step_iterations = 12;  // Newton iterations of one step before it counts as failed
+  // attached_by_continuation starts where the flat film meets the object within this much of a
+  // right angle (the largest |n_z| of the object's normal along the cut).
+  double start_slope = 0.05;
+  // ... and first keeps the mesher's film, spaces its boundary loops evenly and averages its
+  // interior this many more passes.
+  int start_smoothing = 8;
+};
+
+struct SolverOptions;
+struct SolveReport;
+enum class SolveStatus;
+
+// Follows the film's equilibrium from its object's current pose to (centre, R): the centre on a
+// straight line, the rotation on the geodesic, both at the same pace.  Returns Converged at the
+// target, or the status of the last failure when the branch ended before it (the film is then
+// the last converged one).  Adds its work to `rep`.
+SolveStatus continue_to_pose(Film& film, const Vec3& centre, const Mat3& R, const SolverOptions& opt,
+                             const ContinuationOptions& co, SolveReport& rep);
+
+// A rotation with the same super-quadric surface as R (R times a signed permutation of the body
+// axes, a symmetry of |p1|^lam + |p2|^lam + |p3|^lam) whose body axes are the world's axes: the
+// one nearest to R.  For the sphere (lam = 2), R itself.
+Mat3 symmetric_start_rotation(int lam, const Mat3& R);
+
+// The attached equilibrium at (object's centre, rotation) from scratch.  Start: the object in
+// symmetric_start_rotation above (x0, y0), at the height nearest to the target's at which the flat
+// film z = h/2 meets its vertical faces within start_slope of a right angle (for the sphere only
+// its equator, z0 = h/2; for a cube the band of its flat faces).  That film is an equilibrium up
+// to the volume, which one Newton step puts right by a small vertical shift (at z0 = h/2 exactly:
+// half the object lies below it).  Then continuation (by Newton, whatever opt.method): the
+// rotation about the centre to R, then the centre to its target.  rep.status
+// is Converged at the target; otherwise the branch ended before it (no attached state there) and
+// the film is the last converged one on the way.
+Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, double target_volume,
+                              const Sizing& sizing, const SolverOptions& opt, SolveReport& rep);
+
+}  // namespace sqfilm

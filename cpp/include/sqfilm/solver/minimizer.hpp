@@ -1,0 +1,110 @@
+// Constrained area minimisation of the film: boundary vertices slide on their surfaces, the lower
+// bubble keeps its volume (multiplier = pressure jump).  Two methods:
+//  * Newton on normal displacements (fast path, solver/newton.hpp): exact Hessian of the
+//    Lagrangian, the volume constraint by a Schur complement, an inertia-correcting sparse LDL^T
+//    and a line search on an augmented-Lagrangian merit function;
+//  * projected gradient with Polak-Ribiere conjugate directions (reference method).
+// A solve runs sweeps: Newton on a fixed mesh, then mesh upkeep only when the mesh asks for it
+// (an edge off its target length, a small angle) or when the face guard stopped a step.
+//
+// equilibrate_at moves the object to a new pose first and predicts the new film (the first-order
+// response of the equilibrium to the pose change, solver/predictor.hpp); when that warm solve
+// fails it climbs a ladder of strategies (sub-steps of the pose change by continuation, then the
+// descent flow that tells a hard solve from a vanished attached state).
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "sqfilm/film.hpp"
+#include "sqfilm/solver/continuation.hpp"
+#include "sqfilm/solver/newton.hpp"
+#include "sqfilm/solver/predictor.hpp"
+#include "sqfilm/upkeep.hpp"
+
+namespace sqfilm {
+
+enum class Method { Newton = 0, Gradient = 1 };
+enum class SolveStatus { Converged = 0, MaxIterations = 1, LoopCollapsed = 2, Stalled = 3 };
+// Which rung of equilibrate_at's ladder produced the result.
+enum class Strategy { Direct = 0, Warm = 1, Substeps = 2, DescentFlow = 3 };
+
+// When the mesh asks for upkeep between two sweeps: an edge longer than 1.1 split_ratio times its
+// target (UpkeepOptions), an interior edge between two boundary vertices, or a triangle angle
+// below min_angle_deg.
+struct UpkeepPolicy {
+  double min_angle_deg = 20.0;
+  // A converged film whose mesh asks for upkeep is remeshed and solved again.  Off, it is
+  // returned as it is unless an angle fell below hard_min_angle_deg: a continuation step or a
+  // warm pose starts with the upkeep anyway, at no extra solve.
+  bool after_convergence = true;
+  double hard_min_angle_deg = 15.0;
+};
+
+// The ladder equilibrate_at climbs when the warm solve of a pose fails.
+struct FallbackOptions {
+  // Sub-steps: continue from the previous pose to the new one with step control.
+  bool substeps = true;
+  // Descent flow at the new pose: the gradient method until it converges or the contact loop
+  // collapses (the attached state is gone: detachment).
+  bool descent_flow = true;
+  int flow_max_iterations = 2000;
+};
+
+struct SolverOptions {
+  Method method = Method::Newton;
+  double tol_area_rel = 1e-9;  // relative area change of the last step (and between sweeps)
+  double tol_grad = 1e-7;  // max |projected gradient| / vertex area (a curvature residual)
+  double tol_volume_rel = 1e-11;  // |V - V_t| / V_t at convergence
+  int max_iterations = 400;  // Newton iterations over all sweeps (x 20 for the gradient method)
+  int sweep_iterations = 10;  // Newton iterations on one mesh before upkeep is forced
+  int max_sweeps = 60;
+  int stall_retries = 3;  // a failed line search is retried with a larger shift this many times
+  // Simplified Newton: after a factorisation, up to reuse_steps further steps reuse it instead of
+  // assembling and factorising anew, as long as each step cut the residual by reuse_contraction.
+  int reuse_steps = 2;
+  double reuse_contraction = 0.1;
+  double jiggle = 0.0;  // random normal displacement at the start, in units of the local edge
+  std::uint64_t seed = 0;
+  bool upkeep = true;
+  UpkeepOptions upkeep_options;
+  UpkeepPolicy upkeep_policy;
+  RegularisationOptions regularisation;
+  LineSearchOptions line_search;
+  PredictorOptions predictor;
+  FallbackOptions fallback;
+  ContinuationOptions continuation;
+  double collapse_length_factor = 2.5;  // loop shorter than this * edge_near: collapsed
+};
+
+// Where a solve spent its time (seconds of the solving thread's CPU time).
+struct SolveTimings {
+  double evaluate = 0.0, assemble = 0.0, factorise = 0.0, upkeep = 0.0, predictor = 0.0;
+};
+
+struct SolveReport {
+  SolveStatus status = SolveStatus::MaxIterations;
+  Strategy strategy = Strategy::Direct;
+  std::string reason;
+  int iterations = 0;  // Newton / gradient iterations over all sweeps, the predictor step included
+  int gradient_evaluations = 0;  // film evaluations (area, volume and their gradients)
+  int factorisations = 0;
+  int sweeps = 0;
+  int upkeeps = 0;  // upkeep passes run
+  bool upkeep_futile = false;  // an upkeep left the mesh asking for more: no more asked for
+  int continuation_steps = 0;
+  double area = 0.0, volume = 0.0, dp = 0.0, residual = 0.0, seconds = 0.0;
+  SolveTimings timings;
+};
+
+// Equilibrates the film at its object's current pose.
+SolveReport equilibrate(Film& film, const SolverOptions& opt);
+// Moves the object to (centre, R) and equilibrates the film there, warm from its current state.
+SolveReport equilibrate_at(Film& film, const Vec3& centre, const Mat3& R, const SolverOptions& opt);
+
+// The reduced Hessian of the Lagrangian A - mu V along newton_directions (dense, for small films
+// only: tests).
+Eigen::MatrixXd newton_hessian(const Film& film, double mu);
+
+const char* status_text(SolveStatus s);
+
+}  // namespace sqfilm

@@ -1,0 +1,45 @@
+// First-order continuation of the equilibrium in the object's pose: the predictor of a warm solve.
+//
+// At the current film (an equilibrium, or nearly one, at the object's pose p0) the Newton model at
+// the new pose p1 = p0 + dp is, to first order in dp,
+//     K t - dmu b = -(r + dr/dp dp),    b . t = verr + dverr/dp dp,
+// with K the factorised reduced Hessian at the current film, r = g - mu b its Lagrangian gradient
+// and verr = V_t - V its volume error.  dr/dp dp and dverr/dp dp are the change of the model when
+// the object moves by dp carrying the contact vertices with it; they come from a one-sided
+// difference over a small fraction of the move (one extra evaluation).  The predicted film is the
+// carried film moved by t along the (carried) directions: its error is second order in dp, where
+// carrying alone leaves a first-order error at the contact line.
+#pragma once
+#include "sqfilm/film.hpp"
+
+namespace sqfilm {
+
+struct PredictorOptions {
+  bool enabled = true;
+  // The difference quotient moves the object's surface by this much (world units).
+  double fd_displacement = 1e-6;
+  // A factorisation that needed a larger shift than this (units of RegularisationOptions) is no
+  // model of the response (an indefinite or near-singular Hessian: close to a fold); the film is
+  // then only carried with the object.
+  double max_shift = 1e-2;
+  // The first corrector step may reuse the prediction's factorisation (the Hessian of the previous
+  // pose: it changes little over one pose step), as SolverOptions::reuse_steps allows.
+  bool corrector_reuses = true;
+};
+
+struct SolverOptions;
+struct SolveReport;
+namespace detail {
+struct SolveWorkspace;
+}
+
+// Moves the object of `film` to (centre, R) and the film to its first-order prediction there;
+// leaves the multiplier estimate in the workspace.  Counts its evaluation, factorisation and step.
+void predict_pose(Film& film, const Vec3& centre, const Mat3& R, const SolverOptions& opt,
+                  detail::SolveWorkspace& ws, SolveReport& rep);
+
+// The largest displacement of a contact vertex when the object moves from its current pose to
+// (centre, R) carrying them.
+double contact_displacement(const Film& film, const Vec3& centre, const Mat3& R);
+
+}  // namespace sqfilm

@@ -1,0 +1,211 @@
+#include "sqfilm/solver/continuation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "sqfilm/initial_mesh.hpp"
+#include "sqfilm/upkeep.hpp"
+#include "sqfilm/solver/minimizer.hpp"
+#include "sqfilm/solver/predictor.hpp"
+#include "workspace.hpp"
+
+namespace sqfilm {
+
+namespace {
+
+void pose_between(const Vec3& c0, const Mat3& R0, const Vec3& c1, const Mat3& R1, double s, Vec3& c, Mat3& R) {
+  const Eigen::AngleAxisd aa(Mat3(R1 * R0.transpose()));
+  c = c0 + s * (c1 - c0);
+  R = Eigen::AngleAxisd(s * aa.angle(), aa.axis()).toRotationMatrix() * R0;
+}
+
+void add_work(SolveReport& into, const SolveReport& step) {
+  into.iterations += step.iterations;
+  into.gradient_evaluations += step.gradient_evaluations;
+  into.factorisations += step.factorisations;
+  into.sweeps += step.sweeps;
+  into.upkeeps += step.upkeeps;
+  into.residual = step.residual;
+  into.timings.evaluate += step.timings.evaluate;
+  into.timings.assemble += step.timings.assemble;
+  into.timings.factorise += step.timings.factorise;
+  into.timings.upkeep += step.timings.upkeep;
+  into.timings.predictor += step.timings.predictor;
+}
+
+// Moves the vertices of a boundary loop along it to equal arc-length spacing (the polygon's arc
+// length, then projected back onto the loop's surface): what the upkeep's boundary sliding tends
+// to, pass by pass, in one go.
+void even_out_loop(Film& f, const std::vector<int>& loop) {
+  const int m = static_cast<int>(loop.size());
+  if (m < 3) return;
+  RowMatX3d P(m, 3);
+  for (int i = 0; i < m; ++i) P.row(i) = f.X().row(loop[i]);
+  std::vector<double> s(m + 1, 0.0);
+  for (int i = 0; i < m; ++i) s[i + 1] = s[i] + (P.row((i + 1) % m) - P.row(i)).norm();
+  const double L = s[m];
+  RowMatX3d& X = f.X_mut();
+  int j = 0;
+  for (int k = 1; k < m; ++k) {  // the first vertex stays
+    const double target = L * k / m;
+    while (s[j + 1] < target) ++j;
+    const double t = (target - s[j]) / std::max(s[j + 1] - s[j], 1e-300);
+    const Vec3 x = (1.0 - t) * P.row(j).transpose() + t * P.row((j + 1) % m).transpose();
+    X.row(loop[k]) = f.project(loop[k], x).transpose();
+  }
+}
+
+// For an object with body axes on the world's, the largest |n_z| of its normal along its section
+// by the plane at body height p3 (|p3| < 1 in units of r_s): at the section's corners
+// |p1| = |p2| = (s/2)^(1/lam), s = 1 - |p3|^lam, where the horizontal part of the gradient
+// (|p1|^(lam-1), |p2|^(lam-1)) is smallest.
+double section_slope(int lam, double p3) {
+  const double a = std::pow(std::abs(p3), lam - 1.0);
+  const double s = 1.0 - std::pow(std::abs(p3), static_cast<double>(lam));
+  if (!(s > 0)) return 1.0;
+  const double h2 = 2.0 * std::pow(0.5 * s, 2.0 - 2.0 / lam);
+  return a / std::sqrt(a * a + h2);
+}
+
+// The body height |p3| (units of r_s) below which the section's slope stays under `slope`.
+double flat_band(int lam, double slope) {
+  double lo = 0.0, hi = 1.0;
+  for (int it = 0; it < 60; ++it) {
+    const double m = 0.5 * (lo + hi);
+    (section_slope(lam, m) <= slope ? lo : hi) = m;
+  }
+  return lo;
+}
+
+}  // namespace
+
+SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const SolverOptions& opt,
+                             const ContinuationOptions& co, SolveReport& rep) {
+  const Vec3 c0 = f.object().centre();
+  const Mat3 R0 = f.object().rotation();
+  const double length = contact_displacement(f, c1, R1);
+  SolverOptions step_opt = opt;
+  // The gradient method's iterations are many more and much cheaper (as in its sweeps).
+  step_opt.max_iterations = co.max_step_iterations * (opt.method == Method::Gradient ? 20 : 1);
+  step_opt.fallback.substeps = false;
+  step_opt.fallback.descent_flow = false;
+  // Each step starts with the upkeep the last one's mesh asks for: no second solve per step.
+  // The last step remeshes as the caller's options say.
+  SolverOptions last_opt = step_opt;
+  step_opt.upkeep_policy.after_convergence = false;
+  if (!(length > 0.0)) {
+    SolveReport step;
+    const SolveStatus st = detail::warm_solve(f, c1, R1, step_opt, step);
+    add_work(rep, step);
+    return st;
+  }
+  double s = 0.0, ds = std::min(1.0, co.first_step / length);
+  SolveStatus last_failure = SolveStatus::MaxIterations;
+  while (s < 1.0) {
+    const double s1 = std::min(1.0, s + ds);
+    Vec3 c;
+    Mat3 R;
+    if (s1 == 1.0) {
+      c = c1;
+      R = R1;
+    } else {
+      pose_between(c0, R0, c1, R1, s1, c, R);
+    }
+    const Film saved = f;
+    SolveReport step;
+    const SolveStatus st = detail::warm_solve(f, c, R, s1 == 1.0 ? last_opt : step_opt, step);
+    add_work(rep, step);
+    if (std::getenv("SQFILM_DEBUG"))
+      std::fprintf(stderr, "continuation s=%.6f ds=%.3e (contact move %.2e) z=%.5f: %s in %d iterations, %d upkeeps\n", s1, ds,
+                   ds * length, c.z(), status_text(st), step.iterations, step.upkeeps);
+    if (st == SolveStatus::Converged) {
+      s = s1;
+      ++rep.continuation_steps;
+      if (step.iterations <= co.easy_iterations) ds = std::min(ds * co.grow, co.max_step / length);
+      if (step.iterations > co.hard_iterations) ds *= co.slow_down;
+      continue;
+    }
+    f = saved;
+    last_failure = st;
+    ds *= co.shrink;
+    if (ds * length < co.min_step) return last_failure;
+  }
+  return SolveStatus::Converged;
+}
+
+Mat3 symmetric_start_rotation(int lam, const Mat3& R) {
+  if (lam == 2) return R;
+  // The 24 proper signed permutations: maximise trace(S^T R), i.e. the smallest angle R S^T.
+  Mat3 best = Mat3::Identity();
+  double best_trace = -1e300;
+  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (const auto& p : perms)
+    for (int signs = 0; signs < 8; ++signs) {
+      Mat3 S = Mat3::Zero();
+      for (int i = 0; i < 3; ++i) S(i, p[i]) = (signs >> i & 1) ? -1.0 : 1.0;
+      if (S.determinant() < 0) continue;
+      const double tr = (S.transpose() * R).trace();
+      if (tr > best_trace) {
+        best_trace = tr;
+        best = S;
+      }
+    }
+  return best;
+}
+
+Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, double target_volume,
+                              const Sizing& sizing, const SolverOptions& opt, SolveReport& rep) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double mid = 0.5 * wall.height;
+  const double band = flat_band(object.lam(), opt.continuation.start_slope) * object.r_s();
+  const Vec3 c_start(object.centre().x(), object.centre().y(), std::clamp(object.centre().z(), mid - band, mid + band));
+  const Mat3 R_start = symmetric_start_rotation(object.lam(), object.rotation());
+  const SuperQuadric start(object.lam(), object.r_s(), c_start, R_start);
+  if (start.max_radius() >= wall.radius)
+    throw Error("the object at (x0, y0) = (" + std::to_string(c_start.x()) + ", " + std::to_string(c_start.y()) +
+                ") reaches the tube wall");
+  Film f = make_attached_film(wall, start, mid, target_volume, sizing);
+  // The Delaunay mesher refines the hole's edges below the target and its triangles are only as
+  // good as its angle bound: upkeep passes (collapses, flips, averaging that also evens out the
+  // boundary's spacing) until the connectivity settles make them as regular as the warm path
+  // keeps them.
+  // The averaging's boundary sliding evens the contact loop's spacing only slowly, and an uneven
+  // loop is what breaks a symmetric film's symmetry (torques of 1e-3 of the force): the loops
+  // are evened out in one go, and the interior follows by a few more averaging passes.
+  if (opt.upkeep) {
+    for (int pass = 0; pass < 4; ++pass) {
+      ++rep.upkeeps;
+      if (!upkeep(f, opt.upkeep_options).topology_changed() && pass > 0) break;
+    }
+    even_out_loop(f, f.object_loop());
+    even_out_loop(f, f.wall_loop());
+    vertex_average(f, opt.continuation.start_smoothing, opt.upkeep_options.smooth_relax);
+    equiangulate(f);
+  }
+  SolverOptions o = opt;
+  o.fallback.substeps = false;
+  o.fallback.descent_flow = false;
+  // The path is followed by Newton whatever the caller's method: the continuation needs its
+  // predictor and step control; the caller's own solve at the pose uses its method.
+  o.method = Method::Newton;
+  // The start is an equilibrium up to the chord polygons: settle it on its mesh.
+  f.reset_cone_reference();
+  {
+    detail::SolveWorkspace ws;
+    SolveReport settle;
+    const SolveStatus st = detail::run_sweeps(f, o, ws, settle);
+    add_work(rep, settle);
+    if (st != SolveStatus::Converged) {
+      detail::finish_report(f, st, rep, t0);
+      return f;
+    }
+  }
+  SolveStatus st = continue_to_pose(f, c_start, object.rotation(), o, opt.continuation, rep);
+  if (st == SolveStatus::Converged) st = continue_to_pose(f, object.centre(), object.rotation(), o, opt.continuation, rep);
+  detail::finish_report(f, st, rep, t0);
+  return f;
+}
+
+}  // namespace sqfilm

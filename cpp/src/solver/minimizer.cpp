@@ -1,0 +1,411 @@
+#include "sqfilm/solver/minimizer.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <random>
+
+#include "sqfilm/quality.hpp"
+#include "sqfilm/solver/continuation.hpp"
+#include "sqfilm/solver/predictor.hpp"
+#include "workspace.hpp"
+
+namespace sqfilm {
+
+namespace {
+
+// SQFILM_DEBUG=1 in the environment prints one line per Newton iteration on stderr.
+bool debug_enabled() {
+  static const bool on = std::getenv("SQFILM_DEBUG") != nullptr;
+  return on;
+}
+
+// Moves the film along b_v d_v until the lower volume equals the target (the gradient method's
+// feasibility step); returns the residual.
+double restore_volume(Film& f, const RowMatX3d& D, const VecXd& b, int& evals) {
+  const double Vt = f.target_volume();
+  const double bb = b.squaredNorm();
+  double err = Vt - f.volume_lower();
+  ++evals;
+  for (int it = 0; it < 10 && std::abs(err) > 1e-13 * Vt && bb > 0; ++it) {
+    const RowMatX3d X0 = f.X();
+    displace(f, X0, D, (err / bb) * b);
+    err = Vt - f.volume_lower();
+    ++evals;
+  }
+  return err;
+}
+
+// Backtracking on the area at restored volume (the gradient method's line search).
+double feasible_line_search(Film& f, const ReducedModel& red, const VecXd& t, double slope, int& evals,
+                            const LineSearchOptions& o) {
+  const RowMatX3d X0 = f.X();
+  double alpha = 1.0;
+  for (int k = 0; k < o.max_backtracks; ++k, alpha *= o.backtrack) {
+    displace(f, X0, red.D, alpha * t);
+    if (!faces_intact(f, X0, o)) continue;
+    restore_volume(f, red.D, red.b, evals);
+    const double A = f.area();
+    ++evals;
+    if (A <= red.area + o.armijo * alpha * slope || std::abs(A - red.area) <= o.roundoff * std::abs(red.area))
+      return alpha;
+  }
+  f.X_mut() = X0;
+  return 0.0;
+}
+
+detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWorkspace& ws, SolveReport& rep) {
+  using detail::SweepEnd;
+  VecXd dir_prev, r_prev;
+  double step = 1e-2;
+  const int max_it = 20 * o.sweep_iterations;
+  for (int it = 0; it < max_it; ++it) {
+    if (detail::loop_collapsed(f, o)) return SweepEnd::LoopCollapsed;
+    const FilmEval e = detail::evaluate_counted(f, rep);
+    const ReducedModel red = reduce(f, e);
+    rep.residual = red.residual;
+    ws.mu = red.mu_ls;
+    f.set_pressure_jump(ws.mu);
+    if (std::abs(red.volume_error) > 1e-10 * f.target_volume()) {
+      restore_volume(f, red.D, red.b, rep.gradient_evaluations);
+      --it;
+      continue;
+    }
+    if (red.residual < o.tol_grad) return SweepEnd::Converged;
+    const VecXd r = red.g - red.mu_ls * red.b;
+    const VecXd z = r.cwiseQuotient(red.M);  // area-normalised (mean-curvature) gradient
+    VecXd dir = -z;
+    if (dir_prev.size() == dir.size() && r_prev.size() == r.size()) {
+      const double beta = std::max(0.0, z.dot(r - r_prev) / std::max(r_prev.dot(r_prev.cwiseQuotient(red.M)), 1e-300));
+      dir += beta * dir_prev;
+    }
+    // Stay on the volume constraint to first order (b . dir = 0) and keep a descent direction.
+    dir -= (red.b.dot(dir) / red.b.dot(red.b.cwiseQuotient(red.M))) * red.b.cwiseQuotient(red.M);
+    double slope = r.dot(dir);
+    if (!(slope < 0)) {
+      dir = -z;
+      slope = r.dot(dir);
+    }
+    const VecXd t = step * dir;
+    const double alpha = feasible_line_search(f, red, t, step * slope, rep.gradient_evaluations, o.line_search);
+    ++rep.iterations;
+    if (alpha == 0.0) {
+      step *= 0.1;
+      if (step < 1e-12) return SweepEnd::Stalled;
+      dir_prev.resize(0);
+      continue;
+    }
+    step *= (alpha == 1.0) ? 2.0 : alpha;
+    dir_prev = alpha * dir;
+    r_prev = r;
+  }
+  return SweepEnd::IterationCap;
+}
+
+// The mesh asks for upkeep: an edge longer than the trigger band above its target, an interior edge
+// between two boundary vertices (upkeep splits it), or a small angle.  The band is wider than the
+// upkeep's own split ratio, so that a freshly kept mesh is well inside it.  Short edges do not
+// ask: a short edge harms neither accuracy nor the solve, and one that the upkeep's guards refuse
+// to collapse would ask again and again.  The target of an edge is the mean of its ends' (the
+// upkeep uses its midpoint's; the band's margin covers the difference): one sizing evaluation per
+// vertex instead of one per edge.
+bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
+  const HalfedgeMesh& m = f.mesh();
+  const RowMatX3d& X = f.X();
+  const UpkeepOptions& u = o.upkeep_options;
+  const double hi = u.split ? 1.1 * u.split_ratio : 1e300;
+  const std::vector<double> curv = curvature_sizes(f);
+  const auto& tags = f.tags();
+  const int n = f.n_vertices();
+  std::vector<double> target(n);
+  for (int v = 0; v < n; ++v) target[v] = std::min(f.sizing().at(X.row(v).transpose(), f.object()), curv[v]);
+  for (int e = 0; e < m.n_halfedges() / 2; ++e) {
+    if (!m.edge_alive(e)) continue;
+    const int a = m.tail(2 * e), b = m.head(2 * e);
+    if (tags[a] != VertexTag::Interior && tags[b] != VertexTag::Interior && !m.is_boundary_edge(e)) {
+      if (debug_enabled()) std::fprintf(stderr, "upkeep asked: bridge edge %d-%d\n", a, b);
+      return true;
+    }
+    const double len2 = (X.row(a) - X.row(b)).squaredNorm();
+    const double t = 0.5 * (target[a] + target[b]);
+    if (len2 > hi * hi * t * t) {
+      if (debug_enabled())
+        std::fprintf(stderr, "upkeep asked: edge %d-%d (tags %d %d) length %.4f target %.4f\n", a, b, int(tags[a]),
+                     int(tags[b]), std::sqrt(len2), t);
+      return true;
+    }
+  }
+  // An angle below the bound: cos(angle) above cos(bound), with no trigonometry per corner.
+  const double c = std::cos(o.upkeep_policy.min_angle_deg * M_PI / 180.0);
+  const RowMatX3i& F = f.faces();
+  for (Eigen::Index k = 0; k < F.rows(); ++k)
+    for (int j = 0; j < 3; ++j) {
+      const Vec3 p = X.row(F(k, j)), q = X.row(F(k, (j + 1) % 3)), r = X.row(F(k, (j + 2) % 3));
+      const Vec3 u1 = q - p, u2 = r - p;
+      const double d = u1.dot(u2);
+      if (d > 0 && d * d > c * c * u1.squaredNorm() * u2.squaredNorm()) {
+        if (debug_enabled()) std::fprintf(stderr, "upkeep asked: small angle at vertex %d of face %d\n", F(k, j), int(k));
+        return true;
+      }
+    }
+  return false;
+}
+
+}  // namespace
+
+namespace detail {
+
+ReducedHessian& thread_hessian() {
+  thread_local ReducedHessian H;
+  return H;
+}
+
+KktFactorisation& thread_factorisation() {
+  thread_local KktFactorisation K;
+  return K;
+}
+
+bool loop_collapsed(const Film& f, const SolverOptions& o) {
+  if (!f.attached()) return false;
+  const auto& loop = f.object_loop();
+  double L = 0.0;
+  for (size_t i = 0; i < loop.size(); ++i)
+    L += (f.X().row(loop[i]) - f.X().row(loop[(i + 1) % loop.size()])).norm();
+  return loop.size() < 4 || L < o.collapse_length_factor * f.sizing().edge_near;
+}
+
+bool upkeep_if_asked(Film& f, const SolverOptions& o, SolveReport& rep, bool force) {
+  if (!o.upkeep || (!force && rep.upkeep_futile)) return false;
+  Stopwatch sw(rep.timings.upkeep);
+  if (!force && !mesh_asks_for_upkeep(f, o)) return false;
+  const UpkeepReport u = upkeep(f, o.upkeep_options);
+  ++rep.upkeeps;
+  // An upkeep that changed no connectivity and left the mesh asking cannot give it what it asks
+  // for (its guards refuse): asking again in this solve would only loop.
+  if (!force && !u.topology_changed() && mesh_asks_for_upkeep(f, o)) rep.upkeep_futile = true;
+  return true;
+}
+
+SweepEnd newton_sweep(Film& f, const SolverOptions& o, SolveWorkspace& ws, SolveReport& rep, int max_iterations) {
+  if (!ws.have_eval) ws.eval = evaluate_counted(f, rep);
+  ws.have_eval = true;
+  double last_change = std::numeric_limits<double>::infinity();  // merit change of the last step
+  int stalls = 0;
+  for (int it = 0;; ++it) {
+    if (loop_collapsed(f, o)) return SweepEnd::LoopCollapsed;
+    const FilmEval& e = ws.eval;
+    const ReducedModel red = reduce(f, e);
+    rep.residual = red.residual;
+    if (!std::isfinite(ws.mu)) ws.mu = red.mu_ls;
+    f.set_pressure_jump(red.mu_ls);
+    const bool settled = !std::isfinite(last_change) || std::abs(last_change) <= o.tol_area_rel * std::abs(e.area);
+    if (red.residual < o.tol_grad && std::abs(red.volume_error) <= o.tol_volume_rel * f.target_volume() && settled)
+      return SweepEnd::Converged;
+    if (it >= max_iterations) return SweepEnd::IterationCap;
+    const double mu = ws.mu;
+    // A simplified-Newton step on the last factorisation while the iteration converges fast.
+    const bool reuse = ws.reuse_left > 0 && red.residual < o.reuse_contraction * ws.last_residual;
+    ws.last_residual = red.residual;
+    bool factorised = true;
+    if (reuse) {
+      --ws.reuse_left;
+    } else {
+      ws.reuse_left = o.reuse_steps;
+      {
+        Stopwatch sw(rep.timings.assemble);
+        ws.hessian.assemble(f, e, red.D, mu);
+      }
+      Stopwatch sw(rep.timings.factorise);
+      const int before = ws.kkt.factorisations();
+      factorised = ws.kkt.factorise(ws.hessian.matrix(), red.M, red.b, o.regularisation, ws.shift);
+      rep.factorisations += ws.kkt.factorisations() - before;
+      if (!factorised) ws.reuse_left = 0;
+    }
+    const VecXd r = red.g - mu * red.b;
+    VecXd t;
+    double dmu = 0.0, slope = 0.0;
+    Merit merit;
+    if (factorised) {
+      const KktStep s = kkt_step(ws.kkt, r, red.b, red.volume_error);
+      t = s.t;
+      dmu = s.dmu;
+      // The merit's slope along t is -t^T K t - rho verr^2; rho makes it negative when the step
+      // leaves the constraint's tangent space along a direction of negative curvature.
+      const double v2 = red.volume_error * red.volume_error;
+      if (s.curvature <= 0 && v2 > 0) ws.rho = std::max(ws.rho, 2.0 * (-s.curvature) / v2 + 1.0);
+      merit = Merit{mu + dmu, ws.rho};
+      slope = -s.curvature - ws.rho * v2;
+    } else {
+      // No usable model: a preconditioned gradient step on the constraint's tangent space.
+      const VecXd Minv_b = red.b.cwiseQuotient(red.M);
+      const VecXd rl = red.g - red.mu_ls * red.b;
+      t = -rl.cwiseQuotient(red.M) * 1e-3;
+      t += (red.volume_error - red.b.dot(t)) / red.b.dot(Minv_b) * Minv_b;
+      merit = Merit{red.mu_ls, ws.rho};
+      slope = rl.dot(t) - ws.rho * red.volume_error * red.volume_error;
+    }
+    const double merit0 = merit(e.area, e.volume, f.target_volume());
+    if (!(slope < 0)) {
+      // Converged to round-off in the model's eyes but not by the residual test: nothing to gain.
+      return SweepEnd::Stalled;
+    }
+    LineSearchResult ls;
+    {
+      Stopwatch sw(rep.timings.evaluate);
+      ls = line_search(f, red.D, t, merit, merit0, slope, o.line_search);
+    }
+    rep.gradient_evaluations += ls.evaluations;
+    if (debug_enabled())
+      std::fprintf(stderr, "newton it=%d shift=%.2e slope=%.3e |t|=%.3e alpha=%.3g res=%.3e verr=%.2e mu=%.6f dmu=%.3e\n",
+                   it, factorised ? ws.kkt.shift() : -1.0, slope, t.cwiseAbs().maxCoeff(), ls.alpha, red.residual,
+                   red.volume_error, mu, dmu);
+    if (ls.alpha == 0.0) {
+      if (ls.face_limited) return SweepEnd::FaceLimited;
+      // Too optimistic a model: retry with a larger shift (a shorter, more gradient-like step).
+      if (++stalls > o.stall_retries) return SweepEnd::Stalled;
+      ws.reuse_left = 0;
+      ws.shift = std::max(o.regularisation.first, ws.shift * o.regularisation.increase_first);
+      --it;
+      continue;
+    }
+    ++rep.iterations;
+    last_change = merit(ls.eval.area, ls.eval.volume, f.target_volume()) - merit0;
+    ws.mu = factorised ? mu + ls.alpha * dmu : red.mu_ls;
+    ws.eval = std::move(ls.eval);
+    if (ls.face_limited && ls.alpha < 1.0) return SweepEnd::FaceLimited;
+  }
+}
+
+SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, SolveReport& rep) {
+  SolveStatus st = SolveStatus::MaxIterations;
+  for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
+    rep.sweeps = sweep + 1;
+    const int budget = std::min(o.sweep_iterations, o.max_iterations - rep.iterations);
+    SweepEnd end;
+    if (o.method == Method::Newton) {
+      end = newton_sweep(f, o, ws, rep, budget);
+    } else {
+      end = gradient_sweep(f, o, ws, rep);
+      ws.have_eval = false;
+    }
+    if (end == SweepEnd::LoopCollapsed) return SolveStatus::LoopCollapsed;
+    if (end == SweepEnd::Converged) {
+      // Converged on this mesh: done, unless the mesh now asks for upkeep (then solve again).
+      if (!o.upkeep_policy.after_convergence && min_angle_deg(f) >= o.upkeep_policy.hard_min_angle_deg)
+        return SolveStatus::Converged;
+      if (!upkeep_if_asked(f, o, rep, false)) return SolveStatus::Converged;
+      ws.mesh_changed();
+      continue;
+    }
+    st = end == SweepEnd::Stalled ? SolveStatus::Stalled : SolveStatus::MaxIterations;
+    if (!o.upkeep) return st;
+    // The face guard stopped a step, or Newton is slow on this mesh: remesh before going on.
+    upkeep_if_asked(f, o, rep, true);
+    ws.mesh_changed();
+  }
+  return st;
+}
+
+SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, SolveReport& rep) {
+  SolveWorkspace ws;
+  if (o.method == Method::Newton && o.predictor.enabled && f.attached()) {
+    // Upkeep first, at the old pose, so that the prediction and the solve share one mesh.
+    upkeep_if_asked(f, o, rep, false);
+    predict_pose(f, centre, R, o, ws, rep);
+  } else {
+    f.set_object_pose(centre, R);
+    upkeep_if_asked(f, o, rep, false);
+  }
+  return run_sweeps(f, o, ws, rep);
+}
+
+void finish_report(const Film& f, SolveStatus st, SolveReport& rep, std::chrono::steady_clock::time_point t0) {
+  const FilmEval e = f.evaluate(false);
+  rep.status = st;
+  rep.reason = status_text(st);
+  rep.area = e.area;
+  rep.volume = e.volume;
+  rep.dp = f.pressure_jump();
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace detail
+
+const char* status_text(SolveStatus s) {
+  switch (s) {
+    case SolveStatus::Converged: return "converged";
+    case SolveStatus::MaxIterations: return "iteration cap reached before convergence";
+    case SolveStatus::LoopCollapsed: return "contact loop collapsed (no attached equilibrium)";
+    case SolveStatus::Stalled: return "line search failed to decrease the area";
+  }
+  return "?";
+}
+
+Eigen::MatrixXd newton_hessian(const Film& film, double mu) {
+  const FilmEval e = film.evaluate(true);
+  const ReducedModel red = reduce(film, e);
+  ReducedHessian H;
+  H.assemble(film, e, red.D, mu);
+  return Eigen::MatrixXd(H.matrix());
+}
+
+SolveReport equilibrate(Film& f, const SolverOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SolveReport rep;
+  // The cone-volume reference a film brings from earlier evaluations must not enter the solve
+  // (a film rebuilt from its arrays has none); within the solve it may span the sweeps.
+  f.reset_cone_reference();
+  if (o.jiggle > 0) {
+    std::mt19937_64 rng(o.seed);
+    std::normal_distribution<double> nd(0.0, 1.0);
+    const RowMatX3d D = newton_directions(f);
+    VecXd t(f.n_vertices());
+    for (int v = 0; v < f.n_vertices(); ++v)
+      t[v] = o.jiggle * f.sizing().at(f.X().row(v).transpose(), f.object()) * nd(rng);
+    const RowMatX3d X0 = f.X();
+    displace(f, X0, D, t);
+  }
+  detail::SolveWorkspace ws;
+  detail::upkeep_if_asked(f, o, rep, false);
+  const SolveStatus st = detail::run_sweeps(f, o, ws, rep);
+  detail::finish_report(f, st, rep, t0);
+  return rep;
+}
+
+SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SolveReport rep;
+  rep.strategy = Strategy::Warm;
+  std::optional<Film> start;
+  if (o.fallback.substeps && f.attached()) start = f;
+  SolveStatus st = detail::warm_solve(f, centre, R, o, rep);
+  const auto failed = [&] { return st != SolveStatus::Converged && st != SolveStatus::LoopCollapsed && f.attached(); };
+  if (failed() && start) {
+    // The warm step was too long: go from the previous pose to this one in shorter steps.
+    f = *start;
+    rep.strategy = Strategy::Substeps;
+    st = continue_to_pose(f, centre, R, o, o.continuation, rep);
+  }
+  if (failed() && o.fallback.descent_flow) {
+    // No attached equilibrium within reach: follow the descent at this pose and see whether the
+    // contact loop collapses over the object (detachment) or settles.
+    if (f.object().centre() != centre || f.object().rotation() != R) f.set_object_pose(centre, R);
+    rep.strategy = Strategy::DescentFlow;
+    SolverOptions flow = o;
+    flow.method = Method::Gradient;
+    flow.max_iterations = o.fallback.flow_max_iterations;
+    detail::SolveWorkspace flow_ws;
+    SolveReport flow_rep;
+    st = detail::run_sweeps(f, flow, flow_ws, flow_rep);
+    rep.iterations += flow_rep.iterations;
+    rep.gradient_evaluations += flow_rep.gradient_evaluations;
+    rep.sweeps += flow_rep.sweeps;
+    rep.upkeeps += flow_rep.upkeeps;
+    rep.residual = flow_rep.residual;
+  }
+  detail::finish_report(f, st, rep, t0);
+  return rep;
+}
+
+}  // namespace sqfilm

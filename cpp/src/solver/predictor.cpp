@@ -1,0 +1,101 @@
+#include "sqfilm/solver/predictor.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sqfilm/solver/minimizer.hpp"
+#include "workspace.hpp"
+
+namespace sqfilm {
+
+namespace {
+
+// The pose a fraction h of the way from (c0, R0) to (c1, R1): straight line for the centre, the
+// geodesic for the rotation.
+void pose_between(const Vec3& c0, const Mat3& R0, const Vec3& c1, const Mat3& R1, double h, Vec3& c, Mat3& R) {
+  const Eigen::AngleAxisd aa(Mat3(R1 * R0.transpose()));
+  c = c0 + h * (c1 - c0);
+  R = Eigen::AngleAxisd(h * aa.angle(), aa.axis()).toRotationMatrix() * R0;
+}
+
+// The directions D with the contact vertices' rows turned by dR (they are fixed in the object).
+RowMatX3d carried_directions(const Film& f, const RowMatX3d& D, const Mat3& dR) {
+  RowMatX3d out = D;
+  for (int v = 0; v < f.n_vertices(); ++v)
+    if (f.tags()[v] == VertexTag::Object) out.row(v) = (dR * D.row(v).transpose()).transpose();
+  return out;
+}
+
+}  // namespace
+
+double contact_displacement(const Film& f, const Vec3& centre, const Mat3& R) {
+  const Vec3 c0 = f.object().centre();
+  const Mat3 dR = R * f.object().rotation().transpose();
+  double move = 0.0;
+  for (int v : f.object_loop()) {
+    const Vec3 x = f.X().row(v).transpose();
+    move = std::max(move, (centre + dR * (x - c0) - x).norm());
+  }
+  return move;
+}
+
+void predict_pose(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, detail::SolveWorkspace& ws,
+                  SolveReport& rep) {
+  detail::Stopwatch sw(rep.timings.predictor);
+  const double move = contact_displacement(f, centre, R);
+  if (!(move > 0.0) || !f.attached()) {
+    f.set_object_pose(centre, R);
+    ws.have_eval = false;
+    return;
+  }
+  const Vec3 c0 = f.object().centre();
+  const Mat3 R0 = f.object().rotation();
+  if (!ws.have_eval) ws.eval = detail::evaluate_counted(f, rep);
+  const ReducedModel m0 = reduce(f, ws.eval);
+  const double mu = m0.mu_ls;
+  ws.hessian.assemble(f, ws.eval, m0.D, mu);
+  const int before = ws.kkt.factorisations();
+  const bool ok = ws.kkt.factorise(ws.hessian.matrix(), m0.M, m0.b, o.regularisation, ws.shift);
+  rep.factorisations += ws.kkt.factorisations() - before;
+  ws.have_eval = false;
+  if (!ok || ws.kkt.shift() > o.predictor.max_shift) {
+    f.set_object_pose(centre, R);
+    ws.mu = mu;
+    return;
+  }
+  // The model's change along the move: a small fraction h of it, contact vertices carried.
+  const double h = std::min(1.0, o.predictor.fd_displacement / move);
+  Vec3 ch;
+  Mat3 Rh;
+  pose_between(c0, R0, centre, R, h, ch, Rh);
+  const RowMatX3d X0 = f.X();
+  f.set_object_pose(ch, Rh);
+  const FilmEval eh = detail::evaluate_counted(f, rep);
+  const ReducedModel mh = reduce_along(f, eh, carried_directions(f, m0.D, Rh * R0.transpose()));
+  const VecXd r0 = m0.g - mu * m0.b;
+  const VecXd dr = ((mh.g - mu * mh.b) - r0) / h;
+  const double dverr = (mh.volume_error - m0.volume_error) / h;
+  const KktStep s = kkt_step(ws.kkt, r0 + dr, m0.b, m0.volume_error + dverr);
+  // The prediction: the film carried to the new pose, then moved along the carried directions.
+  f.set_object_pose(centre, R);
+  // Carry from the original positions (not from the difference quotient's pose) for round-off.
+  {
+    RowMatX3d& X = f.X_mut();
+    const Mat3 dR = R * R0.transpose();
+    for (int v = 0; v < f.n_vertices(); ++v) {
+      if (f.tags()[v] != VertexTag::Object) {
+        X.row(v) = X0.row(v);
+        continue;
+      }
+      X.row(v) = f.object().project(centre + dR * (X0.row(v).transpose() - c0)).transpose();
+    }
+  }
+  const RowMatX3d carried = f.X();
+  displace(f, carried, carried_directions(f, m0.D, R * R0.transpose()), s.t);
+  ws.mu = mu + s.dmu;
+  ws.reuse_left = o.predictor.corrector_reuses ? o.reuse_steps : 0;
+  ws.last_residual = std::numeric_limits<double>::infinity();
+  ++rep.iterations;
+}
+
+}  // namespace sqfilm

@@ -134,13 +134,18 @@ def test_film_is_valid_after_equilibrium():
 def test_gradient_method_reaches_the_newton_area():
     """The projected conjugate-gradient reference method and Newton reach the same area, to the
     1e-5 relative that their different remeshing histories allow at this coarse edge (0.16).  The
-    attached film is reached by the core's Newton continuation in both cases; the gradient method
-    then solves from that film jiggled along the normals by 0.3 local edge lengths (area 1e-3 above
-    the equilibrium), so it has a real descent to do."""
+    gradient method starts from the equilibrium 0.1 higher with the object moved down to the pose
+    (contact vertices carried with it: a film 1e-2 off in area), so it has a real descent to do."""
     cfg = sqfilm.Config(lam=2, edge=0.16)
     newton = sqfilm.equilibrium(cfg, centre=[0, 0, 4.5])
-    grad = sqfilm.equilibrium(cfg.replace(method="gradient", grad_tol=1e-5, jiggle=0.3), centre=[0, 0, 4.5])
-    assert grad.area == pytest.approx(newton.area, rel=1e-5)
+    film, _ = equilibria.build_film(cfg, equilibria.make_object(cfg, [0, 0, 4.6], np.eye(3)), attached=True)
+    film.set_object_pose(np.array([0.0, 0.0, 4.5]), np.eye(3))
+    start = film.area()
+    report = equilibria.solve(cfg.replace(method="gradient", grad_tol=1e-5, max_solver_iterations=5000), film)
+    print(f"gradient method: area {start:.6f} -> {report.area:.6f} in {report.iterations} iterations; "
+          f"Newton {newton.area:.6f}")
+    assert report.converged and abs(start - newton.area) > 1e-3
+    assert report.area == pytest.approx(newton.area, rel=1e-5)
 
 
 @pytest.mark.parametrize("centre, field", [([3.5, 0, 4.5], "wall"), ([0, 0, 0.5], "tube"),

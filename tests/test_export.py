@@ -81,7 +81,9 @@ def test_default_is_the_last_snapshot_as_vtu_next_to_the_run(local_run):
     proc = run_sqfilm(["export", "run.h5"], path.parent)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "run_step4.vtu"
-    assert len(snapshots[4][0]) != len(snapshots[2][0])  # so the check below tells them apart
+    # so the check below tells them apart (different meshes, or the same one moved)
+    a, b = snapshots[4][0], snapshots[2][0]
+    assert len(a) != len(b) or np.abs(np.asarray(a) - np.asarray(b)).max() > 1e-6
     assert_mesh_is(path.parent / "run_step4.vtu", *snapshots[4], "vtu")
 
 

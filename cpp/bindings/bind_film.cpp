@@ -62,6 +62,7 @@ void bind_film(py::module_& m) {
       .def_readwrite("increase_first", &RegularisationOptions::increase_first)
       .def_readwrite("increase", &RegularisationOptions::increase)
       .def_readwrite("decrease", &RegularisationOptions::decrease)
+      .def_readwrite("floor", &RegularisationOptions::floor)
       .def_readwrite("tiny_pivot", &RegularisationOptions::tiny_pivot);
   py::class_<LineSearchOptions>(m, "LineSearchOptions", "backtracking on the merit function, and the face guard")
       .def(py::init<>())
@@ -76,7 +77,8 @@ void bind_film(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("min_angle_deg", &UpkeepPolicy::min_angle_deg)
       .def_readwrite("after_convergence", &UpkeepPolicy::after_convergence)
-      .def_readwrite("hard_min_angle_deg", &UpkeepPolicy::hard_min_angle_deg);
+      .def_readwrite("hard_min_angle_deg", &UpkeepPolicy::hard_min_angle_deg)
+      .def_readwrite("even_loops", &UpkeepPolicy::even_loops);
   py::class_<PredictorOptions>(m, "PredictorOptions", "first-order continuation of the equilibrium in the pose")
       .def(py::init<>())
       .def_readwrite("enabled", &PredictorOptions::enabled)

@@ -35,28 +35,6 @@ void add_work(SolveReport& into, const SolveReport& step) {
   into.timings.predictor += step.timings.predictor;
 }
 
-// Moves the vertices of a boundary loop along it to equal arc-length spacing (the polygon's arc
-// length, then projected back onto the loop's surface): what the upkeep's boundary sliding tends
-// to, pass by pass, in one go.
-void even_out_loop(Film& f, const std::vector<int>& loop) {
-  const int m = static_cast<int>(loop.size());
-  if (m < 3) return;
-  RowMatX3d P(m, 3);
-  for (int i = 0; i < m; ++i) P.row(i) = f.X().row(loop[i]);
-  std::vector<double> s(m + 1, 0.0);
-  for (int i = 0; i < m; ++i) s[i + 1] = s[i] + (P.row((i + 1) % m) - P.row(i)).norm();
-  const double L = s[m];
-  RowMatX3d& X = f.X_mut();
-  int j = 0;
-  for (int k = 1; k < m; ++k) {  // the first vertex stays
-    const double target = L * k / m;
-    while (s[j + 1] < target) ++j;
-    const double t = (target - s[j]) / std::max(s[j + 1] - s[j], 1e-300);
-    const Vec3 x = (1.0 - t) * P.row(j).transpose() + t * P.row((j + 1) % m).transpose();
-    X.row(loop[k]) = f.project(loop[k], x).transpose();
-  }
-}
-
 // For an object with body axes on the world's, the largest |n_z| of its normal along its section
 // by the plane at body height p3 (|p3| < 1 in units of r_s): at the section's corners
 // |p1| = |p2| = (s/2)^(1/lam), s = 1 - |p3|^lam, where the horizontal part of the gradient
@@ -179,8 +157,8 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
       ++rep.upkeeps;
       if (!upkeep(f, opt.upkeep_options).topology_changed() && pass > 0) break;
     }
-    even_out_loop(f, f.object_loop());
-    even_out_loop(f, f.wall_loop());
+    detail::even_out_loop(f, f.object_loop());
+    detail::even_out_loop(f, f.wall_loop());
     vertex_average(f, opt.continuation.start_smoothing, opt.upkeep_options.smooth_relax);
     equiangulate(f);
   }

@@ -156,6 +156,29 @@ bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
 
 namespace detail {
 
+// Moves the vertices of a boundary loop along it to equal arc-length spacing (the polygon's arc
+// length, then projected back onto the loop's surface): what the upkeep's boundary sliding tends
+// to, pass by pass, in one go.
+bool even_out_loop(Film& f, const std::vector<int>& loop) {
+  const int m = static_cast<int>(loop.size());
+  if (m < 3) return false;
+  RowMatX3d P(m, 3);
+  for (int i = 0; i < m; ++i) P.row(i) = f.X().row(loop[i]);
+  std::vector<double> s(m + 1, 0.0);
+  for (int i = 0; i < m; ++i) s[i + 1] = s[i] + (P.row((i + 1) % m) - P.row(i)).norm();
+  const double L = s[m];
+  RowMatX3d& X = f.X_mut();
+  int j = 0;
+  for (int k = 1; k < m; ++k) {  // the first vertex stays
+    const double target = L * k / m;
+    while (s[j + 1] < target) ++j;
+    const double t = (target - s[j]) / std::max(s[j + 1] - s[j], 1e-300);
+    const Vec3 x = (1.0 - t) * P.row(j).transpose() + t * P.row((j + 1) % m).transpose();
+    X.row(loop[k]) = f.project(loop[k], x).transpose();
+  }
+  return true;
+}
+
 ReducedHessian& thread_hessian() {
   thread_local ReducedHessian H;
   return H;
@@ -299,7 +322,11 @@ SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solv
       continue;
     }
     st = end == SweepEnd::Stalled ? SolveStatus::Stalled : SolveStatus::MaxIterations;
-    if (!o.upkeep) return st;
+    // On a fixed mesh a step cut by the face guard is only a shorter step: go on.
+    if (!o.upkeep) {
+      if (end == SweepEnd::FaceLimited || end == SweepEnd::IterationCap) continue;
+      return st;
+    }
     // The face guard stopped a step, or Newton is slow on this mesh: remesh before going on.
     upkeep_if_asked(f, o, rep, true);
     ws.mesh_changed();
@@ -309,6 +336,11 @@ SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solv
 
 SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, SolveReport& rep) {
   SolveWorkspace ws;
+  if (o.upkeep && o.upkeep_policy.even_loops) {
+    // The solver moves contact vertices across the loop only; keep them evenly spaced along it.
+    Stopwatch sw(rep.timings.upkeep);
+    even_out_loop(f, f.object_loop());
+  }
   if (o.method == Method::Newton && o.predictor.enabled && f.attached()) {
     // Upkeep first, at the old pose, so that the prediction and the solve share one mesh.
     upkeep_if_asked(f, o, rep, false);

@@ -61,11 +61,16 @@ void ReducedHessian::add_ring_hessian(const std::vector<int>& ring, const RowMat
   // columns at once: columns three apart touch disjoint rows (Curtis-Powell-Reid colouring; the
   // one or two vertices left over when the ring's length is no multiple of 3 get colours of their
   // own).  The step balances truncation (h times the third derivative) against round-off.
+  // The ring is taken from its smallest vertex index on, so that the differences (and the
+  // round-off in them) do not depend on where the mesh's halfedge order starts the loop: a film
+  // rebuilt from its arrays gets the same matrix to the last bit.
   const int m = static_cast<int>(ring.size());
+  const int first = static_cast<int>(std::min_element(ring.begin(), ring.end()) - ring.begin());
+  auto at = [&](int i) { return ring[(i + first) % m]; };
   RowMatX3d P(m, 3), Dr(m, 3);
   for (int i = 0; i < m; ++i) {
-    P.row(i) = X.row(ring[i]);
-    Dr.row(i) = D.row(ring[i]);
+    P.row(i) = X.row(at(i));
+    Dr.row(i) = D.row(at(i));
   }
   const RowMatX3d G0 = gradient(P);
   const int full = m < 6 ? 0 : 3 * (m / 3);
@@ -90,10 +95,11 @@ void ReducedHessian::add_ring_hessian(const std::vector<int>& ring, const RowMat
   // Symmetrised into the matrix: diagonal, and each ring edge (i, i+1) both ways.
   for (int i = 0; i < m; ++i) {
     const int ip = (i + 1) % m;
-    val[diag_slots_[ring[i]]] += J(i, 1);
+    const int edge = (i + first) % m;  // ring edge (at(i), at(i + 1)) in the pattern's order
+    val[diag_slots_[at(i)]] += J(i, 1);
     const double off = 0.5 * (J(i, 2) + J(ip, 0));
-    val[ring_slots_[slot0 + 2 * i]] += off;
-    val[ring_slots_[slot0 + 2 * i + 1]] += off;
+    val[ring_slots_[slot0 + 2 * edge]] += off;
+    val[ring_slots_[slot0 + 2 * edge + 1]] += off;
   }
 }
 
@@ -124,6 +130,7 @@ void ReducedHessian::build_pattern(const Film& f) {
   diag_slots_.resize(n);
   for (int v = 0; v < n; ++v) diag_slots_[v] = slot(v, v);
   loop_vertices_ = f.object_loop();
+  wall_vertices_ = f.wall_loop();
   ring_slots_.clear();
   for (const auto* ring : {&f.object_loop(), &f.wall_loop()}) {
     const size_t m = ring->size();
@@ -138,7 +145,8 @@ void ReducedHessian::build_pattern(const Film& f) {
 
 void ReducedHessian::assemble(const Film& f, const FilmEval& e, const RowMatX3d& D, double mu) {
   const RowMatX3i& F = f.faces();
-  if (H_.rows() != f.n_vertices() || faces_.rows() != F.rows() || faces_ != F || loop_vertices_ != f.object_loop())
+  if (H_.rows() != f.n_vertices() || faces_.rows() != F.rows() || faces_ != F || loop_vertices_ != f.object_loop() ||
+      wall_vertices_ != f.wall_loop())
     build_pattern(f);
   double* val = H_.valuePtr();
   std::fill(val, val + H_.nonZeros(), 0.0);
@@ -193,7 +201,7 @@ void ReducedHessian::assemble(const Film& f, const FilmEval& e, const RowMatX3d&
 // Inertia-correcting factorisation
 
 bool KktFactorisation::factorise_at(double delta) {
-  ldlt_.setShift(delta * scale_);
+  ldlt_.setShift((floor_ + delta) * scale_);
   ldlt_.factorize(A_);
   ++count_;
   delta_ = delta;
@@ -201,9 +209,8 @@ bool KktFactorisation::factorise_at(double delta) {
   inertia_ = Inertia{};
   if (ldlt_.info() != Eigen::Success) return false;
   const VecXd& Dg = ldlt_.vectorD();
-  const double dmax = Dg.cwiseAbs().maxCoeff();
   for (Eigen::Index i = 0; i < Dg.size(); ++i) {
-    if (!(std::abs(Dg[i]) >= tiny_ * dmax)) ++inertia_.tiny;
+    if (!(std::abs(Dg[i]) >= tiny_ * scale_)) ++inertia_.tiny;
     else if (Dg[i] < 0) ++inertia_.negative;
   }
   if (inertia_.tiny > 0 || inertia_.negative > 1) return false;
@@ -236,6 +243,7 @@ bool KktFactorisation::factorise(const SpMat& H, const VecXd& M, const VecXd& b,
   scale_ = n > 0 ? scale_ / n : 1.0;
   if (!(scale_ > 0)) scale_ = 1.0;
   tiny_ = o.tiny_pivot;
+  floor_ = o.floor;
   b_ = &b;
   if (!analysed_ || !same_pattern(A_)) {
     // The fill-reducing ordering and the elimination tree depend on the pattern alone.

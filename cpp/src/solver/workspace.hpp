@@ -63,6 +63,10 @@ inline FilmEval evaluate_counted(const Film& f, SolveReport& rep) {
 
 bool loop_collapsed(const Film& f, const SolverOptions& o);
 
+// Moves the vertices of a boundary loop along it to equal arc-length spacing (the polygon's arc
+// length, then projected back onto the loop's surface); false for a loop of fewer than 3.
+bool even_out_loop(Film& f, const std::vector<int>& loop);
+
 // Newton on the film's current mesh until converged, the iteration budget is spent, the face
 // guard stops a step (FaceLimited), the line search fails (Stalled) or the loop collapses.
 enum class SweepEnd { Converged, IterationCap, FaceLimited, Stalled, LoopCollapsed };

@@ -38,6 +38,10 @@ struct UpkeepPolicy {
   // warm pose starts with the upkeep anyway, at no extra solve.
   bool after_convergence = true;
   double hard_min_angle_deg = 15.0;
+  // A warm solve first spaces the contact loop's vertices evenly along it: the solver moves them
+  // across the loop only, and an unevenly spaced loop is the main source of the mesh's spurious
+  // torques (1e-3 of the force when its chords vary by 20 %).
+  bool even_loops = true;
 };
 
 // The ladder equilibrate_at climbs when the warm solve of a pose fails.

@@ -27,7 +27,11 @@ struct RegularisationOptions {
   double increase_first = 100.0;  // growth of the shift while the inertia is wrong, first time
   double increase = 8.0;  // ... after a shift had been needed before
   double decrease = 1.0 / 3.0;  // the next iteration starts from the last shift times this
-  double tiny_pivot = 1e-10;  // |pivot| below this times the largest counts as zero (singular)
+  // Always added: a flat film in the tube has an exact zero mode (the vertical shift, which only
+  // the volume constraint removes); the floor makes its pivot positive on purpose, so that the
+  // inertia test does not turn on round-off (which differs between two orderings of one mesh).
+  double floor = 1e-9;
+  double tiny_pivot = 1e-12;  // |pivot| below this (same units) counts as zero (singular)
 };
 
 struct LineSearchOptions {
@@ -82,7 +86,7 @@ class ReducedHessian {
   std::vector<int> face_slots_;  // 9 value indices per face
   std::vector<int> diag_slots_;
   std::vector<int> ring_slots_;  // 2 per boundary edge (ab, ba): the object's loop, then the wall's
-  std::vector<int> loop_vertices_;
+  std::vector<int> loop_vertices_, wall_vertices_;  // the boundary loops the pattern was built for
 };
 
 // LDL^T of S (H + delta M) S with S = M^-1/2: the mass scaling makes one shift delta act on
@@ -117,7 +121,7 @@ class KktFactorisation {
   VecXd s_;  // S
   VecXd w_;  // (H + delta M)^-1 b of the last factorisation
   double bw_ = 0.0;
-  double delta_ = 0.0, scale_ = 1.0, tiny_ = 1e-10;
+  double delta_ = 0.0, scale_ = 1.0, tiny_ = 1e-12, floor_ = 0.0;
   Inertia inertia_;
   int count_ = 0;
   bool analysed_ = false, valid_ = false;

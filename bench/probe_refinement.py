@@ -1,4 +1,4 @@
-"""How the prescribed descent's two path properties behave under mesh refinement (issue 4):
+"""How the prescribed descent's two path properties behave under mesh refinement:
 
 * area continuity: the per-step departure of A(z_k+1) - A(z_k) from the virtual-work law
   -(z_k+1 - z_k) mean(F_z), over attached steps, split into steps where the upkeep changed the
@@ -19,7 +19,8 @@ import time
 import numpy as np
 
 import sqfilm
-from sqfilm.probe import FilmTracker, descent_poses
+from sqfilm.engine.probe import descent_poses
+from sqfilm.engine.tracker import FilmTracker
 
 
 def main() -> None:
@@ -36,7 +37,7 @@ def main() -> None:
         for c, R in descent_poses(cfg, 6.2, 2.5, 0.01):
             faces_before = tracker.film.n_faces if tracker.film is not None else -1
             res = tracker.step(c, R)
-            Fz = res.forces["Fn"][2] + res.forces["Fp"][2]
+            Fz = res.forces.force[2]
             rows.append((c[2], res.area, Fz, res.attached, tracker.film.n_faces != faces_before))
             for zs in samples:
                 if abs(c[2] - zs) < 1e-9:

@@ -1,4 +1,4 @@
-"""Prescribed motion through the film (issue 4): attach, slide, detach, for shapes, orientations
+"""Prescribed motion through the film: attach, slide, detach, for shapes, orientations
 and off-centre positions; mesh validity at every pose; area continuity by virtual work along the
 path; warm films against from-scratch equilibria; the HDF5 record of a probe."""
 
@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 import sqfilm
-from sqfilm import equilibria
-from sqfilm.h5io import load
-from sqfilm.probe import FilmTracker, descent_poses, probe
+from sqfilm.core import equilibria
+from sqfilm.io.h5io import load
+from sqfilm.engine.probe import descent_poses, probe
+from sqfilm.engine.tracker import FilmTracker
 
 MIN_ANGLE_DEG = 15.0  # the stated bound on every triangle angle, at every pose
 
@@ -30,7 +31,7 @@ DESCENTS = {
 
 
 def start_height(cfg):
-    """6.2 (SPEC's default start), or higher where the object reaches further below its centre
+    """6.2 (the default start), or higher where the object reaches further below its centre
     (diagonal, rotated, tilted cubes): the path must start with the object clear of the film."""
     obj = equilibria.make_object(cfg, [cfg.x0, cfg.y0, 6.2], cfg.initial_rotation())
     return max(6.2, cfg.flat_height_above + (6.2 - obj.z_min()) + 2 * cfg.d_c)
@@ -49,7 +50,7 @@ def _descend(cfg, dz=0.01, check_every=1, z_to=2.5):
             assert not film.self_intersects(), f"pose {k}: the film intersects itself"
         if res.event:
             events.append((res.event, k))
-        rows.append((c[2], res.area, res.forces["Fn"][2] + res.forces["Fp"][2], res.attached))
+        rows.append((c[2], res.area, res.forces.force[2], res.attached))
     return tracker, np.array(rows), events, min_angle
 
 
@@ -143,8 +144,8 @@ def test_a_solve_depends_only_on_its_input_film():
     tracker = FilmTracker(cfg)
     for c, R in descent_poses(cfg, 6.2, 5.0, 0.02):
         tracker.step(c, R)
-    C = equilibria._core()
-    jiggled = tracker._options(warm=True)
+    C = equilibria.native()
+    jiggled = tracker.solver_options(warm=True)
     jiggled.jiggle, jiggled.seed = 0.05, 3
 
     def same_pose(f):
@@ -152,7 +153,7 @@ def test_a_solve_depends_only_on_its_input_film():
 
     def next_pose(f):
         f.set_object_pose(np.array([0.0, 0.0, 4.99]), np.eye(3))
-        return f.equilibrate(tracker._options(warm=True))
+        return f.equilibrate(tracker.solver_options(warm=True))
 
     for solve in (same_pose, next_pose):
         film = tracker.film.copy()  # carries the reference of the tracker's last evaluation
@@ -166,12 +167,12 @@ def test_a_solve_depends_only_on_its_input_film():
 
 
 def test_probe_writes_the_run_layout(tmp_path):
-    """sqfilm.probe writes every pose to HDF5 (SPEC section 3 layout) with the attach event."""
+    """sqfilm.probe writes every pose to HDF5 (the run-file layout) with the attach event."""
     cfg = sqfilm.Config(lam=2, edge=0.16)
     out = tmp_path / "probe.h5"
     traj = probe(cfg, descent_poses(cfg, 6.1, 5.5, 0.05), out=out)
     data = load(out)
-    assert data["status"] == traj.status == "completed"
+    assert data["status"] == traj.status.text == "completed"
     t = data["trajectory"]
     assert len(t["step"]) == len(traj.rows) == 13
     assert t["attached"].sum() > 0 and data["events"][0][0] == "attach"

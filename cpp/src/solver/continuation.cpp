@@ -5,8 +5,9 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "sqfilm/initial_mesh.hpp"
-#include "sqfilm/upkeep.hpp"
+#include "sqfilm/film/initial_mesh.hpp"
+#include "sqfilm/film/upkeep.hpp"
+#include "sqfilm/film/vertex_average.hpp"
 #include "sqfilm/solver/minimizer.hpp"
 #include "sqfilm/solver/predictor.hpp"
 #include "workspace.hpp"
@@ -159,7 +160,7 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
     }
     detail::even_out_loop(f, f.object_loop());
     detail::even_out_loop(f, f.wall_loop());
-    vertex_average(f, opt.continuation.start_smoothing, opt.upkeep_options.smooth_relax);
+    vertex_average(f, VertexAverageOptions{opt.continuation.start_smoothing, opt.upkeep_options.smooth_relax});
     equiangulate(f);
   }
   SolverOptions o = opt;

@@ -6,7 +6,8 @@
 #include <optional>
 #include <random>
 
-#include "sqfilm/quality.hpp"
+#include "sqfilm/film/curvature_sizing.hpp"
+#include "sqfilm/film/quality.hpp"
 #include "sqfilm/solver/continuation.hpp"
 #include "sqfilm/solver/predictor.hpp"
 #include "workspace.hpp"
@@ -51,7 +52,7 @@ double feasible_line_search(Film& f, const ReducedModel& red, const VecXd& t, do
     if (A <= red.area + o.armijo * alpha * slope || std::abs(A - red.area) <= o.roundoff * std::abs(red.area))
       return alpha;
   }
-  f.X_mut() = X0;
+  f.set_positions(X0);
   return 0.0;
 }
 
@@ -116,14 +117,14 @@ bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
   const UpkeepOptions& u = o.upkeep_options;
   const double hi = u.split ? 1.1 * u.split_ratio : 1e300;
   const std::vector<double> curv = curvature_sizes(f);
-  const auto& tags = f.tags();
   const int n = f.n_vertices();
   std::vector<double> target(n);
   for (int v = 0; v < n; ++v) target[v] = std::min(f.sizing().at(X.row(v).transpose(), f.object()), curv[v]);
-  for (int e = 0; e < m.n_halfedges() / 2; ++e) {
-    if (!m.edge_alive(e)) continue;
-    const int a = m.tail(2 * e), b = m.head(2 * e);
-    if (tags[a] != VertexTag::Interior && tags[b] != VertexTag::Interior && !m.is_boundary_edge(e)) {
+  for (Edge e : m.edges()) {
+    const Halfedge h = HalfedgeMesh::halfedge(e);
+    const int a = m.tail(h).idx(), b = m.head(h).idx();
+    const VertexTag ta = f.tag(Vertex(a)), tb = f.tag(Vertex(b));
+    if (ta != VertexTag::Interior && tb != VertexTag::Interior && !m.is_boundary(e)) {
       if (debug_enabled()) std::fprintf(stderr, "upkeep asked: bridge edge %d-%d\n", a, b);
       return true;
     }
@@ -131,8 +132,8 @@ bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
     const double t = 0.5 * (target[a] + target[b]);
     if (len2 > hi * hi * t * t) {
       if (debug_enabled())
-        std::fprintf(stderr, "upkeep asked: edge %d-%d (tags %d %d) length %.4f target %.4f\n", a, b, int(tags[a]),
-                     int(tags[b]), std::sqrt(len2), t);
+        std::fprintf(stderr, "upkeep asked: edge %d-%d (tags %d %d) length %.4f target %.4f\n", a, b, int(ta),
+                     int(tb), std::sqrt(len2), t);
       return true;
     }
   }
@@ -167,14 +168,13 @@ bool even_out_loop(Film& f, const std::vector<int>& loop) {
   std::vector<double> s(m + 1, 0.0);
   for (int i = 0; i < m; ++i) s[i + 1] = s[i] + (P.row((i + 1) % m) - P.row(i)).norm();
   const double L = s[m];
-  RowMatX3d& X = f.X_mut();
   int j = 0;
   for (int k = 1; k < m; ++k) {  // the first vertex stays
     const double target = L * k / m;
     while (s[j + 1] < target) ++j;
     const double t = (target - s[j]) / std::max(s[j + 1] - s[j], 1e-300);
     const Vec3 x = (1.0 - t) * P.row(j).transpose() + t * P.row((j + 1) % m).transpose();
-    X.row(loop[k]) = f.project(loop[k], x).transpose();
+    f.set_position(Vertex(loop[k]), f.project(Vertex(loop[k]), x));
   }
   return true;
 }

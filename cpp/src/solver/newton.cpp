@@ -3,17 +3,17 @@
 #include <algorithm>
 #include <cmath>
 
-#include "sqfilm/contact.hpp"
-#include "sqfilm/functionals.hpp"
+#include "sqfilm/geometry/contact.hpp"
+#include "sqfilm/geometry/functionals.hpp"
 
 namespace sqfilm {
 
 RowMatX3d newton_directions(const Film& f) {
   RowMatX3d D = f.vertex_normals();
   for (int v = 0; v < f.n_vertices(); ++v) {
-    if (f.tags()[v] == VertexTag::Interior) continue;
+    if (f.tag(Vertex(v)) == VertexTag::Interior) continue;
     const Vec3 x = f.X().row(v).transpose();
-    const Vec3 s = f.surface_normal(v, x);
+    const Vec3 s = f.surface_normal(Vertex(v), x);
     Vec3 t = D.row(v).transpose();
     t -= t.dot(s) * s;
     const double n = t.norm();
@@ -188,12 +188,12 @@ void ReducedHessian::assemble(const Film& f, const FilmEval& e, const RowMatX3d&
   }
   // Constraint curvature: x(t) = P(x + t d) bends by -kappa t^2 s, adding -kappa (G_L . s).
   for (int v = 0; v < f.n_vertices(); ++v) {
-    if (f.tags()[v] == VertexTag::Interior) continue;
+    if (f.tag(Vertex(v)) == VertexTag::Interior) continue;
     const Vec3 x = X.row(v).transpose();
     const Vec3 d = D.row(v).transpose();
-    const Vec3 s = f.surface_normal(v, x);
+    const Vec3 s = f.surface_normal(Vertex(v), x);
     const Vec3 GL = (e.grad_area.row(v) - mu * e.grad_volume.row(v)).transpose();
-    val[diag_slots_[v]] += -f.surface_curvature(v, x, d) * GL.dot(s);
+    val[diag_slots_[v]] += -f.surface_curvature(Vertex(v), x, d) * GL.dot(s);
   }
 }
 
@@ -289,10 +289,9 @@ KktStep kkt_step(const KktFactorisation& K, const VecXd& r, const VecXd& b, doub
 // Line search
 
 void displace(Film& f, const RowMatX3d& X0, const RowMatX3d& D, const VecXd& t) {
-  RowMatX3d& X = f.X_mut();
   for (int v = 0; v < f.n_vertices(); ++v) {
     const Vec3 x = X0.row(v).transpose() + t[v] * D.row(v).transpose();
-    X.row(v) = f.project(v, x).transpose();
+    f.set_position(Vertex(v), f.project(Vertex(v), x));
   }
 }
 
@@ -344,7 +343,7 @@ LineSearchResult line_search(Film& f, const RowMatX3d& D, const VecXd& t, const 
       return res;
     }
   }
-  f.X_mut() = X0;
+  f.set_positions(X0);
   res.alpha = 0.0;
   return res;
 }

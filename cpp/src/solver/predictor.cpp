@@ -22,7 +22,7 @@ void pose_between(const Vec3& c0, const Mat3& R0, const Vec3& c1, const Mat3& R1
 RowMatX3d carried_directions(const Film& f, const RowMatX3d& D, const Mat3& dR) {
   RowMatX3d out = D;
   for (int v = 0; v < f.n_vertices(); ++v)
-    if (f.tags()[v] == VertexTag::Object) out.row(v) = (dR * D.row(v).transpose()).transpose();
+    if (f.tag(Vertex(v)) == VertexTag::Object) out.row(v) = (dR * D.row(v).transpose()).transpose();
   return out;
 }
 
@@ -80,14 +80,10 @@ void predict_pose(Film& f, const Vec3& centre, const Mat3& R, const SolverOption
   f.set_object_pose(centre, R);
   // Carry from the original positions (not from the difference quotient's pose) for round-off.
   {
-    RowMatX3d& X = f.X_mut();
     const Mat3 dR = R * R0.transpose();
     for (int v = 0; v < f.n_vertices(); ++v) {
-      if (f.tags()[v] != VertexTag::Object) {
-        X.row(v) = X0.row(v);
-        continue;
-      }
-      X.row(v) = f.object().project(centre + dR * (X0.row(v).transpose() - c0)).transpose();
+      const Vec3 x0 = X0.row(v).transpose();
+      f.set_position(Vertex(v), f.tag(Vertex(v)) == VertexTag::Object ? f.object().project(centre + dR * (x0 - c0)) : x0);
     }
   }
   const RowMatX3d carried = f.X();

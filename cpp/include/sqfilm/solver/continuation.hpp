@@ -7,7 +7,7 @@
 // shorter step; a step that would have to shrink below min_step ends the branch there (near a
 // fold of the attached state, where it ceases to exist).
 #pragma once
-#include "sqfilm/film.hpp"
+#include "sqfilm/film/film.hpp"
 
 namespace sqfilm {
 

@@ -15,11 +15,11 @@
 #include <cstdint>
 #include <string>
 
-#include "sqfilm/film.hpp"
+#include "sqfilm/film/film.hpp"
 #include "sqfilm/solver/continuation.hpp"
 #include "sqfilm/solver/newton.hpp"
 #include "sqfilm/solver/predictor.hpp"
-#include "sqfilm/upkeep.hpp"
+#include "sqfilm/film/upkeep.hpp"
 
 namespace sqfilm {
 

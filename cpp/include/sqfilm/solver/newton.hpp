@@ -13,7 +13,7 @@
 #include <Eigen/SparseCholesky>
 #include <vector>
 
-#include "sqfilm/film.hpp"
+#include "sqfilm/film/film.hpp"
 
 namespace sqfilm {
 

@@ -10,7 +10,7 @@
 // carried film moved by t along the (carried) directions: its error is second order in dp, where
 // carrying alone leaves a first-order error at the contact line.
 #pragma once
-#include "sqfilm/film.hpp"
+#include "sqfilm/film/film.hpp"
 
 namespace sqfilm {
 

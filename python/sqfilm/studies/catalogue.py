@@ -1,0 +1,156 @@
+"""The paper's studies as lists of runs.
+
+A study is a list of :class:`Run` — a name (the file name of its trajectory), its
+:class:`~sqfilm.Config` and a few labels that the summary table, the figures and the report group
+by. :func:`runs_of` builds them from a base config (which sets everything the study does not vary:
+edge length, epsilon, ...).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Sequence
+
+
+from ..core.config import Config
+from ..core.rotations import euler_angles, uniform_rotations
+
+__all__ = ["Run", "KINDS", "NAMED", "POSITION_OBJECTS", "RADIAL_FRACTIONS", "ROTATED_THETA0", "START_CLEARANCE",
+           "runs_of", "select", "start_above_film"]
+
+KINDS = ("shape", "orientation", "position", "random")
+
+PI = math.pi
+#: The rotated orientation (a body diagonal vertical): phi0 = pi/4, theta0 = -arctan(1/sqrt 2).
+ROTATED_THETA0 = -math.atan(1.0 / math.sqrt(2.0))
+
+#: The named orientations of the cube: (phi0, theta0).
+NAMED = {
+    "flat": (0.0, 0.0),
+    "diagonal": (PI / 4, 0.0),  # an edge horizontal along x, two faces at 45 degrees
+    "rotated": (PI / 4, ROTATED_THETA0),
+}
+
+
+#: How far above the free film a run of a study starts at least (the object falls freely until it
+#: is within d_c of the film, so a higher start only adds cheap steps).
+START_CLEARANCE = 0.1
+
+
+def start_above_film(cfg: Config) -> Config:
+    """``cfg`` with z0 raised, if needed, so the object starts START_CLEARANCE above the free film
+    (a tilted cube reaches lower than a flat one, and a study uses one base z0 for all)."""
+    z_min, _ = cfg.initial_z_extent()
+    need = cfg.flat_height_above + START_CLEARANCE + (cfg.z0 - z_min)
+    return cfg if cfg.z0 >= need else cfg.replace(z0=round(need, 6))
+
+
+@dataclass(frozen=True)
+class Run:
+    name: str
+    cfg: Config
+    labels: Dict[str, object] = field(default_factory=dict, compare=False, hash=False)
+
+
+def _pi_name(x: float) -> str:
+    """0.1pi -> '0.10pi' (names sort in order and read as the angle)."""
+    return f"{x / PI:.2f}pi"
+
+
+def shape_runs(base: Config) -> List[Run]:
+    """lam = 2, 4, ..., 20, flat, centred."""
+    return [Run(f"lam{lam:02d}", base.replace(lam=lam, phi0=0.0, theta0=0.0, psi0=0.0, x0=0.0, y0=0.0),
+                {"lam": lam, "orientation": "sphere" if lam == 2 else "flat"})
+            for lam in range(2, 21, 2)]
+
+
+def orientation_runs(base: Config) -> List[Run]:
+    """lam = 10, centred: the flat, diagonal and rotated cubes; the single-axis family (a tilt
+    phi0 about x, alpha_1 = pi/2 throughout: 0.1pi ... 0.4pi, with 0 = flat and pi/4 = diagonal);
+    and the paper's 6 x 6 grid of (phi0, theta0) in {0, 0.1pi, ..., 0.5pi}. Grid points that repeat
+    a run above are not run twice."""
+    b = base.replace(lam=10, psi0=0.0, x0=0.0, y0=0.0)
+    runs = [Run(name, b.replace(phi0=p, theta0=t), {"group": "named", "orientation": name})
+            for name, (p, t) in NAMED.items()]
+    for k in (1, 2, 3, 4):
+        phi0 = k * PI / 10
+        runs.append(Run(f"tilt_x_{_pi_name(phi0)}", b.replace(phi0=phi0, theta0=0.0),
+                        {"group": "single_axis", "orientation": f"tilt {_pi_name(phi0)}"}))
+    seen = {(r.cfg.phi0, r.cfg.theta0) for r in runs}
+    for i in range(6):
+        for j in range(6):
+            phi0, theta0 = i * PI / 10, j * PI / 10
+            if (phi0, theta0) in seen:
+                continue
+            runs.append(Run(f"grid_phi{_pi_name(phi0)}_theta{_pi_name(theta0)}", b.replace(phi0=phi0, theta0=theta0),
+                            {"group": "grid", "orientation": "grid"}))
+    return runs
+
+
+#: The position study's objects: name -> (lam, phi0, theta0).
+POSITION_OBJECTS = {
+    "sphere": (2, 0.0, 0.0),
+    "flat06": (6, 0.0, 0.0),
+    "flat10": (10, 0.0, 0.0),
+    "diagonal_x": (10, PI / 4, 0.0),  # its horizontal edge along the radial (x) direction
+    "diagonal_y": (10, 0.0, PI / 4),  # its horizontal edge across it
+    "rotated": (10, PI / 4, ROTATED_THETA0),
+}
+RADIAL_FRACTIONS = (0.125, 0.25, 0.375, 0.5)
+
+
+def position_runs(base: Config) -> List[Run]:
+    """r_xy / r_c = 0.125, 0.25, 0.375, 0.5 (along x) for the sphere, flat lam = 6 and 10, the two
+    diagonal cubes and the rotated cube: 24 runs."""
+    runs = []
+    for name, (lam, phi0, theta0) in POSITION_OBJECTS.items():
+        for frac in RADIAL_FRACTIONS:
+            cfg = base.replace(lam=lam, phi0=phi0, theta0=theta0, psi0=0.0, x0=frac * base.r_c, y0=0.0)
+            runs.append(Run(f"{name}_r{frac:.3f}", cfg, {"object": name, "r_fraction": frac}))
+    return runs
+
+
+def random_runs(base: Config, n: int = 100, seed: int = 0) -> List[Run]:
+    """n lam = 10 cubes (the base's lam) dropped centrally in orientations uniform on SO(3)."""
+    runs = []
+    for k, R in enumerate(uniform_rotations(n, seed)):
+        phi0, theta0, psi0 = euler_angles(R)
+        runs.append(Run(f"random_{k:04d}", base.replace(phi0=phi0, theta0=theta0, psi0=psi0, x0=0.0, y0=0.0),
+                        {"sample": k, "sample_seed": seed}))
+    return runs
+
+
+def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
+    """The runs of study ``kind`` (one of :data:`KINDS`) on top of ``base``; each starts at the
+    base's z0 or, if its object would reach into the film there, just above the film."""
+    if kind == "shape":
+        runs = shape_runs(base)
+    elif kind == "orientation":
+        runs = orientation_runs(base)
+    elif kind == "position":
+        runs = position_runs(base)
+    elif kind == "random":
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError(f"n must be an integer >= 1 (the number of random orientations), got {n!r}")
+        runs = random_runs(base, n, seed)
+    else:
+        raise ValueError(f"the study must be one of {', '.join(KINDS)}, got {kind!r}")
+    return [Run(r.name, start_above_film(r.cfg), r.labels) for r in runs]
+
+
+def select(runs: Sequence[Run], patterns: Optional[Sequence[str]]) -> List[Run]:
+    """The runs whose names match one of the glob ``patterns`` (all runs if None); an error if a
+    pattern matches nothing (a typo would otherwise silently run nothing)."""
+    if not patterns:
+        return list(runs)
+    chosen = []
+    for pattern in patterns:
+        if not any(fnmatch.fnmatchcase(r.name, pattern) for r in runs):
+            names = ", ".join(r.name for r in runs[:6]) + (", ..." if len(runs) > 6 else "")
+            raise ValueError(f"--select pattern {pattern!r} matches no run of this study (runs: {names})")
+    for r in runs:
+        if any(fnmatch.fnmatchcase(r.name, p) for p in patterns):
+            chosen.append(r)
+    return chosen

@@ -4,7 +4,7 @@ Arrays: float64 and int32, C order; shapes in the docstrings ("(n, 3) float64").
 C-contiguous are taken by reference without a copy and must have exactly that dtype.
 """
 
-from typing import Any, ClassVar, Dict, List, Tuple
+from typing import Any, ClassVar, Dict, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -172,6 +172,7 @@ class SolveStatus:
     max_iterations: ClassVar[SolveStatus]
     loop_collapsed: ClassVar[SolveStatus]
     stalled: ClassVar[SolveStatus]
+    branch_ended: ClassVar[SolveStatus]
     def __init__(self, value: int) -> None: ...
     def __int__(self) -> int: ...
     def __index__(self) -> int: ...
@@ -394,8 +395,10 @@ class Film:
         sizing: Sizing,
         object_below: bool,
         dp: float,
+        cone_reference: Optional[Tuple[ArrayLike, float]] = None,
     ) -> Film:
-        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film."""
+        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film; cone_reference as
+        Film.cone_reference gives it."""
     @property
     def vertices(self) -> FloatArray:
         """(n, 3) float64 (copy)."""
@@ -423,6 +426,9 @@ class Film:
     def wall(self) -> Cylinder: ...
     def area(self) -> float:
         """Film triangles + wall gaps."""
+    @property
+    def cone_reference(self) -> Optional[Tuple[FloatArray, float]]:
+        """(loop (m, 3) in the object's body frame, its cone volume) of the cone-volume reference, or None."""
     def reset_cone_reference(self) -> None: ...
     def volume_lower(self) -> float: ...
     def evaluate(self) -> Tuple[float, float, FloatArray, FloatArray]:

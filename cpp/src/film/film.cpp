@@ -101,6 +101,17 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
   return ref.volume;
 }
 
+std::pair<RowMatX3d, double> Film::cone_reference() const {
+  if (!cone_ref_.valid) return {RowMatX3d(0, 3), 0.0};
+  return {cone_ref_.loop_body, cone_ref_.volume};
+}
+
+void Film::set_cone_reference(const RowMatX3d& loop_body, double volume) {
+  cone_ref_.valid = loop_body.rows() >= 3;
+  cone_ref_.loop_body = loop_body;
+  cone_ref_.volume = volume;
+}
+
 FilmEval Film::evaluate(bool gradients, bool with_volume) const {
   FilmEval e;
   RowMatX3d ga_gap, gv_gap;

@@ -66,8 +66,9 @@ SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const Solv
   const Mat3 R0 = f.object().rotation();
   const double length = contact_displacement(f, c1, R1);
   SolverOptions step_opt = opt;
-  // The gradient method's iterations are many more and much cheaper (as in its sweeps).
-  step_opt.max_iterations = co.max_step_iterations * (opt.method == Method::Gradient ? 20 : 1);
+  // The gradient method's iterations are many more and much cheaper (as in its sweeps); the
+  // caller's own budget per solve caps each step too.
+  step_opt.max_iterations = std::min(opt.max_iterations, co.max_step_iterations * (opt.method == Method::Gradient ? 20 : 1));
   step_opt.fallback.substeps = false;
   step_opt.fallback.descent_flow = false;
   // Each step starts with the upkeep the last one's mesh asks for: no second solve per step.
@@ -109,7 +110,8 @@ SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const Solv
     f = saved;
     last_failure = st;
     ds *= co.shrink;
-    if (ds * length < co.min_step) return last_failure;
+    if (ds * length < co.min_step)
+      return last_failure == SolveStatus::LoopCollapsed ? SolveStatus::LoopCollapsed : SolveStatus::BranchEnded;
   }
   return SolveStatus::Converged;
 }

@@ -160,16 +160,21 @@ namespace detail {
 // Moves the vertices of a boundary loop along it to equal arc-length spacing (the polygon's arc
 // length, then projected back onto the loop's surface): what the upkeep's boundary sliding tends
 // to, pass by pass, in one go.
-bool even_out_loop(Film& f, const std::vector<int>& loop) {
-  const int m = static_cast<int>(loop.size());
+bool even_out_loop(Film& f, const std::vector<int>& loop_in) {
+  const int m = static_cast<int>(loop_in.size());
   if (m < 3) return false;
+  // From the smallest vertex index on, which stays: the result must not depend on where the
+  // mesh's halfedge order happens to start the loop (a film rebuilt from its arrays).
+  const int first = static_cast<int>(std::min_element(loop_in.begin(), loop_in.end()) - loop_in.begin());
+  std::vector<int> loop(m);
+  for (int i = 0; i < m; ++i) loop[i] = loop_in[(i + first) % m];
   RowMatX3d P(m, 3);
   for (int i = 0; i < m; ++i) P.row(i) = f.X().row(loop[i]);
   std::vector<double> s(m + 1, 0.0);
   for (int i = 0; i < m; ++i) s[i + 1] = s[i] + (P.row((i + 1) % m) - P.row(i)).norm();
   const double L = s[m];
   int j = 0;
-  for (int k = 1; k < m; ++k) {  // the first vertex stays
+  for (int k = 1; k < m; ++k) {
     const double target = L * k / m;
     while (s[j + 1] < target) ++j;
     const double t = (target - s[j]) / std::max(s[j + 1] - s[j], 1e-300);
@@ -370,6 +375,7 @@ const char* status_text(SolveStatus s) {
     case SolveStatus::MaxIterations: return "iteration cap reached before convergence";
     case SolveStatus::LoopCollapsed: return "contact loop collapsed (no attached equilibrium)";
     case SolveStatus::Stalled: return "line search failed to decrease the area";
+    case SolveStatus::BranchEnded: return "the attached state ends before the pose (no attached equilibrium there)";
   }
   return "?";
 }
@@ -413,6 +419,8 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
   if (o.fallback.substeps && f.attached()) start = f;
   SolveStatus st = detail::warm_solve(f, centre, R, o, rep);
   const auto failed = [&] { return st != SolveStatus::Converged && st != SolveStatus::LoopCollapsed && f.attached(); };
+  // (A failed sub-step continuation, BranchEnded, goes on to the descent flow: only it tells a
+  // vanished state, whose loop collapses, from one the continuation could not reach.)
   if (failed() && start) {
     // The warm step was too long: go from the previous pose to this one in shorter steps.
     f = *start;

@@ -72,7 +72,8 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     ``attached=None``: attached iff the object crosses the rest plane z = h/2. ``True``: the
     attached state, equilibrated, reached by the core's continuation from the object centred on
     the rest plane (RuntimeError if the attached branch ends before the pose: no attached state
-    there). ``False``: the free flat film (above or below the object).
+    there; a film that did not converge within the solver's budget is returned with its report).
+    ``False``: the free flat film (above or below the object).
     Returns ``(film, report)`` with the continuation's solver report (None for a free film).
     """
     C = native()
@@ -94,7 +95,7 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     # Attached: the core's continuation from the object centred on the rest plane with its axes on
     # the world's (the flat film is then an equilibrium), rotated and moved to the pose.
     film, report = C.Film.attached_by_continuation(wall, obj, cfg.target_volume, sizing(cfg), solver_options(cfg))
-    if report.status != C.SolveStatus.converged:
+    if report.status in (C.SolveStatus.branch_ended, C.SolveStatus.loop_collapsed):
         reached = film.object.centre
         raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the attached branch ends at "
                            f"z0 = {reached[2]:.4f} ({report.reason}) on the way from the centred pose")

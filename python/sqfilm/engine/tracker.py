@@ -103,13 +103,14 @@ class FilmTracker:
 
     def restore_checkpoint(self, checkpoint: dict, centre, R) -> None:
         """Continue from a film saved by :meth:`TrajectoryWriter.checkpoint` at the pose
-        (``centre``, ``R``) it was equilibrated for: the same mesh, so the same next steps."""
+        (``centre``, ``R``) it was equilibrated for: the same mesh and cone-volume reference, so the
+        same next steps."""
         cfg, C = self.cfg, self._C
         obj = equilibria.make_object(cfg, centre, R)
         self.film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, checkpoint["vertices"],
                                        checkpoint["faces"].astype(np.int32), checkpoint["tags"].astype(np.int32),
                                        cfg.target_volume, equilibria.sizing(cfg), checkpoint["object_below"],
-                                       checkpoint["dp"])
+                                       checkpoint["dp"], checkpoint.get("cone_reference"))
         self.state = FilmState(checkpoint["state"])
 
     def step(self, centre, R) -> StepResult:

@@ -258,19 +258,25 @@ class TrajectoryWriter:
         f.flush()
 
     def checkpoint(self, step: int, state: str, vertices: Any, faces: Any, tags: Any, dp: float,
-                   object_below: bool) -> None:
+                   object_below: bool, cone_reference: Optional[tuple] = None) -> None:
         """Save the film after ``step`` (what ``--resume`` restarts from) in ``checkpoint/slot<step % 2>``.
 
         Two slots, rewritten in place in turn (resizable datasets: the file does not grow with the
         steps). A slot is marked invalid (step -1) while it is written, so a process killed at any
         moment leaves the other slot intact: written before a step's row, the checkpoint of the
-        last complete row is always on disk."""
+        last complete row is always on disk. ``cone_reference`` is the film's cone-volume reference
+        ``(loop (m, 3), volume)`` (``Film.cone_reference``): the warm solver carries it from step to
+        step, so a film restored without it continues the run only to quadrature error."""
         f = self._open_file()
         group = f.require_group("checkpoint").require_group(f"slot{int(step) % 2}")
         group.attrs["step"] = np.int64(-1)
         f.flush()
         arrays = {"vertices": np.asarray(vertices, dtype=np.float64), "faces": np.asarray(faces, dtype=np.int64),
                   "tags": np.asarray(tags, dtype=np.int8)}
+        if cone_reference is not None:
+            arrays["cone_loop"] = np.asarray(cone_reference[0], dtype=np.float64).reshape(-1, 3)
+        elif "cone_loop" in group:
+            del group["cone_loop"]
         for name, a in arrays.items():
             if name not in group:
                 group.create_dataset(name, shape=(0,) + a.shape[1:], maxshape=(None,) + a.shape[1:],
@@ -281,6 +287,7 @@ class TrajectoryWriter:
         group.attrs["state"] = str(state)
         group.attrs["dp"] = float(dp)
         group.attrs["object_below"] = bool(object_below)
+        group.attrs["cone_volume"] = float(cone_reference[1]) if cone_reference is not None else 0.0
         f.flush()
         group.attrs["step"] = np.int64(step)
         f.flush()
@@ -405,7 +412,7 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
     """The film saved after ``step`` (default: the latest saved), or None if there is none::
 
         {"step": int, "state": str, "dp": float, "object_below": bool,
-         "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}
+         "vertices": (N, 3), "faces": (M, 3), "tags": (N,), "cone_reference": ((m, 3), float) or None}
     """
     with open_for_reading(path) as f:
         if "checkpoint" not in f:
@@ -424,4 +431,6 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
                 "object_below": bool(g.attrs["object_below"]),
                 "vertices": np.asarray(g["vertices"][...], dtype=np.float64),
                 "faces": np.asarray(g["faces"][...], dtype=np.int64),
-                "tags": np.asarray(g["tags"][...], dtype=np.int64)}
+                "tags": np.asarray(g["tags"][...], dtype=np.int64),
+                "cone_reference": ((np.asarray(g["cone_loop"][...], dtype=np.float64), float(g.attrs["cone_volume"]))
+                                   if "cone_loop" in g else None)}

@@ -106,7 +106,7 @@ class Recorder:
                 if self.checkpoint:
                     film = tracker.film
                     self.writer.checkpoint(step, tracker.state.value, film.vertices, film.faces, film.tags, film.dp,
-                                           film.object_below)
+                                           film.object_below, film.cone_reference)
                 if res.event:
                     self.writer.event(res.event, step)
                 if self.snapshot_every and step % self.snapshot_every == 0:

@@ -7,6 +7,7 @@
 // vertices and faces() the dense face array; both, the boundary loops and the wall edges are
 // rebuilt by edit_topology() after every change of the connectivity.
 #pragma once
+#include <utility>
 #include <vector>
 
 #include "sqfilm/film/sizing.hpp"
@@ -96,11 +97,17 @@ class Film {
   LoopIntegrals loop_integrals(bool gradients, bool with_cone = true) const;
   Forces forces() const;  // from the current film and pressure jump
   // The minimiser evaluates the cone volume many times per solve with the loop barely moving, so
-  // the film keeps one pole fan (its reference loop) and adds the strip swept since (see
-  // cone_volume_change).  The value depends on the reference only through quadrature error;
-  // resetting it at the start of every solve keeps a solve a function of its input film.
+  // the film keeps one pole fan (its reference loop, in the object's body frame) and adds the
+  // strip swept since (see cone_volume_change).  The value depends on the reference only through
+  // quadrature error.  equilibrate resets it, so that a solve is a function of its input film;
+  // the warm path (equilibrate_at) keeps it from pose to pose (a new fan costs as much as a warm
+  // pose), so it is part of the film's state: a checkpoint that must continue bit for bit saves
+  // it (cone_reference) and restores it (set_cone_reference).
   // The cache makes const evaluation write: one Film must not be evaluated from two threads.
   void reset_cone_reference() const { cone_ref_.valid = false; }
+  // The reference loop (m, 3) in the body frame and its fan's cone volume; an empty loop if none.
+  std::pair<RowMatX3d, double> cone_reference() const;
+  void set_cone_reference(const RowMatX3d& loop_body, double volume);
 
   // Move the object to a new pose; contact vertices are carried rigidly and re-projected.
   void set_object_pose(const Vec3& centre, const Mat3& R);

@@ -35,9 +35,10 @@ struct SolveReport;
 enum class SolveStatus;
 
 // Follows the film's equilibrium from its object's current pose to (centre, R): the centre on a
-// straight line, the rotation on the geodesic, both at the same pace.  Returns Converged at the
-// target, or the status of the last failure when the branch ended before it (the film is then
-// the last converged one).  Adds its work to `rep`.
+// straight line, the rotation on the geodesic, both at the same pace.  Each step's solve gets at
+// most min(opt.max_iterations, max_step_iterations) iterations.  Returns Converged at the
+// target, or BranchEnded (LoopCollapsed when the last failure was a collapse) when the step had
+// to shrink below min_step: the film is then the last converged one.  Adds its work to `rep`.
 SolveStatus continue_to_pose(Film& film, const Vec3& centre, const Mat3& R, const SolverOptions& opt,
                              const ContinuationOptions& co, SolveReport& rep);
 

@@ -24,7 +24,9 @@
 namespace sqfilm {
 
 enum class Method { Newton = 0, Gradient = 1 };
-enum class SolveStatus { Converged = 0, MaxIterations = 1, LoopCollapsed = 2, Stalled = 3 };
+// BranchEnded: a continuation could not follow the attached state to the pose (its step shrank
+// below ContinuationOptions::min_step: the state ends at a fold before the pose).
+enum class SolveStatus { Converged = 0, MaxIterations = 1, LoopCollapsed = 2, Stalled = 3, BranchEnded = 4 };
 // Which rung of equilibrate_at's ladder produced the result.
 enum class Strategy { Direct = 0, Warm = 1, Substeps = 2, DescentFlow = 3 };
 

@@ -1,0 +1,91 @@
+"""The stress set of from-scratch equilibria: poses drawn with a fixed seed over the whole space a
+user may ask about, at heights where an attached state exists.
+
+A pose is (lam, R, x0, y0, z0): lam from {2, 4, 6, 10, 20} in turn, R uniform on SO(3) (Haar, from
+normalised 4D Gaussians), (x0, y0) uniform over the disk r_xy <= 1.5. The heights come from that
+pose's own descent (the prescribed path z0 down in steps of DESCENT_DZ with the orientation and
+(x0, y0) fixed, as `sqfilm probe` runs it): the attached states of a descent lie between its
+attachment (the first attached pose, where the object's bottom comes within d_c of the flat film:
+geometry) and its detachment (the last attached pose before the contact loop collapses: found by
+the solver, not scripted). Heights are drawn uniformly between them, at least one descent step
+above the last attached pose: the detachment height itself moves by up to a step with the step
+and with the mesh (docs/validation.md section 6), so closer to it "an attached state exists" is
+not a property of the pose alone. Nothing here is a measured result; the set is a function of the
+seed and of the solver's detection of detachment.
+
+Used by tests/test_stress.py and by bench/bench_scratch.py (which runs it on any core).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import List, Tuple
+
+import numpy as np
+
+import sqfilm
+from sqfilm.core import equilibria
+from sqfilm.core.rotations import uniform_rotations
+from sqfilm.engine.probe import descent_poses
+from sqfilm.engine.tracker import FilmState, FilmTracker
+
+SEED = 20261216
+LAMS = (2, 4, 6, 10, 20)
+R_XY_MAX = 1.5
+DESCENTS = 50  # orientations and positions; HEIGHTS poses each
+HEIGHTS = 4
+DESCENT_DZ = 0.02
+
+
+@dataclass(frozen=True)
+class Pose:
+    lam: int
+    R: np.ndarray
+    centre: np.ndarray
+
+    def config(self) -> sqfilm.Config:
+        return sqfilm.Config(lam=self.lam, x0=float(self.centre[0]), y0=float(self.centre[1]),
+                             z0=float(self.centre[2]))
+
+
+def descents(seed: int = SEED, n: int = DESCENTS) -> List[Tuple[int, np.ndarray, float, float]]:
+    """(lam, R, x0, y0) of the n descents: lam in turn, R Haar, (x0, y0) uniform on the disk."""
+    rng = np.random.default_rng(seed)
+    rotations = uniform_rotations(n, seed + 1)
+    r = R_XY_MAX * np.sqrt(rng.random(n))
+    phi = 2 * math.pi * rng.random(n)
+    return [(LAMS[k % len(LAMS)], rotations[k], float(r[k] * math.cos(phi[k])), float(r[k] * math.sin(phi[k])))
+            for k in range(n)]
+
+
+def attached_range(lam: int, R: np.ndarray, x0: float, y0: float, dz: float = DESCENT_DZ):
+    """(first attached z0, last attached z0) of the descent of this pose, and the descent's
+    largest step count. The path starts with the object clear of the film and ends at detachment
+    or where the object would come within 2 d_c of the base."""
+    cfg = sqfilm.Config(lam=lam, x0=x0, y0=y0)
+    top = equilibria.make_object(cfg, [x0, y0, 6.0], R)
+    z_start = cfg.flat_height_above + (6.0 - top.z_min()) + 2 * cfg.d_c
+    z_floor = (6.0 - top.z_min()) + 2 * cfg.d_c
+    tracker = FilmTracker(cfg)
+    first = last = None
+    for c, _ in descent_poses(cfg, z_start, z_floor, dz):
+        res = tracker.step(c, R)
+        if not res.converged:
+            raise RuntimeError(f"descent of lam = {lam}, ({x0:.3f}, {y0:.3f}) failed at z0 = {c[2]:.4f}: {res.reason}")
+        if tracker.state is FilmState.ATTACHED:
+            first = c[2] if first is None else first
+            last = c[2]
+        elif tracker.state is FilmState.BELOW:
+            break
+    return first, last
+
+
+def poses_of_descent(k: int, seed: int = SEED) -> List[Pose]:
+    """The HEIGHTS poses of descent k: heights uniform in [last + DESCENT_DZ, first]."""
+    lam, R, x0, y0 = descents(seed)[k]
+    first, last = attached_range(lam, R, x0, y0)
+    rng = np.random.default_rng([seed, k])
+    lo = last + DESCENT_DZ
+    zs = lo + (first - lo) * rng.random(HEIGHTS)
+    return [Pose(lam, R, np.array([x0, y0, z])) for z in zs]

@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include <optional>
+#include <tuple>
 
 #include "sqfilm/film/curvature_sizing.hpp"
 #include "sqfilm/film/initial_mesh.hpp"
@@ -197,7 +198,7 @@ void bind_film(py::module_& m) {
                   }, py::arg("wall"), py::arg("object"), py::arg("z_plane"), py::arg("target_volume"), py::arg("sizing"))
       .def_static("from_arrays", [](const Cylinder& wall, const SuperQuadric& obj, const RowMatX3d& X,
                                     const RowMatX3i& F, const Eigen::VectorXi& tags, double vt, const Sizing& s,
-                                    bool object_below, double dp, std::optional<std::pair<RowMatX3d, double>> cone) {
+                                    bool object_below, double dp, std::optional<std::tuple<RowMatX3d, double, int>> cone) {
                     // A film saved by `vertices`, `faces`, `tags` (a run's checkpoint), rebuilt as it was.
                     if (tags.size() != X.rows()) throw Error("Film.from_arrays: tags and vertices differ in length");
                     if (F.size() && (F.minCoeff() < 0 || F.maxCoeff() >= X.rows()))
@@ -211,12 +212,12 @@ void bind_film(py::module_& m) {
                     film.set_object_below(object_below);
                     film.set_pressure_jump(dp);
                     film.validate(1e-9);
-                    if (cone) film.set_cone_reference(cone->first, cone->second);
+                    if (cone) film.set_cone_reference({std::get<0>(*cone), std::get<1>(*cone), std::get<2>(*cone)});
                     return film;
                   }, py::arg("wall"), py::arg("object"), py::arg("vertices"), py::arg("faces"), py::arg("tags"),
                   py::arg("target_volume"), py::arg("sizing"), py::arg("object_below"), py::arg("dp"),
                   py::arg("cone_reference") = py::none(),
-                  "cone_reference: (loop (m, 3) in the body frame, volume) as Film.cone_reference gives it")
+                  "cone_reference: (loop (m, 3) in the body frame, volume, rebases) as Film.cone_reference gives it")
       .def_property_readonly("vertices", [](const Film& f) { return f.X(); }, "(n, 3) float64 (copy)")
       .def_property_readonly("faces", [](const Film& f) { return f.faces(); }, "(m, 3) int32 (copy)")
       .def_property_readonly("tags", [](const Film& f) {
@@ -236,11 +237,12 @@ void bind_film(py::module_& m) {
       .def_property("sizing", &Film::sizing, &Film::set_sizing)
       .def_property("dp", &Film::pressure_jump, &Film::set_pressure_jump)
       .def("area", &Film::area, "film triangles + wall gaps")
-      .def_property_readonly("cone_reference", [](const Film& f) -> std::optional<std::pair<RowMatX3d, double>> {
-        auto r = f.cone_reference();
-        if (r.first.rows() == 0) return std::nullopt;
-        return r;
-      }, "(loop (m, 3) in the object's body frame, its cone volume) of the cone-volume reference, or None")
+      .def_property_readonly("cone_reference", [](const Film& f) -> std::optional<std::tuple<RowMatX3d, double, int>> {
+        const Film::ConeReferenceState r = f.cone_reference();
+        if (r.loop_body.rows() == 0) return std::nullopt;
+        return std::make_tuple(r.loop_body, r.volume, r.rebases);
+      }, "(loop (m, 3) in the object's body frame, its cone volume, strips chained onto its fan) of the "
+         "cone-volume reference, or None")
       .def("reset_cone_reference", &Film::reset_cone_reference,
            "the next cone volume is a fresh pole fan at the current loop (see Film in film.hpp)")
       .def("volume_lower", &Film::volume_lower)

@@ -395,7 +395,7 @@ class Film:
         sizing: Sizing,
         object_below: bool,
         dp: float,
-        cone_reference: Optional[Tuple[ArrayLike, float]] = None,
+        cone_reference: Optional[Tuple[ArrayLike, float, int]] = None,
     ) -> Film:
         """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film; cone_reference as
         Film.cone_reference gives it."""
@@ -427,8 +427,9 @@ class Film:
     def area(self) -> float:
         """Film triangles + wall gaps."""
     @property
-    def cone_reference(self) -> Optional[Tuple[FloatArray, float]]:
-        """(loop (m, 3) in the object's body frame, its cone volume) of the cone-volume reference, or None."""
+    def cone_reference(self) -> Optional[Tuple[FloatArray, float, int]]:
+        """(loop (m, 3) in the object's body frame, its cone volume, strips chained onto its fan) of
+        the cone-volume reference, or None."""
     def reset_cone_reference(self) -> None: ...
     def volume_lower(self) -> float: ...
     def evaluate(self) -> Tuple[float, float, FloatArray, FloatArray]:

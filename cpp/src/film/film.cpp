@@ -98,18 +98,33 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
   ref.valid = true;
   ref.loop_body = (loop.rowwise() - c.transpose()) * R;
   ref.volume = sqfilm::cone_volume_lower(object_, loop, fan_rule);
+  ref.rebases = 0;
   return ref.volume;
 }
 
-std::pair<RowMatX3d, double> Film::cone_reference() const {
-  if (!cone_ref_.valid) return {RowMatX3d(0, 3), 0.0};
-  return {cone_ref_.loop_body, cone_ref_.volume};
+void Film::rebase_cone_reference() const {
+  if (!attached() || object_.lam() == 2) return;
+  ConeReference& ref = cone_ref_;
+  if (ref.valid && ref.rebases >= kMaxConeRebases) ref.valid = false;  // time for a new fan
+  const RowMatX3d loop = object_loop_points();
+  const double volume = cone_volume_lower(loop);  // the present reference plus a strip, or a new fan
+  const RowMatX3d body = (loop.rowwise() - object_.centre().transpose()) * object_.rotation();
+  if (ref.loop_body.rows() == body.rows() && ref.loop_body == body) return;  // a new fan, or no move
+  ref.loop_body = body;
+  ref.volume = volume;
+  ++ref.rebases;
 }
 
-void Film::set_cone_reference(const RowMatX3d& loop_body, double volume) {
-  cone_ref_.valid = loop_body.rows() >= 3;
-  cone_ref_.loop_body = loop_body;
-  cone_ref_.volume = volume;
+Film::ConeReferenceState Film::cone_reference() const {
+  if (!cone_ref_.valid) return {RowMatX3d(0, 3), 0.0, 0};
+  return {cone_ref_.loop_body, cone_ref_.volume, cone_ref_.rebases};
+}
+
+void Film::set_cone_reference(const ConeReferenceState& state) {
+  cone_ref_.valid = state.loop_body.rows() >= 3;
+  cone_ref_.loop_body = state.loop_body;
+  cone_ref_.volume = state.volume;
+  cone_ref_.rebases = state.rebases;
 }
 
 FilmEval Film::evaluate(bool gradients, bool with_volume) const {

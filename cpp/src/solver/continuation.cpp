@@ -77,7 +77,8 @@ SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const Solv
   step_opt.upkeep_policy.after_convergence = false;
   if (!(length > 0.0)) {
     SolveReport step;
-    const SolveStatus st = detail::warm_solve(f, c1, R1, step_opt, step);
+    detail::SolveWorkspace ws;
+    const SolveStatus st = detail::warm_solve(f, c1, R1, step_opt, ws, step);
     add_work(rep, step);
     return st;
   }
@@ -95,7 +96,8 @@ SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const Solv
     }
     const Film saved = f;
     SolveReport step;
-    const SolveStatus st = detail::warm_solve(f, c, R, s1 == 1.0 ? last_opt : step_opt, step);
+    detail::SolveWorkspace ws;
+    const SolveStatus st = detail::warm_solve(f, c, R, s1 == 1.0 ? last_opt : step_opt, ws, step);
     add_work(rep, step);
     if (std::getenv("SQFILM_DEBUG"))
       std::fprintf(stderr, "continuation s=%.6f ds=%.3e (contact move %.2e) z=%.5f: %s in %d iterations, %d upkeeps\n", s1, ds,

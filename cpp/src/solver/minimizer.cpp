@@ -339,13 +339,15 @@ SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solv
   return st;
 }
 
-SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, SolveReport& rep) {
-  SolveWorkspace ws;
+SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, SolveWorkspace& ws,
+                       SolveReport& rep) {
   if (o.upkeep && o.upkeep_policy.even_loops) {
     // The solver moves contact vertices across the loop only; keep them evenly spaced along it.
     Stopwatch sw(rep.timings.upkeep);
     even_out_loop(f, f.object_loop());
   }
+  // Strips from the loop as it stands: narrow for the whole pose.
+  f.rebase_cone_reference();
   if (o.method == Method::Newton && o.predictor.enabled && f.attached()) {
     // Upkeep first, at the old pose, so that the prediction and the solve share one mesh.
     upkeep_if_asked(f, o, rep, false);
@@ -357,12 +359,18 @@ SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverO
   return run_sweeps(f, o, ws, rep);
 }
 
-void finish_report(const Film& f, SolveStatus st, SolveReport& rep, std::chrono::steady_clock::time_point t0) {
-  const FilmEval e = f.evaluate(false);
+void finish_report(const Film& f, SolveStatus st, SolveReport& rep, std::chrono::steady_clock::time_point t0,
+                   const SolveWorkspace* last) {
+  if (last && last->have_eval) {
+    rep.area = last->eval.area;
+    rep.volume = last->eval.volume;
+  } else {
+    const FilmEval e = f.evaluate(false);
+    rep.area = e.area;
+    rep.volume = e.volume;
+  }
   rep.status = st;
   rep.reason = status_text(st);
-  rep.area = e.area;
-  rep.volume = e.volume;
   rep.dp = f.pressure_jump();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -405,9 +413,9 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
     displace(f, X0, D, t);
   }
   detail::SolveWorkspace ws;
-  detail::upkeep_if_asked(f, o, rep, false);
+  if (detail::upkeep_if_asked(f, o, rep, false)) ws.mesh_changed();
   const SolveStatus st = detail::run_sweeps(f, o, ws, rep);
-  detail::finish_report(f, st, rep, t0);
+  detail::finish_report(f, st, rep, t0, &ws);
   return rep;
 }
 
@@ -417,7 +425,9 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
   rep.strategy = Strategy::Warm;
   std::optional<Film> start;
   if (o.fallback.substeps && f.attached()) start = f;
-  SolveStatus st = detail::warm_solve(f, centre, R, o, rep);
+  detail::SolveWorkspace ws;
+  SolveStatus st = detail::warm_solve(f, centre, R, o, ws, rep);
+  const detail::SolveWorkspace* last = &ws;
   const auto failed = [&] { return st != SolveStatus::Converged && st != SolveStatus::LoopCollapsed && f.attached(); };
   // (A failed sub-step continuation, BranchEnded, goes on to the descent flow: only it tells a
   // vanished state, whose loop collapses, from one the continuation could not reach.)
@@ -426,6 +436,7 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     f = *start;
     rep.strategy = Strategy::Substeps;
     st = continue_to_pose(f, centre, R, o, o.continuation, rep);
+    last = nullptr;
   }
   if (failed() && o.fallback.descent_flow) {
     // No attached equilibrium within reach: follow the descent at this pose and see whether the
@@ -443,8 +454,9 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     rep.sweeps += flow_rep.sweeps;
     rep.upkeeps += flow_rep.upkeeps;
     rep.residual = flow_rep.residual;
+    last = nullptr;
   }
-  detail::finish_report(f, st, rep, t0);
+  detail::finish_report(f, st, rep, t0, last);
   return rep;
 }
 

@@ -81,9 +81,12 @@ SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solv
 
 // Upkeep if the mesh asks, the predictor (or carrying the film) to (centre, R), then the sweeps:
 // one rung of equilibrate_at's ladder and one step of a continuation.
-SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, SolveReport& rep);
+SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, SolveWorkspace& ws,
+                       SolveReport& rep);
 
-void finish_report(const Film& f, SolveStatus st, SolveReport& rep,
-                   std::chrono::steady_clock::time_point t0);
+// Area, volume, status and time into the report; `last`, when given, is an evaluation of the film's
+// final positions (the one the solve ended on), which saves evaluating them again.
+void finish_report(const Film& f, SolveStatus st, SolveReport& rep, std::chrono::steady_clock::time_point t0,
+                   const SolveWorkspace* last = nullptr);
 
 }  // namespace sqfilm::detail

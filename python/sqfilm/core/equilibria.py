@@ -159,7 +159,8 @@ def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = Non
     if report.status == native().SolveStatus.loop_collapsed:
         raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the contact loop collapsed")
     iterations = report.iterations + (cont.iterations if cont is not None else 0)
-    return _result(cfg, film, report, iterations, report.seconds)
+    seconds = report.seconds + (cont.seconds if cont is not None else 0.0)
+    return _result(cfg, film, report, iterations, seconds)
 
 
 @dataclass(frozen=True)

@@ -265,8 +265,8 @@ class TrajectoryWriter:
         steps). A slot is marked invalid (step -1) while it is written, so a process killed at any
         moment leaves the other slot intact: written before a step's row, the checkpoint of the
         last complete row is always on disk. ``cone_reference`` is the film's cone-volume reference
-        ``(loop (m, 3), volume)`` (``Film.cone_reference``): the warm solver carries it from step to
-        step, so a film restored without it continues the run only to quadrature error."""
+        ``(loop (m, 3), volume, rebases)`` (``Film.cone_reference``): the warm solver carries it from
+        step to step, so a film restored without it continues the run only to quadrature error."""
         f = self._open_file()
         group = f.require_group("checkpoint").require_group(f"slot{int(step) % 2}")
         group.attrs["step"] = np.int64(-1)
@@ -288,6 +288,7 @@ class TrajectoryWriter:
         group.attrs["dp"] = float(dp)
         group.attrs["object_below"] = bool(object_below)
         group.attrs["cone_volume"] = float(cone_reference[1]) if cone_reference is not None else 0.0
+        group.attrs["cone_rebases"] = int(cone_reference[2]) if cone_reference is not None else 0
         f.flush()
         group.attrs["step"] = np.int64(step)
         f.flush()
@@ -412,7 +413,7 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
     """The film saved after ``step`` (default: the latest saved), or None if there is none::
 
         {"step": int, "state": str, "dp": float, "object_below": bool,
-         "vertices": (N, 3), "faces": (M, 3), "tags": (N,), "cone_reference": ((m, 3), float) or None}
+         "vertices": (N, 3), "faces": (M, 3), "tags": (N,), "cone_reference": ((m, 3), float, int) or None}
     """
     with open_for_reading(path) as f:
         if "checkpoint" not in f:
@@ -432,5 +433,5 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
                 "vertices": np.asarray(g["vertices"][...], dtype=np.float64),
                 "faces": np.asarray(g["faces"][...], dtype=np.int64),
                 "tags": np.asarray(g["tags"][...], dtype=np.int64),
-                "cone_reference": ((np.asarray(g["cone_loop"][...], dtype=np.float64), float(g.attrs["cone_volume"]))
-                                   if "cone_loop" in g else None)}
+                "cone_reference": ((np.asarray(g["cone_loop"][...], dtype=np.float64), float(g.attrs["cone_volume"]),
+                                    int(g.attrs.get("cone_rebases", 0))) if "cone_loop" in g else None)}

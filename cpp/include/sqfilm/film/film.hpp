@@ -7,7 +7,6 @@
 // vertices and faces() the dense face array; both, the boundary loops and the wall edges are
 // rebuilt by edit_topology() after every change of the connectivity.
 #pragma once
-#include <utility>
 #include <vector>
 
 #include "sqfilm/film/sizing.hpp"
@@ -101,13 +100,23 @@ class Film {
   // strip swept since (see cone_volume_change).  The value depends on the reference only through
   // quadrature error.  equilibrate resets it, so that a solve is a function of its input film;
   // the warm path (equilibrate_at) keeps it from pose to pose (a new fan costs as much as a warm
-  // pose), so it is part of the film's state: a checkpoint that must continue bit for bit saves
-  // it (cone_reference) and restores it (set_cone_reference).
+  // pose) and rebases it at each pose, so it is part of the film's state: a checkpoint that must
+  // continue bit for bit saves it (cone_reference) and restores it (set_cone_reference).
   // The cache makes const evaluation write: one Film must not be evaluated from two threads.
   void reset_cone_reference() const { cone_ref_.valid = false; }
-  // The reference loop (m, 3) in the body frame and its fan's cone volume; an empty loop if none.
-  std::pair<RowMatX3d, double> cone_reference() const;
-  void set_cone_reference(const RowMatX3d& loop_body, double volume);
+  // Makes the current loop the reference, its volume the present reference's plus the strip
+  // between the two (narrow when the loop moved little since: the strips of the evaluations that
+  // follow stay narrow and cheap).  Each rebase adds a strip's quadrature error (below 1e-11 for
+  // a pose step): after kMaxConeRebases of them the next evaluation makes a new fan instead.
+  void rebase_cone_reference() const;
+  static constexpr int kMaxConeRebases = 32;
+  struct ConeReferenceState {
+    RowMatX3d loop_body;  // (m, 3) in the body frame; empty: no reference
+    double volume = 0.0;
+    int rebases = 0;
+  };
+  ConeReferenceState cone_reference() const;
+  void set_cone_reference(const ConeReferenceState& state);
 
   // Move the object to a new pose; contact vertices are carried rigidly and re-projected.
   void set_object_pose(const Vec3& centre, const Mat3& R);
@@ -148,6 +157,7 @@ class Film {
     bool valid = false;
     RowMatX3d loop_body;  // R^T (loop - c): the reference loop in the object's body frame
     double volume = 0.0;
+    int rebases = 0;  // strips chained onto the last fan by rebase_cone_reference
   };
   mutable ConeReference cone_ref_;
   double cone_volume_lower(const RowMatX3d& loop) const;

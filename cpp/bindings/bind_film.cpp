@@ -100,7 +100,8 @@ void bind_film(py::module_& m) {
       .def_readwrite("shrink", &ContinuationOptions::shrink)
       .def_readwrite("max_step_iterations", &ContinuationOptions::max_step_iterations)
       .def_readwrite("start_slope", &ContinuationOptions::start_slope)
-      .def_readwrite("start_smoothing", &ContinuationOptions::start_smoothing);
+      .def_readwrite("start_smoothing", &ContinuationOptions::start_smoothing)
+      .def_readwrite("coarse_edge", &ContinuationOptions::coarse_edge);
   py::class_<FallbackOptions>(m, "FallbackOptions", "the ladder equilibrate_at climbs when a warm solve fails")
       .def(py::init<>())
       .def_readwrite("substeps", &FallbackOptions::substeps)
@@ -143,6 +144,7 @@ void bind_film(py::module_& m) {
       .def_readonly("strategy", &SolveReport::strategy)
       .def_readonly("reason", &SolveReport::reason)
       .def_readonly("iterations", &SolveReport::iterations)
+      .def_readonly("predictor_steps", &SolveReport::predictor_steps)
       .def_readonly("gradient_evaluations", &SolveReport::gradient_evaluations)
       .def_readonly("factorisations", &SolveReport::factorisations)
       .def_readonly("sweeps", &SolveReport::sweeps)

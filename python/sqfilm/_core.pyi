@@ -261,6 +261,7 @@ class ContinuationOptions:
     max_step_iterations: int
     start_slope: float
     start_smoothing: int
+    coarse_edge: float
     def __init__(self) -> None: ...
 
 class FallbackOptions:
@@ -318,6 +319,8 @@ class SolveReport:
     def reason(self) -> str: ...
     @property
     def iterations(self) -> int: ...
+    @property
+    def predictor_steps(self) -> int: ...
     @property
     def gradient_evaluations(self) -> int: ...
     @property

@@ -24,6 +24,7 @@ void pose_between(const Vec3& c0, const Mat3& R0, const Vec3& c1, const Mat3& R1
 
 void add_work(SolveReport& into, const SolveReport& step) {
   into.iterations += step.iterations;
+  into.predictor_steps += step.predictor_steps;
   into.gradient_evaluations += step.gradient_evaluations;
   into.factorisations += step.factorisations;
   into.sweeps += step.sweeps;
@@ -138,25 +139,55 @@ Mat3 symmetric_start_rotation(int lam, const Mat3& R) {
   return best;
 }
 
+namespace {
+
+// The sizing `levels` halvings coarser: every length doubled that many times.
+Sizing coarser(const Sizing& s, int levels) {
+  Sizing c = s;
+  const double k = std::ldexp(1.0, levels);
+  c.edge_near *= k;
+  c.edge_far *= k;
+  c.edge_min *= k;
+  return c;
+}
+
+// One level finer: the film's edges are twice their new targets, so one upkeep pass splits each
+// once (boundary midpoints on their surfaces), flips and averages; then the loops are spaced
+// evenly again.
+void refine_to(Film& f, const Sizing& s, const SolverOptions& opt, SolveReport& rep) {
+  f.set_sizing(s);
+  ++rep.upkeeps;
+  upkeep(f, opt.upkeep_options);
+  detail::even_out_loop(f, f.object_loop());
+  detail::even_out_loop(f, f.wall_loop());
+}
+
+}  // namespace
+
 Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, double target_volume,
                               const Sizing& sizing, const SolverOptions& opt, SolveReport& rep) {
   const auto t0 = std::chrono::steady_clock::now();
+  const ContinuationOptions& co = opt.continuation;
   const double mid = 0.5 * wall.height;
-  const double band = flat_band(object.lam(), opt.continuation.start_slope) * object.r_s();
+  const double band = flat_band(object.lam(), co.start_slope) * object.r_s();
   const Vec3 c_start(object.centre().x(), object.centre().y(), std::clamp(object.centre().z(), mid - band, mid + band));
   const Mat3 R_start = symmetric_start_rotation(object.lam(), object.rotation());
   const SuperQuadric start(object.lam(), object.r_s(), c_start, R_start);
   if (start.max_radius() >= wall.radius)
     throw Error("the object at (x0, y0) = (" + std::to_string(c_start.x()) + ", " + std::to_string(c_start.y()) +
                 ") reaches the tube wall");
-  Film f = make_attached_film(wall, start, mid, target_volume, sizing);
+  // Coarse to fine: the path is followed on a mesh up to coarse_edge, then refined level by
+  // level at the pose (the fine film starts from the coarse one's shape, a few Newton steps away).
+  int levels = 0;
+  if (opt.upkeep)
+    while (sizing.edge_near * std::ldexp(1.0, levels + 1) <= co.coarse_edge * (1.0 + 1e-9)) ++levels;
+  Film f = make_attached_film(wall, start, mid, target_volume, coarser(sizing, levels));
   // The Delaunay mesher refines the hole's edges below the target and its triangles are only as
-  // good as its angle bound: upkeep passes (collapses, flips, averaging that also evens out the
-  // boundary's spacing) until the connectivity settles make them as regular as the warm path
-  // keeps them.
-  // The averaging's boundary sliding evens the contact loop's spacing only slowly, and an uneven
-  // loop is what breaks a symmetric film's symmetry (torques of 1e-3 of the force): the loops
-  // are evened out in one go, and the interior follows by a few more averaging passes.
+  // good as its angle bound: upkeep passes (collapses, flips, averaging) until the connectivity
+  // settles make them as regular as the warm path keeps them.  The averaging's boundary sliding
+  // evens the contact loop's spacing only slowly, and an uneven loop is what breaks a symmetric
+  // film's symmetry (torques of 1e-3 of the force): the loops are evened out in one go, and the
+  // interior follows by a few more averaging passes.
   if (opt.upkeep) {
     for (int pass = 0; pass < 4; ++pass) {
       ++rep.upkeeps;
@@ -164,7 +195,7 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
     }
     detail::even_out_loop(f, f.object_loop());
     detail::even_out_loop(f, f.wall_loop());
-    vertex_average(f, VertexAverageOptions{opt.continuation.start_smoothing, opt.upkeep_options.smooth_relax});
+    vertex_average(f, VertexAverageOptions{co.start_smoothing, opt.upkeep_options.smooth_relax});
     equiangulate(f);
   }
   SolverOptions o = opt;
@@ -185,8 +216,23 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
       return f;
     }
   }
-  SolveStatus st = continue_to_pose(f, c_start, object.rotation(), o, opt.continuation, rep);
-  if (st == SolveStatus::Converged) st = continue_to_pose(f, object.centre(), object.rotation(), o, opt.continuation, rep);
+  SolveStatus st = continue_to_pose(f, c_start, object.rotation(), o, co, rep);
+  if (st == SolveStatus::Converged) st = continue_to_pose(f, object.centre(), object.rotation(), o, co, rep);
+  for (int level = levels - 1; level >= 0; --level) {
+    if (st != SolveStatus::Converged && st != SolveStatus::BranchEnded) break;
+    refine_to(f, coarser(sizing, level), o, rep);
+    detail::SolveWorkspace ws;
+    SolveReport step;
+    const SolveStatus at = detail::run_sweeps(f, o, ws, step);
+    add_work(rep, step);
+    if (at != SolveStatus::Converged) {
+      st = at;
+      break;
+    }
+    // Where the coarse branch ended short of the pose (its fold is a little off the fine mesh's),
+    // the finer mesh goes on from there.
+    if (st == SolveStatus::BranchEnded) st = continue_to_pose(f, object.centre(), object.rotation(), o, co, rep);
+  }
   detail::finish_report(f, st, rep, t0);
   return f;
 }

@@ -92,6 +92,7 @@ void predict_pose(Film& f, const Vec3& centre, const Mat3& R, const SolverOption
   ws.reuse_left = o.predictor.corrector_reuses ? o.reuse_steps : 0;
   ws.last_residual = std::numeric_limits<double>::infinity();
   ++rep.iterations;
+  ++rep.predictor_steps;
 }
 
 }  // namespace sqfilm

@@ -19,7 +19,7 @@ from .native import native
 from .results import EquilibriumResult, FilmForces
 from .rotations import axis_rotation
 
-__all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object",
+__all__ = ["equilibrium", "virtual_work", "film_virtual_work", "VirtualWork", "solver_options", "make_object",
            "build_film", "solve", "sizing", "pierces", "film_forces"]
 
 
@@ -191,22 +191,29 @@ class VirtualWork:
 def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = None,
                  step: float = 2e-3) -> VirtualWork:
     """Independent estimate of the film's force and torque: -2γ dA/dpose at fixed bubble volumes."""
-    C = native()
     centre = np.asarray(cfg.initial_centre() if centre is None else centre, dtype=float)
     R = np.asarray(cfg.initial_rotation() if R is None else R, dtype=float)
     obj = make_object(cfg, centre, R)
     film, _ = build_film(cfg, obj, attached)
     solve(cfg, film)
+    return film_virtual_work(cfg, film, step)
+
+
+def film_virtual_work(cfg: Config, film, step: float = 2e-3) -> VirtualWork:
+    """:func:`virtual_work` of an equilibrated ``film`` (polished in place on its mesh first)."""
+    C = native()
+    centre = np.array(film.object.centre, dtype=float)
+    R = np.array(film.object.R, dtype=float)
     # Polish on the final mesh without upkeep, so every perturbed film shares its connectivity.
-    tight = cfg.replace(grad_tol=min(cfg.grad_tol, 1e-10))
-    solve(tight, film, upkeep=False)
+    tight = solver_options(cfg.replace(grad_tol=min(cfg.grad_tol, 1e-10)), upkeep=False)
+    film.equilibrate(tight)
     forces = film_forces(cfg, film)
     tension = 2.0 * cfg.gamma
 
     def area_at(c, Rm):
+        # Warm from the polished film: the predictor's first-order response to the small move.
         g = film.copy()
-        g.set_object_pose(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float))
-        r = solve(tight, g, upkeep=False)
+        r = g.equilibrate_at(np.asarray(c, dtype=float), np.asarray(Rm, dtype=float), tight)
         if r.status != C.SolveStatus.converged:
             raise RuntimeError(f"virtual work: perturbed equilibrium did not converge ({r.reason}, "
                                f"residual {r.residual:.2e})")

@@ -28,6 +28,9 @@ struct ContinuationOptions {
   // ... and first keeps the mesher's film, spaces its boundary loops evenly and averages its
   // interior this many more passes.
   int start_smoothing = 8;
+  // ... and follows the path on a mesh coarser by halvings of the edge, up to this edge near the
+  // object, refining it at the pose (a finer sizing than this costs the path at its fine mesh).
+  double coarse_edge = 0.08;
 };
 
 struct SolverOptions;

@@ -91,7 +91,8 @@ struct SolveReport {
   SolveStatus status = SolveStatus::MaxIterations;
   Strategy strategy = Strategy::Direct;
   std::string reason;
-  int iterations = 0;  // Newton / gradient iterations over all sweeps, the predictor step included
+  int iterations = 0;  // Newton / gradient iterations over all sweeps, the predictor steps included
+  int predictor_steps = 0;  // of which the predictor's (one linear solve each, solver/predictor.hpp)
   int gradient_evaluations = 0;  // film evaluations (area, volume and their gradients)
   int factorisations = 0;
   int sweeps = 0;

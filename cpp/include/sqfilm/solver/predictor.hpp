@@ -23,8 +23,10 @@ struct PredictorOptions {
   // then only carried with the object.
   double max_shift = 1e-2;
   // The first corrector step may reuse the prediction's factorisation (the Hessian of the previous
-  // pose: it changes little over one pose step), as SolverOptions::reuse_steps allows.
-  bool corrector_reuses = true;
+  // pose), as SolverOptions::reuse_steps allows.  Off by default: the first corrector step
+  // converges quadratically only on the new Hessian (measured, lam = 10 descent at dz = 0.01:
+  // 2.9 steps per pose with a new factorisation first, 3.6 with the old one reused).
+  bool corrector_reuses = false;
 };
 
 struct SolverOptions;

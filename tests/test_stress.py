@@ -1,0 +1,52 @@
+"""The stress set: from-scratch attached equilibria over the whole pose space.
+
+200 poses drawn with a fixed seed (tests/stress_set.py): lam in {2, 4, 6, 10, 20}, orientations
+uniform on SO(3), (x0, y0) uniform over r_xy <= 1.5, four heights per orientation drawn between
+the attachment and the detachment of that pose's own descent. Each pose is solved from scratch
+(the core's continuation from the object centred on the rest plane), and must:
+
+* converge (status converged, residual below the solver's tolerance);
+* give a mesh that passes the validity check (connectivity, boundary vertices on their surfaces to
+  1e-12), keeps every triangle angle above 15 degrees (the bound stated for every film) and does
+  not intersect itself (CGAL);
+* give the film's generalised force (F, tau / r_s) (contact-line network force + pressure force,
+  and their torques) within 1 % of virtual work's (-2 gamma dA/dc, -2 gamma dA/dangle): the
+  derivatives of the area at fixed volumes by central differences of equilibria on the same mesh,
+  which never look at the contact line. Force and torque are each held to 1 % of that one scale:
+  a tilted object near mid-height feels mostly a torque, and there the force alone is small
+  (down to 0.06 against a median of 2.75) while its error stays at the mesh's absolute level
+  (median 2.6e-3 over the set). docs/validation.md section 4 gives the set's errors and the old
+  solver's failures on it.
+
+Ten chunks of five orientations each, so that pytest-xdist spreads the work (about 15 s of CPU per
+chunk).
+"""
+
+import numpy as np
+import pytest
+
+from sqfilm.core import equilibria
+
+import stress_set
+
+CHUNKS = 10
+
+
+@pytest.mark.parametrize("chunk", range(CHUNKS))
+def test_every_pose_of_the_stress_set_converges_from_scratch(chunk):
+    for k in range(chunk, stress_set.DESCENTS, CHUNKS):
+        for pose in stress_set.poses_of_descent(k):
+            cfg = pose.config()
+            where = f"descent {k}: lam {pose.lam}, centre {np.round(pose.centre, 4).tolist()}"
+            obj = equilibria.make_object(cfg, pose.centre, pose.R)
+            film, cont = equilibria.build_film(cfg, obj, attached=True)
+            report = equilibria.solve(cfg, film)
+            assert cont.converged and report.converged, f"{where}: {report.reason}"
+            assert report.residual < cfg.grad_tol, where
+            film.validate(1e-12)
+            assert film.quality().min_angle_deg > 15.0, where
+            assert not film.self_intersects(), where
+            vw = equilibria.film_virtual_work(cfg, film)
+            scale = np.linalg.norm(np.concatenate([vw.force, vw.torque / cfg.r_s]))
+            assert np.linalg.norm(vw.force_difference) <= 0.01 * scale, where
+            assert np.linalg.norm(vw.torque_difference) / cfg.r_s <= 0.01 * scale, where

@@ -18,8 +18,8 @@ the attachment and the detachment of that pose's own descent. Each pose is solve
   (median 2.6e-3 over the set). docs/validation.md section 4 gives the set's errors and the old
   solver's failures on it.
 
-Ten chunks of five orientations each, so that pytest-xdist spreads the work (about 15 s of CPU per
-chunk).
+Ten chunks of five orientations each (one of each lam), so that pytest-xdist spreads the work
+(15-20 s of CPU per chunk: half the descents, half the from-scratch solves).
 """
 
 import numpy as np
@@ -34,7 +34,8 @@ CHUNKS = 10
 
 @pytest.mark.parametrize("chunk", range(CHUNKS))
 def test_every_pose_of_the_stress_set_converges_from_scratch(chunk):
-    for k in range(chunk, stress_set.DESCENTS, CHUNKS):
+    per_chunk = stress_set.DESCENTS // CHUNKS
+    for k in range(chunk * per_chunk, (chunk + 1) * per_chunk):
         for pose in stress_set.poses_of_descent(k):
             cfg = pose.config()
             where = f"descent {k}: lam {pose.lam}, centre {np.round(pose.centre, 4).tolist()}"

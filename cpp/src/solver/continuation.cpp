@@ -151,13 +151,19 @@ Sizing coarser(const Sizing& s, int levels) {
   return c;
 }
 
-// One level finer: the film's edges are twice their new targets, so one upkeep pass splits each
-// once (boundary midpoints on their surfaces), flips and averages; then the loops are spaced
-// evenly again.
+// One level finer: every edge split once (boundary midpoints on their surfaces), then flips and
+// averaging.  Splitting only the edges beyond the upkeep's threshold would leave the shorter
+// coarse edges whole: the refined film would be coarser than the mesher's at the same sizing (a
+// quarter fewer faces at edge 0.04), and a different mesh family at each level breaks the
+// convergence under refinement (the sphere's area at 0.08 / 0.04 / 0.02 then converges at order
+// 0.4 instead of 1.6).  Then the loops are spaced evenly again.
 void refine_to(Film& f, const Sizing& s, const SolverOptions& opt, SolveReport& rep) {
   f.set_sizing(s);
   ++rep.upkeeps;
-  upkeep(f, opt.upkeep_options);
+  UpkeepOptions every_edge = opt.upkeep_options;
+  every_edge.split_ratio = 0.0;
+  every_edge.collapse = false;
+  upkeep(f, every_edge);
   detail::even_out_loop(f, f.object_loop());
   detail::even_out_loop(f, f.wall_loop());
 }

@@ -52,7 +52,7 @@ def fall_row(name, cfg):
         wall = time.perf_counter() - t0
     att = [r for r in traj.rows if r["attached"]]
     return {
-        "case": name, "edge": cfg.edge, "status": traj.status, "wall_s": wall, "steps": tracker.steps,
+        "case": name, "edge": cfg.edge, "status": traj.status.kind.value, "wall_s": wall, "steps": tracker.steps,
         "attached": tracker.attached_steps, "ms_per_attached_step": 1e3 * wall / max(1, tracker.attached_steps),
         "iter_per_step": tracker.iterations / max(1, tracker.steps),
         "grad_per_attached_step": tracker.evaluations / max(1, tracker.attached_steps),

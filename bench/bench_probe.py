@@ -15,7 +15,7 @@ import numpy as np
 
 import sqfilm
 from sqfilm.engine.probe import descent_poses
-from sqfilm.engine.tracker import FilmTracker
+from sqfilm.engine.tracker import FilmState, FilmTracker
 
 
 def main() -> None:
@@ -39,7 +39,7 @@ def main() -> None:
             raise SystemExit(f"pose at z0 = {c[2]:.3f} did not converge: {res.reason}")
     total = time.perf_counter() - t_all
     times, evals, iters = map(np.asarray, (times, evals, iters))
-    att = np.array([s == "attached" for s in states])
+    att = np.array([s is FilmState.ATTACHED for s in states])
     print(f"lam = {args.lam}, edge = {args.edge}, dz = {args.dz}: {len(times)} poses in {total:.1f} s")
     print(f"{'poses':>10} {'n':>5} {'ms/pose':>9} {'median ms':>10} {'grad evals':>11} {'Newton its':>11}")
     for name, m in (("all", np.ones_like(att)), ("attached", att), ("free", ~att)):

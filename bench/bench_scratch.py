@@ -2,7 +2,7 @@
 agreement and mesh quality per pose, and the median and worst time.
 
     PYTHONPATH=python python bench/bench_scratch.py --write-poses poses.json     # heights from this core's descents
-    PYTHONPATH=python python bench/bench_scratch.py --poses poses.json [--csv out.csv]
+    PYTHONPATH=python python bench/bench_scratch.py --poses poses.json [--csv out.csv] [--no-virtual-work]
 
 The first form runs the stress set's descents (the heights between attachment and detachment of
 each pose's own descent) and saves the poses; the second solves every pose from scratch with
@@ -37,7 +37,7 @@ def write_poses(path: Path, descents: int) -> None:
     path.write_text(json.dumps(poses))
 
 
-def solve_pose(p: dict) -> dict:
+def solve_pose(p: dict, check_virtual_work: bool = True) -> dict:
     centre, R = np.array(p["centre"]), np.array(p["R"])
     cfg = sqfilm.Config(lam=p["lam"], x0=float(centre[0]), y0=float(centre[1]), z0=float(centre[2]))
     row = {"descent": p["descent"], "lam": p["lam"], "x0": centre[0], "y0": centre[1], "z0": centre[2]}
@@ -49,6 +49,8 @@ def solve_pose(p: dict) -> dict:
     except Exception as exc:  # a from-scratch failure is a result here, not an error
         row.update(seconds=time.perf_counter() - t0, status=f"error: {' '.join(str(exc).split())}",
                    converged=False, iterations=-1, faces=-1)
+        return row
+    if not check_virtual_work:
         return row
     try:
         vw = sqfilm.virtual_work(cfg, centre=centre, R=R, attached=True)
@@ -68,6 +70,8 @@ def main() -> None:
     ap.add_argument("--descents", type=int, default=50)
     ap.add_argument("--poses", type=Path, help="solve the poses of this file")
     ap.add_argument("--csv", type=Path)
+    ap.add_argument("--no-virtual-work", action="store_true",
+                    help="time and status only (virtual work costs a dozen more solves per pose)")
     args = ap.parse_args()
     if args.write_poses:
         write_poses(args.write_poses, args.descents)
@@ -75,16 +79,20 @@ def main() -> None:
     poses = json.loads(args.poses.read_text())
     rows = []
     for k, p in enumerate(poses):
-        row = solve_pose(p)
+        row = solve_pose(p, not args.no_virtual_work)
         rows.append(row)
         print(f"{k:3d} lam {row['lam']:2d} z0 {row['z0']:.4f} {row['seconds']:7.3f} s {row['status'][:60]}"
               f"  F err {row.get('force_error', math.nan):.1e}", flush=True)
     t = np.array([r["seconds"] for r in rows])
     ok = [r for r in rows if r["converged"]]
     fe = np.array([r.get("force_error", math.nan) for r in ok])
+    tc = np.array([r["seconds"] for r in ok])
     print(f"\n{len(rows)} poses: {len(ok)} converged; time median {np.median(t):.3f} s, worst {t.max():.3f} s, "
-          f"total {t.sum():.1f} s; force vs virtual work: median {np.nanmedian(fe):.1e}, worst {np.nanmax(fe):.1e}, "
-          f"over 1 %: {int(np.sum(fe > 0.01))}")
+          f"total {t.sum():.1f} s; converged ones: median {np.median(tc) if len(tc) else math.nan:.3f} s, "
+          f"worst {tc.max() if len(tc) else math.nan:.3f} s")
+    if np.isfinite(fe).any():
+        print(f"force vs virtual work: median {np.nanmedian(fe):.1e}, worst {np.nanmax(fe):.1e}, "
+              f"over 1 %: {int(np.sum(fe > 0.01))}")
     for r in rows:
         if not r["converged"] or r.get("force_error", 0) > 0.01:
             print(f"  failed: descent {r['descent']} lam {r['lam']} ({r['x0']:.3f}, {r['y0']:.3f}, {r['z0']:.4f}): "

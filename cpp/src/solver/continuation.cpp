@@ -156,7 +156,7 @@ Sizing coarser(const Sizing& s, int levels) {
 // coarse edges whole: the refined film would be coarser than the mesher's at the same sizing (a
 // quarter fewer faces at edge 0.04), and a different mesh family at each level breaks the
 // convergence under refinement (the sphere's area at 0.08 / 0.04 / 0.02 then converges at order
-// 0.4 instead of 1.6).  Then the loops are spaced evenly again.
+// 0.4 instead of 2.0).  Then the loops are spaced evenly again.
 void refine_to(Film& f, const Sizing& s, const SolverOptions& opt, SolveReport& rep) {
   f.set_sizing(s);
   ++rep.upkeeps;

@@ -6,13 +6,14 @@ import os
 from pathlib import Path
 from typing import Dict, List, Optional, Union
 
-from ..figures import make_figures
+from ...io.outputs import atomic_output
+from ..figures import figure_files, make_figures
 from ..rundata import find_sweeps
 from .claims import evaluate
 from .notes import VALIDATION_SECTIONS, Note
 from .rules import VERDICTS, Results, sphere_run
 
-__all__ = ["write_report", "FIGURE_CAPTIONS", "place_validation", "validation_source"]
+__all__ = ["write_report", "report_files", "FIGURE_CAPTIONS", "place_validation", "validation_source"]
 
 
 def _cell(text: str) -> str:
@@ -25,7 +26,13 @@ COPY_MARK = "<!-- copied here by sqfilm report: the validation the report's note
 
 def validation_source() -> Optional[Path]:
     """docs/validation.md as shipped: the package's copy, else the source tree's (a development
-    checkout); None if neither is there."""
+    checkout); None if neither is there.
+
+    Returns
+    -------
+    Path or None
+        The file.
+    """
     package = Path(__file__).resolve().parents[2]
     for candidate in (package / "docs" / "validation.md", package.parents[1] / "docs" / "validation.md"):
         if candidate.is_file():
@@ -37,7 +44,18 @@ def place_validation(out_dir: Path) -> str:
     """Make the validation document the report links to reachable from ``out_dir`` and return the
     link: ``validation.md`` next to the report, copied there unless it is already the source itself
     (the repository's docs/) or a file the user put there (left alone); a copy made by an earlier
-    report is refreshed."""
+    report is refreshed.
+
+    Parameters
+    ----------
+    out_dir : Path
+        The report's directory.
+
+    Returns
+    -------
+    str
+        The link to use.
+    """
     target = out_dir / "validation.md"
     source = validation_source()
     if source is None:
@@ -52,9 +70,8 @@ def place_validation(out_dir: Path) -> str:
         if not ours:
             return "validation.md"  # the user's own file of that name: never overwritten
     text = COPY_MARK + "\n\n" + source.read_text(encoding="utf-8")
-    tmp = target.with_name(target.name + ".part")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(target)
+    with atomic_output(target, overwrite=True) as tmp:  # only our own copy is ever replaced
+        tmp.write_text(text, encoding="utf-8")
     return "validation.md"
 
 
@@ -82,10 +99,56 @@ FIGURE_CAPTIONS = {
 }
 
 
-def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: Optional[Union[str, Path]] = None) -> Path:
+def report_files(root: Union[str, Path], out_md: Union[str, Path],
+                 figures_dir: Optional[Union[str, Path]] = None) -> List[Path]:
+    """Every file :func:`write_report` may write (the markdown, then the figures), without
+    drawing anything: what a command checks before it starts.
+
+    Parameters
+    ----------
+    root : str or Path
+        A sweep directory or a directory of them.
+    out_md : str or Path
+        The report to write.
+    figures_dir : str or Path, optional
+        Where its figures go.
+
+    Returns
+    -------
+    list of Path
+        The files.
+    """
+    root, out_md = Path(root), Path(out_md)
+    figures_dir = Path(figures_dir) if figures_dir is not None else out_md.parent / "figures"
+    files = [out_md]
+    for s in find_sweeps(root):
+        files += figure_files(s.directory, figures_dir, prefix="reproduction_")
+    return files
+
+
+def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: Optional[Union[str, Path]] = None,
+                 overwrite: bool = False) -> Path:
     """Write the reproduction report of the sweeps under ``root`` to ``out_md`` (figures into
     ``figures_dir``, default ``figures/`` next to it, named ``reproduction_*``); returns its path.
-    ValueError if ``root`` holds no sweep."""
+    ValueError if ``root`` holds no sweep. Every file is written whole or not at all, and an
+    existing one replaced only if ``overwrite`` (:func:`report_files` lists them beforehand).
+
+    Parameters
+    ----------
+    root : str or Path
+        A sweep directory or a directory of them.
+    out_md : str or Path
+        The report to write.
+    figures_dir : str or Path, optional
+        Where its figures go.
+    overwrite : bool, optional
+        Replace the report, its figures and its validation copy if they exist.
+
+    Returns
+    -------
+    Path
+        ``out_md``.
+    """
     from ... import __version__
 
     root = Path(root)
@@ -99,7 +162,7 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
     for kind, s in res.by_kind.items():  # one sweep per kind: files reproduction_<kind>_<figure>
         figures[kind] = make_figures(s.directory, figures_dir, prefix="reproduction_",
                                      sphere=sphere.path if (kind == "orientation" and sphere is not None
-                                                            and sphere.exists) else None)
+                                                            and sphere.exists) else None, overwrite=overwrite)
     findings = evaluate(res)
     link = place_validation(out_md.parent)
 
@@ -174,9 +237,8 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
             lines.append("")
             lines.append(f"![{key}]({rel})")
             lines.append("")
-    tmp = out_md.with_name(out_md.name + ".part")
-    tmp.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
-    tmp.replace(out_md)
+    with atomic_output(out_md, overwrite=overwrite) as tmp:
+        tmp.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
     return out_md
 
 

@@ -60,13 +60,15 @@ def descents(seed: int = SEED, n: int = DESCENTS) -> List[Tuple[int, np.ndarray,
 
 
 def attached_range(lam: int, R: np.ndarray, x0: float, y0: float, dz: float = DESCENT_DZ):
-    """(first attached z0, last attached z0) of the descent of this pose, and the descent's
-    largest step count. The path starts with the object clear of the film and ends at detachment
-    or where the object would come within 2 d_c of the base."""
+    """(first attached z0, last attached z0) of the descent of this pose. The path starts with the
+    object clear of the film and ends at detachment or where the object would come within 2 d_c of
+    the base (or lower than object_reach above it, where some orientation would leave the tube)."""
     cfg = sqfilm.Config(lam=lam, x0=x0, y0=y0)
     top = equilibria.make_object(cfg, [x0, y0, 6.0], R)
     z_start = cfg.flat_height_above + (6.0 - top.z_min()) + 2 * cfg.d_c
-    z_floor = (6.0 - top.z_min()) + 2 * cfg.d_c
+    # A path's end must keep the object inside the tube in every orientation (Config's z0 range:
+    # above object_reach); the 2 d_c floor of a flat-lying object is lower than that.
+    z_floor = max((6.0 - top.z_min()) + 2 * cfg.d_c, cfg.object_reach + 1e-9)
     tracker = FilmTracker(cfg)
     first = last = None
     for c, _ in descent_poses(cfg, z_start, z_floor, dz):

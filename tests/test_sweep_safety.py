@@ -13,6 +13,9 @@ import pytest
 
 PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
 SWEEP = ["sweep", "shape", "--select", "lam02", "lam04", "--edge", "0.3", "--epsilon", "0.005", "--quiet"]
+# The same sweep with five times the steps: its falls must outlast the checks made while they run
+# (at ε = 0.005 the warm solver finishes the sphere's fall before the sweep is killed).
+LONG_SWEEP = [*SWEEP[:-3], "--epsilon", "0.001", "--quiet"]
 
 
 def _env(**extra):
@@ -78,7 +81,7 @@ def test_workers_die_with_a_killed_sweep_and_a_rerun_completes_it(tmp_path, asse
     run at once completes the sweep: no run fails on a lock, both files end detached."""
     from sqfilm.io.h5io import load
 
-    proc = subprocess.Popen([sys.executable, "-m", "sqfilm", *SWEEP, "--workers", "2", "--out", "sw"], cwd=tmp_path,
+    proc = subprocess.Popen([sys.executable, "-m", "sqfilm", *LONG_SWEEP, "--workers", "2", "--out", "sw"], cwd=tmp_path,
                             env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     files = [tmp_path / "sw" / "runs" / f"{name}.h5" for name in ("lam02", "lam04")]
     deadline = time.monotonic() + 120
@@ -91,7 +94,7 @@ def test_workers_die_with_a_killed_sweep_and_a_rerun_completes_it(tmp_path, asse
             except ValueError:  # not there yet
                 continue
         assert proc.poll() is None, "the sweep ended before it could be killed: " + proc.stderr.read()
-        second = sqfilm([*SWEEP, "--workers", "1", "--out", "sw"], tmp_path)
+        second = sqfilm([*LONG_SWEEP, "--workers", "1", "--out", "sw"], tmp_path)
         assert_one_line_error(second, "being written by another process")
         workers = [p for p in _children(proc.pid) if _alive(p)]
         assert len(workers) >= 2, workers  # the two pool workers (and multiprocessing's resource tracker)
@@ -106,7 +109,7 @@ def test_workers_die_with_a_killed_sweep_and_a_rerun_completes_it(tmp_path, asse
             proc.kill()
         proc.stderr.close()
     assert {load(f)["status"] for f in files} == {"running"}
-    again = sqfilm([*SWEEP, "--workers", "2", "--out", "sw"], tmp_path)
+    again = sqfilm([*LONG_SWEEP, "--workers", "2", "--out", "sw"], tmp_path)
     assert again.returncode == 0, again.stderr
     assert "2 resumed" in again.stdout and "0 failed" in again.stdout, again.stdout
     assert {load(f)["status"] for f in files} == {"detached"}

@@ -1,8 +1,9 @@
 """The equilibrated film for one fixed pose of the object.
 
 This is the thin layer between :class:`~sqfilm.Config` and the C++ core: it builds the constraint
-surfaces and the initial film, reaches attached states by continuation from a piercing pose, runs
-the minimiser, and packs forces and mesh into an :class:`~sqfilm.results.EquilibriumResult`.
+surfaces and the initial film (an attached one by the core's continuation from a pose where the
+attached state is known exactly), runs the minimiser, and packs forces and mesh into an
+:class:`~sqfilm.results.EquilibriumResult`.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from .native import native
 from .results import EquilibriumResult, FilmForces
 from .rotations import axis_rotation
 
-__all__ = ["equilibrium", "virtual_work", "VirtualWork", "solver_options", "make_object", "as_centre", "as_rotation",
+__all__ = ["equilibrium", "virtual_work", "film_virtual_work", "VirtualWork", "solver_options", "make_object", "as_centre", "as_rotation",
            "as_attached", "build_film", "solve", "sizing", "pierces", "film_forces", "corrected_state"]
 
 # How far inside the object the plane z = h/2 must cut for the flat cut to be a safe start of an
@@ -197,12 +198,13 @@ def pierces(cfg: Config, obj, margin: float = 0.0) -> bool:
 
 
 def build_film(cfg: Config, obj, attached: Optional[bool] = None):
-    """An initial film for the pose of ``obj`` (not yet equilibrated except along a continuation).
+    """An initial film for the pose of ``obj``.
 
     ``attached=None``: attached iff the object crosses the rest plane z = h/2. ``True``: the
-    attached state, reached by continuation from a pose whose cut by the rest plane is deep
-    enough. ``False``: the free flat film (above or below the object).
-    Returns ``(film, report)`` with the last solver report of the continuation (or None).
+    attached state, equilibrated, reached by the core's continuation from the object centred on
+    the rest plane (RuntimeError if the attached branch ends before the pose: no attached state
+    there; a film that did not converge within the solver's budget is returned with its report).
+    ``False``: the free flat film (above or below the object).
 
     Parameters
     ----------
@@ -218,11 +220,15 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
     film : sqfilm._core.Film
         The initial film.
     report : sqfilm._core.SolveReport or None
-        The last solver report of the continuation, None without one.
+        The continuation's solver report, None for a free film.
+
+    Raises
+    ------
+    RuntimeError
+        If ``attached`` and the attached branch ends before the pose.
     """
     C = native()
     wall = C.Cylinder(cfg.r_c, cfg.h)
-    plane = 0.5 * cfg.h
     if attached is None:
         attached = pierces(cfg, obj)
     if not attached:
@@ -237,27 +243,13 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
                              f"film (z = {cfg.flat_height_above:.4f} above it, {cfg.flat_height_below:.4f} below)")
         return C.Film.make_free(wall, obj, z_film, cfg.target_volume, sizing(cfg)), None
 
-    # Attached: start where the rest plane cuts the object at least _CUT_MARGIN deep, then move the
-    # object back to the requested height in small steps, re-equilibrating each time.
-    c = np.array(obj.centre)
-    below = c[2] - obj.z_min()  # extent of the object below / above its centre
-    above = obj.z_max() - c[2]
-    m = _CUT_MARGIN * cfg.r_s
-    z_start = min(max(c[2], plane - above + m), plane + below - m)
-    start_obj = C.SuperQuadric(cfg.lam, cfg.r_s, np.array([c[0], c[1], z_start]), obj.R)
-    film = C.Film.make_attached(wall, start_obj, plane, cfg.target_volume, sizing(cfg))
-    if z_start == c[2]:
-        return film, None
-    report = None
-    opts = solver_options(cfg)
-    n = max(1, int(math.ceil(abs(c[2] - z_start) / _CONTINUATION_STEP)))
-    for k in range(n + 1):
-        z = z_start + (c[2] - z_start) * k / n
-        film.set_object_pose(np.array([c[0], c[1], z]), obj.R)
-        report = film.equilibrate(opts)
-        if report.status == C.SolveStatus.loop_collapsed:
-            raise RuntimeError(f"no attached state at z0 = {c[2]:g}: the contact loop collapsed at z0 = {z:.4f} "
-                               "during the continuation from a piercing pose")
+    # Attached: the core's continuation from the object centred on the rest plane with its axes on
+    # the world's (the flat film is then an equilibrium), rotated and moved to the pose.
+    film, report = C.Film.attached_by_continuation(wall, obj, cfg.target_volume, sizing(cfg), solver_options(cfg))
+    if report.status in (C.SolveStatus.branch_ended, C.SolveStatus.loop_collapsed):
+        reached = film.object.centre
+        raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the attached branch ends at "
+                           f"z0 = {reached[2]:.4f} ({report.reason}) on the way from the centred pose")
     return film, report
 
 
@@ -414,7 +406,8 @@ def equilibrium(cfg: Config, centre=None, R=None, attached: Optional[bool] = Non
     if report.status == native().SolveStatus.loop_collapsed:
         raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the contact loop collapsed")
     iterations = report.iterations + (cont.iterations if cont is not None else 0)
-    return _result(cfg, film, report, iterations, report.seconds)
+    seconds = report.seconds + (cont.seconds if cont is not None else 0.0)
+    return _result(cfg, film, report, iterations, seconds)
 
 
 @dataclass(frozen=True)
@@ -494,7 +487,6 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
     VirtualWork
         Both estimates of the force and torque.
     """
-    C = native()
     cfg = require_config(cfg)
     centre = cfg.initial_centre() if centre is None else as_centre(centre)
     R = cfg.initial_rotation() if R is None else as_rotation(R)
@@ -504,6 +496,29 @@ def virtual_work(cfg: Config, centre=None, R=None, attached: Optional[bool] = No
     obj = make_object(cfg, centre, R)
     film, _ = build_film(cfg, obj, attached)
     solve(cfg, film)
+    return film_virtual_work(cfg, film, step)
+
+
+def film_virtual_work(cfg: Config, film, step: float = 2e-3) -> VirtualWork:
+    """:func:`virtual_work` of an equilibrated ``film`` (polished in place on its mesh first).
+
+    Parameters
+    ----------
+    cfg : Config
+        The run's parameters.
+    film : sqfilm._core.Film
+        An equilibrated film; polished in place, without upkeep.
+    step : float, optional
+        The central-difference step [r_s, and rad for the rotations].
+
+    Returns
+    -------
+    VirtualWork
+        Both estimates of the force and torque.
+    """
+    C = native()
+    centre = np.array(film.object.centre, dtype=float)
+    R = np.array(film.object.R, dtype=float)
     # Polish on the final mesh without upkeep, so every perturbed film shares its connectivity.
     tight = cfg.replace(grad_tol=min(cfg.grad_tol, 1e-10))
     report = solve(tight, film, upkeep=False)

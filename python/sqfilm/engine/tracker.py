@@ -5,10 +5,14 @@ the quasi-static fall (:mod:`sqfilm.engine.fall`): it warm-starts each equilibri
 film and detects the two topological events:
 
 * attach: the free film is flat before contact, so the object is within ``d_c`` of it exactly when
-  ``z_min(object) - z_film < d_c``; the attached state is then built by continuation from a pose
-  that the rest plane cuts deeply (the main state, not the small-neck saddle);
+  ``z_min(object) - z_film < d_c``; the attached state is then built by the core's continuation
+  from the object centred on the rest plane (the main state, not the small-neck saddle);
 * detach: the contact loop shrinks over the top of the object until the solver reports it
   collapsed (no attached equilibrium); the hole is closed and the free film re-equilibrated.
+
+Each attached step is one call of the core's ``Film.equilibrate_at``: it predicts the film at the
+new pose from the previous equilibrium, solves, and when that fails climbs its own ladder (sub-steps
+of the pose change, then the descent flow that tells a hard step from detachment).
 """
 
 from __future__ import annotations
@@ -103,23 +107,20 @@ class FilmTracker:
         self._C = native()
 
     def solver_options(self, warm: bool = False):
-        """The solver options of a step: those of the config; a warm start from the previous
-        pose's film needs one averaging sweep instead of three.
+        """The solver options of a step: those of the config (the core's warm path,
+        Film.equilibrate_at, carries its own predictor and fallback ladder).
 
         Parameters
         ----------
         warm : bool, optional
-            Whether the solve starts from the previous pose's film.
+            Whether the solve starts from the previous pose's film (the options are the same).
 
         Returns
         -------
         sqfilm._core.SolverOptions
             The options.
         """
-        o = equilibria.solver_options(self.cfg)
-        if warm:
-            o.smooth_sweeps = 1
-        return o
+        return equilibria.solver_options(self.cfg)
 
     def fixed_mesh_options(self, jiggle: float = 0.0, seed: int = 0):
         """Solver options that equilibrate the film on its mesh as it stands (no upkeep, every
@@ -175,7 +176,8 @@ class FilmTracker:
 
     def restore_checkpoint(self, checkpoint: dict, centre, R) -> None:
         """Continue from a film saved by :meth:`TrajectoryWriter.checkpoint` at the pose
-        (``centre``, ``R``) it was equilibrated for: the same mesh, so the same next steps.
+        (``centre``, ``R``) it was equilibrated for: the same mesh and cone-volume reference, so the
+        same next steps.
 
         Parameters
         ----------
@@ -186,13 +188,26 @@ class FilmTracker:
         R : array_like, shape (3, 3)
             Its orientation; column k is the body axis N_k.
         """
+        self.film = self._rebuilt(centre, R, checkpoint["vertices"], checkpoint["faces"], checkpoint["tags"],
+                                  checkpoint["object_below"], checkpoint["dp"], checkpoint.get("cone_reference"))
+        self.state = FilmState(checkpoint["state"])
+
+    def _rebuilt(self, centre, R, vertices, faces, tags, object_below, dp, cone_reference):
+        """The film built from its arrays, as a checkpoint restores it."""
         cfg, C = self.cfg, self._C
         obj = equilibria.make_object(cfg, centre, R)
-        self.film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, checkpoint["vertices"],
-                                       checkpoint["faces"].astype(np.int32), checkpoint["tags"].astype(np.int32),
-                                       cfg.target_volume, equilibria.sizing(cfg), checkpoint["object_below"],
-                                       checkpoint["dp"])
-        self.state = FilmState(checkpoint["state"])
+        return C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, vertices, np.asarray(faces, dtype=np.int32),
+                                  np.asarray(tags, dtype=np.int32), cfg.target_volume, equilibria.sizing(cfg),
+                                  object_below, dp, cone_reference)
+
+    def _canonical(self, centre, R) -> None:
+        """Replace the film by the one its arrays build. The half-edge order of a film that went
+        through splits, collapses and flips is its history's; a film restored from a checkpoint
+        has the order of its face array. The mesh upkeep visits edges in that order, so without
+        this a resumed run would take other (equally valid) upkeep decisions than the uninterrupted
+        one and part from it by the discretisation instead of repeating it."""
+        f = self.film
+        self.film = self._rebuilt(centre, R, f.vertices, f.faces, f.tags, f.object_below, f.dp, f.cone_reference)
 
     def step(self, centre, R) -> StepResult:
         """Equilibrate the film with the object at a new pose, attaching or detaching it when due.
@@ -232,27 +247,14 @@ class FilmTracker:
                 iterations += cont.iterations if cont is not None else 0
                 self.state = FilmState.ATTACHED
                 event = "attach"
+        if self.state is FilmState.ATTACHED and event is None:
+            report = self.film.equilibrate_at(np.asarray(centre, float), np.asarray(R, float), self.solver_options())
         else:
-            self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
-        report = self.film.equilibrate(self.solver_options(warm=event is None))
+            if self.state is FilmState.BELOW:
+                self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
+            report = self.film.equilibrate(self.solver_options())
         iterations += report.iterations
         evaluations += report.gradient_evaluations
-        if self.state is FilmState.ATTACHED and report.status not in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
-            # Near detachment the contact loop runs fast over the object and the remeshing between
-            # sweeps can keep moving the discrete equilibrium by more than the sweep tolerance. The
-            # mesh is good (upkeep just ran); equilibrate on it as it stands.
-            report = self.film.equilibrate(self.fixed_mesh_options())
-            iterations += report.iterations
-            evaluations += report.gradient_evaluations
-        if self.state is FilmState.ATTACHED and report.status != C.SolveStatus.converged:
-            # No attached equilibrium near here: follow the descent (gradient flow) and see whether
-            # the loop collapses over the top of the object.
-            flow = self.solver_options()
-            flow.method = C.Method.gradient
-            flow.max_iterations = 2000
-            report = self.film.equilibrate(flow)
-            iterations += report.iterations
-            evaluations += report.gradient_evaluations
         if self.state is FilmState.ATTACHED and report.status == C.SolveStatus.loop_collapsed:
             self.film = self.film.closed()
             self.state = FilmState.BELOW
@@ -261,6 +263,7 @@ class FilmTracker:
             iterations += report.iterations
             evaluations += report.gradient_evaluations
         area, forces, _ = equilibria.corrected_state(cfg, self.film, report)
+        self._canonical(centre, R)
         return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=area, dp=forces.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,

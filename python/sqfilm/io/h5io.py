@@ -17,7 +17,9 @@ description, which the writer puts on the dataset as the attributes ``units`` an
                            interior, 1 wall, 2 object); attrs step (-1 while written), state, dp,
                            object_below, n_vertices, n_faces (while a file is written the datasets
                            may have room for a larger film: the film is their first n_vertices /
-                           n_faces rows). Runs only; what ``--resume`` restarts from.
+                           n_faces rows); cone_loop (its first n_cone_loop rows), cone_volume,
+                           cone_rebases: the film's cone-volume reference. Runs only; what
+                           ``--resume`` restarts from.
 
 ``status`` is ``running`` while a writer has the file open, then ``detached``, ``stopped``,
 ``completed`` or ``failed: <reason>``.
@@ -63,7 +65,8 @@ import numpy as np
 from ..core.config import Config
 from ..core.status import RunStatus, Status
 from .outputs import FileLock, publish, remove_stale_temporaries, sigint_deferred, temporary_name
-from .schema import CONVENTIONS, EVENT_FIELDS, FIELDS, MESH_FIELDS, TRAJECTORY_NOTE, UNITS, VALID_ROWS, Field
+from .schema import (CHECKPOINT_FIELDS, CONVENTIONS, EVENT_FIELDS, FIELDS, MESH_FIELDS, TRAJECTORY_NOTE, UNITS,
+                     VALID_ROWS, Field)
 
 __all__ = ["TrajectoryWriter", "RunFileError", "load", "load_checkpoint", "checkpoint_steps", "open_for_reading",
            "open_run_file", "read_run_file", "resolved_config", "derived_quantities", "FIELDS", "ROW_CAPACITY"]
@@ -77,8 +80,10 @@ _SLOT_CHUNK = 1024
 # by a few per cent from step to step: the room rarely needs to grow).
 _SLOT_HEADROOM = 1.5
 _STATE_DTYPE = "S16"
+_LOOP_CHUNK = 256
 _SLOT_ATTRS = {"step": np.int64, "n_vertices": np.int64, "n_faces": np.int64, "state": _STATE_DTYPE,
-               "dp": np.float64, "object_below": np.bool_}
+               "dp": np.float64, "object_below": np.bool_, "n_cone_loop": np.int64, "cone_volume": np.float64,
+               "cone_rebases": np.int64}
 
 
 class RunFileError(ValueError):
@@ -241,14 +246,17 @@ def _rows_room(traj, used: int, rows: int) -> None:
         ds.attrs.create(VALID_ROWS, np.int64(used))
 
 
-def _slot_room(group, vertices: int, faces: int) -> None:
-    """A checkpoint slot with room for ``vertices`` and ``faces`` and every attribute of a fixed
-    size (so that writing the next film and its attributes is done in place), marked invalid."""
+def _slot_room(group, vertices: int, faces: int, loop: int) -> None:
+    """A checkpoint slot with room for ``vertices``, ``faces`` and ``loop`` cone-reference loop
+    vertices and every attribute of a fixed size (so that writing the next film and its attributes
+    is done in place), marked invalid."""
     used_v = int(group.attrs["n_vertices"]) if "n_vertices" in group.attrs else 0
     used_f = int(group.attrs["n_faces"]) if "n_faces" in group.attrs else 0
+    used_l = int(group.attrs["n_cone_loop"]) if "n_cone_loop" in group.attrs else 0
     _room(group, "vertices", vertices, used_v, MESH_FIELDS["vertices"], _SLOT_CHUNK)
     _room(group, "faces", faces, used_f, MESH_FIELDS["faces"], _SLOT_CHUNK)
     _room(group, "tags", vertices, used_v, MESH_FIELDS["tags"], _SLOT_CHUNK)
+    _room(group, "cone_loop", loop, used_l, CHECKPOINT_FIELDS["cone_loop"], _LOOP_CHUNK)
     old = {k: group.attrs[k] for k in group.attrs}
     for name, dtype in _SLOT_ATTRS.items():
         if name in group.attrs:
@@ -262,15 +270,16 @@ def _slot_room(group, vertices: int, faces: int) -> None:
 
 
 def _slot_room_of(group) -> Optional[tuple]:
-    """(vertices, faces) a slot has room for, if it has the fixed-size attributes and the room
+    """(vertices, faces, cone-reference loop vertices) a slot has room for, if it has the fixed-size attributes and the room
     allocated beforehand that in-place writing needs; else None."""
     try:
         if any(name not in group.attrs or group.attrs.get_id(name).dtype != np.dtype(dtype)
                for name, dtype in _SLOT_ATTRS.items()):
             return None
-        if not all(_is_early(group[n]) for n in ("vertices", "faces", "tags")):
+        if not all(_is_early(group[n]) for n in ("vertices", "faces", "tags", "cone_loop")):
             return None
-        return min(group["vertices"].shape[0], group["tags"].shape[0]), group["faces"].shape[0]
+        return (min(group["vertices"].shape[0], group["tags"].shape[0]), group["faces"].shape[0],
+                group["cone_loop"].shape[0])
     except (KeyError, AttributeError):
         return None
 
@@ -617,13 +626,15 @@ class TrajectoryWriter:
         self._replace(change)
 
     def checkpoint(self, step: int, state: str, vertices: Any, faces: Any, tags: Any, dp: float,
-                   object_below: bool) -> None:
+                   object_below: bool, cone_reference: Optional[tuple] = None) -> None:
         """Save the film after ``step`` (what ``--resume`` restarts from) in ``checkpoint/slot<step % 2>``.
 
         Two slots, rewritten in place in turn (the file does not grow with the steps). A slot is
         marked invalid (step -1) on disk before its film is overwritten and valid again only after,
         so a process killed at any moment leaves the other slot intact: written before a step's
-        row, the checkpoint of the last complete row is always on disk.
+        row, the checkpoint of the last complete row is always on disk. The film's cone-volume
+        reference goes with it: the warm solver carries it from step to step, so a film restored
+        without it continues the run only to quadrature error.
 
         Parameters
         ----------
@@ -641,6 +652,9 @@ class TrajectoryWriter:
             Its pressure jump [gamma/r_s].
         object_below : bool
             Whether the object is in the lower bubble.
+        cone_reference : tuple or None, optional
+            ``(loop (m, 3) in the body frame, cone volume, rebases)`` as ``Film.cone_reference``
+            gives it; None for a free film.
         """
         f = self._open_file()
         v = np.asarray(vertices, dtype=np.float64)
@@ -649,6 +663,14 @@ class TrajectoryWriter:
         if v.ndim != 2 or v.shape[1] != 3 or t.ndim != 2 or t.shape[1] != 3 or g.shape != (len(v),):
             raise ValueError(f"a checkpoint needs vertices (N, 3), faces (M, 3) and tags (N,), got "
                              f"{v.shape}, {t.shape}, {g.shape}")
+        if cone_reference is None:
+            loop, cone_volume, rebases = np.zeros((0, 3)), 0.0, 0
+        else:
+            loop = np.asarray(cone_reference[0], dtype=np.float64)
+            cone_volume, rebases = float(cone_reference[1]), int(cone_reference[2])
+            if loop.ndim != 2 or loop.shape[1] != 3 or not np.all(np.isfinite(loop)) or not math.isfinite(cone_volume):
+                raise ValueError(f"a checkpoint's cone_reference needs a finite loop (m, 3) and volume, got "
+                                 f"{loop.shape}, {cone_volume!r}")
         state_bytes = str(state).encode()
         if not state_bytes or len(state_bytes) > int(_STATE_DTYPE[1:]):
             raise ValueError(f"a checkpoint state must be a short non-empty name, got {state!r}")
@@ -656,9 +678,10 @@ class TrajectoryWriter:
         room = self._slots.get(name)
         if room is None and "checkpoint" in f and name in f["checkpoint"]:
             room = _slot_room_of(f["checkpoint"][name])
-        if room is None or room[0] < len(v) or room[1] < len(t):
+        if room is None or room[0] < len(v) or room[1] < len(t) or room[2] < len(loop):
             room = (max(_SLOT_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(v)))),
-                    max(_SLOT_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(t)))))
+                    max(_SLOT_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(t)))),
+                    max(_LOOP_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(loop)))))
             self._replace(lambda h: _slot_room(h.require_group("checkpoint").require_group(name), *room))
             f = self._file
         self._slots[name] = room
@@ -668,11 +691,16 @@ class TrajectoryWriter:
         group["vertices"][: len(v)] = v
         group["faces"][: len(t)] = t
         group["tags"][: len(g)] = g
+        if len(loop):
+            group["cone_loop"][: len(loop)] = loop
         group.attrs.modify("n_vertices", np.int64(len(v)))
         group.attrs.modify("n_faces", np.int64(len(t)))
         group.attrs.modify("state", np.asarray(state_bytes, dtype=_STATE_DTYPE))
         group.attrs.modify("dp", np.float64(dp))
         group.attrs.modify("object_below", np.bool_(bool(object_below)))
+        group.attrs.modify("n_cone_loop", np.int64(len(loop)))
+        group.attrs.modify("cone_volume", np.float64(cone_volume))
+        group.attrs.modify("cone_rebases", np.int64(rebases))
         f.flush()  # the film on disk before the step that makes the slot valid
         group.attrs.modify("step", np.int64(step))
         f.flush()
@@ -704,7 +732,8 @@ class TrajectoryWriter:
             for slot in (g["checkpoint"].values() if "checkpoint" in g else ()):
                 if isinstance(slot, h5py.Group) and "n_vertices" in slot.attrs and "n_faces" in slot.attrs:
                     nv, nf = int(slot.attrs["n_vertices"]), int(slot.attrs["n_faces"])
-                    for key, rows in (("vertices", nv), ("tags", nv), ("faces", nf)):
+                    nl = int(slot.attrs["n_cone_loop"]) if "n_cone_loop" in slot.attrs else 0
+                    for key, rows in (("vertices", nv), ("tags", nv), ("faces", nf), ("cone_loop", nl)):
                         if key in slot and slot[key].shape[0] > rows:
                             slot[key].resize(rows, axis=0)
             g.attrs["status"] = status
@@ -1001,9 +1030,19 @@ def _slot_film(path: Path, name: str, g, step: int) -> dict:
     dp = float(g.attrs["dp"])
     if not math.isfinite(dp):
         raise _damaged(path, f"{where} has a pressure jump that is not finite")
+    cone_reference = None
+    nl = int(g.attrs["n_cone_loop"]) if "n_cone_loop" in g.attrs else 0
+    if nl > 0:
+        if "cone_loop" not in g or g["cone_loop"].shape[0] < nl:
+            raise _damaged(path, f"{where} claims {nl} cone-reference loop vertices but holds fewer")
+        loop = np.asarray(g["cone_loop"][:nl], dtype=np.float64)
+        cone_volume = float(g.attrs["cone_volume"])
+        if loop.shape != (nl, 3) or not np.all(np.isfinite(loop)) or not math.isfinite(cone_volume):
+            raise _damaged(path, f"{where} has a cone-volume reference that is not finite")
+        cone_reference = (loop, cone_volume, int(g.attrs["cone_rebases"]))
     return {"step": step, "state": _attr_str(g.attrs["state"]), "dp": dp,
             "object_below": bool(g.attrs["object_below"]), "vertices": vertices,
-            "faces": faces.astype(np.int64), "tags": tags.astype(np.int64)}
+            "faces": faces.astype(np.int64), "tags": tags.astype(np.int64), "cone_reference": cone_reference}
 
 
 def checkpoint_steps(path: Union[str, Path]) -> list:
@@ -1034,7 +1073,8 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
     """The film saved after ``step`` (default: the latest saved), or None if there is none::
 
         {"step": int, "state": str, "dp": float, "object_below": bool,
-         "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}
+         "vertices": (N, 3), "faces": (M, 3), "tags": (N,),
+         "cone_reference": (loop (m, 3), volume, rebases) or None}
 
     A slot that cannot be read, or whose mesh is inconsistent, is a :class:`RunFileError`.
 

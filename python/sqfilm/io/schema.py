@@ -17,7 +17,7 @@ from typing import Dict, Tuple
 
 import numpy as np
 
-__all__ = ["Field", "FIELDS", "EVENT_FIELDS", "MESH_FIELDS", "CONVENTIONS", "UNITS", "TAGS", "dataset_table",
+__all__ = ["Field", "FIELDS", "EVENT_FIELDS", "MESH_FIELDS", "CHECKPOINT_FIELDS", "CONVENTIONS", "UNITS", "TAGS", "dataset_table",
            "TRAJECTORY_NOTE", "VALID_ROWS"]
 
 LENGTH, AREA, VOLUME = "r_s", "r_s^2", "r_s^3"
@@ -98,6 +98,14 @@ MESH_FIELDS: Dict[str, Field] = {
     "tags": Field(np.int8, (), ONE, "vertex tags: 0 interior, 1 on the tube wall, 2 on the object"),
 }
 
+#: What a checkpoint slot holds besides the mesh: the contact loop of the film's cone-volume
+#: reference (the warm solver carries it from step to step; a film restored with it repeats the
+#: run's next steps exactly).
+CHECKPOINT_FIELDS: Dict[str, Field] = {
+    "cone_loop": Field(np.float64, (3,), LENGTH, "contact loop of the film's cone-volume reference in the object's "
+                       "body frame (its first n_cone_loop rows; none for a free film)"),
+}
+
 #: The vertex tag codes.
 TAGS = {0: "interior", 1: "wall", 2: "object"}
 
@@ -148,4 +156,5 @@ def dataset_table() -> Dict[str, Field]:
     table.update({f"events/{name}": f for name, f in EVENT_FIELDS.items()})
     table.update({f"snapshots/<step>/{name}": f for name, f in MESH_FIELDS.items()})
     table.update({f"checkpoint/slot<k>/{name}": f for name, f in MESH_FIELDS.items()})
+    table.update({f"checkpoint/slot<k>/{name}": f for name, f in CHECKPOINT_FIELDS.items()})
     return table

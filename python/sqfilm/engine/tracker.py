@@ -104,6 +104,7 @@ class FilmTracker:
         self.cfg = cfg
         self.state = FilmState.ABOVE
         self.film = None
+        self._canonical_film, self._canonical_faces = None, None  # the film last rebuilt, its faces
         self._C = native()
 
     def solver_options(self, warm: bool = False):
@@ -200,14 +201,20 @@ class FilmTracker:
                                   np.asarray(tags, dtype=np.int32), cfg.target_volume, equilibria.sizing(cfg),
                                   object_below, dp, cone_reference)
 
-    def _canonical(self, centre, R) -> None:
+    def _canonical(self) -> None:
         """Replace the film by the one its arrays build. The half-edge order of a film that went
         through splits, collapses and flips is its history's; a film restored from a checkpoint
         has the order of its face array. The mesh upkeep visits edges in that order, so without
         this a resumed run would take other (equally valid) upkeep decisions than the uninterrupted
         one and part from it by the discretisation instead of repeating it."""
         f = self.film
-        self.film = self._rebuilt(centre, R, f.vertices, f.faces, f.tags, f.object_below, f.dp, f.cone_reference)
+        faces = f.faces
+        if f is self._canonical_film and np.array_equal(faces, self._canonical_faces):
+            return  # positions moved on the rebuilt film's own half-edges: it is what a rebuild gives
+        obj = f.object  # its own pose: a solve that failed may have stopped short of the step's
+        self.film = self._rebuilt(np.array(obj.centre, dtype=float), np.array(obj.R, dtype=float), f.vertices, faces,
+                                  f.tags, f.object_below, f.dp, f.cone_reference)
+        self._canonical_film, self._canonical_faces = self.film, faces
 
     def step(self, centre, R) -> StepResult:
         """Equilibrate the film with the object at a new pose, attaching or detaching it when due.
@@ -243,8 +250,17 @@ class FilmTracker:
             else:
                 self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
             if obj.z_min() - cfg.flat_height_above < cfg.d_c:
-                self.film, cont = equilibria.build_film(cfg, obj, attached=True)
-                iterations += cont.iterations if cont is not None else 0
+                film, cont = equilibria.build_film(cfg, obj, attached=True)
+                iterations += cont.iterations
+                if cont.status != C.SolveStatus.converged:
+                    # The continuation stopped short of the pose (its budget): no attached film at
+                    # this pose to record; the tracker keeps its free film, the step fails.
+                    forces = equilibria.film_forces(cfg, film)
+                    return StepResult(attached=False, event=None, area=cont.area, dp=forces.dp,
+                                      volume_lower=cont.volume, forces=forces, iterations=iterations,
+                                      seconds=time.perf_counter() - t0, converged=False, reason=cont.reason,
+                                      gradient_evaluations=cont.gradient_evaluations)
+                self.film = film
                 self.state = FilmState.ATTACHED
                 event = "attach"
         if self.state is FilmState.ATTACHED and event is None:
@@ -263,7 +279,8 @@ class FilmTracker:
             iterations += report.iterations
             evaluations += report.gradient_evaluations
         area, forces, _ = equilibria.corrected_state(cfg, self.film, report)
-        self._canonical(centre, R)
+        if report.status == C.SolveStatus.converged:  # a failed step ends the run: its film is never resumed
+            self._canonical()
         return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=area, dp=forces.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,

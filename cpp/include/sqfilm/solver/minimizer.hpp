@@ -54,7 +54,9 @@ struct FallbackOptions {
   // Descent flow at the new pose: the gradient method until it converges or the contact loop
   // collapses (the attached state is gone: detachment).
   bool descent_flow = true;
-  int flow_max_iterations = 2000;
+  // The flow past the fold to the loop's collapse is slow where the film is nearly critical: it
+  // took up to 2342 iterations on the stress set's descents (dz = 0.02); 5000 leaves room.
+  int flow_max_iterations = 5000;
 };
 
 struct SolverOptions {

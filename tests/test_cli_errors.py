@@ -15,7 +15,11 @@ import pytest
 
 from sqfilm import cli
 
-PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
+import sqfilm  # noqa: E402
+
+#: the directory holding the sqfilm this interpreter imports (the installed package, or the source
+#: tree on PYTHONPATH): subprocesses must run the same one, with its compiled core
+PYTHON_DIR = Path(sqfilm.__file__).resolve().parent.parent
 
 # A startup hook: a real SIGINT sent to the process the moment it starts importing `module`, as
 # Ctrl-C pressed while the command loads numpy or h5py.

@@ -27,7 +27,11 @@ from pathlib import Path
 
 import pytest
 
-PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
+import sqfilm  # noqa: E402
+
+#: the directory holding the sqfilm this interpreter imports (the installed package, or the source
+#: tree on PYTHONPATH): subprocesses must run the same one, with its compiled core
+PYTHON_DIR = Path(sqfilm.__file__).resolve().parent.parent
 
 _SHIM = r"""
 #define _GNU_SOURCE

@@ -17,7 +17,9 @@ from sqfilm.core.config import Config
 from sqfilm.core.status import RunStatus
 from sqfilm.io.h5io import FIELDS, TrajectoryWriter, load
 
-PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
+#: the directory holding the sqfilm this interpreter imports (the installed package, or the source
+#: tree on PYTHONPATH): subprocesses must run the same one, with its compiled core
+PYTHON_DIR = Path(sqfilm.__file__).resolve().parent.parent
 
 
 def _env():

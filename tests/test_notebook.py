@@ -14,11 +14,14 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOK = ROOT / "docs" / "examples" / "first_fall.ipynb"
 
 
+import sqfilm  # noqa: E402
+
+
 def test_the_example_notebook_runs(tmp_path, monkeypatch):
     """Every cell runs without an error (within 60 s each) in a scratch directory; the fall cell
     prints the status detached with its attach and detach events, and both plot cells show a
     figure (an image/png output)."""
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT / "python"), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(Path(sqfilm.__file__).resolve().parent.parent), os.environ.get("PYTHONPATH", "")]))
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's own inline backend shows the figures
     nb = nbformat.read(NOTEBOOK, as_version=4)
     nbclient.NotebookClient(nb, timeout=60, kernel_name="python3",

@@ -25,7 +25,11 @@ from sqfilm.io.h5io import TrajectoryWriter, load
 from sqfilm.io.outputs import (FileLock, OutputError, OutputPlan, atomic_output, publish, remove_stale_temporaries,
                                temporary_name)
 
-PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
+import sqfilm  # noqa: E402
+
+#: the directory holding the sqfilm this interpreter imports (the installed package, or the source
+#: tree on PYTHONPATH): subprocesses must run the same one, with its compiled core
+PYTHON_DIR = Path(sqfilm.__file__).resolve().parent.parent
 
 
 def _env():

@@ -94,9 +94,12 @@ def _argv(command: str) -> list:
     raise AssertionError(f"no way to run {command!r}")
 
 
+import sqfilm  # noqa: E402
+
+
 def _env():
     env = dict(os.environ)
-    python = str(ROOT / "python")
+    python = str(Path(sqfilm.__file__).resolve().parent.parent)  # the sqfilm under test, with its core
     env["PYTHONPATH"] = os.pathsep.join([python] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     return env
 

@@ -11,7 +11,11 @@ from pathlib import Path
 
 import pytest
 
-PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
+import sqfilm  # noqa: E402
+
+#: the directory holding the sqfilm this interpreter imports (the installed package, or the source
+#: tree on PYTHONPATH): subprocesses must run the same one, with its compiled core
+PYTHON_DIR = Path(sqfilm.__file__).resolve().parent.parent
 SWEEP = ["sweep", "shape", "--select", "lam02", "lam04", "--edge", "0.3", "--epsilon", "0.005", "--quiet"]
 # The same sweep with five times the steps: its falls must outlast the checks made while they run
 # (at ε = 0.005 the warm solver finishes the sphere's fall before the sweep is killed).

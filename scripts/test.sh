@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite, after scripts/install.sh: the C++ unit tests (Catch2, through ctest) and the
-# Python suite on every core (pytest-xdist), against the package installed in .venv.
+# Python suite on every core (pytest-xdist), against the package installed in .venv, then the API
+# pages (Sphinx, warnings as errors).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The C++ tests only (no Python module, no benchmarks): the wheel in .venv is what pytest tests.
@@ -9,3 +10,5 @@ cmake -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release \
 cmake --build build/ctest -j "$(nproc)"
 ctest --test-dir build/ctest --output-on-failure
 .venv/bin/python -m pytest -q -p no:cacheprovider -n auto "$@"
+# the API pages, warnings as errors
+.venv/bin/python -m sphinx -q -W -b html docs/api docs/_build/html

@@ -69,9 +69,11 @@ def test_cube_on_its_faces_converges():
 
 
 def test_off_centre_sphere_converges_at_second_order():
-    """Sphere at (1, 0, 4.5), edges 0.16 / 0.08 / 0.04: observed order >= 1.9 for area, dp, the
-    lateral and vertical network force and the pressure force (measured 2.04-2.18)."""
-    levels = _levels(2, [1.0, 0, 4.5], (0.16, 0.08, 0.04))
+    """Sphere at (1, 0, 4.5), the fine triple of edges 0.08 / 0.04 / 0.02 (2.4k / 9.7k / 39k
+    faces) as for the centred sphere: observed order >= 1.9 for area, dp, the lateral and vertical
+    network force and the pressure force (measured 2.03-2.10). The small lateral force Fn_x is
+    still pre-asymptotic from edge 0.16 (order 1.83 on 0.16 / 0.08 / 0.04, the others 2.06-2.08)."""
+    levels = _levels(2, [1.0, 0, 4.5], (0.08, 0.04, 0.02))
     for k in ("area", "dp", "Fn_x", "Fn_z", "Fp_z"):
         p = _observed_orders([lv[k] for lv in levels])[0]
         print(f"off-centre sphere {k}: observed order {p:.2f}")

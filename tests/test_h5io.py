@@ -20,7 +20,9 @@ from sqfilm.io.h5io import FIELDS, TrajectoryWriter, fields_for, load, load_chec
 #: The fields of a run of the paper's one-film tube.
 ONE = fields_for(1)
 
-PYTHON_DIR = Path(__file__).resolve().parent.parent / "python"
+#: the directory holding the sqfilm this interpreter imports (the installed package, or the source
+#: tree on PYTHONPATH): subprocesses must run the same one, with its compiled core
+PYTHON_DIR = Path(sqfilm.__file__).resolve().parent.parent
 
 
 def _env():

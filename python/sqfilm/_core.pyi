@@ -4,7 +4,7 @@ Arrays: float64 and int32, C order; shapes in the docstrings ("(n, 3) float64").
 C-contiguous are taken by reference without a copy and must have exactly that dtype.
 """
 
-from typing import Any, ClassVar, Dict, List, Tuple
+from typing import Any, ClassVar, Dict, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -80,6 +80,16 @@ def triangle_area_hessian(x1: ArrayLike, x2: ArrayLike, x3: ArrayLike, /) -> Flo
 
 def triangle_column_volume_hessian(x1: ArrayLike, x2: ArrayLike, x3: ArrayLike, /) -> FloatArray:
     """(9, 9), vertex-major xyz blocks."""
+
+def triangle_area_hessian_along(
+    x1: ArrayLike, x2: ArrayLike, x3: ArrayLike, d1: ArrayLike, d2: ArrayLike, d3: ArrayLike, /
+) -> FloatArray:
+    """(3, 3): d2 A / dt_i dt_j for x_i + t_i d_i."""
+
+def triangle_column_volume_hessian_along(
+    x1: ArrayLike, x2: ArrayLike, x3: ArrayLike, d1: ArrayLike, d2: ArrayLike, d3: ArrayLike, /
+) -> FloatArray:
+    """(3, 3): d2 V / dt_i dt_j for x_i + t_i d_i."""
 
 def wall_gap(X: FloatArray, E: ArrayLike, r: float) -> Tuple[float, float, FloatArray, FloatArray]:
     """E: (k, 2) wall edges -> (area, volume, grad_area (n, 3), grad_volume (n, 3))."""
@@ -163,6 +173,7 @@ class SolveStatus:
     max_iterations: ClassVar[SolveStatus]
     loop_collapsed: ClassVar[SolveStatus]
     stalled: ClassVar[SolveStatus]
+    branch_ended: ClassVar[SolveStatus]
     def __init__(self, value: int) -> None: ...
     def __int__(self) -> int: ...
     def __index__(self) -> int: ...
@@ -174,34 +185,153 @@ class SolveStatus:
     @property
     def value(self) -> int: ...
 
+class Strategy:
+    """Which rung of equilibrate_at's ladder produced a result."""
+
+    __members__: ClassVar[Dict[str, Strategy]]
+    direct: ClassVar[Strategy]
+    warm: ClassVar[Strategy]
+    substeps: ClassVar[Strategy]
+    descent_flow: ClassVar[Strategy]
+    def __init__(self, value: int) -> None: ...
+    def __int__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __ne__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+
+class RegularisationOptions:
+    """Inertia correction of the KKT matrix (IPOPT's rule; shifts in units of the mean diagonal of
+    the mass-scaled Hessian)."""
+
+    first: float
+    minimum: float
+    maximum: float
+    increase_first: float
+    increase: float
+    decrease: float
+    floor: float
+    tiny_pivot: float
+    def __init__(self) -> None: ...
+
+class LineSearchOptions:
+    """Backtracking on the merit function, and the face guard."""
+
+    armijo: float
+    backtrack: float
+    max_backtracks: int
+    roundoff: float
+    face_turn_cos: float
+    face_quality: float
+    quality_loss: float
+    def __init__(self) -> None: ...
+
+class UpkeepPolicy:
+    """When the mesh asks for upkeep between sweeps."""
+
+    min_angle_deg: float
+    after_convergence: bool
+    hard_min_angle_deg: float
+    even_loops: bool
+    def __init__(self) -> None: ...
+
+class PredictorOptions:
+    """First-order continuation of the equilibrium in the pose."""
+
+    enabled: bool
+    fd_displacement: float
+    max_shift: float
+    corrector_reuses: bool
+    def __init__(self) -> None: ...
+
+class ContinuationOptions:
+    """Continuation in the pose with step control."""
+
+    first_step: float
+    max_step: float
+    min_step: float
+    grow: float
+    easy_iterations: int
+    hard_iterations: int
+    slow_down: float
+    shrink: float
+    max_step_iterations: int
+    start_slope: float
+    start_smoothing: int
+    coarse_edge: float
+    def __init__(self) -> None: ...
+
+class FallbackOptions:
+    """The ladder equilibrate_at climbs when a warm solve fails."""
+
+    substeps: bool
+    descent_flow: bool
+    flow_max_iterations: int
+    def __init__(self) -> None: ...
+
 class SolverOptions:
     method: Method
     tol_area_rel: float
     tol_grad: float
+    tol_volume_rel: float
     max_iterations: int
     max_sweeps: int
     sweep_iterations: int
-    smooth_sweeps: int
-    smooth_below_deg: float
-    max_smoothings: int
+    stall_retries: int
+    reuse_steps: int
+    reuse_contraction: float
     jiggle: float
     seed: int
     upkeep: bool
     upkeep_options: UpkeepOptions
+    upkeep_policy: UpkeepPolicy
+    regularisation: RegularisationOptions
+    line_search: LineSearchOptions
+    predictor: PredictorOptions
+    fallback: FallbackOptions
+    continuation: ContinuationOptions
     collapse_length_factor: float
     def __init__(self) -> None: ...
+
+class SolveTimings:
+    """Where a solve spent its time (seconds of the solving thread's CPU time)."""
+
+    @property
+    def evaluate(self) -> float: ...
+    @property
+    def assemble(self) -> float: ...
+    @property
+    def factorise(self) -> float: ...
+    @property
+    def upkeep(self) -> float: ...
+    @property
+    def predictor(self) -> float: ...
 
 class SolveReport:
     @property
     def status(self) -> SolveStatus: ...
     @property
+    def strategy(self) -> Strategy: ...
+    @property
     def reason(self) -> str: ...
     @property
     def iterations(self) -> int: ...
     @property
+    def predictor_steps(self) -> int: ...
+    @property
     def gradient_evaluations(self) -> int: ...
     @property
+    def factorisations(self) -> int: ...
+    @property
     def sweeps(self) -> int: ...
+    @property
+    def upkeeps(self) -> int: ...
+    @property
+    def continuation_steps(self) -> int: ...
     @property
     def area(self) -> float: ...
     @property
@@ -212,6 +342,8 @@ class SolveReport:
     def residual(self) -> float: ...
     @property
     def seconds(self) -> float: ...
+    @property
+    def timings(self) -> SolveTimings: ...
     @property
     def converged(self) -> bool: ...
 
@@ -267,8 +399,10 @@ class Film:
         sizing: Sizing,
         object_below: bool,
         dp: float,
+        cone_reference: Optional[Tuple[ArrayLike, float, int]] = None,
     ) -> Film:
-        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film."""
+        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film; cone_reference as
+        Film.cone_reference gives it."""
     @property
     def vertices(self) -> FloatArray:
         """(n, 3) float64 (copy)."""
@@ -296,6 +430,10 @@ class Film:
     def wall(self) -> Cylinder: ...
     def area(self) -> float:
         """Film triangles + wall gaps."""
+    @property
+    def cone_reference(self) -> Optional[Tuple[FloatArray, float, int]]:
+        """(loop (m, 3) in the object's body frame, its cone volume, strips chained onto its fan) of
+        the cone-volume reference, or None."""
     def reset_cone_reference(self) -> None: ...
     def volume_lower(self) -> float: ...
     def evaluate(self) -> Tuple[float, float, FloatArray, FloatArray]:
@@ -306,6 +444,16 @@ class Film:
     def set_object_pose(self, centre: ArrayLike, R: ArrayLike) -> None: ...
     def project_boundary(self) -> None: ...
     def equilibrate(self, options: SolverOptions) -> SolveReport: ...
+    def equilibrate_at(self, centre: ArrayLike, R: ArrayLike, options: SolverOptions) -> SolveReport:
+        """Move the object to (centre, R) and equilibrate there, warm (predictor, then the fallback ladder)."""
+    @staticmethod
+    def attached_by_continuation(
+        wall: Cylinder, object: SuperQuadric, target_volume: float, sizing: Sizing, options: SolverOptions,
+        rest_height: float = ...,
+    ) -> Tuple[Film, SolveReport]:
+        """The attached equilibrium at the object's pose from scratch, reached from the flat film at
+        rest_height (default h/2) -> (film, report); report.converged is False when the attached
+        branch ended before the pose (no attached state there)."""
     def upkeep(self, options: UpkeepOptions) -> UpkeepReport: ...
     def validate(self, tol: float = 1e-12) -> None: ...
     def quality(self) -> MeshQuality: ...
@@ -350,6 +498,9 @@ def interpolation_excess(vertices: FloatArray, faces: IntArray, opposite: IntArr
 
 def newton_directions(film: Film) -> FloatArray:
     """(n, 3)"""
+
+def symmetric_start_rotation(lam: int, R: ArrayLike) -> FloatArray:
+    """The rotation with R's surface whose body axes are the world's, nearest to R."""
 
 def newton_hessian(film: Film, mu: float) -> FloatArray:
     """(n, n) dense reduced Hessian of A - mu V along newton_directions (small films only)."""

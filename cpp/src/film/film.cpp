@@ -84,18 +84,47 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
   if (object_.lam() == 2) return sqfilm::cone_volume_lower(object_, loop);
   static const ConeQuadrature fan_rule = ConeQuadrature::reference_fan();
   // The strip formula holds for any two loops of one length around one object; the displacement
-  // bound keeps the strips narrow, where they are cheap and as accurate as a new fan.
+  // bound keeps the strips narrow, where they are cheap and as accurate as a new fan.  The
+  // reference is kept in the object's body frame: a loop carried rigidly with the object has the
+  // same cone volume, so a new pose needs no new fan.
   ConeReference& ref = cone_ref_;
-  const bool usable = ref.valid && loop.rows() >= 3 && ref.loop.rows() == loop.rows() &&
-                      ref.centre == object_.centre() && ref.R == object_.rotation() &&
-                      (loop - ref.loop).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s();
-  if (usable) return ref.volume + cone_volume_change(object_, ref.loop, loop);
+  const Vec3& c = object_.centre();
+  const Mat3& R = object_.rotation();
+  if (ref.valid && loop.rows() >= 3 && ref.loop_body.rows() == loop.rows()) {
+    RowMatX3d ref_world = (ref.loop_body * R.transpose()).rowwise() + c.transpose();
+    if ((loop - ref_world).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s())
+      return ref.volume + cone_volume_change(object_, ref_world, loop);
+  }
   ref.valid = true;
-  ref.centre = object_.centre();
-  ref.R = object_.rotation();
-  ref.loop = loop;
+  ref.loop_body = (loop.rowwise() - c.transpose()) * R;
   ref.volume = sqfilm::cone_volume_lower(object_, loop, fan_rule);
+  ref.rebases = 0;
   return ref.volume;
+}
+
+void Film::rebase_cone_reference() const {
+  if (!attached() || object_.lam() == 2) return;
+  ConeReference& ref = cone_ref_;
+  if (ref.valid && ref.rebases >= kMaxConeRebases) ref.valid = false;  // time for a new fan
+  const RowMatX3d loop = object_loop_points();
+  const double volume = cone_volume_lower(loop);  // the present reference plus a strip, or a new fan
+  const RowMatX3d body = (loop.rowwise() - object_.centre().transpose()) * object_.rotation();
+  if (ref.loop_body.rows() == body.rows() && ref.loop_body == body) return;  // a new fan, or no move
+  ref.loop_body = body;
+  ref.volume = volume;
+  ++ref.rebases;
+}
+
+Film::ConeReferenceState Film::cone_reference() const {
+  if (!cone_ref_.valid) return {RowMatX3d(0, 3), 0.0, 0};
+  return {cone_ref_.loop_body, cone_ref_.volume, cone_ref_.rebases};
+}
+
+void Film::set_cone_reference(const ConeReferenceState& state) {
+  cone_ref_.valid = state.loop_body.rows() >= 3;
+  cone_ref_.loop_body = state.loop_body;
+  cone_ref_.volume = state.volume;
+  cone_ref_.rebases = state.rebases;
 }
 
 FilmEval Film::evaluate(bool gradients, bool with_volume) const {
@@ -141,24 +170,13 @@ Forces Film::forces() const {
 }
 
 void Film::set_object_pose(const Vec3& centre, const Mat3& R) {
+  // The cone-volume reference is kept in the body frame, so it moves with the object unchanged.
   const Vec3 c0 = object_.centre();
-  const Mat3 R0 = object_.rotation();
-  const Mat3 dR = R * R0.transpose();
+  const Mat3 dR = R * object_.rotation().transpose();
   object_ = SuperQuadric(object_.lam(), object_.r_s(), centre, R);
   for (Vertex v : mesh_.vertices()) {
     if (tags_[v] != VertexTag::Object) continue;
     X_.set(v, object_.project(centre + dR * (X_[v] - c0)));
-  }
-  // The cone volume of a loop is invariant when loop and object move together, so the fan of
-  // the reference loop carries over to the new pose with its loop moved rigidly.
-  ConeReference& ref = cone_ref_;
-  if (ref.valid && ref.centre == c0 && ref.R == R0) {
-    for (Eigen::Index i = 0; i < ref.loop.rows(); ++i)
-      ref.loop.row(i) = (centre + dR * (ref.loop.row(i).transpose() - c0)).transpose();
-    ref.centre = centre;
-    ref.R = R;
-  } else {
-    ref.valid = false;
   }
 }
 

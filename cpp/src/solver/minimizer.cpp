@@ -1,53 +1,29 @@
 #include "sqfilm/solver/minimizer.hpp"
-#include "sqfilm/film/quality.hpp"
 
-#include <Eigen/Sparse>
-#include <Eigen/SparseCholesky>
-#include <chrono>
 #include <cmath>
-#include <random>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
+#include <random>
+
+#include "sqfilm/film/curvature_sizing.hpp"
+#include "sqfilm/film/quality.hpp"
+#include "sqfilm/solver/continuation.hpp"
+#include "sqfilm/solver/predictor.hpp"
+#include "workspace.hpp"
 
 namespace sqfilm {
 
 namespace {
 
-using SpMat = Eigen::SparseMatrix<double>;
-
-// SQFILM_DEBUG=1 in the environment prints one line per Newton attempt on stderr.
+// SQFILM_DEBUG=1 in the environment prints one line per Newton iteration on stderr.
 bool debug_enabled() {
   static const bool on = std::getenv("SQFILM_DEBUG") != nullptr;
   return on;
 }
 
-// Per-vertex unit direction of the single Newton unknown: the film normal, projected onto the
-// constraint's tangent plane at boundary vertices.
-RowMatX3d normal_directions(const Film& f) {
-  RowMatX3d D = f.vertex_normals();
-  for (int v = 0; v < f.n_vertices(); ++v) {
-    if (f.tag(Vertex(v)) == VertexTag::Interior) continue;
-    const Vec3 x = f.X().row(v).transpose();
-    const Vec3 s = f.surface_normal(Vertex(v), x);
-    Vec3 t = D.row(v).transpose();
-    t -= t.dot(s) * s;
-    const double n = t.norm();
-    if (n < 1e-8) {  // film tangent to its constraint: any tangent direction; pick a stable one
-      t = s.cross(std::abs(s.z()) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX()).cross(s);
-    }
-    D.row(v) = t.normalized().transpose();
-  }
-  return D;
-}
-
-void displace(Film& f, const RowMatX3d& X0, const RowMatX3d& D, const VecXd& t) {
-  for (int v = 0; v < f.n_vertices(); ++v) {
-    const Vec3 x = X0.row(v).transpose() + t[v] * D.row(v).transpose();
-    f.set_position(Vertex(v), f.project(Vertex(v), x));
-  }
-}
-
-// Moves the film along b_v d_v until the lower volume equals the target; returns the residual.
+// Moves the film along b_v d_v until the lower volume equals the target (the gradient method's
+// feasibility step); returns the residual.
 double restore_volume(Film& f, const RowMatX3d& D, const VecXd& b, int& evals) {
   const double Vt = f.target_volume();
   const double bb = b.squaredNorm();
@@ -62,279 +38,42 @@ double restore_volume(Film& f, const RowMatX3d& D, const VecXd& b, int& evals) {
   return err;
 }
 
-struct Reduced {
-  RowMatX3d D;
-  VecXd g, b, M;
-  double mu_ls = 0.0, residual = 0.0;
-};
-
-Reduced reduce(const Film& f, const FilmEval& e) {
-  Reduced r;
-  r.D = normal_directions(f);
-  r.M = f.vertex_areas();
-  const int n = f.n_vertices();
-  r.g.resize(n);
-  r.b.resize(n);
-  for (int v = 0; v < n; ++v) {
-    r.g[v] = e.grad_area.row(v).dot(r.D.row(v));
-    r.b[v] = e.grad_volume.row(v).dot(r.D.row(v));
-  }
-  double num = 0.0, den = 0.0;
-  for (int v = 0; v < n; ++v) {
-    num += r.g[v] * r.b[v] / r.M[v];
-    den += r.b[v] * r.b[v] / r.M[v];
-  }
-  r.mu_ls = den > 0 ? num / den : 0.0;
-  double res = 0.0;
-  for (int v = 0; v < n; ++v) res = std::max(res, std::abs(r.g[v] - r.mu_ls * r.b[v]) / r.M[v]);
-  r.residual = res;
-  return r;
-}
-
-SpMat assemble_hessian(const Film& f, const FilmEval& e, const Reduced& red, double mu) {
-  const RowMatX3i& F = f.faces();
-  const RowMatX3d& X = f.X();
-  const RowMatX3d& D = red.D;
-  std::vector<Eigen::Triplet<double>> trip;
-  trip.reserve(F.rows() * 9 + f.n_vertices() + 4 * f.object_loop().size());
-  for (Eigen::Index k = 0; k < F.rows(); ++k) {
-    const int idx[3] = {F(k, 0), F(k, 1), F(k, 2)};
-    const Vec3 a = X.row(idx[0]), b = X.row(idx[1]), c = X.row(idx[2]);
-    Mat9 H = triangle_area_hessian(a, b, c);
-    if (mu != 0.0) H -= mu * triangle_column_volume_hessian(a, b, c);
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) {
-        const double h = D.row(idx[i]) * H.block<3, 3>(3 * i, 3 * j) * D.row(idx[j]).transpose();
-        trip.emplace_back(idx[i], idx[j], h);
-      }
-  }
-  // Cap triangles (a_i, a_j, c) of the volume: their Hessian in the loop vertices.
-  const auto& loop = f.object_loop();
-  if (mu != 0.0 && !loop.empty()) {
-    const Vec3 c = f.object().centre();
-    for (size_t i = 0; i < loop.size(); ++i) {
-      const int u = loop[i], v = loop[(i + 1) % loop.size()];
-      const Mat9 H = -mu * triangle_column_volume_hessian(X.row(u), X.row(v), c);
-      const int idx[2] = {u, v};
-      for (int p = 0; p < 2; ++p)
-        for (int q = 0; q < 2; ++q)
-          trip.emplace_back(idx[p], idx[q], D.row(idx[p]) * H.block<3, 3>(3 * p, 3 * q) * D.row(idx[q]).transpose());
-    }
-  }
-  // Contact slivers (subtracted from the area): S = 2/3 l sigma(m), sigma = -phi/|grad phi| the
-  // sag of the midpoint m; Cartesian Hessian with grad sigma ~ -n and Hess sigma ~ -Hess phi/|grad phi|
-  // (dropping O(sag) terms).
-  if (!loop.empty()) {
-    const SuperQuadric& sq = f.object();
-    for (size_t i = 0; i < loop.size(); ++i) {
-      const int a = loop[i], b = loop[(i + 1) % loop.size()];
-      const Vec3 xa = X.row(a), xb = X.row(b);
-      const Vec3 u = xb - xa;
-      const double l = u.norm();
-      if (l == 0.0) continue;
-      const Vec3 mid = 0.5 * (xa + xb);
-      const Vec3 g = sq.gradient(mid);
-      const double gn = g.norm();
-      const double sig = -sq.level(mid) / gn;
-      const Vec3 e = u / l, ds = -g / gn;
-      const Mat3 dds = -sq.hessian(mid) / gn;
-      const Mat3 P = (sig / l) * (Mat3::Identity() - e * e.transpose());
-      const Mat3 sym = 0.5 * (e * ds.transpose() + ds * e.transpose());
-      const Mat3 skew = 0.5 * (ds * e.transpose() - e * ds.transpose());
-      const Mat3 Haa = (2.0 / 3.0) * (P - sym + 0.25 * l * dds);
-      const Mat3 Hbb = (2.0 / 3.0) * (P + sym + 0.25 * l * dds);
-      const Mat3 Hab = (2.0 / 3.0) * (-P + skew + 0.25 * l * dds);
-      const Vec3 da = D.row(a), db = D.row(b);
-      trip.emplace_back(a, a, -da.dot(Haa * da));
-      trip.emplace_back(b, b, -db.dot(Hbb * db));
-      trip.emplace_back(a, b, -da.dot(Hab * db));
-      trip.emplace_back(b, a, -da.dot(Hab * db));
-    }
-  }
-  // Constraint curvature: x(t) = P(x + t d) bends by -kappa t^2 s, adding -kappa (G_L . s).
-  for (int v = 0; v < f.n_vertices(); ++v) {
-    if (f.tag(Vertex(v)) == VertexTag::Interior) continue;
-    const Vec3 x = X.row(v).transpose();
-    const Vec3 d = D.row(v).transpose();
-    const Vec3 s = f.surface_normal(Vertex(v), x);
-    const Vec3 GL = (e.grad_area.row(v) - mu * e.grad_volume.row(v)).transpose();
-    trip.emplace_back(v, v, -f.surface_curvature(Vertex(v), x, d) * GL.dot(s));
-  }
-  SpMat H(f.n_vertices(), f.n_vertices());
-  H.setFromTriplets(trip.begin(), trip.end());
-  return H;
-}
-
-bool loop_collapsed(const Film& f, const SolverOptions& o) {
-  if (!f.attached()) return false;
-  const auto& loop = f.object_loop();
-  double L = 0.0;
-  for (size_t i = 0; i < loop.size(); ++i)
-    L += (f.X().row(loop[i]) - f.X().row(loop[(i + 1) % loop.size()])).norm();
-  return loop.size() < 4 || L < o.collapse_length_factor * f.sizing().edge_near;
-}
-
-// Shape quality 4 sqrt(3) A / sum l^2: 1 for an equilateral triangle, 0 for a degenerate one.
-inline double triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
-  const double l2 = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
-  return l2 > 0 ? 2.0 * std::sqrt(3.0) * (b - a).cross(c - a).norm() / l2 : 0.0;
-}
-
-// True if no face turned by more than 60 degrees or lost its shape (quality below 0.15, about a
-// 7 degree angle, unless it was already that bad and got no worse): a Newton step on normal
-// displacements must not fold or crush the mesh; tangential quality is the upkeep's job.
-bool faces_intact(const Film& f, const RowMatX3d& X0) {
-  const RowMatX3i& F = f.faces();
-  const RowMatX3d& X = f.X();
-  for (Eigen::Index k = 0; k < F.rows(); ++k) {
-    const Vec3 a0 = X0.row(F(k, 0)), b0 = X0.row(F(k, 1)), c0 = X0.row(F(k, 2));
-    const Vec3 a = X.row(F(k, 0)), b = X.row(F(k, 1)), c = X.row(F(k, 2));
-    const Vec3 n0 = (b0 - a0).cross(c0 - a0), n = (b - a).cross(c - a);
-    if (!(n.dot(n0) > 0.5 * n0.norm() * n.norm())) return false;
-    const double q = triangle_quality(a, b, c);
-    if (q < 0.15 && q < 0.7 * triangle_quality(a0, b0, c0)) return false;
-  }
-  return true;
-}
-
-// Feasible backtracking line search along t (reduced); returns the accepted step or 0.
-// `offset` is the area change of restoring the starting point's own small volume error
-// (mu * (V_t - V)), which every trial point includes whatever alpha.
-double line_search(Film& f, const RowMatX3d& X0, const Reduced& red, const VecXd& t, double A0,
-                   double slope, int& evals, bool* mesh_limited = nullptr, double offset = 0.0) {
+// Backtracking on the area at restored volume (the gradient method's line search).
+double feasible_line_search(Film& f, const ReducedModel& red, const VecXd& t, double slope, int& evals,
+                            const LineSearchOptions& o) {
+  const RowMatX3d X0 = f.X();
   double alpha = 1.0;
-  for (int k = 0; k < 16; ++k) {
+  for (int k = 0; k < o.max_backtracks; ++k, alpha *= o.backtrack) {
     displace(f, X0, red.D, alpha * t);
-    if (!faces_intact(f, X0)) {
-      if (mesh_limited) *mesh_limited = true;
-      alpha *= 0.5;
-      continue;
-    }
+    if (!faces_intact(f, X0, o)) continue;
     restore_volume(f, red.D, red.b, evals);
     const double A = f.area();
     ++evals;
-    if (A <= A0 + offset + 1e-4 * alpha * slope || std::abs(A - A0 - offset) <= 1e-13 * std::abs(A0)) return alpha;
-    alpha *= 0.5;
+    if (A <= red.area + o.armijo * alpha * slope || std::abs(A - red.area) <= o.roundoff * std::abs(red.area))
+      return alpha;
   }
   f.set_positions(X0);
   return 0.0;
 }
 
-SolveStatus newton_sweep(Film& f, const SolverOptions& o, SolveReport& rep, double& mu) {
-  Eigen::SimplicialLDLT<SpMat> ldlt;
-  bool analyzed = false;
-  for (int it = 0; it < o.sweep_iterations; ++it) {
-    if (loop_collapsed(f, o)) return SolveStatus::LoopCollapsed;
-    const FilmEval e = f.evaluate(true);
-    ++rep.gradient_evaluations;
-    const Reduced red = reduce(f, e);
-    const double verr = f.target_volume() - e.volume;
-    rep.residual = red.residual;
-    f.set_pressure_jump(red.mu_ls);
-    if (std::abs(verr) > 1e-10 * f.target_volume()) {
-      // Start every Newton step on the constraint, so that the line search sees the area
-      // change of the step alone (the KKT step then keeps b . t = 0).
-      restore_volume(f, red.D, red.b, rep.gradient_evaluations);
-      if (!faces_intact(f, RowMatX3d(f.X()))) return SolveStatus::Stalled;
-      --it;
-      continue;
-    }
-    if (red.residual < o.tol_grad) {
-      mu = red.mu_ls;
-      return SolveStatus::Converged;
-    }
-    if (!std::isfinite(mu)) mu = red.mu_ls;
-    if (it == 0) mu = red.mu_ls;
-    const SpMat H0 = assemble_hessian(f, e, red, mu);
-    const double scale = H0.diagonal().cwiseAbs().mean() / red.M.mean();
-    const VecXd rhs = red.g - mu * red.b;
-    double sigma = 0.0;
-    bool stepped = false;
-    bool mesh_limited = false;
-    for (int attempt = 0; attempt < 8 && !stepped; ++attempt) {
-      SpMat H = H0;
-      if (sigma > 0) for (int v = 0; v < H.rows(); ++v) H.coeffRef(v, v) += sigma * red.M[v];
-      if (!analyzed) {
-        ldlt.analyzePattern(H);
-        analyzed = true;
-      }
-      ldlt.factorize(H);
-      bool ok = ldlt.info() == Eigen::Success;
-      VecXd u, w;
-      if (ok) {
-        const VecXd& Dg = ldlt.vectorD();
-        const double dmax = Dg.cwiseAbs().maxCoeff();
-        int neg = 0, tiny = 0;
-        for (Eigen::Index i = 0; i < Dg.size(); ++i) {
-          if (std::abs(Dg[i]) < 1e-10 * dmax) ++tiny;
-          else if (Dg[i] < 0) ++neg;
-        }
-        u = ldlt.solve(rhs);
-        w = ldlt.solve(red.b);
-        const double bw = red.b.dot(w);
-        ok = tiny == 0 && (neg == 0 || (neg == 1 && bw < 0)) && std::abs(bw) > 0 && u.allFinite();
-      }
-      if (!ok) {
-        sigma = sigma == 0 ? 1e-8 * scale : sigma * 100;
-        continue;
-      }
-      const double dmu = (verr + red.b.dot(u)) / red.b.dot(w);
-      const VecXd t = -u + dmu * w;
-      const double slope = (red.g - red.mu_ls * red.b).dot(t);
-      if (!(slope < 0) && red.residual > o.tol_grad) {
-        sigma = sigma == 0 ? 1e-6 * scale : sigma * 100;
-        continue;
-      }
-      const RowMatX3d X0 = f.X();
-      bool limited = false;
-      const double alpha = line_search(f, X0, red, t, e.area, slope, rep.gradient_evaluations, &limited,
-                                       red.mu_ls * verr);
-      if (limited) mesh_limited = true;
-      if (debug_enabled())
-        std::fprintf(stderr, "newton it=%d attempt=%d sigma=%.2e slope=%.3e |t|=%.3e alpha=%.3g res=%.3e mu=%.4f dmu=%.3e\n",
-                     it, attempt, sigma, slope, t.cwiseAbs().maxCoeff(), alpha, red.residual, mu, dmu);
-      if (alpha > 0) {
-        mu += alpha * dmu;
-        stepped = true;
-      } else {
-        sigma = sigma == 0 ? 1e-4 * scale : sigma * 100;
-      }
-    }
-    ++rep.iterations;
-    // The step was cut to protect the triangles: hand over to the upkeep, then resume.
-    if (mesh_limited) return stepped ? SolveStatus::MaxIterations : SolveStatus::Stalled;
-    if (!stepped) {
-      // Last resort: a preconditioned gradient step.
-      const VecXd t = -(red.g - red.mu_ls * red.b).cwiseQuotient(red.M) * 1e-3;
-      const RowMatX3d X0 = f.X();
-      const double slope = (red.g - red.mu_ls * red.b).dot(t);
-      if (line_search(f, X0, red, t, e.area, slope, rep.gradient_evaluations) == 0.0)
-        return SolveStatus::Stalled;
-      mu = red.mu_ls;
-    }
-  }
-  return SolveStatus::MaxIterations;
-}
-
-SolveStatus gradient_sweep(Film& f, const SolverOptions& o, SolveReport& rep, double& mu) {
+detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWorkspace& ws, SolveReport& rep) {
+  using detail::SweepEnd;
   VecXd dir_prev, r_prev;
   double step = 1e-2;
   const int max_it = 20 * o.sweep_iterations;
   for (int it = 0; it < max_it; ++it) {
-    if (loop_collapsed(f, o)) return SolveStatus::LoopCollapsed;
-    const FilmEval e = f.evaluate(true);
-    ++rep.gradient_evaluations;
-    const Reduced red = reduce(f, e);
-    const double verr = f.target_volume() - e.volume;
+    if (detail::loop_collapsed(f, o)) return SweepEnd::LoopCollapsed;
+    const FilmEval e = detail::evaluate_counted(f, rep);
+    const ReducedModel red = reduce(f, e);
     rep.residual = red.residual;
-    mu = red.mu_ls;
-    f.set_pressure_jump(mu);
-    if (std::abs(verr) > 1e-10 * f.target_volume()) {
+    ws.mu = red.mu_ls;
+    f.set_pressure_jump(ws.mu);
+    if (std::abs(red.volume_error) > 1e-10 * f.target_volume()) {
       restore_volume(f, red.D, red.b, rep.gradient_evaluations);
       --it;
       continue;
     }
-    if (red.residual < o.tol_grad) return SolveStatus::Converged;
+    if (red.residual < o.tol_grad) return SweepEnd::Converged;
     const VecXd r = red.g - red.mu_ls * red.b;
     const VecXd z = r.cwiseQuotient(red.M);  // area-normalised (mean-curvature) gradient
     VecXd dir = -z;
@@ -349,13 +88,12 @@ SolveStatus gradient_sweep(Film& f, const SolverOptions& o, SolveReport& rep, do
       dir = -z;
       slope = r.dot(dir);
     }
-    const RowMatX3d X0 = f.X();
     const VecXd t = step * dir;
-    const double alpha = line_search(f, X0, red, t, e.area, step * slope, rep.gradient_evaluations);
+    const double alpha = feasible_line_search(f, red, t, step * slope, rep.gradient_evaluations, o.line_search);
     ++rep.iterations;
     if (alpha == 0.0) {
       step *= 0.1;
-      if (step < 1e-12) return SolveStatus::Stalled;
+      if (step < 1e-12) return SweepEnd::Stalled;
       dir_prev.resize(0);
       continue;
     }
@@ -363,8 +101,281 @@ SolveStatus gradient_sweep(Film& f, const SolverOptions& o, SolveReport& rep, do
     dir_prev = alpha * dir;
     r_prev = r;
   }
-  return SolveStatus::MaxIterations;
+  return SweepEnd::IterationCap;
 }
+
+// The mesh asks for upkeep: an edge longer than the trigger band above its target, an interior edge
+// between two boundary vertices (upkeep splits it), or a small angle.  The band is wider than the
+// upkeep's own split ratio, so that a freshly kept mesh is well inside it.  Short edges do not
+// ask: a short edge harms neither accuracy nor the solve, and one that the upkeep's guards refuse
+// to collapse would ask again and again.  The target of an edge is the mean of its ends' (the
+// upkeep uses its midpoint's; the band's margin covers the difference): one sizing evaluation per
+// vertex instead of one per edge.
+bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
+  const HalfedgeMesh& m = f.mesh();
+  const RowMatX3d& X = f.X();
+  const UpkeepOptions& u = o.upkeep_options;
+  const double hi = u.split ? 1.1 * u.split_ratio : 1e300;
+  const std::vector<double> curv = curvature_sizes(f);
+  const int n = f.n_vertices();
+  std::vector<double> target(n);
+  for (int v = 0; v < n; ++v) target[v] = std::min(f.sizing().at(X.row(v).transpose(), f.object()), curv[v]);
+  for (Edge e : m.edges()) {
+    const Halfedge h = HalfedgeMesh::halfedge(e);
+    const int a = m.tail(h).idx(), b = m.head(h).idx();
+    const VertexTag ta = f.tag(Vertex(a)), tb = f.tag(Vertex(b));
+    if (ta != VertexTag::Interior && tb != VertexTag::Interior && !m.is_boundary(e)) {
+      if (debug_enabled()) std::fprintf(stderr, "upkeep asked: bridge edge %d-%d\n", a, b);
+      return true;
+    }
+    const double len2 = (X.row(a) - X.row(b)).squaredNorm();
+    const double t = 0.5 * (target[a] + target[b]);
+    if (len2 > hi * hi * t * t) {
+      if (debug_enabled())
+        std::fprintf(stderr, "upkeep asked: edge %d-%d (tags %d %d) length %.4f target %.4f\n", a, b, int(ta),
+                     int(tb), std::sqrt(len2), t);
+      return true;
+    }
+  }
+  // An angle below the bound: cos(angle) above cos(bound), with no trigonometry per corner.
+  const double c = std::cos(o.upkeep_policy.min_angle_deg * M_PI / 180.0);
+  const RowMatX3i& F = f.faces();
+  for (Eigen::Index k = 0; k < F.rows(); ++k)
+    for (int j = 0; j < 3; ++j) {
+      const Vec3 p = X.row(F(k, j)), q = X.row(F(k, (j + 1) % 3)), r = X.row(F(k, (j + 2) % 3));
+      const Vec3 u1 = q - p, u2 = r - p;
+      const double d = u1.dot(u2);
+      if (d > 0 && d * d > c * c * u1.squaredNorm() * u2.squaredNorm()) {
+        if (debug_enabled()) std::fprintf(stderr, "upkeep asked: small angle at vertex %d of face %d\n", F(k, j), int(k));
+        return true;
+      }
+    }
+  return false;
+}
+
+}  // namespace
+
+namespace detail {
+
+// Moves the vertices of a boundary loop along it to equal arc-length spacing (the polygon's arc
+// length, then projected back onto the loop's surface): what the upkeep's boundary sliding tends
+// to, pass by pass, in one go.
+bool even_out_loop(Film& f, const std::vector<int>& loop_in) {
+  const int m = static_cast<int>(loop_in.size());
+  if (m < 3) return false;
+  // From the smallest vertex index on, which stays: the result must not depend on where the
+  // mesh's halfedge order happens to start the loop (a film rebuilt from its arrays).
+  const int first = static_cast<int>(std::min_element(loop_in.begin(), loop_in.end()) - loop_in.begin());
+  std::vector<int> loop(m);
+  for (int i = 0; i < m; ++i) loop[i] = loop_in[(i + first) % m];
+  RowMatX3d P(m, 3);
+  for (int i = 0; i < m; ++i) P.row(i) = f.X().row(loop[i]);
+  std::vector<double> s(m + 1, 0.0);
+  for (int i = 0; i < m; ++i) s[i + 1] = s[i] + (P.row((i + 1) % m) - P.row(i)).norm();
+  const double L = s[m];
+  int j = 0;
+  for (int k = 1; k < m; ++k) {
+    const double target = L * k / m;
+    while (s[j + 1] < target) ++j;
+    const double t = (target - s[j]) / std::max(s[j + 1] - s[j], 1e-300);
+    const Vec3 x = (1.0 - t) * P.row(j).transpose() + t * P.row((j + 1) % m).transpose();
+    f.set_position(Vertex(loop[k]), f.project(Vertex(loop[k]), x));
+  }
+  return true;
+}
+
+ReducedHessian& thread_hessian() {
+  thread_local ReducedHessian H;
+  return H;
+}
+
+KktFactorisation& thread_factorisation() {
+  thread_local KktFactorisation K;
+  return K;
+}
+
+bool loop_collapsed(const Film& f, const SolverOptions& o) {
+  if (!f.attached()) return false;
+  const auto& loop = f.object_loop();
+  double L = 0.0;
+  for (size_t i = 0; i < loop.size(); ++i)
+    L += (f.X().row(loop[i]) - f.X().row(loop[(i + 1) % loop.size()])).norm();
+  return loop.size() < 4 || L < o.collapse_length_factor * f.sizing().edge_near;
+}
+
+bool upkeep_if_asked(Film& f, const SolverOptions& o, SolveReport& rep, bool force) {
+  if (!o.upkeep || (!force && rep.upkeep_futile)) return false;
+  Stopwatch sw(rep.timings.upkeep);
+  if (!force && !mesh_asks_for_upkeep(f, o)) return false;
+  const UpkeepReport u = upkeep(f, o.upkeep_options);
+  ++rep.upkeeps;
+  // An upkeep that changed no connectivity and left the mesh asking cannot give it what it asks
+  // for (its guards refuse): asking again in this solve would only loop.
+  if (!force && !u.topology_changed() && mesh_asks_for_upkeep(f, o)) rep.upkeep_futile = true;
+  return true;
+}
+
+SweepEnd newton_sweep(Film& f, const SolverOptions& o, SolveWorkspace& ws, SolveReport& rep, int max_iterations) {
+  if (!ws.have_eval) ws.eval = evaluate_counted(f, rep);
+  ws.have_eval = true;
+  double last_change = std::numeric_limits<double>::infinity();  // merit change of the last step
+  int stalls = 0;
+  for (int it = 0;; ++it) {
+    if (loop_collapsed(f, o)) return SweepEnd::LoopCollapsed;
+    const FilmEval& e = ws.eval;
+    const ReducedModel red = reduce(f, e);
+    rep.residual = red.residual;
+    if (!std::isfinite(ws.mu)) ws.mu = red.mu_ls;
+    f.set_pressure_jump(red.mu_ls);
+    const bool settled = !std::isfinite(last_change) || std::abs(last_change) <= o.tol_area_rel * std::abs(e.area);
+    if (red.residual < o.tol_grad && std::abs(red.volume_error) <= o.tol_volume_rel * f.target_volume() && settled)
+      return SweepEnd::Converged;
+    if (it >= max_iterations) return SweepEnd::IterationCap;
+    const double mu = ws.mu;
+    // A simplified-Newton step on the last factorisation while the iteration converges fast.
+    const bool reuse = ws.reuse_left > 0 && red.residual < o.reuse_contraction * ws.last_residual;
+    ws.last_residual = red.residual;
+    bool factorised = true;
+    if (reuse) {
+      --ws.reuse_left;
+    } else {
+      ws.reuse_left = o.reuse_steps;
+      {
+        Stopwatch sw(rep.timings.assemble);
+        ws.hessian.assemble(f, e, red.D, mu);
+      }
+      Stopwatch sw(rep.timings.factorise);
+      const int before = ws.kkt.factorisations();
+      factorised = ws.kkt.factorise(ws.hessian.matrix(), red.M, red.b, o.regularisation, ws.shift);
+      rep.factorisations += ws.kkt.factorisations() - before;
+      if (!factorised) ws.reuse_left = 0;
+    }
+    const VecXd r = red.g - mu * red.b;
+    VecXd t;
+    double dmu = 0.0, slope = 0.0;
+    Merit merit;
+    if (factorised) {
+      const KktStep s = kkt_step(ws.kkt, r, red.b, red.volume_error);
+      t = s.t;
+      dmu = s.dmu;
+      // The merit's slope along t is -t^T K t - rho verr^2; rho makes it negative when the step
+      // leaves the constraint's tangent space along a direction of negative curvature.
+      const double v2 = red.volume_error * red.volume_error;
+      if (s.curvature <= 0 && v2 > 0) ws.rho = std::max(ws.rho, 2.0 * (-s.curvature) / v2 + 1.0);
+      merit = Merit{mu + dmu, ws.rho};
+      slope = -s.curvature - ws.rho * v2;
+    } else {
+      // No usable model: a preconditioned gradient step on the constraint's tangent space.
+      const VecXd Minv_b = red.b.cwiseQuotient(red.M);
+      const VecXd rl = red.g - red.mu_ls * red.b;
+      t = -rl.cwiseQuotient(red.M) * 1e-3;
+      t += (red.volume_error - red.b.dot(t)) / red.b.dot(Minv_b) * Minv_b;
+      merit = Merit{red.mu_ls, ws.rho};
+      slope = rl.dot(t) - ws.rho * red.volume_error * red.volume_error;
+    }
+    const double merit0 = merit(e.area, e.volume, f.target_volume());
+    if (!(slope < 0)) {
+      // Converged to round-off in the model's eyes but not by the residual test: nothing to gain.
+      return SweepEnd::Stalled;
+    }
+    LineSearchResult ls;
+    {
+      Stopwatch sw(rep.timings.evaluate);
+      ls = line_search(f, red.D, t, merit, merit0, slope, o.line_search);
+    }
+    rep.gradient_evaluations += ls.evaluations;
+    if (debug_enabled())
+      std::fprintf(stderr, "newton it=%d shift=%.2e slope=%.3e |t|=%.3e alpha=%.3g res=%.3e verr=%.2e mu=%.6f dmu=%.3e\n",
+                   it, factorised ? ws.kkt.shift() : -1.0, slope, t.cwiseAbs().maxCoeff(), ls.alpha, red.residual,
+                   red.volume_error, mu, dmu);
+    if (ls.alpha == 0.0) {
+      if (ls.face_limited) return SweepEnd::FaceLimited;
+      // Too optimistic a model: retry with a larger shift (a shorter, more gradient-like step).
+      if (++stalls > o.stall_retries) return SweepEnd::Stalled;
+      ws.reuse_left = 0;
+      ws.shift = std::max(o.regularisation.first, ws.shift * o.regularisation.increase_first);
+      --it;
+      continue;
+    }
+    ++rep.iterations;
+    last_change = merit(ls.eval.area, ls.eval.volume, f.target_volume()) - merit0;
+    ws.mu = factorised ? mu + ls.alpha * dmu : red.mu_ls;
+    ws.eval = std::move(ls.eval);
+    if (ls.face_limited && ls.alpha < 1.0) return SweepEnd::FaceLimited;
+  }
+}
+
+SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, SolveReport& rep) {
+  SolveStatus st = SolveStatus::MaxIterations;
+  for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
+    rep.sweeps = sweep + 1;
+    const int budget = std::min(o.sweep_iterations, o.max_iterations - rep.iterations);
+    SweepEnd end;
+    if (o.method == Method::Newton) {
+      end = newton_sweep(f, o, ws, rep, budget);
+    } else {
+      end = gradient_sweep(f, o, ws, rep);
+      ws.have_eval = false;
+    }
+    if (end == SweepEnd::LoopCollapsed) return SolveStatus::LoopCollapsed;
+    if (end == SweepEnd::Converged) {
+      // Converged on this mesh: done, unless the mesh now asks for upkeep (then solve again).
+      if (!o.upkeep_policy.after_convergence && min_angle_deg(f) >= o.upkeep_policy.hard_min_angle_deg)
+        return SolveStatus::Converged;
+      if (!upkeep_if_asked(f, o, rep, false)) return SolveStatus::Converged;
+      ws.mesh_changed();
+      continue;
+    }
+    st = end == SweepEnd::Stalled ? SolveStatus::Stalled : SolveStatus::MaxIterations;
+    // On a fixed mesh a step cut by the face guard is only a shorter step: go on.
+    if (!o.upkeep) {
+      if (end == SweepEnd::FaceLimited || end == SweepEnd::IterationCap) continue;
+      return st;
+    }
+    // The face guard stopped a step, or Newton is slow on this mesh: remesh before going on.
+    upkeep_if_asked(f, o, rep, true);
+    ws.mesh_changed();
+  }
+  return st;
+}
+
+SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, SolveWorkspace& ws,
+                       SolveReport& rep) {
+  if (o.upkeep && o.upkeep_policy.even_loops) {
+    // The solver moves contact vertices across the loop only; keep them evenly spaced along it.
+    Stopwatch sw(rep.timings.upkeep);
+    even_out_loop(f, f.object_loop());
+  }
+  // Strips from the loop as it stands: narrow for the whole pose.
+  f.rebase_cone_reference();
+  if (o.method == Method::Newton && o.predictor.enabled && f.attached()) {
+    // Upkeep first, at the old pose, so that the prediction and the solve share one mesh.
+    upkeep_if_asked(f, o, rep, false);
+    predict_pose(f, centre, R, o, ws, rep);
+  } else {
+    f.set_object_pose(centre, R);
+    upkeep_if_asked(f, o, rep, false);
+  }
+  return run_sweeps(f, o, ws, rep);
+}
+
+void finish_report(const Film& f, SolveStatus st, SolveReport& rep, std::chrono::steady_clock::time_point t0,
+                   const SolveWorkspace* last) {
+  if (last && last->have_eval) {
+    rep.area = last->eval.area;
+    rep.volume = last->eval.volume;
+  } else {
+    const FilmEval e = f.evaluate(false);
+    rep.area = e.area;
+    rep.volume = e.volume;
+  }
+  rep.status = st;
+  rep.reason = status_text(st);
+  rep.dp = f.pressure_jump();
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace detail
 
 const char* status_text(SolveStatus s) {
   switch (s) {
@@ -372,25 +383,20 @@ const char* status_text(SolveStatus s) {
     case SolveStatus::MaxIterations: return "iteration cap reached before convergence";
     case SolveStatus::LoopCollapsed: return "contact loop collapsed (no attached equilibrium)";
     case SolveStatus::Stalled: return "line search failed to decrease the area";
+    case SolveStatus::BranchEnded: return "the attached state ends before the pose (no attached equilibrium there)";
   }
   return "?";
 }
 
-}  // namespace
-
-RowMatX3d newton_directions(const Film& film) { return normal_directions(film); }
-
-Eigen::MatrixXd newton_hessian(const Film& film, double mu) {
-  const FilmEval e = film.evaluate(true);
-  const Reduced red = reduce(film, e);
-  return Eigen::MatrixXd(assemble_hessian(film, e, red, mu));
-}
-
 Eigen::SparseMatrix<double> newton_hessian_sparse(const Film& film, double mu) {
   const FilmEval e = film.evaluate(true);
-  const Reduced red = reduce(film, e);
-  return assemble_hessian(film, e, red, mu);
+  const ReducedModel red = reduce(film, e);
+  ReducedHessian H;
+  H.assemble(film, e, red.D, mu);
+  return H.matrix();
 }
+
+Eigen::MatrixXd newton_hessian(const Film& film, double mu) { return Eigen::MatrixXd(newton_hessian_sparse(film, mu)); }
 
 SolveReport equilibrate(Film& f, const SolverOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -401,52 +407,58 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
   if (o.jiggle > 0) {
     std::mt19937_64 rng(o.seed);
     std::normal_distribution<double> nd(0.0, 1.0);
-    const RowMatX3d D = normal_directions(f);
+    const RowMatX3d D = newton_directions(f);
     VecXd t(f.n_vertices());
     for (int v = 0; v < f.n_vertices(); ++v)
       t[v] = o.jiggle * f.sizing().at(f.X().row(v).transpose(), f.object()) * nd(rng);
     const RowMatX3d X0 = f.X();
     displace(f, X0, D, t);
   }
-  double mu = std::numeric_limits<double>::quiet_NaN();
-  double prev_area = std::numeric_limits<double>::quiet_NaN();
-  SolveStatus st = SolveStatus::MaxIterations;
-  int shear_smoothings = 0;
-  for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
-    rep.sweeps = sweep + 1;
-    st = (o.method == Method::Newton) ? newton_sweep(f, o, rep, mu) : gradient_sweep(f, o, rep, mu);
-    if (st == SolveStatus::LoopCollapsed) break;
-    const double A = f.area();
-    if (st == SolveStatus::Converged) {
-      const bool stable = std::isfinite(prev_area) && std::abs(A - prev_area) <= o.tol_area_rel * A;
-      // The convergence criterion: a converged Newton sweep and an area that moved by less than tol_area_rel
-      // since the previous sweep (whatever the upkeep did in between).
-      if (!o.upkeep || stable) break;
-    }
-    if (o.upkeep) {
-      UpkeepOptions uo = o.upkeep_options;
-      // Smooth early on, after an unconverged sweep, and (a bounded number of times) whenever the
-      // normal-only steps have sheared a triangle below smooth_below_deg.
-      const bool sheared = shear_smoothings < o.max_smoothings && min_angle_deg(f) < o.smooth_below_deg;
-      if (sweep >= o.smooth_sweeps && st == SolveStatus::Converged && !sheared) uo.smooth_passes = 0;
-      if (sweep >= o.smooth_sweeps && st == SolveStatus::Converged && sheared) ++shear_smoothings;
-      upkeep(f, uo);
-    }
-    prev_area = A;
+  detail::SolveWorkspace ws;
+  if (detail::upkeep_if_asked(f, o, rep, false)) ws.mesh_changed();
+  const SolveStatus st = detail::run_sweeps(f, o, ws, rep);
+  detail::finish_report(f, st, rep, t0, &ws);
+  return rep;
+}
+
+SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SolveReport rep;
+  rep.strategy = Strategy::Warm;
+  std::optional<Film> start;
+  if (o.fallback.substeps && f.attached()) start = f;
+  detail::SolveWorkspace ws;
+  SolveStatus st = detail::warm_solve(f, centre, R, o, ws, rep);
+  const detail::SolveWorkspace* last = &ws;
+  const auto failed = [&] { return st != SolveStatus::Converged && st != SolveStatus::LoopCollapsed && f.attached(); };
+  // (A failed sub-step continuation, BranchEnded, goes on to the descent flow: only it tells a
+  // vanished state, whose loop collapses, from one the continuation could not reach.)
+  if (failed() && start) {
+    // The warm step was too long: go from the previous pose to this one in shorter steps.
+    f = *start;
+    rep.strategy = Strategy::Substeps;
+    st = continue_to_pose(f, centre, R, o, o.continuation, rep);
+    last = nullptr;
   }
-  if (st == SolveStatus::Converged && rep.sweeps > 0) {
-    // Converged in the last sweep but the sweeps ran out before the area settled between them.
-    const double A = f.area();
-    if (o.upkeep && !(std::isfinite(prev_area) && std::abs(A - prev_area) <= o.tol_area_rel * A))
-      st = SolveStatus::MaxIterations;
+  if (failed() && o.fallback.descent_flow) {
+    // No attached equilibrium within reach: follow the descent at this pose and see whether the
+    // contact loop collapses over the object (detachment) or settles.
+    if (f.object().centre() != centre || f.object().rotation() != R) f.set_object_pose(centre, R);
+    rep.strategy = Strategy::DescentFlow;
+    SolverOptions flow = o;
+    flow.method = Method::Gradient;
+    flow.max_iterations = o.fallback.flow_max_iterations;
+    detail::SolveWorkspace flow_ws;
+    SolveReport flow_rep;
+    st = detail::run_sweeps(f, flow, flow_ws, flow_rep);
+    rep.iterations += flow_rep.iterations;
+    rep.gradient_evaluations += flow_rep.gradient_evaluations;
+    rep.sweeps += flow_rep.sweeps;
+    rep.upkeeps += flow_rep.upkeeps;
+    rep.residual = flow_rep.residual;
+    last = nullptr;
   }
-  const FilmEval e = f.evaluate(false);
-  rep.status = st;
-  rep.reason = status_text(st);
-  rep.area = e.area;
-  rep.volume = e.volume;
-  rep.dp = f.pressure_jump();
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  detail::finish_report(f, st, rep, t0, last);
   return rep;
 }
 

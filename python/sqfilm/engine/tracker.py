@@ -5,10 +5,14 @@ the quasi-static fall (:mod:`sqfilm.engine.fall`): it warm-starts each equilibri
 film and detects the two topological events:
 
 * attach: the free film is flat before contact, so the object is within ``d_c`` of it exactly when
-  ``z_min(object) - z_film < d_c``; the attached state is then built by continuation from a pose
-  that the rest plane cuts deeply (the main state, not the small-neck saddle);
+  ``z_min(object) - z_film < d_c``; the attached state is then built by the core's continuation
+  from the object centred on the rest plane (the main state, not the small-neck saddle);
 * detach: the contact loop shrinks over the top of the object until the solver reports it
   collapsed (no attached equilibrium); the hole is closed and the free film re-equilibrated.
+
+Each attached step is one call of the core's ``Film.equilibrate_at``: it predicts the film at the
+new pose from the previous equilibrium, solves, and when that fails climbs its own ladder (sub-steps
+of the pose change, then the descent flow that tells a hard step from detachment).
 """
 
 from __future__ import annotations
@@ -106,26 +110,24 @@ class FilmTracker:
         self.spec = equilibria.film_spec(cfg, 0 if film is None else film)
         self.state = FilmState.ABOVE
         self.film = None
+        self._canonical_film, self._canonical_faces = None, None  # the film last rebuilt, its faces
         self._C = native()
 
     def solver_options(self, warm: bool = False):
-        """The solver options of a step: those of the config; a warm start from the previous
-        pose's film needs one averaging sweep instead of three.
+        """The solver options of a step: those of the config (the core's warm path,
+        Film.equilibrate_at, carries its own predictor and fallback ladder).
 
         Parameters
         ----------
         warm : bool, optional
-            Whether the solve starts from the previous pose's film.
+            Whether the solve starts from the previous pose's film (the options are the same).
 
         Returns
         -------
         sqfilm._core.SolverOptions
             The options.
         """
-        o = equilibria.solver_options(self.cfg)
-        if warm:
-            o.smooth_sweeps = 1
-        return o
+        return equilibria.solver_options(self.cfg)
 
     def fixed_mesh_options(self, jiggle: float = 0.0, seed: int = 0):
         """Solver options that equilibrate the film on its mesh as it stands (no upkeep, every
@@ -188,7 +190,8 @@ class FilmTracker:
 
     def restore_checkpoint(self, checkpoint: dict, centre, R) -> None:
         """Continue from a film saved by :meth:`TrajectoryWriter.checkpoint` at the pose
-        (``centre``, ``R``) it was equilibrated for: the same mesh, so the same next steps.
+        (``centre``, ``R``) it was equilibrated for: the same mesh and cone-volume reference, so the
+        same next steps.
 
         Parameters
         ----------
@@ -200,13 +203,32 @@ class FilmTracker:
         R : array_like, shape (3, 3)
             Its orientation; column k is the body axis N_k.
         """
+        self.film = self._rebuilt(centre, R, checkpoint["vertices"], checkpoint["faces"], checkpoint["tags"],
+                                  checkpoint["object_below"], checkpoint["dp"], checkpoint.get("cone_reference"))
+        self.state = FilmState(checkpoint["state"])
+
+    def _rebuilt(self, centre, R, vertices, faces, tags, object_below, dp, cone_reference):
+        """The film built from its arrays, as a checkpoint restores it."""
         cfg, C = self.cfg, self._C
         obj = equilibria.make_object(cfg, centre, R)
-        self.film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, checkpoint["vertices"],
-                                       checkpoint["faces"].astype(np.int32), checkpoint["tags"].astype(np.int32),
-                                       self.spec.target_volume, equilibria.sizing(cfg), checkpoint["object_below"],
-                                       checkpoint["dp"])
-        self.state = FilmState(checkpoint["state"])
+        return C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, vertices, np.asarray(faces, dtype=np.int32),
+                                  np.asarray(tags, dtype=np.int32), self.spec.target_volume, equilibria.sizing(cfg),
+                                  object_below, dp, cone_reference)
+
+    def _canonical(self) -> None:
+        """Replace the film by the one its arrays build. The half-edge order of a film that went
+        through splits, collapses and flips is its history's; a film restored from a checkpoint
+        has the order of its face array. The mesh upkeep visits edges in that order, so without
+        this a resumed run would take other (equally valid) upkeep decisions than the uninterrupted
+        one and part from it by the discretisation instead of repeating it."""
+        f = self.film
+        faces = f.faces
+        if f is self._canonical_film and np.array_equal(faces, self._canonical_faces):
+            return  # positions moved on the rebuilt film's own half-edges: it is what a rebuild gives
+        obj = f.object  # its own pose: a solve that failed may have stopped short of the step's
+        self.film = self._rebuilt(np.array(obj.centre, dtype=float), np.array(obj.R, dtype=float), f.vertices, faces,
+                                  f.tags, f.object_below, f.dp, f.cone_reference)
+        self._canonical_film, self._canonical_faces = self.film, faces
 
     def step(self, centre, R) -> StepResult:
         """Equilibrate the film with the object at a new pose, attaching or detaching it when due.
@@ -242,28 +264,39 @@ class FilmTracker:
             else:
                 self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
             if obj.z_min() - self.spec.flat_above < cfg.d_c:
-                self.film, cont = equilibria.build_film(cfg, obj, attached=True, film=self.spec)
-                iterations += cont.iterations if cont is not None else 0
+                film, cont = equilibria.build_film(cfg, obj, attached=True, film=self.spec)
+                iterations += cont.iterations
+                if cont.status != C.SolveStatus.converged:
+                    # The continuation stopped short of the pose (its budget): no attached film at
+                    # this pose to record; the tracker keeps its free film, the step fails.
+                    forces = equilibria.film_forces(cfg, film)
+                    return StepResult(attached=False, event=None, area=cont.area, dp=forces.dp,
+                                      volume_lower=cont.volume, forces=forces, iterations=iterations,
+                                      seconds=time.perf_counter() - t0, converged=False, reason=cont.reason,
+                                      gradient_evaluations=cont.gradient_evaluations)
+                self.film = film
                 self.state = FilmState.ATTACHED
                 event = "attach"
+        if self.state is FilmState.ATTACHED and event is None:
+            report = self.film.equilibrate_at(np.asarray(centre, float), np.asarray(R, float), self.solver_options())
         else:
-            self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
-        report = self.film.equilibrate(self.solver_options(warm=event is None))
+            if self.state is FilmState.BELOW:
+                self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
+            report = self.film.equilibrate(self.solver_options())
         iterations += report.iterations
         evaluations += report.gradient_evaluations
         if self.state is FilmState.ATTACHED and report.status not in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
-            # Near detachment the contact loop runs fast over the object and the remeshing between
-            # sweeps can keep moving the discrete equilibrium by more than the sweep tolerance. The
-            # mesh is good (upkeep just ran); equilibrate on it as it stands.
-            report = self.film.equilibrate(self.fixed_mesh_options())
-            iterations += report.iterations
-            evaluations += report.gradient_evaluations
-        if self.state is FilmState.ATTACHED and report.status != C.SolveStatus.converged:
-            # No attached equilibrium near here: follow the descent (gradient flow) and see whether
-            # the loop collapses over the top of the object.
-            report = self.film.equilibrate(self._flow_options())
-            iterations += report.iterations
-            evaluations += report.gradient_evaluations
+            # Near detachment, and more so against the wall, the contact loop runs fast over the
+            # object and the remeshing between sweeps can keep moving the discrete equilibrium by
+            # more than the sweep tolerance. The mesh is good (upkeep just ran): equilibrate on it as
+            # it stands, then, if there is no attached equilibrium near, follow the descent to see
+            # whether the loop collapses over the top of the object.
+            for options in (self.fixed_mesh_options(), self._flow_options()):
+                report = self.film.equilibrate(options)
+                iterations += report.iterations
+                evaluations += report.gradient_evaluations
+                if report.status in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
+                    break
         if self.state is FilmState.ATTACHED and report.status == C.SolveStatus.loop_collapsed:
             self.film = self.film.closed()
             self.state = FilmState.BELOW
@@ -280,6 +313,8 @@ class FilmTracker:
                     iterations += report.iterations
                     evaluations += report.gradient_evaluations
         area, forces, _ = equilibria.corrected_state(cfg, self.film, report)
+        if report.status == C.SolveStatus.converged:  # a failed step ends the run: its film is never resumed
+            self._canonical()
         return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=area, dp=forces.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,

@@ -19,11 +19,13 @@ description, which the writer puts on the dataset as the attributes ``units`` an
                            interior, 1 wall, 2 object); attrs step (-1 while written), state, dp,
                            object_below, n_vertices, n_faces (while a file is written the datasets
                            may have room for a larger film: the film is their first n_vertices /
-                           n_faces rows). In a tube of several films the slot holds one group
-                           film<j> per film (top first) with these datasets and attributes (its
-                           own attribute step stays on the slot); a film left unchanged since the
-                           slot last took it (attribute version) is not written again. Runs only;
-                           what ``--resume`` restarts from.
+                           n_faces rows); cone_loop (its first n_cone_loop rows), cone_volume,
+                           cone_rebases: the film's cone-volume reference (none for a free film).
+                           In a tube of several films the slot holds one group film<j> per film
+                           (top first) with these datasets and attributes (its own attribute step
+                           stays on the slot); a film left unchanged since the slot last took it
+                           (attribute version) is not written again. Runs only; what ``--resume``
+                           restarts from.
 
 A file written before foams and wall contact (no contact reaction, no per-film fields, no events'
 film) reads as a one-film tube: no reaction, the film's columns those of the run.
@@ -73,8 +75,8 @@ from ..core.config import Config
 from ..core.foam import FILM_STATE_CODES
 from ..core.status import RunStatus, Status
 from .outputs import FileLock, publish, remove_stale_temporaries, sigint_deferred, temporary_name
-from .schema import (CONVENTIONS, EVENT_FIELDS, FIELDS, FILM_FIELDS, MESH_FIELDS, TRAJECTORY_NOTE, UNITS, VALID_ROWS,
-                     Field, fields_for)
+from .schema import (CHECKPOINT_FIELDS, CONVENTIONS, EVENT_FIELDS, FIELDS, FILM_FIELDS, MESH_FIELDS, TRAJECTORY_NOTE,
+                     UNITS, VALID_ROWS, Field, fields_for)
 
 __all__ = ["TrajectoryWriter", "RunFileError", "load", "load_checkpoint", "checkpoint_steps", "open_for_reading",
            "open_run_file", "read_run_file", "resolved_config", "derived_quantities", "FIELDS", "FILM_FIELDS",
@@ -92,11 +94,15 @@ _SLOT_CHUNK = 1024
 _SLOT_HEADROOM = 1.5
 _STATE_DTYPE = "S16"
 _VERSION_DTYPE = "S64"
+_LOOP_CHUNK = 256
 # the fixed-size attributes of a saved film (and "step" on its slot)
 _FILM_ATTRS = {"n_vertices": np.int64, "n_faces": np.int64, "state": _STATE_DTYPE, "dp": np.float64,
-               "object_below": np.bool_, "version": _VERSION_DTYPE}
+               "object_below": np.bool_, "version": _VERSION_DTYPE,
+               "n_cone_loop": np.int64, "cone_volume": np.float64, "cone_rebases": np.int64}
 _SLOT_ATTRS = {"step": np.int64, **_FILM_ATTRS}
 _MESH = ("vertices", "faces", "tags")
+# the datasets of a saved film: its mesh and its cone-volume reference loop
+_FILM_DATASETS = _MESH + ("cone_loop",)
 
 #: The trajectory fields added with foams and wall contact: a file written before has none of them
 #: (it reads as a one-film tube), a file with only some of them is damaged.
@@ -274,15 +280,17 @@ def _rows_room(traj, used: int, rows: int, fields: Mapping[str, Field] = FIELDS,
         ds.attrs.create(VALID_ROWS, np.int64(used))
 
 
-def _slot_room(group, vertices: int, faces: int, attrs: Mapping[str, Any] = _SLOT_ATTRS) -> None:
-    """A checkpoint slot (or a film group of one) with room for ``vertices`` and ``faces`` and every
-    attribute of a fixed size (so that writing the next film and its attributes is done in
-    place), marked invalid (no step, no version)."""
+def _slot_room(group, vertices: int, faces: int, loop: int, attrs: Mapping[str, Any] = _SLOT_ATTRS) -> None:
+    """A checkpoint slot (or a film group of one) with room for ``vertices``, ``faces`` and ``loop``
+    cone-reference loop vertices and every attribute of a fixed size (so that writing the next film
+    and its attributes is done in place), marked invalid (no step, no version)."""
     used_v = int(group.attrs["n_vertices"]) if "n_vertices" in group.attrs else 0
     used_f = int(group.attrs["n_faces"]) if "n_faces" in group.attrs else 0
+    used_l = int(group.attrs["n_cone_loop"]) if "n_cone_loop" in group.attrs else 0
     _room(group, "vertices", vertices, used_v, MESH_FIELDS["vertices"], _SLOT_CHUNK)
     _room(group, "faces", faces, used_f, MESH_FIELDS["faces"], _SLOT_CHUNK)
     _room(group, "tags", vertices, used_v, MESH_FIELDS["tags"], _SLOT_CHUNK)
+    _room(group, "cone_loop", loop, used_l, CHECKPOINT_FIELDS["cone_loop"], _LOOP_CHUNK)
     old = {k: group.attrs[k] for k in group.attrs}
     for name, dtype in attrs.items():
         if name in group.attrs:
@@ -301,7 +309,7 @@ def _slot_room(group, vertices: int, faces: int, attrs: Mapping[str, Any] = _SLO
 def _slot_step_attr(slot) -> None:
     """The slot of a tube of several films: its fixed-size attribute step, invalid (-1), and no
     film datasets of its own."""
-    for name in _MESH:
+    for name in _FILM_DATASETS:
         if name in slot:
             del slot[name]
     for name in list(slot.attrs):
@@ -313,15 +321,16 @@ def _slot_step_attr(slot) -> None:
 
 
 def _slot_room_of(group, attrs: Mapping[str, Any] = _SLOT_ATTRS) -> Optional[tuple]:
-    """(vertices, faces) a slot (or a film group of one) has room for, if it has the fixed-size
+    """(vertices, faces, cone-reference loop vertices) a slot (or a film group of one) has room for, if it has the fixed-size
     attributes and the room allocated beforehand that in-place writing needs; else None."""
     try:
         if any(name not in group.attrs or group.attrs.get_id(name).dtype != np.dtype(dtype)
                for name, dtype in attrs.items()):
             return None
-        if not all(_is_early(group[n]) for n in _MESH):
+        if not all(_is_early(group[n]) for n in _FILM_DATASETS):
             return None
-        return min(group["vertices"].shape[0], group["tags"].shape[0]), group["faces"].shape[0]
+        return (min(group["vertices"].shape[0], group["tags"].shape[0]), group["faces"].shape[0],
+                group["cone_loop"].shape[0])
     except (KeyError, AttributeError):
         return None
 
@@ -697,7 +706,9 @@ class TrajectoryWriter:
         step's row, the checkpoint of the last complete row is always on disk. The one film of a
         one-film tube is saved in the slot itself, the films of a foam in its groups
         ``film<j>``; a film given with the ``version`` the slot already holds it at is not
-        written again (a free film left alone since).
+        written again (a free film left alone since). Each film's cone-volume reference goes with
+        it: the warm solver carries it from step to step, so a film restored without it continues
+        the run only to quadrature error.
 
         Parameters
         ----------
@@ -707,8 +718,10 @@ class TrajectoryWriter:
             One per film of the tube, top first, each with ``state`` (the tracker's state:
             ``above``, ``attached``, ``below``), ``vertices`` (N, 3) [r_s], ``faces`` (M, 3),
             ``tags`` (N,), ``dp`` (its pressure jump [gamma/r_s]), ``object_below`` (whether the
-            object is below it) and optionally ``version`` (a text that changes whenever the
-            film does).
+            object is below it), optionally ``cone_reference`` (``(loop (m, 3) in the body
+            frame, cone volume, rebases)`` as ``Film.cone_reference`` gives it; None or absent
+            for a free film) and optionally ``version`` (a text that changes whenever the film
+            does).
         """
         f = self._open_file()
         if len(films) != self.films:
@@ -731,7 +744,18 @@ class TrajectoryWriter:
             if len(version_bytes) > int(_VERSION_DTYPE[1:]):
                 raise ValueError(f"a checkpoint film's version must be at most {_VERSION_DTYPE[1:]} bytes, "
                                  f"got {version!r}")
-            checked.append((v, t, g, state_bytes, version_bytes, float(film["dp"]), bool(film["object_below"])))
+            cone_reference = film.get("cone_reference")
+            if cone_reference is None:
+                loop, cone_volume, rebases = np.zeros((0, 3)), 0.0, 0
+            else:
+                loop = np.asarray(cone_reference[0], dtype=np.float64)
+                cone_volume, rebases = float(cone_reference[1]), int(cone_reference[2])
+                if loop.ndim != 2 or loop.shape[1] != 3 or not np.all(np.isfinite(loop)) or \
+                        not math.isfinite(cone_volume):
+                    raise ValueError(f"a checkpoint's cone_reference needs a finite loop (m, 3) and volume, got "
+                                     f"{loop.shape}, {cone_volume!r}")
+            checked.append((v, t, g, state_bytes, version_bytes, float(film["dp"]), bool(film["object_below"]),
+                            (loop, cone_volume, rebases)))
 
         def group_of(h, k):
             slot = h["checkpoint"][name]
@@ -744,13 +768,14 @@ class TrajectoryWriter:
             single or ("step" in f["checkpoint"][name].attrs and
                        f["checkpoint"][name].attrs.get_id("step").dtype == np.dtype(np.int64) and
                        not any(n in f["checkpoint"][name] for n in _MESH)))
-        for k, (v, t, *_rest) in enumerate(checked):
+        for k, (v, t, *_rest, (loop, _, _)) in enumerate(checked):
             room = self._slots.get((name, k))
             if room is None and slot_ok and (single or f"film{k}" in f["checkpoint"][name]):
                 room = _slot_room_of(group_of(f, k), film_attrs)
-            if room is None or room[0] < len(v) or room[1] < len(t):
+            if room is None or room[0] < len(v) or room[1] < len(t) or room[2] < len(loop):
                 room = (max(_SLOT_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(v)))),
-                        max(_SLOT_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(t)))))
+                        max(_SLOT_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(t)))),
+                        max(_LOOP_CHUNK, int(math.ceil(_SLOT_HEADROOM * len(loop)))))
                 grow.append(k)
             rooms[k] = room
         if grow or not slot_ok:
@@ -772,7 +797,8 @@ class TrajectoryWriter:
         slot = f["checkpoint"][name]
         slot.attrs.modify("step", np.int64(-1))
         f.flush()  # invalid on disk before its films are overwritten
-        for k, (v, t, g, state_bytes, version_bytes, dp, object_below) in enumerate(checked):
+        for k, (v, t, g, state_bytes, version_bytes, dp, object_below, (loop, cone_volume, rebases)) in \
+                enumerate(checked):
             group = group_of(f, k)
             if version_bytes and bytes(group.attrs["version"]) == version_bytes:
                 continue  # the slot holds this film as it is
@@ -784,6 +810,11 @@ class TrajectoryWriter:
             group.attrs.modify("state", np.asarray(state_bytes, dtype=_STATE_DTYPE))
             group.attrs.modify("dp", np.float64(dp))
             group.attrs.modify("object_below", np.bool_(object_below))
+            if len(loop):
+                group["cone_loop"][: len(loop)] = loop
+            group.attrs.modify("n_cone_loop", np.int64(len(loop)))
+            group.attrs.modify("cone_volume", np.float64(cone_volume))
+            group.attrs.modify("cone_rebases", np.int64(rebases))
             group.attrs.modify("version", np.asarray(version_bytes, dtype=_VERSION_DTYPE))
         f.flush()  # the films on disk before the step that makes the slot valid
         slot.attrs.modify("step", np.int64(step))
@@ -819,7 +850,8 @@ class TrajectoryWriter:
                 for group in [slot] + [h for n, h in slot.items() if n.startswith("film") and isinstance(h, h5py.Group)]:
                     if "n_vertices" in group.attrs and "n_faces" in group.attrs:
                         nv, nf = int(group.attrs["n_vertices"]), int(group.attrs["n_faces"])
-                        for key, rows in (("vertices", nv), ("tags", nv), ("faces", nf)):
+                        nl = int(group.attrs["n_cone_loop"]) if "n_cone_loop" in group.attrs else 0
+                        for key, rows in (("vertices", nv), ("tags", nv), ("faces", nf), ("cone_loop", nl)):
                             if key in group and group[key].shape[0] > rows:
                                 group[key].resize(rows, axis=0)
             g.attrs["status"] = status
@@ -1193,9 +1225,19 @@ def _slot_film(path: Path, name: str, g, step: int) -> dict:
     dp = float(g.attrs["dp"])
     if not math.isfinite(dp):
         raise _damaged(path, f"{where} has a pressure jump that is not finite")
+    cone_reference = None
+    nl = int(g.attrs["n_cone_loop"]) if "n_cone_loop" in g.attrs else 0
+    if nl > 0:
+        if "cone_loop" not in g or g["cone_loop"].shape[0] < nl:
+            raise _damaged(path, f"{where} claims {nl} cone-reference loop vertices but holds fewer")
+        loop = np.asarray(g["cone_loop"][:nl], dtype=np.float64)
+        cone_volume = float(g.attrs["cone_volume"])
+        if loop.shape != (nl, 3) or not np.all(np.isfinite(loop)) or not math.isfinite(cone_volume):
+            raise _damaged(path, f"{where} has a cone-volume reference that is not finite")
+        cone_reference = (loop, cone_volume, int(g.attrs["cone_rebases"]))
     return {"state": _attr_str(g.attrs["state"]), "dp": dp,
             "object_below": bool(g.attrs["object_below"]), "vertices": vertices,
-            "faces": faces.astype(np.int64), "tags": tags.astype(np.int64)}
+            "faces": faces.astype(np.int64), "tags": tags.astype(np.int64), "cone_reference": cone_reference}
 
 
 def checkpoint_steps(path: Union[str, Path]) -> list:
@@ -1226,7 +1268,8 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
     """The films saved after ``step`` (default: the latest saved), or None if there are none::
 
         {"step": int, "films": [{"state": str, "dp": float, "object_below": bool,
-                                 "vertices": (N, 3), "faces": (M, 3), "tags": (N,)}, ...]}
+                                 "vertices": (N, 3), "faces": (M, 3), "tags": (N,),
+                                 "cone_reference": (loop (m, 3), volume, rebases) or None}, ...]}
 
     one entry per film, top first (one for a one-film tube). A slot that cannot be read, or whose
     mesh is inconsistent, is a :class:`RunFileError`.

@@ -54,7 +54,12 @@ def row(i):
     return {"step": i, "centre": np.array([0.0, 0.0, 6.2 - 0.01 * i]), "R": R, "alpha": np.array([1.5708, 1.5708, 0.0]),
             "Fn": np.zeros(3), "Fp": np.zeros(3), "taun": np.zeros(3), "taup": np.zeros(3), "area": 50.0 - i,
             "dp": 0.0, "volume_lower": 250.0, "contact_length": 0.0, "seconds": 0.01, "attached": False,
-            "n_vertices": 3, "solver_iterations": 1}
+            "n_vertices": 3, "solver_iterations": 1,
+            # a one-film tube without contact: no reaction, the film's columns those of the run
+            "Fc": np.zeros(3), "tauc": np.zeros(3), "wall_reaction": 0.0, "base_reaction": 0.0,
+            "film_state": np.zeros(1, np.int8), "film_height": np.full(1, 5.0), "film_area": np.full(1, 50.0 - i),
+            "film_dp": np.zeros(1), "film_volume": np.full(1, 250.0), "film_contact_length": np.zeros(1),
+            "film_Fn": np.zeros((1, 3)), "film_Fp": np.zeros((1, 3))}
 
 
 def synthetic_run(path: Path, rows: int = 3, snapshot: bool = True) -> Path:

@@ -66,6 +66,7 @@ TYPICAL = {
     "grad_tol": st.floats(1e-10, 1e-4), "seed": st.integers(0, 2**63 - 1), "max_steps": st.integers(1, 10**4),
     "max_solver_iterations": st.integers(1, 10**4), "jiggle": st.floats(0.0, 0.5),
     "method": st.sampled_from(["newton", "gradient"]), "snapshot_every": st.integers(0, 100),
+    "films": st.integers(1, 6), "bubble_length": st.floats(2.0, 8.0),
 }
 
 #: Output paths of every kind: new, existing (someone's data), inside a file, in a missing
@@ -161,7 +162,12 @@ def _row(cfg, i):
     return {"step": i, "centre": cfg.initial_centre(), "R": cfg.initial_rotation(), "alpha": np.zeros(3),
             "Fn": np.zeros(3), "Fp": np.zeros(3), "taun": np.zeros(3), "taup": np.zeros(3), "area": 50.0, "dp": 0.0,
             "volume_lower": cfg.target_volume, "contact_length": 0.0, "seconds": 0.0, "attached": False,
-            "n_vertices": 3, "solver_iterations": 1}
+            "n_vertices": 3, "solver_iterations": 1, "Fc": np.zeros(3), "tauc": np.zeros(3), "wall_reaction": 0.0,
+            "base_reaction": 0.0, "film_state": np.zeros(cfg.films, np.int8),
+            "film_height": np.full(cfg.films, 0.5 * cfg.h), "film_area": np.full(cfg.films, 50.0),
+            "film_dp": np.zeros(cfg.films), "film_volume": np.full(cfg.films, cfg.target_volume),
+            "film_contact_length": np.zeros(cfg.films), "film_Fn": np.zeros((cfg.films, 3)),
+            "film_Fp": np.zeros((cfg.films, 3))}
 
 
 @pytest.fixture

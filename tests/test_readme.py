@@ -37,12 +37,15 @@ APPENDED = {
     ".venv/bin/sqfilm run --snapshot-every 50 --out film.h5": SMALL,
     # 371 poses: the coarse mesh and a step of 0.05 instead of 0.01 (75 poses)
     ".venv/bin/sqfilm probe --lam 10 --z-from 6.2 --z-to 2.5 --dz 0.01 --out probe.h5": ["--edge", "0.25", "--dz", "0.05"],
-    # studies of 10, 38, 24 and 200 runs: one run of each (plot and report then draw and judge what
-    # they can, and say what is missing)
+    ".venv/bin/sqfilm run --films 6 --bubble-length 5 --out foam.h5": SMALL,
+    # studies of 10, 38, 24, 200, 16 and 108 runs: one run of each (plot and report then draw and
+    # judge what they can, and say what is missing)
     ".venv/bin/sqfilm sweep shape --out study/shape": SMALL + ["--select", "lam10", "--workers", "1"],
     ".venv/bin/sqfilm sweep orientation --out study/orientation": SMALL + ["--select", "diagonal", "--workers", "1"],
     ".venv/bin/sqfilm sweep position --out study/position": SMALL + ["--select", "sphere_r0.125", "--workers", "1"],
     ".venv/bin/sqfilm sweep random --n 200 --out study/random": SMALL + ["--select", "random_0000", "--workers", "1"],
+    ".venv/bin/sqfilm sweep tube --out study/tube": SMALL + ["--select", "sphere_rc3_L5", "--workers", "1"],
+    ".venv/bin/sqfilm sweep foam --out study/foam": SMALL + ["--select", "short_sphere", "--workers", "1"],
 }
 
 #: README commands not run here, and why.

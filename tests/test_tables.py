@@ -11,7 +11,7 @@ import sqfilm
 from sqfilm.engine.fall import simulate
 from sqfilm.io.h5io import load
 from sqfilm.io.recorder import Trajectory
-from sqfilm.io.schema import FIELDS
+from sqfilm.io.schema import FIELDS, fields_for
 from sqfilm.io.tables import column_names
 
 
@@ -29,10 +29,11 @@ def test_columns_of_the_returned_trajectory_are_the_files(fall):
     and values, bit for bit (the file stores the float64 values the run computed)."""
     traj, path = fall
     mine, stored = traj.columns(), load(path)["trajectory"]
-    assert list(mine) == list(stored) == list(FIELDS)
-    for name in FIELDS:
+    fields = fields_for(1)  # the run's fields and the per-film fields of its one film
+    assert list(mine) == list(stored) == list(fields)
+    for name in fields:
         assert mine[name].dtype == stored[name].dtype, name
-        assert mine[name].shape == stored[name].shape == (len(traj.rows),) + FIELDS[name].shape, name
+        assert mine[name].shape == stored[name].shape == (len(traj.rows),) + fields[name].shape, name
         np.testing.assert_array_equal(mine[name], stored[name], err_msg=name)
 
 
@@ -42,7 +43,7 @@ def test_from_file_gives_back_the_trajectory(fall):
     back = Trajectory.from_file(path)
     assert back.status == traj.status and back.events == traj.events
     assert len(back.rows) == len(traj.rows)
-    for name in FIELDS:
+    for name in fields_for(1):
         np.testing.assert_array_equal(back.columns()[name], traj.columns()[name])
 
 

@@ -31,22 +31,34 @@ void bind_geometry(py::module_& m) {
       .def("project", [](const Cylinder& c, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return c.project(x); }); },
            "X: (n, 3) float64 -> (n, 3) closest points on the wall");
 
-  py::class_<SuperQuadric>(m, "SuperQuadric", "||R^T (x - c)||_lam = r_s, lam even.")
+  py::class_<SuperQuadric>(m, "SuperQuadric",
+                           "Super-ellipsoid ((|p1/a|^lam_h + |p2/b|^lam_h)^(lam_v/lam_h) + |p3/c|^lam_v)^(1/lam_v) = 1, "
+                           "p = R^T (x - c); SuperQuadric(lam, r_s, centre, R) is the paper's ||p||_lam = r_s.")
       .def(py::init<int, double, const Vec3&, const Mat3&>(), py::arg("lam"), py::arg("r_s"), py::arg("centre"), py::arg("R"))
+      .def(py::init<const Vec3&, double, double, const Vec3&, const Mat3&>(), py::arg("axes"), py::arg("lam_h"),
+           py::arg("lam_v"), py::arg("centre"), py::arg("R"))
       .def_property_readonly("lam", &SuperQuadric::lam)
       .def_property_readonly("r_s", &SuperQuadric::r_s)
+      .def_property_readonly("scale", &SuperQuadric::scale)
+      .def_property_readonly("axes", &SuperQuadric::axes)
+      .def_property_readonly("lam_h", &SuperQuadric::lam_h)
+      .def_property_readonly("lam_v", &SuperQuadric::lam_v)
+      .def_property_readonly("paper_family", &SuperQuadric::paper_family)
       .def_property_readonly("centre", &SuperQuadric::centre)
       .def_property_readonly("R", &SuperQuadric::rotation)
       .def("level", [](const SuperQuadric& s, const CRefX3d& X) {
              Eigen::VectorXd out(X.rows());
              for (Eigen::Index i = 0; i < X.rows(); ++i) out[i] = s.level(X.row(i).transpose());
              return out;
-           }, "X: (n, 3) -> (n,) phi = ||p||_lam - r_s")
+           }, "X: (n, 3) -> (n,) phi = s (F(p) - 1)")
       .def("gradient", [](const SuperQuadric& s, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return s.gradient(x); }); })
       .def("normal", [](const SuperQuadric& s, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return s.normal(x); }); })
       .def("project", [](const SuperQuadric& s, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return s.project(x); }); })
       .def("project_radial", [](const SuperQuadric& s, const CRefX3d& X) { return rowwise(X, [&](const Vec3& x) { return s.project_radial(x); }); })
       .def("hessian", [](const SuperQuadric& s, const Vec3& x) { return s.hessian(x); })
+      .def("normal_curvature", &SuperQuadric::normal_curvature, py::arg("x"), py::arg("d"))
+      .def("cone_density", &SuperQuadric::cone_density, py::arg("y"))
+      .def("cone_density_gradient", &SuperQuadric::cone_density_gradient, py::arg("y"))
       .def("volume", py::overload_cast<>(&SuperQuadric::volume, py::const_))
       .def("z_min", &SuperQuadric::z_min)
       .def("z_max", &SuperQuadric::z_max)
@@ -54,6 +66,8 @@ void bind_geometry(py::module_& m) {
       .def("support", &SuperQuadric::support);
 
   m.def("superquadric_volume", py::overload_cast<int, double>(&SuperQuadric::volume), py::arg("lam"), py::arg("r_s"));
+  m.def("superellipsoid_volume", py::overload_cast<const Vec3&, double, double>(&SuperQuadric::volume), py::arg("axes"),
+        py::arg("lam_h"), py::arg("lam_v"));
   m.def("rotation_zyx", &rotation_zyx, py::arg("phi"), py::arg("theta"), py::arg("psi"),
         "R = R_z(psi) R_y(theta) R_x(phi)");
 

@@ -4,7 +4,7 @@ Arrays: float64 and int32, C order; shapes in the docstrings ("(n, 3) float64").
 C-contiguous are taken by reference without a copy and must have exactly that dtype.
 """
 
-from typing import Any, ClassVar, Dict, List, Optional, Tuple
+from typing import Any, ClassVar, Dict, List, Optional, Tuple, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,14 +28,34 @@ class Cylinder:
         """X: (n, 3) float64 C-contiguous -> (n, 3) closest points on the wall."""
 
 class SuperQuadric:
-    """||R^T (x - c)||_lam = r_s, lam even."""
+    """Super-ellipsoid ((|p1/a|^lam_h + |p2/b|^lam_h)^(lam_v/lam_h) + |p3/c|^lam_v)^(1/lam_v) = 1,
+    p = R^T (x - c); SuperQuadric(lam, r_s, centre, R) is the paper's ||p||_lam = r_s."""
 
+    @overload
     def __init__(self, lam: int, r_s: float, centre: ArrayLike, R: ArrayLike) -> None:
-        """centre: (3,), R: (3, 3) rotation."""
+        """The paper's object (a = b = c = r_s, lam_h = lam_v = lam even); centre: (3,), R: (3, 3)."""
+    @overload
+    def __init__(self, axes: ArrayLike, lam_h: float, lam_v: float, centre: ArrayLike, R: ArrayLike) -> None:
+        """Semi-axes (a, b, c) > 0, exponents lam_h, lam_v >= 2; centre: (3,), R: (3, 3)."""
     @property
-    def lam(self) -> int: ...
+    def lam(self) -> int:
+        """The paper's exponent, 0 outside the paper's family."""
     @property
-    def r_s(self) -> float: ...
+    def r_s(self) -> float:
+        """The level set's length scale s (r_s for the paper's family)."""
+    @property
+    def scale(self) -> float:
+        """s: r_s for the paper's family, (a b c)^(1/3) otherwise; phi = s (F - 1)."""
+    @property
+    def axes(self) -> FloatArray:
+        """(3,) semi-axes (a, b, c)."""
+    @property
+    def lam_h(self) -> float: ...
+    @property
+    def lam_v(self) -> float: ...
+    @property
+    def paper_family(self) -> bool:
+        """a = b = c and lam_h = lam_v even (the paper's exact formulas)."""
     @property
     def centre(self) -> FloatArray:
         """(3,)"""
@@ -43,7 +63,7 @@ class SuperQuadric:
     def R(self) -> FloatArray:
         """(3, 3)"""
     def level(self, X: FloatArray, /) -> FloatArray:
-        """X: (n, 3) -> (n,) phi = ||p||_lam - r_s."""
+        """X: (n, 3) -> (n,) phi = s (F(p) - 1) (= ||p||_lam - r_s for the paper's family)."""
     def gradient(self, X: FloatArray, /) -> FloatArray:
         """X: (n, 3) -> (n, 3) grad phi."""
     def normal(self, X: FloatArray, /) -> FloatArray:
@@ -54,6 +74,12 @@ class SuperQuadric:
         """X: (n, 3) -> (n, 3) points on the surface along the ray from the centre."""
     def hessian(self, x: ArrayLike, /) -> FloatArray:
         """x: (3,) -> (3, 3) Hessian of phi."""
+    def normal_curvature(self, x: ArrayLike, d: ArrayLike) -> float:
+        """Normal curvature at x on the surface along the unit tangent d."""
+    def cone_density(self, y: ArrayLike) -> float:
+        """N(R^T y)^-3 = F^-3 / s^3 for an offset y from the centre."""
+    def cone_density_gradient(self, y: ArrayLike) -> FloatArray:
+        """(3,) gradient of cone_density."""
     def volume(self) -> float: ...
     def z_min(self) -> float: ...
     def z_max(self) -> float: ...
@@ -62,6 +88,7 @@ class SuperQuadric:
         """max over the object of v . (x - c), v: (3,)."""
 
 def superquadric_volume(lam: int, r_s: float) -> float: ...
+def superellipsoid_volume(axes: ArrayLike, lam_h: float, lam_v: float) -> float: ...
 def rotation_zyx(phi: float, theta: float, psi: float) -> FloatArray:
     """R = R_z(psi) R_y(theta) R_x(phi), (3, 3)."""
 

@@ -81,7 +81,7 @@ LoopIntegrals Film::loop_integrals(bool gradients, bool with_cone) const {
 
 double Film::cone_volume_lower(const RowMatX3d& loop) const {
   // A sphere's fan is closed-form solid angles: nothing to save.
-  if (object_.lam() == 2) return sqfilm::cone_volume_lower(object_, loop);
+  if (object_.is_sphere()) return sqfilm::cone_volume_lower(object_, loop);
   static const ConeQuadrature fan_rule = ConeQuadrature::reference_fan();
   // The strip formula holds for any two loops of one length around one object; the displacement
   // bound keeps the strips narrow, where they are cheap and as accurate as a new fan.  The
@@ -92,7 +92,7 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
   const Mat3& R = object_.rotation();
   if (ref.valid && loop.rows() >= 3 && ref.loop_body.rows() == loop.rows()) {
     RowMatX3d ref_world = (ref.loop_body * R.transpose()).rowwise() + c.transpose();
-    if ((loop - ref_world).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s())
+    if ((loop - ref_world).rowwise().norm().maxCoeff() <= 0.2 * object_.scale())
       return ref.volume + cone_volume_change(object_, ref_world, loop);
   }
   ref.valid = true;
@@ -103,7 +103,7 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
 }
 
 void Film::rebase_cone_reference() const {
-  if (!attached() || object_.lam() == 2) return;
+  if (!attached() || object_.is_sphere()) return;
   ConeReference& ref = cone_ref_;
   if (ref.valid && ref.rebases >= kMaxConeRebases) ref.valid = false;  // time for a new fan
   const RowMatX3d loop = object_loop_points();
@@ -173,7 +173,7 @@ void Film::set_object_pose(const Vec3& centre, const Mat3& R) {
   // The cone-volume reference is kept in the body frame, so it moves with the object unchanged.
   const Vec3 c0 = object_.centre();
   const Mat3 dR = R * object_.rotation().transpose();
-  object_ = SuperQuadric(object_.lam(), object_.r_s(), centre, R);
+  object_ = object_.moved(centre, R);
   for (Vertex v : mesh_.vertices()) {
     if (tags_[v] != VertexTag::Object) continue;
     X_.set(v, object_.project(centre + dR * (X_[v] - c0)));
@@ -249,7 +249,7 @@ void Film::validate(double tol) const {
     if (!x.allFinite()) throw Error("film invalid: vertex " + name + " is not finite");
     if (t == VertexTag::Wall && std::abs(wall_.level(x)) > tol * wall_.radius)
       throw Error("film invalid: wall vertex " + name + " is off the wall by " + std::to_string(wall_.level(x)));
-    if (t == VertexTag::Object && std::abs(object_.level(x)) > tol * object_.r_s())
+    if (t == VertexTag::Object && std::abs(object_.level(x)) > tol * object_.scale())
       throw Error("film invalid: contact vertex " + name + " is off the object by " +
                   std::to_string(object_.level(x)));
   }

@@ -159,7 +159,7 @@ Vec3 deepest_point_in_plane(const SuperQuadric& sq, double z0) {
     g.z() = 0.0;
     if (g.norm() < 1e-13) break;
     // Backtracking descent on phi restricted to the plane.
-    double t = 0.5 * sq.r_s();
+    double t = 0.5 * sq.scale();
     const double f0 = sq.level(x);
     while (t > 1e-14 && sq.level(x - t * g) > f0 - 0.25 * t * g.squaredNorm()) t *= 0.5;
     x -= t * g;
@@ -169,7 +169,7 @@ Vec3 deepest_point_in_plane(const SuperQuadric& sq, double z0) {
 
 // Point where the ray s0 + t d (horizontal) leaves the object.
 Vec3 ray_exit(const SuperQuadric& sq, const Vec3& s0, const Vec3& d) {
-  double lo = 0.0, hi = 2.0 * sq.r_s();
+  double lo = 0.0, hi = 2.0 * sq.scale();
   while (sq.level(s0 + hi * d) < 0) hi *= 2.0;
   for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
     const double m = 0.5 * (lo + hi);
@@ -190,7 +190,7 @@ Vec3 ray_exit(const SuperQuadric& sq, const Vec3& s0, const Vec3& d) {
 
 RowMatX3d plane_section(const SuperQuadric& object, double z_plane, double spacing) {
   const Vec3 s0 = deepest_point_in_plane(object, z_plane);
-  if (object.level(s0) >= -1e-9 * object.r_s()) return RowMatX3d(0, 3);
+  if (object.level(s0) >= -1e-9 * object.scale()) return RowMatX3d(0, 3);
   // Fine polar sampling, then resampling at equal arc length.
   const int n_fine = 4096;
   std::vector<Vec3> fine(n_fine);

@@ -50,35 +50,72 @@ double solid_angle(const Vec3& p, const Vec3& a, const Vec3& b) {
   return 2.0 * std::atan2(num, den);
 }
 
-// int_0^1 tau G(P + tau (w - P)) dtau with G = r_s^3 ||R^T y||^-3, split where the body-frame path
-// crosses |p_i| = |p_j| and graded geometrically towards every break.
+// int_0^1 tau G(P + tau (w - P)) dtau with G = s^3 N(R^T y)^-3, split where the integrand of a
+// large-exponent object changes fast and graded geometrically towards every break.  In the
+// scaled body coordinates q = (p1/a, p2/b, p3/c) those are the planes |q_i| = |q_j| when
+// lam_h = lam_v (the cube's diagonal planes for the paper's family), otherwise the plane
+// |q1| = |q2| (the horizontal section's corners) and the rim H(q) = |q3|, H = ||(q1, q2)||_lam_h,
+// where the horizontal and the vertical terms of F trade places.
 double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, const ConeQuadrature& q) {
   const Mat3& R = sq.rotation();
-  const Vec3 p0 = R.transpose() * P, dp = R.transpose() * (w - P);
+  // (the paper's family in p itself: the same planes, and the products below exact)
+  const Vec3 unit = sq.paper_family() ? Vec3::Ones() : sq.axes();
+  const Vec3 inv = unit.cwiseInverse();
+  const Vec3 p0 = (R.transpose() * P).cwiseProduct(inv), dp = (R.transpose() * (w - P)).cwiseProduct(inv);
   const double len = (w - P).norm();
-  double breaks[16];
+  double breaks[48];
   int nb = 0;
   breaks[nb++] = 0.0;
   breaks[nb++] = 1.0;
+  const bool same = sq.lam_h() == sq.lam_v();
   for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j)
+    for (int j = i + 1; j < 3; ++j) {
+      if (!same && j == 2) continue;
       for (double s : {1.0, -1.0}) {
         const double den = dp[i] - s * dp[j];
         if (std::abs(den) < 1e-300) continue;
         const double t = (s * p0[j] - p0[i]) / den;
         if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
       }
+    }
+  if (!same) {
+    // Roots of H(q(t)) - |q3(t)| on a sample of the path, each refined by bisection.
+    const double lh = sq.lam_h();
+    auto f = [&](double t) {
+      const Vec3 qq = p0 + t * dp;
+      const double u = std::abs(qq[0]), v = std::abs(qq[1]), m = std::max(u, v);
+      const double H = m == 0.0 ? 0.0 : m * std::pow(std::pow(u / m, lh) + std::pow(v / m, lh), 1.0 / lh);
+      return H - std::abs(qq[2]);
+    };
+    const int ns = 32;
+    double t0 = 0.0, f0 = f(0.0);
+    for (int k = 1; k <= ns && nb < 46; ++k) {
+      const double t1 = static_cast<double>(k) / ns, f1 = f(t1);
+      if ((f0 < 0.0) != (f1 < 0.0)) {
+        double lo = t0, hi = t1;
+        const bool neg_lo = f0 < 0.0;
+        for (int it = 0; it < 50; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          ((f(mid) < 0.0) == neg_lo ? lo : hi) = mid;
+        }
+        const double t = 0.5 * (lo + hi);
+        if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
+      }
+      t0 = t1;
+      f0 = f1;
+    }
+  }
   std::sort(breaks, breaks + nb);
   const double* gx;
   const double* gw;
   gauss_legendre01(q.panel_points, gx, gw);
-  const double r3 = sq.r_s() * sq.r_s() * sq.r_s();
+  const double r3 = sq.scale() * sq.scale() * sq.scale();
   double total = 0.0;
   auto panel = [&](double a, double b) {
     double s = 0.0;
     for (int k = 0; k < q.panel_points; ++k) {
       const double t = a + (b - a) * gx[k];
-      const Vec3 pb = p0 + t * dp;
+      const Vec3 pb = (p0 + t * dp).cwiseProduct(unit);
       const double N = sq.norm(pb);
       s += gw[k] * t / (N * N * N);
     }
@@ -88,7 +125,7 @@ double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, con
   for (int k = 0; k + 1 < nb; ++k) {
     const double a = breaks[k], b = breaks[k + 1];
     if (b - a <= 0.0) continue;
-    if (sq.lam() == 2) {  // smooth integrand: a few panels suffice
+    if (sq.is_ellipsoid()) {  // smooth integrand: a few panels suffice
       const int n = std::max(1, static_cast<int>(std::ceil((b - a) / (4 * h0))));
       for (int i = 0; i < n; ++i) panel(a + (b - a) * i / n, a + (b - a) * (i + 1) / n);
       continue;
@@ -113,7 +150,7 @@ double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, con
   return r3 * total;
 }
 
-// Flux of r_s^3 ||R^T y||^-3 y / 3 (y relative to the centre) through the flat triangle (A, B, C):
+// Flux of s^3 N(R^T y)^-3 y / 3 (y relative to the centre) through the flat triangle (A, B, C):
 // the signed object volume in the cone from c over the triangle (one term of the pole fan).
 double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const Vec3& C,
                      const ConeQuadrature& q) {
@@ -135,7 +172,7 @@ double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const
 double strip_flux(const SuperQuadric& sq, const Vec3& ai, const Vec3& aj, const Vec3& ri, const Vec3& rj,
                   const ConeQuadrature& q) {
   // Points across as the strip widens; along, as many as the fan puts on a chord, more for long
-  // chords (coarse meshes), where the integrand of a large-lam object varies on a scale r_s/lam.
+  // chords (coarse meshes), where the integrand of a large-lam object varies on a scale s/lam.
   const double width = std::max((ri - ai).norm(), (rj - aj).norm());
   const double chord = std::max((aj - ai).norm(), (rj - ri).norm());
   const int nv = std::clamp(static_cast<int>(std::ceil(width / q.strip_spacing)), 2, 32);
@@ -156,7 +193,7 @@ double strip_flux(const SuperQuadric& sq, const Vec3& ai, const Vec3& aj, const 
       I += vw[b] * uw[k] * X.dot(Xu.cross(Xv)) / (N * N * N);
     }
   }
-  return sq.r_s() * sq.r_s() * sq.r_s() / 3.0 * I;
+  return sq.scale() * sq.scale() * sq.scale() / 3.0 * I;
 }
 
 }  // namespace
@@ -174,8 +211,8 @@ double cone_volume_change(const SuperQuadric& sq, const RowMatX3d& ref, const Ro
     if (loop.row(i) == ref.row(i) && loop.row(j) == ref.row(j)) continue;
     const Vec3 ai = loop.row(i).transpose() - c, aj = loop.row(j).transpose() - c;
     const Vec3 ri = ref.row(i).transpose() - c, rj = ref.row(j).transpose() - c;
-    if (sq.lam() == 2) {
-      strip += sq.r_s() * sq.r_s() * sq.r_s() / 3.0 * (solid_angle(ai, aj, rj) + solid_angle(ai, rj, ri));
+    if (sq.is_sphere()) {
+      strip += sq.scale() * sq.scale() * sq.scale() / 3.0 * (solid_angle(ai, aj, rj) + solid_angle(ai, rj, ri));
     } else {
       strip += strip_flux(sq, ai, aj, ri, rj, q);
     }
@@ -194,7 +231,7 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
   }
   if (m < 3) return out;
   const Vec3& c = sq.centre();
-  const double r_s = sq.r_s();
+  const double r_s = sq.scale();  // the length s of the level set (r_s for the paper's family)
   std::vector<Vec3> a(m);
   for (int i = 0; i < m; ++i) a[i] = loop.row(i).transpose() - c;
 
@@ -299,7 +336,7 @@ double cone_volume_lower(const SuperQuadric& sq, const RowMatX3d& loop, const Co
   const int m = static_cast<int>(loop.rows());
   if (m < 3) return 0.0;
   const Vec3& c = sq.centre();
-  const double r3 = sq.r_s() * sq.r_s() * sq.r_s() / 3.0;
+  const double r3 = sq.scale() * sq.scale() * sq.scale() / 3.0;
   std::vector<Vec3> a(m);
   for (int i = 0; i < m; ++i) a[i] = loop.row(i).transpose() - c;
   Vec3 n_up = Vec3::Zero();
@@ -320,7 +357,7 @@ double cone_volume_lower(const SuperQuadric& sq, const RowMatX3d& loop, const Co
   double fan = 0.0;
   for (int i = 0; i < m; ++i) {
     const int j = (i + 1) % m;
-    fan += sq.lam() == 2 ? r3 * solid_angle(P, a[i], a[j]) : triangle_flux(sq, P, a[i], a[j], q);
+    fan += sq.is_sphere() ? r3 * solid_angle(P, a[i], a[j]) : triangle_flux(sq, P, a[i], a[j], q);
   }
   return pole_up ? sq.volume() - fan : -fan;
 }

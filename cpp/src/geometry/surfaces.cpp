@@ -38,12 +38,90 @@ double Cylinder::normal_curvature(const Vec3& x, const Vec3& d) const {
 }
 
 SuperQuadric::SuperQuadric(int lam, double r_s, const Vec3& centre, const Mat3& R)
-    : lam_(lam), r_s_(r_s), c_(centre), R_(R) {
+    : lam_(lam), axes_(r_s, r_s, r_s), lam_h_(lam), lam_v_(lam), s_(r_s), c_(centre), R_(R) {
   if (lam < 2 || lam % 2 != 0) throw Error("lam must be an even integer >= 2, got " + std::to_string(lam));
   if (!(r_s > 0.0)) throw Error("r_s must be positive");
 }
 
+SuperQuadric::SuperQuadric(const Vec3& axes, double lam_h, double lam_v, const Vec3& centre, const Mat3& R)
+    : axes_(axes), lam_h_(lam_h), lam_v_(lam_v), c_(centre), R_(R) {
+  for (int i = 0; i < 3; ++i)
+    if (!(axes[i] > 0.0 && std::isfinite(axes[i])))
+      throw Error("the semi-axes must be positive, got " + std::to_string(axes[i]));
+  if (!(lam_h >= 2.0 && std::isfinite(lam_h))) throw Error("lam_h must be a number >= 2, got " + std::to_string(lam_h));
+  if (!(lam_v >= 2.0 && std::isfinite(lam_v))) throw Error("lam_v must be a number >= 2, got " + std::to_string(lam_v));
+  // The paper's family goes through its own (exact, faster) formulas whichever constructor made it.
+  const bool round = axes[0] == axes[1] && axes[1] == axes[2];
+  const bool even = lam_h == lam_v && lam_h == std::floor(lam_h) && std::fmod(lam_h, 2.0) == 0.0 && lam_h <= 1000.0;
+  if (round && even) {
+    lam_ = static_cast<int>(lam_h);
+    s_ = axes[0];
+  } else {
+    s_ = std::cbrt(axes[0] * axes[1] * axes[2]);
+  }
+}
+
+SuperQuadric SuperQuadric::moved(const Vec3& centre, const Mat3& R) const {
+  SuperQuadric out = *this;
+  out.c_ = centre;
+  out.R_ = R;
+  return out;
+}
+
+namespace {
+// ||(x, y)||_q for x, y >= 0, by the larger one first (no overflow for large q).
+inline double norm2(double x, double y, double q) {
+  const double m = std::max(x, y);
+  if (m == 0.0) return 0.0;
+  return m * std::pow(std::pow(x / m, q) + std::pow(y / m, q), 1.0 / q);
+}
+
+// The nested norm F and its first and second derivatives in the scaled body coordinates
+// y = (p1/a, p2/b, p3/c): F = ||(H, y3)||_lv, H = ||(y1, y2)||_lh.  For a q-norm N,
+// dN/dx_i = sgn x_i |x_i/N|^(q-1) and d2N/dx_i dx_j = (q-1)/N (delta_ij |x_i/N|^(q-2) - g_i g_j);
+// the chain rule through H is written with yh = y/H so that it stays finite on the axis H = 0
+// (where the direction of yh is taken along y1: the limit from there).
+struct Nested {
+  double F = 0.0, H = 0.0;
+  Vec3 g = Vec3::Zero();  // dF/dy
+  Mat3 h = Mat3::Zero();  // d2F/dy2
+};
+
+Nested nested(const Vec3& y, double lh, double lv, bool second) {
+  Nested r;
+  const double u = std::abs(y[0]), v = std::abs(y[1]), w = std::abs(y[2]);
+  r.H = norm2(u, v, lh);
+  r.F = norm2(r.H, w, lv);
+  if (r.F == 0.0) return r;
+  const double sh = r.H / r.F, sw = w / r.F;
+  const double FH = std::pow(sh, lv - 1.0);
+  const double Fw = std::copysign(std::pow(sw, lv - 1.0), y[2]);
+  double yh[2] = {1.0, 0.0};
+  if (r.H > 0.0) {
+    yh[0] = y[0] / r.H;
+    yh[1] = y[1] / r.H;
+  }
+  double gh[2];
+  for (int i = 0; i < 2; ++i) gh[i] = std::copysign(std::pow(std::abs(yh[i]), lh - 1.0), yh[i]);
+  r.g = Vec3(FH * gh[0], FH * gh[1], Fw);
+  if (!second) return r;
+  const double FHH = (lv - 1.0) / r.F * (std::pow(sh, lv - 2.0) - FH * FH);
+  const double FHw = -(lv - 1.0) / r.F * FH * Fw;
+  const double Fww = (lv - 1.0) / r.F * (std::pow(sw, lv - 2.0) - Fw * Fw);
+  // F_H d2H = (H/F)^(lv-1) (lh-1)/H (...) = (lh-1) H^(lv-2) / F^(lv-1) (...).
+  const double k = (lh - 1.0) * std::pow(r.H, lv - 2.0) / std::pow(r.F, lv - 1.0);
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j)
+      r.h(i, j) = FHH * gh[i] * gh[j] + k * ((i == j ? std::pow(std::abs(yh[i]), lh - 2.0) : 0.0) - gh[i] * gh[j]);
+    r.h(i, 2) = r.h(2, i) = FHw * gh[i];
+  }
+  r.h(2, 2) = Fww;
+  return r;
+}
+}  // namespace
+
 double SuperQuadric::norm(const Vec3& p) const {
+  if (lam_ == 0) return s_ * nested(p.cwiseQuotient(axes_), lam_h_, lam_v_, false).F;
   const double m = p.cwiseAbs().maxCoeff();
   if (m == 0.0) return 0.0;
   const int n = lam_ / 2;
@@ -55,20 +133,22 @@ double SuperQuadric::norm(const Vec3& p) const {
   return m * std::pow(s, 1.0 / lam_);
 }
 
-Vec3 SuperQuadric::gradient(const Vec3& x) const {
-  const Vec3 p = body(x);
+Vec3 SuperQuadric::norm_gradient(const Vec3& p) const {
+  if (lam_ == 0) return s_ * nested(p.cwiseQuotient(axes_), lam_h_, lam_v_, false).g.cwiseQuotient(axes_);
   const double N = norm(p);
-  if (N == 0.0) return R_.col(2);
   Vec3 g;
   for (int i = 0; i < 3; ++i) {
     const double q = p[i] / N;
     g[i] = q * ipow(q * q, lam_ / 2 - 1);  // q^(lam-1), sign of q
   }
-  return R_ * g;
+  return g;
 }
 
-Mat3 SuperQuadric::hessian(const Vec3& x) const {
-  const Vec3 p = body(x);
+Mat3 SuperQuadric::norm_hessian(const Vec3& p) const {
+  if (lam_ == 0) {
+    const Vec3 d = axes_.cwiseInverse();
+    return s_ * (d.asDiagonal() * nested(p.cwiseQuotient(axes_), lam_h_, lam_v_, true).h * d.asDiagonal());
+  }
   const double N = norm(p);
   Vec3 q1, q2;  // q^(lam-1), q^(lam-2)
   for (int i = 0; i < 3; ++i) {
@@ -78,29 +158,39 @@ Mat3 SuperQuadric::hessian(const Vec3& x) const {
   }
   Mat3 H = Mat3(q2.asDiagonal()) - q1 * q1.transpose();
   H *= (lam_ - 1) / N;
-  return R_ * H * R_.transpose();
+  return H;
+}
+
+Vec3 SuperQuadric::gradient(const Vec3& x) const {
+  const Vec3 p = body(x);
+  if (norm(p) == 0.0) return R_.col(2);
+  return R_ * norm_gradient(p);
+}
+
+Mat3 SuperQuadric::hessian(const Vec3& x) const {
+  return R_ * norm_hessian(body(x)) * R_.transpose();
 }
 
 Vec3 SuperQuadric::project_radial(const Vec3& x) const {
   const Vec3 y = x - c_;
   const double N = norm(R_.transpose() * y);
-  if (N == 0.0) return c_ + r_s_ * R_.col(2);
-  return c_ + (r_s_ / N) * y;
+  if (N == 0.0) return c_ + axes_[2] * R_.col(2);
+  return c_ + (s_ / N) * y;
 }
 
 Vec3 SuperQuadric::project(const Vec3& x) const {
   Vec3 y = x;
   double phi = level(y);
-  if (std::abs(phi) > 0.1 * r_s_) {
+  if (std::abs(phi) > 0.1 * s_) {
     y = project_radial(y);
     phi = level(y);
   }
-  for (int it = 0; it < 50 && std::abs(phi) > 1e-15 * r_s_; ++it) {
+  for (int it = 0; it < 50 && std::abs(phi) > 1e-15 * s_; ++it) {
     const Vec3 g = gradient(y);
     y -= (phi / g.squaredNorm()) * g;
     phi = level(y);
   }
-  if (std::abs(phi) > 1e-13 * r_s_) y = project_radial(y);  // never leave a point off the surface
+  if (std::abs(phi) > 1e-13 * s_) y = project_radial(y);  // never leave a point off the surface
   return y;
 }
 
@@ -121,12 +211,7 @@ double SuperQuadric::cone_density(const Vec3& y) const {
 Vec3 SuperQuadric::cone_density_gradient(const Vec3& y) const {
   const Vec3 p = R_.transpose() * y;
   const double N = norm(p);
-  Vec3 g;
-  for (int i = 0; i < 3; ++i) {
-    const double q = p[i] / N;
-    g[i] = q * ipow(q * q, lam_ / 2 - 1);
-  }
-  return (-3.0 / (N * N * N * N)) * (R_ * g);
+  return (-3.0 / (N * N * N * N)) * (R_ * norm_gradient(p));
 }
 
 double SuperQuadric::volume(int lam, double r_s) {
@@ -134,17 +219,29 @@ double SuperQuadric::volume(int lam, double r_s) {
   return 8.0 * g1 * g1 * g1 / std::tgamma(1.0 + 3.0 / lam) * r_s * r_s * r_s;
 }
 
-double SuperQuadric::volume() const { return volume(lam_, r_s_); }
+double SuperQuadric::volume(const Vec3& axes, double lam_h, double lam_v) {
+  const double gh = std::tgamma(1.0 + 1.0 / lam_h);
+  const double area = 4.0 * gh * gh / std::tgamma(1.0 + 2.0 / lam_h);  // |u|^lh + |v|^lh <= 1
+  const double height = 2.0 * std::tgamma(1.0 + 1.0 / lam_v) * std::tgamma(1.0 + 2.0 / lam_v) / std::tgamma(1.0 + 3.0 / lam_v);
+  return axes[0] * axes[1] * axes[2] * area * height;
+}
+
+double SuperQuadric::volume() const { return lam_ ? volume(lam_, s_) : volume(axes_, lam_h_, lam_v_); }
 
 double SuperQuadric::support(const Vec3& v) const {
-  // Hoelder: max_{||p||_lam <= r_s} w.p = r_s ||w||_{lam*}, lam* = lam/(lam-1), w = R^T v.
   const Vec3 w = R_.transpose() * v;
+  if (lam_ == 0) {
+    const double eh = lam_h_ / (lam_h_ - 1.0), ev = lam_v_ / (lam_v_ - 1.0);
+    const double A = norm2(axes_[0] * std::abs(w[0]), axes_[1] * std::abs(w[1]), eh);
+    return norm2(A, axes_[2] * std::abs(w[2]), ev);
+  }
+  // Hoelder: max_{||p||_lam <= r_s} w.p = r_s ||w||_{lam*}, lam* = lam/(lam-1), w = R^T v.
   const double m = w.cwiseAbs().maxCoeff();
   if (m == 0.0) return 0.0;
   const double e = static_cast<double>(lam_) / (lam_ - 1);
   double s = 0.0;
   for (int i = 0; i < 3; ++i) s += std::pow(std::abs(w[i]) / m, e);
-  return r_s_ * m * std::pow(s, 1.0 / e);
+  return s_ * m * std::pow(s, 1.0 / e);
 }
 
 double SuperQuadric::z_min() const { return c_.z() - support(-Vec3::UnitZ()); }

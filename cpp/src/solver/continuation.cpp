@@ -59,6 +59,39 @@ double flat_band(int lam, double slope) {
   return lo;
 }
 
+// The general object with body axes on the world's: the largest |n_z| of its normal along its
+// section by the plane at height t above its centre, over rays from the centre's vertical in one
+// quadrant (such an object is mirror-symmetric in x and y), one degree apart.
+double section_slope(const SuperQuadric& sq, double t) {
+  const Vec3& c = sq.centre();
+  const Vec3 base(c.x(), c.y(), c.z() + t);
+  if (sq.level(base) >= 0.0) return 1.0;
+  double worst = 0.0;
+  for (int k = 0; k <= 90; ++k) {
+    const double a = 0.5 * M_PI * k / 90.0;
+    const Vec3 d(std::cos(a), std::sin(a), 0.0);
+    double lo = 0.0, hi = sq.scale();
+    while (sq.level(base + hi * d) < 0.0) hi *= 2.0;
+    for (int it = 0; it < 50; ++it) {
+      const double m = 0.5 * (lo + hi);
+      (sq.level(base + m * d) < 0.0 ? lo : hi) = m;
+    }
+    worst = std::max(worst, std::abs(sq.normal(base + 0.5 * (lo + hi) * d).z()));
+  }
+  return worst;
+}
+
+// The height above the centre (world units) below which the section's slope stays under `slope`.
+double flat_band(const SuperQuadric& sq, double slope) {
+  if (sq.paper_family()) return flat_band(sq.lam(), slope) * sq.scale();
+  double lo = 0.0, hi = sq.z_max() - sq.centre().z();
+  for (int it = 0; it < 40; ++it) {
+    const double m = 0.5 * (lo + hi);
+    (section_slope(sq, m) <= slope ? lo : hi) = m;
+  }
+  return lo;
+}
+
 }  // namespace
 
 SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const SolverOptions& opt,
@@ -177,10 +210,10 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
   const auto t0 = std::chrono::steady_clock::now();
   const ContinuationOptions& co = opt.continuation;
   const double mid = 0.5 * wall.height;
-  const double band = flat_band(object.lam(), co.start_slope) * object.r_s();
+  const Mat3 R_start = symmetric_start_rotation(object.is_sphere() ? 2 : 0, object.rotation());
+  const double band = flat_band(object.moved(Vec3(0.0, 0.0, mid), R_start), co.start_slope);
   const Vec3 c_start(object.centre().x(), object.centre().y(), std::clamp(object.centre().z(), mid - band, mid + band));
-  const Mat3 R_start = symmetric_start_rotation(object.lam(), object.rotation());
-  const SuperQuadric start(object.lam(), object.r_s(), c_start, R_start);
+  const SuperQuadric start = object.moved(c_start, R_start);
   if (start.max_radius() >= wall.radius)
     throw Error("the object at (x0, y0) = (" + std::to_string(c_start.x()) + ", " + std::to_string(c_start.y()) +
                 ") reaches the tube wall");

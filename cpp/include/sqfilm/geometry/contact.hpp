@@ -7,13 +7,15 @@
 // away from sum a_i x a_{i+1} (relative to c); C_lower is the cone from c over S_lower.
 //
 // Two identities make everything one-dimensional except the cone volume:
-//  * homogeneity: the radial function is rho(u) = r_s / ||R^T u||_lam, so a cone over a flat
-//    triangle (P, A, B) holds det(P, A, B)/3 * int_ref-triangle r_s^3 ||R^T y||^-3 of the object;
+//  * homogeneity: the radial function is rho(u) = s / N(R^T u) (SuperQuadric: N = s F, degree
+//    one), so a cone over a flat triangle (P, A, B) holds det(P, A, B)/3 * int_ref-triangle
+//    s^3 N(R^T y)^-3 of the object;
 //  * sectors: S_lower and the planar sectors (c, arc_i) close C_lower, so int n dA and
 //    int (x - c) x n dA over S_lower are minus the sector sums, each a 1D integral along a chord.
 // The cone volume is a signed fan of flat triangles from a pole P inside the smaller cap, with a
-// Gauss rule split where the integration path crosses the cube's diagonal planes |p_i| = |p_j|
-// (where the integrand of a large-lam object changes fast); its gradient is a 1D chord integral.
+// Gauss rule split where the integration path crosses the surfaces where the integrand of a
+// large-exponent object changes fast (the cube's diagonal planes |p_i| = |p_j| for the paper's
+// family, see radial_integral); its gradient is a 1D chord integral.
 #pragma once
 #include "sqfilm/geometry/surfaces.hpp"
 

@@ -45,9 +45,10 @@ enum class SolveStatus;
 SolveStatus continue_to_pose(Film& film, const Vec3& centre, const Mat3& R, const SolverOptions& opt,
                              const ContinuationOptions& co, SolveReport& rep);
 
-// A rotation with the same super-quadric surface as R (R times a signed permutation of the body
-// axes, a symmetry of |p1|^lam + |p2|^lam + |p3|^lam) whose body axes are the world's axes: the
-// one nearest to R.  For the sphere (lam = 2), R itself.
+// The rotation whose body axes are the world's axes (a signed permutation) nearest to R: the start
+// of the path to R (for the paper's family the same surface as R's up to the smallest rotation,
+// a symmetry of |p1|^lam + |p2|^lam + |p3|^lam).  For the sphere (lam = 2), R itself; any other
+// lam (0 for objects outside the paper's family) gives the signed permutation.
 Mat3 symmetric_start_rotation(int lam, const Mat3& R);
 
 // The attached equilibrium at (object's centre, rotation) from scratch.  Start: the object in

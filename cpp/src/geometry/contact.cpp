@@ -78,6 +78,15 @@ double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, con
         if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
       }
     }
+  // |q_i|^lam is smooth at q_i = 0 only for even integer lam: for any other exponent the
+  // coordinate planes are breaks too (the integrand's derivatives of order > lam jump there).
+  for (int i = 0; i < 3; ++i) {
+    const double e = i < 2 ? sq.lam_h() : sq.lam_v();
+    if (e == std::floor(e) && std::fmod(e, 2.0) == 0.0) continue;
+    if (std::abs(dp[i]) < 1e-300) continue;
+    const double t = -p0[i] / dp[i];
+    if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
+  }
   if (!same) {
     // Roots of H(q(t)) - |q3(t)| on a sample of the path, each refined by bisection.
     const double lh = sq.lam_h();
@@ -125,8 +134,8 @@ double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, con
   for (int k = 0; k + 1 < nb; ++k) {
     const double a = breaks[k], b = breaks[k + 1];
     if (b - a <= 0.0) continue;
-    if (sq.is_ellipsoid()) {  // smooth integrand: a few panels suffice
-      const int n = std::max(1, static_cast<int>(std::ceil((b - a) / (4 * h0))));
+    if (sq.is_ellipsoid()) {  // smooth integrand (never the sphere's, whose fans are solid angles)
+      const int n = std::max(1, static_cast<int>(std::ceil((b - a) / (2 * h0))));
       for (int i = 0; i < n; ++i) panel(a + (b - a) * i / n, a + (b - a) * (i + 1) / n);
       continue;
     }

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .film import film_column_volume
-from .superquadric import lam_norm, outward_normal, project, radial_point, triangulate_superquadric
+from .superquadric import as_shape, outward_normal, project, radial_point, shape_norm, triangulate_superquadric
 
 # Tiny fixed tilt of the crossing-test target, so that the arc u -> n_ref never runs exactly
 # through a loop vertex or is antipodal to a mesh vertex (both happen for symmetric meshes).
@@ -221,10 +221,10 @@ def loop_integrals_facets(lam, r_s, c, R, loop, n, return_info=False, max_depth=
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)
@@ -356,10 +356,10 @@ def network_force(lam, r_s, c, R, loop, points=4):
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)
@@ -392,10 +392,10 @@ def network_force_midpoint(lam, r_s, c, R, loop):
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)
@@ -422,10 +422,10 @@ def arc_length(lam, r_s, c, R, loop, points=4):
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)
@@ -466,10 +466,10 @@ def horizontal_loop(lam, r_s, c, R, z, m, phase=0.0):
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)
@@ -493,14 +493,15 @@ def horizontal_loop(lam, r_s, c, R, z, m, phase=0.0):
     from .superquadric import level
     if level(base, lam, r_s, c, R) >= 0:
         raise ValueError("height z does not cut the object")
+    shape = as_shape(lam, r_s)
     lo = np.zeros(m)
-    hi = np.full(m, 2.0 * r_s * 3 ** 0.5)
+    hi = np.full(m, 2.0 * max(shape.axes) * 3 ** 0.5)
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         inside = level(base + mid[:, None] * d, lam, r_s, c, R) < 0
         lo = np.where(inside, mid, lo)
         hi = np.where(inside, hi, mid)
-        if np.all(hi - lo < 1e-15 * r_s):
+        if np.all(hi - lo < 1e-15 * shape.scale):
             break
     return base + (0.5 * (lo + hi))[:, None] * d
 
@@ -508,16 +509,16 @@ def horizontal_loop(lam, r_s, c, R, z, m, phase=0.0):
 def cone_volume_change(lam, r_s, c, R, ref, loop, n_along=16, n_across=12):
     """cone_volume_lower(loop) - cone_volume_lower(ref) for two loops of equal length, loop[i]
     moved from ref[i].  The object volume in the cone from c over a surface is the flux of the
-    divergence-free field F(y) = r_s^3 ||R^T y||_lam^-3 y / 3 (y = x - c) through it, so the
+    divergence-free field F(y) = s^3 N(R^T y)^-3 y / 3 (y = x - c) through it, so the
     change is minus the flux through the strip of bilinear patches (a_i, a_{i+1}, r_{i+1}, r_i)
     swept from ref to loop.  Tensor Gauss-Legendre rule of n_along x n_across points per patch.
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)
@@ -536,6 +537,7 @@ def cone_volume_change(lam, r_s, c, R, ref, loop, n_along=16, n_across=12):
     """
     c = np.asarray(c, dtype=float)
     R = np.asarray(R, dtype=float)
+    shape = as_shape(lam, r_s)
     a = np.asarray(loop, dtype=float) - c
     r = np.asarray(ref, dtype=float) - c
     if a.shape != r.shape or a.ndim != 2 or a.shape[1] != 3:
@@ -551,7 +553,7 @@ def cone_volume_change(lam, r_s, c, R, ref, loop, n_along=16, n_across=12):
         X = (1 - V) * ((1 - U) * a[i] + U * an[i]) + V * ((1 - U) * r[i] + U * rn[i])
         Xu = (1 - V) * (an[i] - a[i]) + V * (rn[i] - r[i])
         Xv = (1 - U) * (r[i] - a[i]) + U * (rn[i] - an[i])
-        N = lam_norm(X @ R, lam)
+        N = shape_norm(X @ R, shape)
         flux = np.einsum("vuk,vuk->vu", X, np.cross(Xu, Xv)) / N ** 3
         total += float((W * flux).sum())
-    return -r_s ** 3 / 3.0 * total
+    return -shape.scale ** 3 / 3.0 * total

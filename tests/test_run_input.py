@@ -20,6 +20,9 @@ WRONG_TYPE = "abc"
 OUT_OF_RANGE = {
     "lam": ["3", "0", "42", "2.5"],           # odd, too small, too large, not an integer
     "r_s": ["0", "-1", "2"],                  # r_s must be < r_c/2
+    "axes": ["1,1", "0,1,1", "1,x,1", "2.5,1,1", "1,1,0.1"],  # three, positive, numbers, < r_c/2, >= 2 edge
+    "lam_h": ["1.5", "41", "nan"],
+    "lam_v": ["1.9", "inf"],
     "r_c": ["0", "1.9"],                      # r_c must be > 2 r_s
     "h": ["0", "4"],                          # h must be > 4 r_s
     "bond": ["0", "-1.95", "nan"],

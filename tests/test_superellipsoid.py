@@ -3,6 +3,8 @@ its numpy twin and against facts from outside the code: an independent volume qu
 maximiser of v.p over the surface's parametrisation, dense surface samples, facet sums on a
 triangulation, finite differences; and the paper's family through the general constructor, which
 must give the paper constructor's numbers exactly."""
+import math
+
 import numpy as np
 import pytest
 
@@ -272,3 +274,64 @@ def test_bad_shapes_are_refused():
         C.SuperQuadric(np.array([1.0, 1.0, 1.0]), 1.5, 2.0, np.zeros(3), np.eye(3))
     with pytest.raises(C.CoreError, match="lam_v"):
         C.SuperQuadric(np.array([1.0, 1.0, 1.0]), 2.0, float("nan"), np.zeros(3), np.eye(3))
+
+
+# ------------------------------------------------------------------------ the config
+def test_config_shape_defaults_are_the_paper_object():
+    """Without axes, lam_h, lam_v (and so every config stored before they existed) the object is the
+    paper's: the same volume, reach and z extent formulas as before, and make_object builds the
+    paper's SuperQuadric(lam, r_s, ...)."""
+    import sqfilm
+
+    old = {k: v for k, v in sqfilm.Config(lam=6, r_s=0.8).to_dict().items() if k not in ("axes", "lam_h", "lam_v")}
+    cfg = sqfilm.Config.from_dict(old)
+    assert cfg.paper_object and cfg.shape == ((0.8, 0.8, 0.8), 6.0, 6.0)
+    assert cfg.object_volume == 8.0 * math.gamma(1 + 1 / 6) ** 3 / math.gamma(1 + 3 / 6) * 0.8**3
+    assert cfg.object_reach == 0.8 * 3.0 ** (0.5 - 1 / 6)
+    obj = cfg.make_object(cfg.initial_centre(), cfg.initial_rotation())
+    assert obj.paper_family and obj.lam == 6 and obj.r_s == 0.8
+    assert cfg.object_volume == pytest.approx(obj.volume(), rel=1e-15)
+    assert sqfilm.Config(axes=(1.0, 1.0, 1.0), lam_h=10, lam_v=10).paper_object
+
+
+@pytest.mark.parametrize("name", ["prolate", "rod", "plate", "general"])
+def test_config_uses_the_true_volume_extent_and_reach(name):
+    """With axes, lam_h, lam_v the config's object volume is the core's (Beta functions, 1e-14),
+    its initial z extent the core's z_min/z_max at the initial pose (1e-12), the weight and the
+    free film's heights follow the true volume, and object_reach (the largest |p| on the surface,
+    for the tube-fit checks) equals the twin's surface maximiser (1e-10 relative) and bounds
+    every radial point of a dense sample."""
+    import sqfilm
+
+    axes, lh, lv = SHAPES[name]
+    cfg = sqfilm.Config(axes=axes, lam_h=lh, lam_v=lv, theta0=0.4, phi0=0.2, z0=6.5)
+    obj = cfg.make_object(cfg.initial_centre(), cfg.initial_rotation())
+    assert not cfg.paper_object and not obj.paper_family
+    assert cfg.object_volume == pytest.approx(obj.volume(), rel=1e-14)
+    z_min, z_max = cfg.initial_z_extent()
+    assert abs(z_min - obj.z_min()) < 1e-12 and abs(z_max - obj.z_max()) < 1e-12
+    assert cfg.weight == pytest.approx(cfg.bond * cfg.gamma * obj.volume(), rel=1e-14)
+    assert cfg.flat_height_above == pytest.approx(cfg.h / 2 - obj.volume() / (2 * np.pi * cfg.r_c**2), rel=1e-14)
+    shape = Shape(axes, lh, lv)
+    reach = maximise_on_surface(shape, lambda p: np.linalg.norm(p, axis=-1))
+    assert cfg.object_reach == pytest.approx(reach, rel=1e-10)
+    U = np.random.default_rng(17).normal(size=(20000, 3))
+    P = ref.radial_point(shape, None, np.zeros(3), np.eye(3), U)
+    assert np.linalg.norm(P, axis=1).max() <= cfg.object_reach * (1 + 1e-12)
+
+
+def test_config_axes_from_text_toml_and_json(tmp_path):
+    """--axes a,b,c text, a TOML array and the JSON of a run file all give the same tuple; a bad
+    triple is one error naming axes and its range."""
+    import json
+
+    import sqfilm
+
+    a = sqfilm.Config(axes="0.5,0.5,1.2", lam_h=2, lam_v=12)
+    assert a.axes == (0.5, 0.5, 1.2)
+    path = tmp_path / "c.toml"
+    path.write_text(a.to_toml())
+    assert sqfilm.Config.from_toml(path) == a
+    assert sqfilm.Config.from_dict(json.loads(a.to_json())) == a
+    with pytest.raises(ValueError, match=r"^axes must be three numbers a,b,c, each between 0.05 and 10"):
+        sqfilm.Config(axes="1,2")

@@ -121,7 +121,7 @@ class _Frames:
 
         cfg = self.cfg
         vertices, faces = film.vertices, film.faces
-        body, body_faces = object_surface(cfg.lam, cfg.r_s, centre, R, _OBJECT_GRID)
+        body, body_faces = object_surface(cfg.lam, cfg.r_s, centre, R, _OBJECT_GRID, shape=cfg.shape)
         # film and object in one collection: its triangles are drawn back to front together
         polygons = np.concatenate([vertices[faces], body[body_faces]])
         colours = np.concatenate([self.cmap(self.norm(vertices[faces, 2].mean(axis=1))), _shade(body, body_faces)])

@@ -14,7 +14,7 @@ __all__ = ["plot_film", "superquadric_outline", "draw_film", "trajectory_figure"
 
 
 def superquadric_outline(
-    lam: int, r_s: float, centre: Sequence[float], R: np.ndarray, n: int = 200
+    lam: int, r_s: float, centre: Sequence[float], R: np.ndarray, n: int = 200, shape=None
 ) -> list:
     """Three closed curves on the object's surface: its sections by the body planes
     ``p1 = 0``, ``p2 = 0``, ``p3 = 0``, in world coordinates, each (n, 3) float64.
@@ -31,6 +31,9 @@ def superquadric_outline(
         Its orientation.
     n : int, optional
         Points per curve.
+    shape : tuple, optional
+        ``(axes, lam_h, lam_v)`` of a general super-ellipsoid (:attr:`sqfilm.Config.shape`); then
+        ``lam`` and ``r_s`` are not used.
 
     Returns
     -------
@@ -43,8 +46,13 @@ def superquadric_outline(
     centre = np.asarray(centre, dtype=float)
     curves = []
     for u in (np.stack([z, c, s], 1), np.stack([c, z, s], 1), np.stack([c, s, z], 1)):
-        norm = np.sum(np.abs(u) ** lam, axis=1) ** (1.0 / lam)
-        body = r_s * u / norm[:, None]
+        if shape is not None:
+            from ..core.shape import superellipsoid_F
+
+            body = u / superellipsoid_F(u, *shape)[:, None]
+        else:
+            norm = np.sum(np.abs(u) ** lam, axis=1) ** (1.0 / lam)
+            body = r_s * u / norm[:, None]
         curves.append(centre + body @ R.T)
     return curves
 

@@ -102,7 +102,7 @@ def _summary(data: dict, cfg: Config) -> dict:
         "dp": extremes(t["dp"]),
         "alpha_start": [float(a) for a in t["alpha"][0]],
         "alpha_end": [float(a) for a in t["alpha"][-1]],
-        "orientation_end": "sphere" if cfg.lam == 2 else classify(t["alpha"][-1]),
+        "orientation_end": "sphere" if cfg.is_sphere else classify(t["alpha"][-1]),
         "R_end": t["R"][-1].tolist(),
         "centre_end": t["centre"][-1].tolist(),
         "r_xy": [row["r_xy_start"], row["r_xy_end"]],

@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     if png is not None:
         from ..analysis.plotting import plot_film, superquadric_outline
 
-        outline = superquadric_outline(cfg.lam, cfg.r_s, cfg.initial_centre(), cfg.initial_rotation())
+        outline = superquadric_outline(cfg.lam, cfg.r_s, cfg.initial_centre(), cfg.initial_rotation(), shape=cfg.shape)
         title = f"lam = {cfg.lam}, z0 = {cfg.z0:g}, area = {result.area:.5f}"
         plot_film(result.vertices, result.faces, png, title=title, object_outline=outline, overwrite=args.force)
     if not result.converged:

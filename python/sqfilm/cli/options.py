@@ -173,6 +173,9 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
                               ("--h", "h", parse_float), ("--bond", "bond", parse_float),
                               ("--gamma", "gamma", parse_float), ("--d-c", "d_c", parse_float)):
         add_option(model, flag, field, kind, config_help(field))
+    add_option(model, "--axes", "axes", str, config_help("axes"), metavar="A,B,C")
+    for flag, field in (("--lam-h", "lam_h"), ("--lam-v", "lam_v")):
+        add_option(model, flag, field, parse_float, config_help(field))
     mesh = parser.add_argument_group("mesh and solver")
     for flag, field, kind in (("--edge", "edge", parse_float), ("--edge-far", "edge_far", parse_float),
                               ("--grading", "grading", parse_float), ("--correction", "correction", parse_on_off),

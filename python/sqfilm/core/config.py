@@ -27,6 +27,7 @@ import numpy as np
 
 from .angles import parse_angle
 from .rotations import rotation_zyx
+from .shape import superellipsoid_reach, superellipsoid_support, superellipsoid_volume
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -145,7 +146,8 @@ class Param:
     """One Config field: its meaning, unit, the default text and the range its values must lie in.
 
     ``kind``: ``"real"``, ``"int"``, ``"even"`` (an even integer), ``"angle"`` (radians, or text
-    such as ``0.3pi``), ``"choice"`` or ``"switch"`` (true or false). ``low``/``high``: the bounds of the value on its own
+    such as ``0.3pi``), ``"axes"`` (three reals, each within the bounds), ``"choice"`` or
+    ``"switch"`` (true or false). ``low``/``high``: the bounds of the value on its own
     (inclusive); ``relation``: how it is bounded by other fields (checked on the whole config);
     ``optional``: the default used when the value is None (the field may then be None).
 
@@ -158,7 +160,7 @@ class Param:
     unit : str
         Its unit (``L`` the length unit, ``F`` the force unit; empty for a plain number).
     kind : str
-        ``"real"``, ``"int"``, ``"even"``, ``"angle"``, ``"choice"`` or ``"switch"``.
+        ``"real"``, ``"int"``, ``"even"``, ``"angle"``, ``"axes"``, ``"choice"`` or ``"switch"``.
     low, high : float, optional
         The inclusive bounds of the value on its own.
     relation : str, optional
@@ -204,6 +206,8 @@ class Param:
             return "one of true, false"
         if self.kind == "angle":
             return "an angle between -2pi and 2pi (radians, or as 0.3pi, pi/4)"
+        if self.kind == "axes":
+            return f"three numbers a,b,c, each between {_num(self.low)} and {_num(self.high)}"
         what = {"real": "a number", "int": "an integer", "even": "an even integer"}[self.kind]
         return f"{what} between {_num(self.low)} and {_num(self.high)}"
 
@@ -264,6 +268,26 @@ class Param:
         """
         if value is None and self.optional:
             return None
+        if self.kind == "axes":
+            if isinstance(value, str):
+                value = value.split(",")
+            try:
+                items = list(value)  # type: ignore[call-overload]
+            except TypeError:
+                raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}") from None
+            numbers_ = []
+            for item in items:
+                if isinstance(item, str):
+                    try:
+                        item = float(item)
+                    except ValueError:
+                        raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}") from None
+                if isinstance(item, (bool, np.bool_)) or not isinstance(item, numbers.Real):
+                    raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+                numbers_.append(float(item))
+            if len(numbers_) != 3 or not all(math.isfinite(x) and self.low <= x <= self.high for x in numbers_):
+                raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
+            return tuple(numbers_)
         if self.kind == "switch":
             if not isinstance(value, (bool, np.bool_)):
                 raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
@@ -295,12 +319,22 @@ class Param:
         return number
 
 
-_REACH = "r_s 3^(1/2 - 1/lam), the object's reach"
+_REACH = "the object's reach (r_s 3^(1/2 - 1/lam) for the paper's object)"
 
 #: Every Config field, in field order: meaning, unit, kind, bounds, relation to other fields.
 PARAMETERS: Tuple[Param, ...] = (
-    Param("lam", "shape exponent: |x|^lam + |y|^lam + |z|^lam = r_s^lam (2: sphere, large: cube)", "", "even", 2, 40),
-    Param("r_s", "object size (the length unit: lengths are in r_s when r_s = 1)", "L", "real", 0.1, 10),
+    Param("lam", "shape exponent of the paper's object |x|^lam + |y|^lam + |z|^lam = r_s^lam (2: sphere, large: "
+          "cube); the default of lam_h and lam_v", "", "even", 2, 40),
+    Param("r_s", "object size (the length unit: lengths are in r_s when r_s = 1); the default semi-axes", "L", "real",
+          0.1, 10),
+    Param("axes", "semi-axes a,b,c of the super-ellipsoid ((|x/a|^lam_h + |y/b|^lam_h)^(lam_v/lam_h) + "
+          "|z/c|^lam_v = 1 in the body frame)", "L", "axes", 0.05, 10,
+          relation="each less than r_c/2 and h/4, the smallest at least 2 edge and more than d_c",
+          optional="r_s,r_s,r_s"),
+    Param("lam_h", "horizontal exponent of the super-ellipsoid (in its body x-y plane)", "", "real", 2, 40,
+          optional="lam"),
+    Param("lam_v", "vertical exponent of the super-ellipsoid (along its body z axis)", "", "real", 2, 40,
+          optional="lam"),
     Param("r_c", "tube radius", "L", "real", 0.2, 100, relation="more than 2 r_s"),
     Param("h", "tube height", "L", "real", 0.4, 1000, relation="more than 4 r_s"),
     Param("bond", "Bond number rho g r_s^2 / gamma (the object's weight)", "", "real", 0.01, 100),
@@ -444,6 +478,9 @@ class Config:
     # the model
     lam: int = 10
     r_s: float = 1.0
+    axes: Optional[Tuple[float, float, float]] = None
+    lam_h: Optional[float] = None
+    lam_v: Optional[float] = None
     r_c: float = 4.0
     h: float = 10.0
     bond: float = 1.95
@@ -491,6 +528,18 @@ class Config:
         if not self.edge <= self.r_s / 2.0:
             raise ValueError(f"edge must be at most r_s/2 = {self.r_s / 2.0!r} (the object needs edges "
                              f"across it), got {self.edge!r}")
+        if self.axes is not None:
+            big, small = max(self.axes), min(self.axes)
+            if not big < self.r_c / 2.0:
+                raise ValueError(f"axes must each be less than r_c/2 = {self.r_c / 2.0!r} so the object fits in the "
+                                 f"tube with room, got {_fmt(self.axes)}")
+            if not self.h > 4.0 * big:
+                raise ValueError(f"axes must each be less than h/4 = {self.h / 4.0!r}, got {_fmt(self.axes)}")
+            if not small >= 2.0 * self.edge:
+                raise ValueError(f"axes must each be at least 2 edge = {2.0 * self.edge!r} (the object needs edges "
+                                 f"across it), got {_fmt(self.axes)}")
+            if not small > self.d_c:
+                raise ValueError(f"axes must each be more than d_c = {self.d_c!r}, got {_fmt(self.axes)}")
         if self.edge_far is not None:
             high = self.r_c / 4.0
             if not self.edge <= self.edge_far <= high:
@@ -542,16 +591,76 @@ class Config:
         return self.edge_far if self.edge_far is not None else default_edge_far(self.edge)
 
     @property
+    def shape_axes(self) -> Tuple[float, float, float]:
+        """The object's semi-axes ``(a, b, c)``: ``axes``, or ``(r_s, r_s, r_s)``."""
+        return self.axes if self.axes is not None else (self.r_s, self.r_s, self.r_s)
+
+    @property
+    def shape_lam_h(self) -> float:
+        """The horizontal exponent: ``lam_h``, or ``lam``."""
+        return float(self.lam_h if self.lam_h is not None else self.lam)
+
+    @property
+    def shape_lam_v(self) -> float:
+        """The vertical exponent: ``lam_v``, or ``lam``."""
+        return float(self.lam_v if self.lam_v is not None else self.lam)
+
+    @property
+    def shape(self) -> Tuple[Tuple[float, float, float], float, float]:
+        """``(axes, lam_h, lam_v)`` of the object (defaults resolved)."""
+        return self.shape_axes, self.shape_lam_h, self.shape_lam_v
+
+    @property
+    def paper_object(self) -> bool:
+        """Whether the object is the paper's ``||p||_lam = r_s`` (axes, lam_h and lam_v unset or
+        equal to r_s and lam)."""
+        return self.shape_axes == (self.r_s,) * 3 and self.shape_lam_h == self.shape_lam_v == float(self.lam)
+
+    @property
+    def is_sphere(self) -> bool:
+        """Whether the object is a sphere (every orientation the same)."""
+        a, b, c = self.shape_axes
+        return a == b == c and self.shape_lam_h == self.shape_lam_v == 2.0
+
+    def make_object(self, centre, R):
+        """The core's object at a pose (:class:`sqfilm._core.SuperQuadric`).
+
+        Parameters
+        ----------
+        centre : array_like, shape (3,)
+            The centre.
+        R : array_like, shape (3, 3)
+            The rotation (columns: the body axes).
+
+        Returns
+        -------
+        SuperQuadric
+            The object.
+        """
+        from .native import native
+
+        c, R = np.asarray(centre, dtype=float), np.asarray(R, dtype=float)
+        if self.paper_object:
+            return native().SuperQuadric(self.lam, self.r_s, c, R)
+        return native().SuperQuadric(np.asarray(self.shape_axes, dtype=float), self.shape_lam_h, self.shape_lam_v, c, R)
+
+    @property
     def object_volume(self) -> float:
-        """``V_obj = 8 Γ(1+1/λ)³ / Γ(1+3/λ) r_s³``."""
-        lam = self.lam
-        return 8.0 * math.gamma(1.0 + 1.0 / lam) ** 3 / math.gamma(1.0 + 3.0 / lam) * self.r_s**3
+        """``V_obj``: ``8 Γ(1+1/λ)³ / Γ(1+3/λ) r_s³`` for the paper's object, in general
+        ``abc · 4 Γ(1+1/λh)²/Γ(1+2/λh) · 2 Γ(1+1/λv) Γ(1+2/λv)/Γ(1+3/λv)``."""
+        if self.paper_object:
+            lam = self.lam
+            return 8.0 * math.gamma(1.0 + 1.0 / lam) ** 3 / math.gamma(1.0 + 3.0 / lam) * self.r_s**3
+        return superellipsoid_volume(self.shape_axes, self.shape_lam_h, self.shape_lam_v)
 
     @property
     def object_reach(self) -> float:
         """The largest distance from the object's centre to its surface: ``r_s 3^(1/2 - 1/λ)``
-        (the corner direction; ``r_s`` for the sphere, ``→ r_s √3`` for the cube)."""
-        return self.r_s * 3.0 ** (0.5 - 1.0 / self.lam)
+        for the paper's object (the corner direction; ``r_s`` for the sphere, ``→ r_s √3`` for
+        the cube), in general the maximum over the surface (:func:`superellipsoid_reach`)."""
+        if self.paper_object:
+            return self.r_s * 3.0 ** (0.5 - 1.0 / self.lam)
+        return superellipsoid_reach(self.shape_axes, self.shape_lam_h, self.shape_lam_v)
 
     @property
     def target_volume(self) -> float:
@@ -574,8 +683,9 @@ class Config:
         return self.bond * self.gamma * self.object_volume / self.r_s**2
 
     def initial_z_extent(self) -> tuple:
-        """``(z_min, z_max)`` of the object in its initial pose: ``z0 ∓ r_s ‖R₀ᵀ e_z‖_q`` with
-        ``q = λ/(λ−1)``, the support function of the super-quadric (the dual norm of the λ-norm).
+        """``(z_min, z_max)`` of the object in its initial pose: ``z0 ∓ h(e_z)``, the support
+        function ``r_s ‖R₀ᵀ e_z‖_q`` with ``q = λ/(λ−1)`` for the paper's object (the dual norm of
+        the λ-norm), the nested dual norm in general (:func:`superellipsoid_support`).
 
         Returns
         -------
@@ -583,8 +693,11 @@ class Config:
             ``(z_min, z_max)`` [r_s].
         """
         u = np.abs(self.initial_rotation()[2])  # e_z in body coordinates
-        q = self.lam / (self.lam - 1.0)
-        half = self.r_s * float(np.sum(u**q) ** (1.0 / q))
+        if self.paper_object:
+            q = self.lam / (self.lam - 1.0)
+            half = self.r_s * float(np.sum(u**q) ** (1.0 / q))
+        else:
+            half = superellipsoid_support(self.shape_axes, self.shape_lam_h, self.shape_lam_v, u)
         return self.z0 - half, self.z0 + half
 
     def check_fall_start(self) -> None:
@@ -757,7 +870,8 @@ def parameter_table(markdown: bool = True) -> str:
 def _parameters_section() -> str:
     """Config's numpydoc Parameters section, from :data:`PARAMETERS`: each field's type, meaning,
     unit, default and range (the range verbatim, as inline literal text)."""
-    types = {"real": "float", "int": "int", "even": "int", "angle": "float or str", "choice": "str", "switch": "bool"}
+    types = {"real": "float", "int": "int", "even": "int", "angle": "float or str", "axes": "tuple of float",
+             "choice": "str", "switch": "bool"}
     lines = ["    Parameters", "    ----------"]
     for p in PARAMETERS:
         meaning = (p.meaning[0].upper() + p.meaning[1:]).replace("|", "\\|").replace("*", "\\*")

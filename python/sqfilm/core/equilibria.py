@@ -149,7 +149,7 @@ def make_object(cfg: Config, centre, R):
     C = native()
     centre = as_centre(centre)
     R = as_rotation(R)
-    obj = C.SuperQuadric(cfg.lam, cfg.r_s, centre, R)
+    obj = cfg.make_object(centre, R)
     if obj.max_radius() >= cfg.r_c:
         raise ValueError(f"the object at (x0, y0) = ({centre[0]:g}, {centre[1]:g}) reaches the tube wall "
                          f"(radius r_c = {cfg.r_c:g})")

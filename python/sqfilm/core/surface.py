@@ -13,6 +13,8 @@ from typing import Tuple
 
 import numpy as np
 
+from .shape import superellipsoid_F
+
 __all__ = ["object_surface"]
 
 
@@ -42,7 +44,7 @@ def _cube_grid(n: int) -> Tuple[np.ndarray, np.ndarray]:
     return unique, inverse.reshape(-1)[faces]
 
 
-def object_surface(lam: int, r_s: float, centre, R, n: int = 12) -> Tuple[np.ndarray, np.ndarray]:
+def object_surface(lam: int, r_s: float, centre, R, n: int = 12, shape=None) -> Tuple[np.ndarray, np.ndarray]:
     """The closed, outward-oriented surface of the super-quadric ``|p|_lam = r_s`` at a pose.
 
     Parameters
@@ -57,6 +59,9 @@ def object_surface(lam: int, r_s: float, centre, R, n: int = 12) -> Tuple[np.nda
         Its orientation; column k is the body axis N_k.
     n : int, optional
         Grid intervals along each edge of the cube (default 12: 864 vertices, 1728 triangles).
+    shape : tuple, optional
+        ``(axes, lam_h, lam_v)`` of a general super-ellipsoid (:attr:`sqfilm.Config.shape`); then
+        ``p = q / F(q)`` and ``lam``, ``r_s`` are not used.
 
     Returns
     -------
@@ -72,9 +77,12 @@ def object_surface(lam: int, r_s: float, centre, R, n: int = 12) -> Tuple[np.nda
     keys, faces = _cube_grid(int(n))
     q = np.tan(0.25 * math.pi * keys / n)  # equal-angle: exactly +-1 on the cube's edges
     # the lam-norm by its largest component first (|q|^lam for lam = 40 stays in range)
-    top = np.abs(q).max(axis=1)
-    norm = top * np.sum((np.abs(q) / top[:, None]) ** lam, axis=1) ** (1.0 / lam)
-    p = r_s * q / norm[:, None]
+    if shape is not None:
+        p = q / superellipsoid_F(q, *shape)[:, None]
+    else:
+        top = np.abs(q).max(axis=1)
+        norm = top * np.sum((np.abs(q) / top[:, None]) ** lam, axis=1) ** (1.0 / lam)
+        p = r_s * q / norm[:, None]
     # outward: the cube's triangles turn either way by face; the surface is star-shaped about its
     # centre, so a triangle faces out when its normal points away from the centre
     a, b, c = p[faces[:, 0]], p[faces[:, 1]], p[faces[:, 2]]

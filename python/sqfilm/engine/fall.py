@@ -15,7 +15,6 @@ import numpy as np
 
 from ..core.config import Config, require_config
 from ..core.equilibria import make_object
-from ..core.native import native
 from ..core.rotations import orthonormalize, rotation_step
 from ..core.status import BOUNDARY_REASON, RunStatus, Status
 from ..io.h5io import RunFileError, checkpoint_steps, load, load_checkpoint
@@ -204,7 +203,7 @@ def _fall(cfg: Config, tracker: FilmTracker, rec: Recorder, c, R, first_step: in
     for step in range(first_step, cfg.max_steps):
         # Closer than d_c the object touches the wall or the base (as it touches the film): the
         # model of a light object between two bubbles ends there (also if one step overshoots).
-        shape = native().SuperQuadric(cfg.lam, cfg.r_s, np.asarray(c, float), np.asarray(R, float))
+        shape = cfg.make_object(c, R)
         wall_gap, base_gap = cfg.r_c - shape.max_radius(), shape.z_min()
         if wall_gap < cfg.d_c or base_gap < cfg.d_c:
             where, gap = ("tube wall", wall_gap) if wall_gap < cfg.d_c else ("base", base_gap)

@@ -196,7 +196,7 @@ def export_series(path: Union[str, Path], out: Union[str, Path, None] = None, ob
         film_name, object_name = names[step]
         _write_vtu(directory / film_name, film.vertices, film.faces,
                    {"z": film.vertices[:, 2].copy(), "tag": film.tags}, fields, overwrite)
-        vertices, faces = object_surface(cfg.lam, cfg.r_s, row["centre"], row["R"], object_grid)
+        vertices, faces = object_surface(cfg.lam, cfg.r_s, row["centre"], row["R"], object_grid, shape=cfg.shape)
         _write_vtu(directory / object_name, vertices, faces, {"z": vertices[:, 2].copy()}, fields, overwrite)
         entries += [(step, 0, "film", film_name), (step, 1, "object", object_name)]
     collection = directory / collection_name

@@ -1,8 +1,10 @@
 """Benchmark of whole falls: wall time, steps, solver iterations and area-gradient
-evaluations per step for the sphere and the flat lam = 10 cube, and how far the forces at the
-chosen edge length are from those of the next finer mesh (edge / 2).
+evaluations per step for the sphere, the flat lam = 10 cube, a prolate spheroid (c/a = 2, the unit
+sphere's volume, tilted 30 degrees) and a rounded rod (lam_h = 2, lam_v = 12, radius 0.5,
+half-length 1.2, lying along x), and how far the forces at the chosen edge length are from those
+of the next finer mesh (edge / 2).
 
-    PYTHONPATH=python python bench/bench_fall.py [--edge 0.08] [--cases sphere,flat10] [--no-convergence]
+    PYTHONPATH=python python bench/bench_fall.py [--edge 0.08] [--cases sphere,flat10,spheroid,rod] [--no-convergence]
 
 One process, one core (the solver is single-threaded). Wall time depends on the machine and its
 load (this machine is shared: compare numbers from one run); gradient evaluations per step do not.
@@ -11,6 +13,7 @@ finer one's.
 """
 
 import argparse
+import math
 import tempfile
 import time
 from pathlib import Path
@@ -22,7 +25,10 @@ from sqfilm.core.equilibria import equilibrium
 from sqfilm.engine.tracker import FilmTracker
 from sqfilm.engine.fall import simulate
 
-CASES = {"sphere": dict(lam=2), "flat10": dict(lam=10)}
+_A = 2.0 ** (-1.0 / 3.0)
+CASES = {"sphere": dict(lam=2), "flat10": dict(lam=10),
+         "spheroid": dict(lam=2, axes=(_A, _A, 2.0 * _A), theta0=math.pi / 6, z0=6.6),
+         "rod": dict(axes=(0.5, 0.5, 1.2), lam_h=2.0, lam_v=12.0, theta0=math.pi / 2)}
 
 
 class CountingTracker(FilmTracker):
@@ -79,7 +85,7 @@ def convergence(name, cfg, heights):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--edge", type=float, default=0.08)
-    ap.add_argument("--cases", default="sphere,flat10")
+    ap.add_argument("--cases", default="sphere,flat10,spheroid,rod")
     ap.add_argument("--no-convergence", action="store_true", help="skip the comparison with edge / 2")
     args = ap.parse_args()
     print(f"{'case':8s} {'edge':>6s} {'status':>9s} {'wall s':>7s} {'steps':>6s} {'attached':>8s} "

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+import sqfilm
 import sqfilm._core as C
 import sqfilm.reference as ref
 from sqfilm.reference.superquadric import (Shape, maximise_on_surface, shape_norm, superellipsoid_volume,
@@ -281,7 +282,6 @@ def test_config_shape_defaults_are_the_paper_object():
     """Without axes, lam_h, lam_v (and so every config stored before they existed) the object is the
     paper's: the same volume, reach and z extent formulas as before, and make_object builds the
     paper's SuperQuadric(lam, r_s, ...)."""
-    import sqfilm
 
     old = {k: v for k, v in sqfilm.Config(lam=6, r_s=0.8).to_dict().items() if k not in ("axes", "lam_h", "lam_v")}
     cfg = sqfilm.Config.from_dict(old)
@@ -301,7 +301,6 @@ def test_config_uses_the_true_volume_extent_and_reach(name):
     free film's heights follow the true volume, and object_reach (the largest |p| on the surface,
     for the tube-fit checks) equals the twin's surface maximiser (1e-10 relative) and bounds
     every radial point of a dense sample."""
-    import sqfilm
 
     axes, lh, lv = SHAPES[name]
     cfg = sqfilm.Config(axes=axes, lam_h=lh, lam_v=lv, theta0=0.4, phi0=0.2, z0=6.5)
@@ -325,7 +324,6 @@ def test_config_axes_from_text_toml_and_json(tmp_path):
     triple is one error naming axes and its range."""
     import json
 
-    import sqfilm
 
     a = sqfilm.Config(axes="0.5,0.5,1.2", lam_h=2, lam_v=12)
     assert a.axes == (0.5, 0.5, 1.2)
@@ -335,3 +333,29 @@ def test_config_axes_from_text_toml_and_json(tmp_path):
     assert sqfilm.Config.from_dict(json.loads(a.to_json())) == a
     with pytest.raises(ValueError, match=r"^axes must be three numbers a,b,c, each between 0.05 and 10"):
         sqfilm.Config(axes="1,2")
+
+
+def test_run_file_records_the_shape(tmp_path):
+    """`sqfilm run --axes a,b,c --lam-h --lam-v` writes a run file whose config holds the shape (the
+    run's Config back from it) and whose derived quantities name the resolved axes and exponents
+    and the true volume (the core's, 1e-14)."""
+    import json
+    import subprocess
+    import sys
+
+    import h5py
+
+    from sqfilm.io.h5io import load
+
+    args = ["--axes", "0.8,0.8,1.3", "--lam-h", "2.5", "--lam-v", "6", "--edge", "0.2", "--max-steps", "3",
+            "--z0", "7.0"]
+    proc = subprocess.run([sys.executable, "-m", "sqfilm", "run", *args, "--out", "fall.h5", "--quiet"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    cfg = sqfilm.Config(axes=(0.8, 0.8, 1.3), lam_h=2.5, lam_v=6.0, edge=0.2, max_steps=3, z0=7.0)
+    assert sqfilm.Config.from_dict(load(tmp_path / "fall.h5")["config"]) == cfg
+    with h5py.File(tmp_path / "fall.h5", "r") as f:
+        derived = json.loads(f.attrs["derived"])
+    assert derived["object_axes"] == [0.8, 0.8, 1.3] and derived["object_lam_h"] == 2.5 and derived["object_lam_v"] == 6.0
+    vol = C.superellipsoid_volume(np.array([0.8, 0.8, 1.3]), 2.5, 6.0)
+    assert derived["object_volume"] == pytest.approx(vol, rel=1e-14)

@@ -2,8 +2,9 @@
 
 The mesh is a cube-sphere: each face of the cube [-1, 1]^3 carries an n x n grid, equal-angle
 (q = tan(pi/4 u), so the sphere's triangles are nearly even), and every grid point q is moved
-along its ray from the centre onto the surface, p = r_s q / ||q||_lam (the surface is
-star-shaped about its centre, docs/model.md "The object"), then placed at x = c + R p.
+along its ray from the centre onto the surface, p = r_s q / ||q||_lam for the paper's object and
+p = q / F(q) for a general super-ellipsoid (the surface is star-shaped about its centre,
+docs/model.md "The object"), then placed at x = c + R p.
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ def _cube_grid(n: int) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def object_surface(lam: int, r_s: float, centre, R, n: int = 12, shape=None) -> Tuple[np.ndarray, np.ndarray]:
-    """The closed, outward-oriented surface of the super-quadric ``|p|_lam = r_s`` at a pose.
+    """The closed, outward-oriented surface of the object (the paper's ``|p|_lam = r_s``, or the
+    super-ellipsoid ``shape``) at a pose.
 
     Parameters
     ----------

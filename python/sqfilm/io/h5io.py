@@ -152,11 +152,13 @@ def derived_quantities(cfg: Config) -> dict:
     Returns
     -------
     dict
-        ``object_volume`` [r_s^3], ``object_reach`` [r_s], ``target_volume`` (V_t) [r_s^3],
-        ``weight`` (W) [gamma r_s], ``flat_height_above`` and ``flat_height_below`` (the free
-        film's heights) [r_s].
+        ``object_axes`` [r_s], ``object_lam_h`` and ``object_lam_v`` (the super-ellipsoid, the
+        paper's defaults filled in), ``object_volume`` [r_s^3], ``object_reach`` [r_s],
+        ``target_volume`` (V_t) [r_s^3], ``weight`` (W) [gamma r_s], ``flat_height_above`` and
+        ``flat_height_below`` (the free film's heights) [r_s].
     """
-    return {"object_volume": cfg.object_volume, "object_reach": cfg.object_reach,
+    return {"object_axes": list(cfg.shape_axes), "object_lam_h": cfg.shape_lam_h, "object_lam_v": cfg.shape_lam_v,
+            "object_volume": cfg.object_volume, "object_reach": cfg.object_reach,
             "target_volume": cfg.target_volume, "weight": cfg.weight,
             "flat_height_above": cfg.flat_height_above, "flat_height_below": cfg.flat_height_below}
 

@@ -1,7 +1,8 @@
 """Benchmark of whole falls: wall time, steps, solver iterations and area-gradient
 evaluations per step for the sphere, the flat lam = 10 cube, a prolate spheroid (c/a = 2, the unit
 sphere's volume, tilted 30 degrees) and a rounded rod (lam_h = 2, lam_v = 12, radius 0.5,
-half-length 1.2, lying along x), and how far the forces at the chosen edge length are from those
+half-length 1.2, upright, Bond number 5: at the default 1.95 the film holds it, and lying along x
+it stays caught at 5), and how far the forces at the chosen edge length are from those
 of the next finer mesh (edge / 2).
 
     PYTHONPATH=python python bench/bench_fall.py [--edge 0.08] [--cases sphere,flat10,spheroid,rod] [--no-convergence]
@@ -28,7 +29,7 @@ from sqfilm.engine.fall import simulate
 _A = 2.0 ** (-1.0 / 3.0)
 CASES = {"sphere": dict(lam=2), "flat10": dict(lam=10),
          "spheroid": dict(lam=2, axes=(_A, _A, 2.0 * _A), theta0=math.pi / 6, z0=6.6),
-         "rod": dict(axes=(0.5, 0.5, 1.2), lam_h=2.0, lam_v=12.0, theta0=math.pi / 2)}
+         "rod": dict(axes=(0.5, 0.5, 1.2), lam_h=2.0, lam_v=12.0, bond=5.0, z0=6.6)}
 
 
 class CountingTracker(FilmTracker):

@@ -69,11 +69,28 @@ SuperQuadric SuperQuadric::moved(const Vec3& centre, const Mat3& R) const {
 }
 
 namespace {
-// ||(x, y)||_q for x, y >= 0, by the larger one first (no overflow for large q).
-inline double norm2(double x, double y, double q) {
+// Powers x^(e - k), k = 0, 1, 2, of x >= 0 and the root s^(1/e): by repeated squaring when e is
+// an even integer (ellipsoids and the paper's exponents: no pow calls, a sqrt for e = 2), else
+// std::pow.
+struct Power {
+  double e;
+  int half;  // e / 2 for an even integer e, else 0
+  explicit Power(double e_)
+      : e(e_), half(e_ == std::floor(e_) && std::fmod(e_, 2.0) == 0.0 && e_ <= 1000.0 ? static_cast<int>(e_ / 2) : 0) {}
+  double operator()(double x, int k) const {
+    if (half == 0) return std::pow(x, e - k);
+    if (k == 0) return ipow(x * x, half);
+    if (k == 2) return ipow(x * x, half - 1);
+    return x * ipow(x * x, half - 1);
+  }
+  double root(double s) const { return half == 1 ? std::sqrt(s) : std::pow(s, 1.0 / e); }
+};
+
+// ||(x, y)||_e for x, y >= 0, by the larger one first (no overflow for large e).
+inline double norm2(double x, double y, const Power& P) {
   const double m = std::max(x, y);
   if (m == 0.0) return 0.0;
-  return m * std::pow(std::pow(x / m, q) + std::pow(y / m, q), 1.0 / q);
+  return m * P.root(P(x / m, 0) + P(y / m, 0));
 }
 
 // The nested norm F and its first and second derivatives in the scaled body coordinates
@@ -88,31 +105,32 @@ struct Nested {
 };
 
 Nested nested(const Vec3& y, double lh, double lv, bool second) {
+  const Power Ph(lh), Pv(lv);
   Nested r;
   const double u = std::abs(y[0]), v = std::abs(y[1]), w = std::abs(y[2]);
-  r.H = norm2(u, v, lh);
-  r.F = norm2(r.H, w, lv);
+  r.H = norm2(u, v, Ph);
+  r.F = norm2(r.H, w, Pv);
   if (r.F == 0.0) return r;
   const double sh = r.H / r.F, sw = w / r.F;
-  const double FH = std::pow(sh, lv - 1.0);
-  const double Fw = std::copysign(std::pow(sw, lv - 1.0), y[2]);
+  const double FH = Pv(sh, 1);
+  const double Fw = std::copysign(Pv(sw, 1), y[2]);
   double yh[2] = {1.0, 0.0};
   if (r.H > 0.0) {
     yh[0] = y[0] / r.H;
     yh[1] = y[1] / r.H;
   }
   double gh[2];
-  for (int i = 0; i < 2; ++i) gh[i] = std::copysign(std::pow(std::abs(yh[i]), lh - 1.0), yh[i]);
+  for (int i = 0; i < 2; ++i) gh[i] = std::copysign(Ph(std::abs(yh[i]), 1), yh[i]);
   r.g = Vec3(FH * gh[0], FH * gh[1], Fw);
   if (!second) return r;
-  const double FHH = (lv - 1.0) / r.F * (std::pow(sh, lv - 2.0) - FH * FH);
+  const double FHH = (lv - 1.0) / r.F * (Pv(sh, 2) - FH * FH);
   const double FHw = -(lv - 1.0) / r.F * FH * Fw;
-  const double Fww = (lv - 1.0) / r.F * (std::pow(sw, lv - 2.0) - Fw * Fw);
+  const double Fww = (lv - 1.0) / r.F * (Pv(sw, 2) - Fw * Fw);
   // F_H d2H = (H/F)^(lv-1) (lh-1)/H (...) = (lh-1) H^(lv-2) / F^(lv-1) (...).
-  const double k = (lh - 1.0) * std::pow(r.H, lv - 2.0) / std::pow(r.F, lv - 1.0);
+  const double k = (lh - 1.0) * Pv(r.H, 2) / Pv(r.F, 1);
   for (int i = 0; i < 2; ++i) {
     for (int j = 0; j < 2; ++j)
-      r.h(i, j) = FHH * gh[i] * gh[j] + k * ((i == j ? std::pow(std::abs(yh[i]), lh - 2.0) : 0.0) - gh[i] * gh[j]);
+      r.h(i, j) = FHH * gh[i] * gh[j] + k * ((i == j ? Ph(std::abs(yh[i]), 2) : 0.0) - gh[i] * gh[j]);
     r.h(i, 2) = r.h(2, i) = FHw * gh[i];
   }
   r.h(2, 2) = Fww;
@@ -231,7 +249,7 @@ double SuperQuadric::volume() const { return lam_ ? volume(lam_, s_) : volume(ax
 double SuperQuadric::support(const Vec3& v) const {
   const Vec3 w = R_.transpose() * v;
   if (lam_ == 0) {
-    const double eh = lam_h_ / (lam_h_ - 1.0), ev = lam_v_ / (lam_v_ - 1.0);
+    const Power eh(lam_h_ / (lam_h_ - 1.0)), ev(lam_v_ / (lam_v_ - 1.0));
     const double A = norm2(axes_[0] * std::abs(w[0]), axes_[1] * std::abs(w[1]), eh);
     return norm2(A, axes_[2] * std::abs(w[2]), ev);
   }

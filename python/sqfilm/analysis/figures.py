@@ -58,6 +58,8 @@ FIGSIZE: Dict[str, tuple] = {
     "start_end": (6.6, 6.2),        # random: folded (beta_2, beta_3) start -> end
     "films": (15.0, 5.4),           # three film snapshots of one run
     "fall": (10.0, 7.0),            # one trajectory at a glance
+    "aspect_forces": (12.0, 4.6),   # aspect: |Fn_z| at attach / detach and their heights vs c/a
+    "aspect_orientation": (6.4, 4.8),  # aspect: final tilt of the axis of the tilted starts vs c/a
 }
 
 PI = math.pi
@@ -209,6 +211,72 @@ def shape_attach_detach_figure(sweep: Sweep):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=9)
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.92)
+    return fig
+
+
+# ---------------------------------------------------------------------- aspect
+def _aspect_points(sweep: Sweep, pose: str, keys: Sequence[str]):
+    """(c/a, values of ``keys``) of the aspect study's runs of ``pose`` that have a summary row,
+    sorted by c/a, as arrays (NaN where a run has no such event)."""
+    runs = sorted((r for r in sweep.runs if r.row is not None and r.labels.get("pose") == pose),
+                  key=lambda r: float(r.labels.get("aspect", 0.0)))
+    k = np.array([float(r.labels.get("aspect", np.nan)) for r in runs], dtype=float)
+    return k, [np.array([float(r.value(key)) for r in runs], dtype=float) for key in keys]
+
+
+def aspect_forces_figure(sweep: Sweep):
+    """Spheroids of one volume, axis vertical and horizontal: (a) the network drag |Fn_z| just after
+    attachment and just before detachment, (b) the heights of the centre at attachment and
+    detachment, against the aspect ratio c/a (log scale)."""
+    keys = ("Fnz_after_attach", "Fnz_before_detach", "attach_z", "detach_z")
+    data = {pose: _aspect_points(sweep, pose, keys) for pose in ("vertical", "horizontal")}
+    if not any(len(k) for k, _ in data.values()):
+        log.info("note: aspect: no vertical or horizontal run has a summary yet; skipping the aspect forces")
+        return None
+    fig = _figure("aspect_forces")
+    ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for pose, colour in (("vertical", "C0"), ("horizontal", "C1")):
+        k, (after, before, z_att, z_det) = data[pose]
+        if not len(k):
+            continue
+        ax1.plot(k, np.abs(after), "o-", color=colour, label=f"{pose}, after attachment")
+        ax1.plot(k, np.abs(before), "s--", color=colour, label=f"{pose}, before detachment")
+        ax2.plot(k, z_att, "o-", color=colour, label=f"{pose}, attachment")
+        ax2.plot(k, z_det, "s--", color=colour, label=f"{pose}, detachment")
+    for ax in (ax1, ax2):
+        ax.set_xscale("log")
+        ax.set_xlabel("aspect ratio c/a")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    ax1.set_ylabel(r"$|F^n_z|$")
+    ax1.set_ylim(bottom=0.0)
+    ax1.set_title("(a) network drag at attachment and detachment", fontsize=10)
+    ax2.set_ylabel(r"centre height $z_0$")
+    ax2.set_title("(b) where the film attaches and detaches", fontsize=10)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.91, wspace=0.22)
+    return fig
+
+
+def aspect_orientation_figure(sweep: Sweep):
+    """The spheroids started with the axis tilted by pi/6: the angle alpha_3 between the axis and
+    the vertical at the end of the fall against c/a (0: upright, pi/2: lying), the start dashed."""
+    k, (start, end) = _aspect_points(sweep, "tilted", ("alpha3_start", "alpha3_end"))
+    if not len(k):
+        log.info("note: aspect: no tilted run has a summary yet; skipping the final orientations")
+        return None
+    fig = _figure("aspect_orientation")
+    ax = fig.add_subplot()
+    ax.plot(k, end, "o-", label="end of the fall")
+    ax.plot(k, start, "k--", lw=1.0, label="start")
+    ax.set_xscale("log")
+    ax.set_xlabel("aspect ratio c/a")
+    ax.set_ylabel(r"$\alpha_3$ (axis to vertical)")
+    ax.set_ylim(0.0, PI / 2)
+    ax.set_yticks([0.0, PI / 6, PI / 3, PI / 2], ["0", r"$\pi/6$", r"$\pi/3$", r"$\pi/2$"])
+    ax.set_title("tilted starts: which way the spheroid ends up", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9)
+    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.12, top=0.92)
     return fig
 
 
@@ -518,6 +586,7 @@ FILM_PREFERENCE = {
     "orientation": ("tilt_x_0.20pi", "tilt_x_0.30pi", "rotated"),  # the paper's figure 7: alpha_2 = 0.3 pi
     "position": ("flat10_r0.250", "sphere_r0.250"),  # the paper's figure 8
     "random": (),
+    "aspect": ("aspect2.00_tilted", "aspect0.50_tilted"),
 }
 
 
@@ -546,6 +615,7 @@ STUDY_FIGURES: Dict[str, tuple] = {
     "orientation": ("stable_forces", "single_axis", "alpha_map"),
     "position": ("radial",),
     "random": ("classes", "start_end"),
+    "aspect": ("aspect_forces", "aspect_orientation"),
 }
 
 
@@ -561,6 +631,8 @@ def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunD
         "radial": lambda: radial_figure(sweep),
         "classes": lambda: classes_figure(sweep),
         "start_end": lambda: start_end_figure(sweep),
+        "aspect_forces": lambda: aspect_forces_figure(sweep),
+        "aspect_orientation": lambda: aspect_orientation_figure(sweep),
     }
     if kind not in STUDY_FIGURES:
         log.info("note: %s: unknown sweep kind %r; drawing only its film snapshots", sweep.directory, kind)

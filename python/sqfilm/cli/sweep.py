@@ -137,7 +137,8 @@ def add_parser(subparsers) -> None:
         "sweep",
         help="run one of the paper's studies (or a Monte Carlo over orientations) in parallel",
         description="Run a study: shape (lam = 2..20), orientation (named, single-axis, 6x6 grid), "
-                    "position (24 off-centre runs) or random (N orientations uniform on SO(3)). One HDF5 "
+                    "position (24 off-centre runs), random (N orientations uniform on SO(3)) or aspect (27 spheroids of one "
+                    "volume, c/a = 0.25..4, axis vertical, horizontal and tilted by pi/6). One HDF5 "
                     "file per run and a summary table in --out. Running it again skips finished runs, "
                     "resumes interrupted ones and retries failed ones. One sweep at a time per directory; "
                     "the workers end with the sweep, however it ends.",

@@ -18,9 +18,9 @@ from ..core.config import Config
 from ..core.rotations import euler_angles, uniform_rotations
 
 __all__ = ["Run", "KINDS", "NAMED", "POSITION_OBJECTS", "RADIAL_FRACTIONS", "ROTATED_THETA0", "START_CLEARANCE",
-           "runs_of", "select", "start_above_film"]
+           "ASPECT_RATIOS", "ASPECT_POSES", "ASPECT_RADIUS", "runs_of", "select", "start_above_film"]
 
-KINDS = ("shape", "orientation", "position", "random")
+KINDS = ("shape", "orientation", "position", "random", "aspect")
 
 PI = math.pi
 #: The rotated orientation (a body diagonal vertical): phi0 = pi/4, theta0 = -arctan(1/sqrt 2).
@@ -144,6 +144,32 @@ def random_runs(base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     return runs
 
 
+#: The aspect study's ratios c/a of the spheroid's polar to equatorial semi-axis (0.25 to 4, evenly
+#: in log), its poses (name -> theta0, the tilt of the axis N3 about y) and the radius of the sphere
+#: of equal volume [r_s]: 0.75 keeps the longest spheroid (c = 4^(2/3) 0.75 = 1.89) inside the
+#: default tube when it starts upright above the film.
+ASPECT_RATIOS = (0.25, 0.35, 0.5, 0.71, 1.0, 1.41, 2.0, 2.83, 4.0)
+ASPECT_POSES = {"vertical": 0.0, "horizontal": PI / 2, "tilted": PI / 6}
+ASPECT_RADIUS = 0.75
+
+
+def aspect_runs(base: Config) -> List[Run]:
+    """Spheroids (lam_h = lam_v = 2) of one volume, that of a sphere of radius ASPECT_RADIUS r_s,
+    with c/a in ASPECT_RATIOS, centred, the axis vertical, horizontal (along x) and tilted by pi/6
+    (which way it ends up); 27 runs. The Bond number is base.bond / ASPECT_RADIUS^2: the sphere of
+    equal volume has the base's Bond number in its own radius (the paper's sphere, scaled)."""
+    runs = []
+    bond = base.bond / ASPECT_RADIUS**2
+    for k in ASPECT_RATIOS:
+        a = ASPECT_RADIUS * k ** (-1.0 / 3.0)
+        axes = (round(a, 9), round(a, 9), round(k * a, 9))
+        for pose, theta0 in ASPECT_POSES.items():
+            cfg = base.replace(lam=2, axes=axes, lam_h=2.0, lam_v=2.0, bond=bond, phi0=0.0, theta0=theta0, psi0=0.0,
+                               x0=0.0, y0=0.0)
+            runs.append(Run(f"aspect{k:.2f}_{pose}", cfg, {"aspect": k, "pose": pose}))
+    return runs
+
+
 def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     """The runs of study ``kind`` (one of :data:`KINDS`) on top of ``base``; each starts at the
     base's z0 or, if its object would reach into the film there, just above the film.
@@ -151,7 +177,7 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     Parameters
     ----------
     kind : str
-        ``"shape"``, ``"orientation"``, ``"position"`` or ``"random"``.
+        ``"shape"``, ``"orientation"``, ``"position"``, ``"random"`` or ``"aspect"``.
     base : Config
         What the study does not vary (mesh, epsilon, z0, ...).
     n : int, optional
@@ -174,6 +200,8 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ValueError(f"n must be an integer >= 1 (the number of random orientations), got {n!r}")
         runs = random_runs(base, n, seed)
+    elif kind == "aspect":
+        runs = aspect_runs(base)
     else:
         raise ValueError(f"the study must be one of {', '.join(KINDS)}, got {kind!r}")
     return [Run(r.name, start_above_film(r.cfg), r.labels) for r in runs]

@@ -1,8 +1,8 @@
 """Benchmark of whole falls: wall time, steps, solver iterations and area-gradient
 evaluations per step for the sphere, the flat lam = 10 cube, a prolate spheroid (c/a = 2, the unit
 sphere's volume, tilted 30 degrees) and a rounded rod (lam_h = 2, lam_v = 12, radius 0.5,
-half-length 1.2, upright, Bond number 5: at the default 1.95 the film holds it, and lying along x
-it stays caught at 5), and how far the forces at the chosen edge length are from those
+half-length 1.2, upright, Bond number 5: at the default 1.95 the film holds it lying along x for
+5000 steps), and how far the forces at the chosen edge length are from those
 of the next finer mesh (edge / 2).
 
     PYTHONPATH=python python bench/bench_fall.py [--edge 0.08] [--cases sphere,flat10,spheroid,rod] [--no-convergence]

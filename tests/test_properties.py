@@ -66,6 +66,8 @@ TYPICAL = {
     "grad_tol": st.floats(1e-10, 1e-4), "seed": st.integers(0, 2**63 - 1), "max_steps": st.integers(1, 10**4),
     "max_solver_iterations": st.integers(1, 10**4), "jiggle": st.floats(0.0, 0.5),
     "method": st.sampled_from(["newton", "gradient"]), "snapshot_every": st.integers(0, 100),
+    "axes": st.tuples(*[st.floats(0.3, 1.5)] * 3).map(lambda t: ",".join(f"{x:.3f}" for x in t)),
+    "lam_h": st.floats(2.0, 12.0), "lam_v": st.floats(2.0, 12.0),
 }
 
 #: Output paths of every kind: new, existing (someone's data), inside a file, in a missing
@@ -402,6 +404,9 @@ def test_random_configs_are_valid_or_refused_in_one_line(kwargs, typical):
             assert type(value) is int and p.low <= value <= p.high, p.name
         elif p.kind == "switch":
             assert type(value) is bool, p.name
+        elif p.kind == "axes":
+            assert type(value) is tuple and len(value) == 3, p.name
+            assert all(type(x) is float and p.low <= x <= p.high for x in value), p.name
         else:
             assert value in p.choices
     assert cfg.estimated_faces <= MAX_FACES

@@ -14,7 +14,7 @@ import pytest
 import sqfilm
 from sqfilm.core.native import native
 from sqfilm.core.rotations import orthonormalize, rotation_step, rotation_zyx
-from sqfilm.engine.contact import (ContactOptions, base_contact, constrained_step, support_point, wall_contact,
+from sqfilm.engine.contact import (Body, ContactOptions, base_contact, constrained_step, support_point, wall_contact,
                                    wall_contacts)
 from sqfilm.engine.fall import simulate
 
@@ -41,10 +41,39 @@ def test_support_point_is_on_the_surface_and_gives_the_cores_support():
         obj = C.SuperQuadric(lam, 1.0, c, R)
         v = rng.normal(size=3)
         v /= np.linalg.norm(v)
-        h, p = support_point(lam, 1.0, R, v)
+        h, p = support_point(Body.paper(lam, 1.0), R, v)
         assert h == pytest.approx(obj.support(v), abs=1e-13)
         x = (c + p)[None]
         assert abs(obj.level(x)[0]) < 1e-12
+        assert np.allclose(obj.normal(x)[0], v, atol=1e-6)
+
+
+#: Super-ellipsoids beyond the paper's family: a prolate spheroid, an oblate one, a rod with
+#: rounded ends, a plate with non-integer exponents and unequal axes.
+BODIES = [Body((0.7, 0.7, 1.4), 2.0, 2.0), Body((1.2, 1.2, 0.6), 2.0, 2.0), Body((0.5, 0.5, 1.5), 2.0, 12.0),
+          Body((1.1, 0.8, 0.4), 7.3, 3.5)]
+
+
+@pytest.mark.parametrize("body", BODIES, ids=["prolate", "oblate", "rod", "plate"])
+def test_support_point_of_a_super_ellipsoid_is_the_cores(body):
+    """For super-ellipsoids the nested dual norm h(v) equals the core's support function to 1e-12,
+    and its gradient is a point of the surface (level 0 to 1e-10; the powers of a plate's non-integer
+    exponents cost digits) whose normal is v; the contact's core object has the true shape (its
+    volume is the closed form's)."""
+    C = native()
+    rng = np.random.default_rng(1)
+    assert body.core(np.zeros(3), np.eye(3)).volume() == pytest.approx(
+        C.superellipsoid_volume(np.asarray(body.axes), body.lam_h, body.lam_v), rel=1e-14)
+    for _ in range(20):
+        R = rotation_zyx(*rng.uniform(-math.pi, math.pi, 3))
+        c = rng.normal(size=3)
+        obj = body.core(c, R)
+        v = rng.normal(size=3)
+        v /= np.linalg.norm(v)
+        h, p = support_point(body, R, v)
+        assert h == pytest.approx(obj.support(v), rel=1e-12, abs=1e-12)
+        x = (c + p)[None]
+        assert abs(obj.level(x)[0]) < 1e-10
         assert np.allclose(obj.normal(x)[0], v, atol=1e-6)
 
 
@@ -56,7 +85,7 @@ def test_closest_points_to_the_wall_and_the_base():
     C = native()
     for lam, c, R in _poses(20):
         obj = C.SuperQuadric(lam, 1.0, c, R)
-        w, b = wall_contact(lam, 1.0, 4.0, c, R), base_contact(lam, 1.0, c, R)
+        w, b = wall_contact(Body.paper(lam, 1.0), 4.0, c, R), base_contact(Body.paper(lam, 1.0), c, R)
         assert w.gap == pytest.approx(4.0 - obj.max_radius(), abs=1e-12) and b.gap == obj.z_min()
         for ct in (w, b):
             x = ct.point[None]
@@ -65,7 +94,7 @@ def test_closest_points_to_the_wall_and_the_base():
         assert np.hypot(*w.point[:2]) == pytest.approx(obj.max_radius(), abs=1e-12)
         assert b.point[2] == pytest.approx(obj.z_min(), abs=1e-12)
     c = np.array([1.2, -2.1, 3.0])
-    w = wall_contact(2, 1.0, 4.0, c, np.eye(3))
+    w = wall_contact(Body.paper(2, 1.0), 4.0, c, np.eye(3))
     radial = np.array([c[0], c[1], 0.0]) / np.hypot(c[0], c[1])
     assert np.allclose(w.point, c + radial, atol=1e-7) and w.gap == pytest.approx(3.0 - np.hypot(c[0], c[1]))
 
@@ -74,11 +103,11 @@ def test_a_flat_cube_leans_on_the_round_wall_with_two_corners():
     """A flat lam = 10 cube tilted about y with its centre on the x axis touches the round wall at
     two corners, mirror images in y (y -> -y), at the same gap to 1e-12; a sphere at one point."""
     R = rotation_zyx(0.0, 0.45, 0.0)
-    points = wall_contacts(10, 1.0, 4.0, np.array([2.6, 0.0, 1.7]), R, within=1e-9)
+    points = wall_contacts(Body.paper(10, 1.0), 4.0, np.array([2.6, 0.0, 1.7]), R, within=1e-9)
     assert len(points) == 2
     assert points[0].gap == pytest.approx(points[1].gap, abs=1e-12)
     assert points[0].point[1] == pytest.approx(-points[1].point[1], abs=1e-7)
-    assert len(wall_contacts(2, 1.0, 4.0, np.array([2.6, 0.0, 1.7]), np.eye(3), within=0.01)) == 1
+    assert len(wall_contacts(Body.paper(2, 1.0), 4.0, np.array([2.6, 0.0, 1.7]), np.eye(3), within=0.01)) == 1
 
 
 def _pose_after(c, R, eps=EPS):
@@ -88,7 +117,7 @@ def _pose_after(c, R, eps=EPS):
 def test_a_free_step_gets_no_reaction():
     """A step that keeps both gaps >= d_c is left exactly as it is (reaction 0.0, not small)."""
     c, R = np.array([1.0, 0.0, 4.0]), np.eye(3)
-    st = constrained_step(10, 1.0, 4.0, c, R, np.array([0.5, 0.2, -7.0]), np.array([0.1, 0.0, 0.3]), EPS,
+    st = constrained_step(Body.paper(10, 1.0), 4.0, c, R, np.array([0.5, 0.2, -7.0]), np.array([0.1, 0.0, 0.3]), EPS,
                           _pose_after(c, R), ContactOptions(D_C))
     assert st.wall == 0.0 and st.base == 0.0 and not np.any(st.force) and not np.any(st.torque)
 
@@ -107,7 +136,7 @@ def test_a_step_into_the_tube_slides_along_it(lam, c, R):
     c[2] += 0.06 - obj.z_min()
     F = (0.03 / EPS) * (radial - np.array([0.0, 0.0, 1.0]))
     T = np.array([1.0, -2.0, 0.5]) * (0.004 / (EPS * math.sqrt(5.25)))
-    st = constrained_step(lam, 1.0, 4.0, c, R, F, T, EPS, _pose_after(c, R), ContactOptions(D_C))
+    st = constrained_step(Body.paper(lam, 1.0), 4.0, c, R, F, T, EPS, _pose_after(c, R), ContactOptions(D_C))
     c1, R1 = _pose_after(c, R)(F + st.force, T + st.torque)
     obj1 = C.SuperQuadric(lam, 1.0, c1, R1)
     assert st.wall >= 0 and st.base >= 0 and st.wall + st.base > 0
@@ -124,7 +153,7 @@ def test_a_sphere_pressed_on_the_wall_keeps_its_fall():
     step exactly, and the gap after it is d_c."""
     c, R = np.array([2.9, 0.0, 5.0]), np.eye(3)
     F = np.array([80.0, 3.0, -4.0])
-    st = constrained_step(2, 1.0, 4.0, c, R, F, np.zeros(3), EPS, _pose_after(c, R), ContactOptions(D_C))
+    st = constrained_step(Body.paper(2, 1.0), 4.0, c, R, F, np.zeros(3), EPS, _pose_after(c, R), ContactOptions(D_C))
     c1, _ = _pose_after(c, R)(F + st.force, st.torque)
     assert np.linalg.norm(st.torque) < 1e-6 * st.wall
     assert st.force[2] == 0.0
@@ -192,7 +221,7 @@ def test_a_cube_pressed_into_the_wall_and_the_base_at_once_is_held_off_both():
     rng = np.random.default_rng(2)
     for _ in range(40):
         c, R, F, T, u = _in_the_corner(rng)
-        st = constrained_step(10, 1.0, 4.0, c, R, F, T, eps, _pose_after(c, R, eps), ContactOptions(D_C))
+        st = constrained_step(Body.paper(10, 1.0), 4.0, c, R, F, T, eps, _pose_after(c, R, eps), ContactOptions(D_C))
         c1, R1 = _pose_after(c, R, eps)(F + st.force, T + st.torque)
         obj = C.SuperQuadric(10, 1.0, c1, R1)
         gaps = {"wall": 4.0 - obj.max_radius(), "base": obj.z_min()}

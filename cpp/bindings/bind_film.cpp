@@ -57,7 +57,8 @@ void bind_film(py::module_& m) {
       .value("direct", Strategy::Direct)
       .value("warm", Strategy::Warm)
       .value("substeps", Strategy::Substeps)
-      .value("descent_flow", Strategy::DescentFlow);
+      .value("descent_flow", Strategy::DescentFlow)
+      .value("fixed_mesh", Strategy::FixedMesh);
 
   py::class_<RegularisationOptions>(m, "RegularisationOptions",
                                     "inertia correction of the KKT matrix (IPOPT's rule; shifts in units of the "
@@ -109,6 +110,7 @@ void bind_film(py::module_& m) {
   py::class_<FallbackOptions>(m, "FallbackOptions", "the ladder equilibrate_at climbs when a warm solve fails")
       .def(py::init<>())
       .def_readwrite("substeps", &FallbackOptions::substeps)
+      .def_readwrite("fixed_mesh", &FallbackOptions::fixed_mesh)
       .def_readwrite("descent_flow", &FallbackOptions::descent_flow)
       .def_readwrite("flow_max_iterations", &FallbackOptions::flow_max_iterations);
 

@@ -440,6 +440,23 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     st = continue_to_pose(f, centre, R, o, o.continuation, rep);
     last = nullptr;
   }
+  if (failed() && o.fallback.fixed_mesh) {
+    const Film before = f;
+    if (f.object().centre() != centre || f.object().rotation() != R) f.set_object_pose(centre, R);
+    rep.strategy = Strategy::FixedMesh;
+    SolverOptions fixed = o;
+    fixed.upkeep = false;
+    fixed.sweep_iterations = o.max_iterations;
+    detail::SolveWorkspace fixed_ws;
+    SolveReport fixed_rep;
+    st = detail::run_sweeps(f, fixed, fixed_ws, fixed_rep);
+    rep.iterations += fixed_rep.iterations;
+    rep.gradient_evaluations += fixed_rep.gradient_evaluations;
+    rep.sweeps += fixed_rep.sweeps;
+    rep.residual = fixed_rep.residual;
+    if (failed()) f = before;  // the descent flow starts from the last converged film
+    last = nullptr;
+  }
   if (failed() && o.fallback.descent_flow) {
     // No attached equilibrium within reach: follow the descent at this pose and see whether the
     // contact loop collapses over the object (detachment) or settles.

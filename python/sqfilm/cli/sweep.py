@@ -143,11 +143,12 @@ def add_parser(subparsers) -> None:
         help="run one of the paper's studies (or a Monte Carlo over orientations) in parallel",
         description="Run a study: shape (lam = 2..20), orientation (named, single-axis, 6x6 grid), "
                     "position (24 off-centre runs), random (N orientations uniform on SO(3)), tube (the "
-                    "sphere and the flat lam = 10 cube in tubes of r_c = 3..6 and two bubble lengths) or foam "
+                    "sphere and the flat lam = 10 cube in tubes of r_c = 3..6 and two bubble lengths), foam "
                     "(off-centre objects through 6 films, N random orientations through 4 films, and a foam "
-                    "of short bubbles). One HDF5 file per run and a summary table in --out. Running it again "
-                    "skips finished runs, resumes interrupted ones and retries failed ones. One sweep at a "
-                    "time per directory; the workers end with the sweep, however it ends.",
+                    "of short bubbles) or aspect (27 spheroids of one volume, c/a = 0.25..4, axis vertical, "
+                    "horizontal and tilted by pi/6). One HDF5 file per run and a summary table in --out. "
+                    "Running it again skips finished runs, resumes interrupted ones and retries failed ones. "
+                    "One sweep at a time per directory; the workers end with the sweep, however it ends.",
     )
     p.add_argument("study", choices=KINDS, help="which study")
     p.add_argument("--out", required=True, metavar="DIR",

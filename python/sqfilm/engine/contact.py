@@ -40,7 +40,7 @@ import numpy as np
 
 from ..core.native import native
 
-__all__ = ["ContactOptions", "ContactStep", "TubeContact", "support_point", "wall_contact", "wall_contacts",
+__all__ = ["Body", "ContactOptions", "ContactStep", "TubeContact", "support_point", "wall_contact", "wall_contacts",
            "base_contact", "constrained_step", "CONTACT_KINDS"]
 
 #: The two contacts, in the order of :attr:`ContactStep.reactions`.
@@ -144,19 +144,115 @@ class ContactStep:
         return {"wall": self.wall, "base": self.base}
 
 
-def support_point(lam: int, r_s: float, R, v) -> Tuple[float, np.ndarray]:
-    """``(h, p)``: the support function ``h(v) = max over the object of v·(x − c)`` and the
-    offset ``p = x − c`` of the point where it is reached, for the super-quadric of exponent
-    ``lam`` and size ``r_s`` turned by ``R`` (Hölder: ``h = r_s ‖Rᵀv‖_q``, q = λ/(λ − 1), reached
-    at ``R ∇‖w‖_q``; for v along a body axis that is the centre of the face, as it should be for
-    a face pressed flat on the base).
+@dataclass(frozen=True)
+class Body:
+    """The object's shape in its body frame, as the contact needs it: Barr's super-ellipsoid
+    ``(|x/a|^lam_h + |y/b|^lam_h)^(lam_v/lam_h) + |z/c|^lam_v = 1`` (the paper's object:
+    ``a = b = c = r_s``, ``lam_h = lam_v = lam``).
 
     Parameters
     ----------
-    lam : int
-        The object's shape exponent.
-    r_s : float
-        Its size [r_s].
+    axes : tuple of float
+        The semi-axes ``(a, b, c)`` [r_s].
+    lam_h, lam_v : float
+        The horizontal and vertical exponents (≥ 2).
+    lam : int, optional
+        The paper's exponent when the object is the paper's (0 otherwise): its core object is then
+        built by the paper's constructor, as everywhere else.
+    """
+
+    axes: Tuple[float, float, float]
+    lam_h: float
+    lam_v: float
+    lam: int = 0
+
+    @classmethod
+    def paper(cls, lam: int, r_s: float) -> "Body":
+        """The paper's super-quadric of exponent ``lam`` and size ``r_s``."""
+        return cls((float(r_s),) * 3, float(lam), float(lam), int(lam))
+
+    @classmethod
+    def of(cls, cfg) -> "Body":
+        """The object of a :class:`~sqfilm.core.config.Config`."""
+        if cfg.paper_object:
+            return cls.paper(cfg.lam, cfg.r_s)
+        axes, lam_h, lam_v = cfg.shape
+        return cls(tuple(float(a) for a in axes), float(lam_h), float(lam_v))
+
+    @property
+    def size(self) -> float:
+        """The largest semi-axis (a bound on how far a turn of the object moves its surface per
+        radian, up to the factor of the reach) [r_s]."""
+        return max(self.axes)
+
+    def core(self, c, R):
+        """The core's object at the pose (c, R)."""
+        c, R = np.asarray(c, float), np.asarray(R, float)
+        if self.lam:
+            return native().SuperQuadric(self.lam, self.axes[0], c, R)
+        return native().SuperQuadric(np.asarray(self.axes, float), self.lam_h, self.lam_v, c, R)
+
+    def support(self, W) -> np.ndarray:
+        """The support function ``max over the object of w·p`` for each column w of the body-frame
+        directions ``W`` (3, n): by Hölder level by level, the nested dual norm
+        ``||( ||(a w1, b w2)||_eh, c |w3| )||_ev`` with ``e = lam/(lam − 1)``."""
+        W = np.abs(np.asarray(W, float))
+        a, b, c = self.axes
+        eh, ev = self.lam_h / (self.lam_h - 1.0), self.lam_v / (self.lam_v - 1.0)
+        if self.lam:
+            return a * np.sum(W**eh, axis=0) ** (1.0 / eh)
+        horizontal = ((a * W[0]) ** eh + (b * W[1]) ** eh) ** (1.0 / eh)
+        return (horizontal**ev + (c * W[2]) ** ev) ** (1.0 / ev)
+
+    def support_point(self, R, v) -> Tuple[float, np.ndarray]:
+        """``(h, p)``: the support function ``h(v) = max over the object of v·(x − c)`` and the
+        offset ``p = x − c`` of the point where it is reached, the object turned by ``R``: ``p =
+        R ∇h(Rᵀv)``, the gradient of the nested dual norm (for v along a body axis the centre of
+        the face, as it should be for a face pressed flat on the base).
+
+        Parameters
+        ----------
+        R : array_like, shape (3, 3)
+            The orientation.
+        v : array_like, shape (3,)
+            The direction.
+
+        Returns
+        -------
+        h : float
+            The support function [r_s].
+        p : ndarray, shape (3,)
+            The offset of the supporting point from the centre [r_s].
+        """
+        R = np.asarray(R, float)
+        w = R.T @ np.asarray(v, float)
+        m = float(np.abs(w).max())
+        if m == 0.0:
+            return 0.0, np.zeros(3)
+        a, b, c = self.axes
+        eh, ev = self.lam_h / (self.lam_h - 1.0), self.lam_v / (self.lam_v - 1.0)
+        u = np.abs(w) / m  # scaled to 1 so that the powers neither overflow nor underflow
+        if self.lam:
+            norm = float(np.sum(u**eh) ** (1.0 / eh))
+            p_body = a * np.sign(w) * (u / norm) ** (eh - 1.0)
+            return a * m * norm, R @ p_body
+        s1, s2, s3 = a * u[0], b * u[1], c * u[2]
+        H = float((s1**eh + s2**eh) ** (1.0 / eh))
+        S = float((H**ev + s3**ev) ** (1.0 / ev))
+        dH = (H / S) ** (ev - 1.0)  # dS/dH
+        p_body = np.sign(w) * np.array([a * (s1 / H) ** (eh - 1.0) * dH if H > 0.0 else 0.0,
+                                        b * (s2 / H) ** (eh - 1.0) * dH if H > 0.0 else 0.0,
+                                        c * (s3 / S) ** (ev - 1.0)])
+        return m * S, R @ p_body
+
+
+def support_point(body: Body, R, v) -> Tuple[float, np.ndarray]:
+    """:meth:`Body.support_point` of ``body``.
+
+    Parameters
+    ----------
+    body : Body
+        The object's shape.
     R : array_like, shape (3, 3)
         Its orientation.
     v : array_like, shape (3,)
@@ -169,16 +265,7 @@ def support_point(lam: int, r_s: float, R, v) -> Tuple[float, np.ndarray]:
     p : ndarray, shape (3,)
         The offset of the supporting point from the centre [r_s].
     """
-    R = np.asarray(R, float)
-    w = R.T @ np.asarray(v, float)
-    q = lam / (lam - 1.0)
-    m = float(np.abs(w).max())
-    if m == 0.0:
-        return 0.0, np.zeros(3)
-    u = np.abs(w) / m
-    norm = float(np.sum(u**q) ** (1.0 / q))
-    p_body = r_s * np.sign(w) * (u / norm) ** (q - 1.0)
-    return r_s * m * norm, R @ p_body
+    return body.support_point(R, v)
 
 
 #: Azimuths of the scan for the object's directions of furthest reach from the axis.
@@ -186,51 +273,48 @@ _SCAN = 720
 _CELL = 2 * np.pi / _SCAN
 
 
-def _reach(lam: int, r_s: float, c, R, azimuths) -> np.ndarray:
+def _reach(body: Body, c, R, azimuths) -> np.ndarray:
     """The object's reach from the axis along each horizontal direction: c·u + h(u)."""
     a = np.asarray(azimuths, float)
     W = np.asarray(R, float).T @ np.stack([np.cos(a), np.sin(a), np.zeros_like(a)])
-    q = lam / (lam - 1.0)
-    return c[0] * np.cos(a) + c[1] * np.sin(a) + r_s * np.sum(np.abs(W) ** q, axis=0) ** (1.0 / q)
+    return c[0] * np.cos(a) + c[1] * np.sin(a) + body.support(W)
 
 
-def _refine(lam: int, r_s: float, c, R, a: float, b: float) -> Tuple[float, float]:
+def _refine(body: Body, c, R, a: float, b: float) -> Tuple[float, float]:
     """(azimuth, reach) of the largest reach in [a, b]: a grid of 33 azimuths, zoomed in four times
     on its best point (the maximum is quadratic, so the reach is exact to round-off once the
     azimuth is within 1e-8)."""
     for _ in range(4):
         grid = np.linspace(a, b, 33)
-        values = _reach(lam, r_s, c, R, grid)
+        values = _reach(body, c, R, grid)
         i = int(np.argmax(values))
         step = grid[1] - grid[0]
         a, b = grid[max(i - 1, 0)], grid[min(i + 1, 32)]
         if i in (0, 32):  # at the window's edge: keep its width so the caller can move on
             a, b = grid[i] - step, grid[i] + step
     grid = np.linspace(a, b, 33)
-    values = _reach(lam, r_s, c, R, grid)
+    values = _reach(body, c, R, grid)
     i = int(np.argmax(values))
     return float(grid[i]), float(values[i])
 
 
-def _wall_point(lam: int, r_s: float, r_c: float, c, R, azimuth: float, gap: float) -> TubeContact:
+def _wall_point(body: Body, r_c: float, c, R, azimuth: float, gap: float) -> TubeContact:
     u = np.array([np.cos(azimuth), np.sin(azimuth), 0.0])
-    _, p = support_point(lam, r_s, R, u)
+    _, p = support_point(body, R, u)
     x = np.asarray(c, float) + p
     radial = np.array([x[0], x[1], 0.0])
     return TubeContact("wall", float(gap), x, radial / np.linalg.norm(radial), float(azimuth))
 
 
-def wall_contacts(lam: int, r_s: float, r_c: float, c, R, within: float = 0.0) -> List[TubeContact]:
+def wall_contacts(body: Body, r_c: float, c, R, within: float = 0.0) -> List[TubeContact]:
     """The object's points of locally closest approach to the wall whose gap is within ``within``
     of the smallest, the closest first. A body may touch a round wall at more than one point (a
     flat cube leaning on it with two corners of a face); each is a contact of its own.
 
     Parameters
     ----------
-    lam : int
-        The object's shape exponent.
-    r_s : float
-        Its size [r_s].
+    body : Body
+        The object's shape.
     r_c : float
         The tube's radius [r_s].
     c : array_like, shape (3,)
@@ -247,30 +331,28 @@ def wall_contacts(lam: int, r_s: float, r_c: float, c, R, within: float = 0.0) -
     """
     c = np.asarray(c, float)
     azimuths = np.arange(_SCAN) * _CELL
-    values = _reach(lam, r_s, c, R, azimuths)
+    values = _reach(body, c, R, azimuths)
     peaks = np.flatnonzero((values >= np.roll(values, 1)) & (values >= np.roll(values, -1)))
     found = []
     for i in peaks:
-        if values[i] < values.max() - within - 1e-3 * r_s:
+        if values[i] < values.max() - within - 1e-3 * body.size:
             continue
-        a, v = _refine(lam, r_s, c, R, azimuths[i] - _CELL, azimuths[i] + _CELL)
+        a, v = _refine(body, c, R, azimuths[i] - _CELL, azimuths[i] + _CELL)
         if all(abs(np.angle(np.exp(1j * (a - b)))) > 2 * _CELL for b, _ in found):
             found.append((a, v))
     top = max(v for _, v in found)
     found = sorted(((a, v) for a, v in found if v >= top - within), key=lambda av: -av[1])
-    return [_wall_point(lam, r_s, r_c, c, R, a, r_c - v) for a, v in found]
+    return [_wall_point(body, r_c, c, R, a, r_c - v) for a, v in found]
 
 
-def wall_contact(lam: int, r_s: float, r_c: float, c, R) -> TubeContact:
+def wall_contact(body: Body, r_c: float, c, R) -> TubeContact:
     """The object's closest approach to the wall: gap ``r_c − max radius``, the closest point and
     the wall's outward (radial) normal there.
 
     Parameters
     ----------
-    lam : int
-        The object's shape exponent.
-    r_s : float
-        Its size [r_s].
+    body : Body
+        The object's shape.
     r_c : float
         The tube's radius [r_s].
     c : array_like, shape (3,)
@@ -283,18 +365,16 @@ def wall_contact(lam: int, r_s: float, r_c: float, c, R) -> TubeContact:
     TubeContact
         The closest point.
     """
-    return wall_contacts(lam, r_s, r_c, c, R)[0]
+    return wall_contacts(body, r_c, c, R)[0]
 
 
-def base_contact(lam: int, r_s: float, c, R) -> TubeContact:
+def base_contact(body: Body, c, R) -> TubeContact:
     """The object's closest approach to the base z = 0: gap ``z_min``, the lowest point, normal −e_z.
 
     Parameters
     ----------
-    lam : int
-        The object's shape exponent.
-    r_s : float
-        Its size [r_s].
+    body : Body
+        The object's shape.
     c : array_like, shape (3,)
         The object's centre [r_s].
     R : array_like, shape (3, 3)
@@ -307,14 +387,14 @@ def base_contact(lam: int, r_s: float, c, R) -> TubeContact:
     """
     c = np.asarray(c, float)
     down = np.array([0.0, 0.0, -1.0])
-    gap = native().SuperQuadric(lam, r_s, c, np.asarray(R, float)).z_min()
-    _, p = support_point(lam, r_s, R, down)
+    gap = body.core(c, R).z_min()
+    _, p = support_point(body, R, down)
     return TubeContact("base", float(gap), c + p, down)
 
 
-def _gaps(lam, r_s, r_c, c, R) -> np.ndarray:
+def _gaps(body: Body, r_c, c, R) -> np.ndarray:
     """(wall, base) gaps of the object, the core's values."""
-    obj = native().SuperQuadric(lam, r_s, np.asarray(c, float), np.asarray(R, float))
+    obj = body.core(c, R)
     return np.array([r_c - obj.max_radius(), obj.z_min()])
 
 
@@ -372,24 +452,24 @@ class _Point:
         return TubeContact(self.kind, 0.0, x, self.normal(x)).jacobian(c)
 
 
-def _candidates(kind: str, lam: int, r_s: float, r_c: float, c, R, within: float) -> List[_Point]:
+def _candidates(kind: str, body: Body, r_c: float, c, R, within: float) -> List[_Point]:
     """The contact points of the object with the wall or the base at the pose (c, R): its closest
     point(s) and the support points of directions up to 2 FACE_SPREAD off the tube's normal there."""
     R = np.asarray(R, float)
     if kind == "wall":
-        closest = wall_contacts(lam, r_s, r_c, c, R, within=within)
+        closest = wall_contacts(body, r_c, c, R, within=within)
     else:
-        closest = [base_contact(lam, r_s, c, R)]
+        closest = [base_contact(body, c, R)]
     points = []
     for ct in closest:
         direction = ct.normal if kind == "base" else np.array([np.cos(ct.azimuth), np.sin(ct.azimuth), 0.0])
         for d in _around(direction):
-            _, p = support_point(lam, r_s, R, d)
+            _, p = support_point(body, R, d)
             points.append(_Point(kind, R.T @ p))
     return points
 
 
-def constrained_step(lam: int, r_s: float, r_c: float, centre, R, force, torque, eps: float,
+def constrained_step(body: Body, r_c: float, centre, R, force, torque, eps: float,
                      pose_after: Callable, options: ContactOptions) -> ContactStep:
     """The tube's reaction during the step from (``centre``, ``R``) under ``force`` and ``torque``
     (the module docstring has the model).
@@ -402,10 +482,8 @@ def constrained_step(lam: int, r_s: float, r_c: float, centre, R, force, torque,
 
     Parameters
     ----------
-    lam : int
-        The object's shape exponent.
-    r_s : float
-        Its size [r_s].
+    body : Body
+        The object's shape.
     r_c : float
         The tube's radius [r_s].
     centre : array_like, shape (3,)
@@ -438,28 +516,28 @@ def constrained_step(lam: int, r_s: float, r_c: float, centre, R, force, torque,
     centre = np.asarray(centre, float)
     R = np.asarray(R, float)
     target = options.gap + options.tol
-    g = _gaps(lam, r_s, r_c, *pose_after(force, torque))
+    g = _gaps(body, r_c, *pose_after(force, torque))
     if np.all(g >= options.gap):
         return ContactStep(np.zeros(3), np.zeros(3))
     # every part of the object the step can move into the layer d_c: a step moves a point by at
     # most eps (|F| + |tau| reach); three times that covers the reactions' own moves
-    travel = 3.0 * eps * (np.linalg.norm(force) + np.linalg.norm(torque) * r_s * np.sqrt(3.0))
-    now = _gaps(lam, r_s, r_c, centre, R)
+    travel = 3.0 * eps * (np.linalg.norm(force) + np.linalg.norm(torque) * body.size * np.sqrt(3.0))
+    now = _gaps(body, r_c, centre, R)
     points: List[_Point] = []
     c_free, R_free = pose_after(force, torque)
     for k, kind in enumerate(CONTACT_KINDS):
         if g[k] < options.gap or now[k] < options.gap + travel:
-            points += _candidates(kind, lam, r_s, r_c, centre, R, within=options.gap + travel)
+            points += _candidates(kind, body, r_c, centre, R, within=options.gap + travel)
             # and where the free step would put the object closest: the reaction moves it little
             # from there, so its closest point after the step is near
             points += [_Point(kind, R_free.T @ (ct.point - c_free)) for ct in
-                       (wall_contacts(lam, r_s, r_c, c_free, R_free, within=travel) if kind == "wall"
-                        else [base_contact(lam, r_s, c_free, R_free)])]
+                       (wall_contacts(body, r_c, c_free, R_free, within=travel) if kind == "wall"
+                        else [base_contact(body, c_free, R_free)])]
     last_short = np.inf
     for it in range(1, options.max_iterations + 1):
         Q = _projection(points, r_c, force, torque, pose_after, target, eps)
         c1, R1 = pose_after(force + Q[:3], torque + Q[3:])
-        g = _gaps(lam, r_s, r_c, c1, R1)
+        g = _gaps(body, r_c, c1, R1)
         if np.all(g >= options.gap):
             sizes, pushing = _reactions(points, r_c, c1, R1, Q, target, options)
             wall = float(sum(s for s, p in zip(sizes, points) if p.kind == "wall"))
@@ -476,7 +554,7 @@ def constrained_step(lam: int, r_s: float, r_c: float, centre, R, force, torque,
         last_short = short
         for k, kind in enumerate(CONTACT_KINDS):
             if g[k] < options.gap:
-                points += _candidates(kind, lam, r_s, r_c, c1, R1, within=0.0)
+                points += _candidates(kind, body, r_c, c1, R1, within=0.0)
     raise RuntimeError(f"the step cannot be held off the tube: gaps {g[0]:.3e} (wall), {g[1]:.3e} (base) after "
                        f"{options.max_iterations} rounds of contact points (d_c = {options.gap:g})")
 

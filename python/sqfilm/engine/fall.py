@@ -23,7 +23,7 @@ from ..core.status import RunStatus, Status
 from ..io.h5io import RunFileError, checkpoint_steps, load, load_checkpoint
 from ..io.outputs import FileLock
 from ..io.recorder import Recorder, Trajectory
-from .contact import CONTACT_KINDS, ContactOptions, constrained_step
+from .contact import CONTACT_KINDS, Body, ContactOptions, constrained_step
 from .foam import FoamTracker
 from .tracker import FilmState, FilmTracker
 
@@ -266,7 +266,7 @@ def _contact(cfg: Config, c, R, res):
     """The tube's reaction during the step after ``res`` (a dict of the run-file fields)."""
     force = np.array([0.0, 0.0, -cfg.weight]) + res.forces.Fn + res.forces.Fp
     torque = res.forces.taun + res.forces.taup
-    step = constrained_step(cfg.lam, cfg.r_s, cfg.r_c, c, R, force, torque, cfg.epsilon_value,
+    step = constrained_step(Body.of(cfg), cfg.r_c, c, R, force, torque, cfg.epsilon_value,
                             lambda F, T: pose_after(cfg, c, R, F, T), ContactOptions(cfg.d_c))
     return {"Fc": step.force, "tauc": step.torque, "wall_reaction": step.wall, "base_reaction": step.base}
 

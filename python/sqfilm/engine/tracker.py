@@ -285,18 +285,6 @@ class FilmTracker:
             report = self.film.equilibrate(self.solver_options())
         iterations += report.iterations
         evaluations += report.gradient_evaluations
-        if self.state is FilmState.ATTACHED and report.status not in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
-            # Near detachment, and more so against the wall, the contact loop runs fast over the
-            # object and the remeshing between sweeps can keep moving the discrete equilibrium by
-            # more than the sweep tolerance. The mesh is good (upkeep just ran): equilibrate on it as
-            # it stands, then, if there is no attached equilibrium near, follow the descent to see
-            # whether the loop collapses over the top of the object.
-            for options in (self.fixed_mesh_options(), self._flow_options()):
-                report = self.film.equilibrate(options)
-                iterations += report.iterations
-                evaluations += report.gradient_evaluations
-                if report.status in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
-                    break
         if self.state is FilmState.ATTACHED and report.status == C.SolveStatus.loop_collapsed:
             self.film = self.film.closed()
             self.state = FilmState.BELOW

@@ -29,7 +29,7 @@ enum class Method { Newton = 0, Gradient = 1 };
 // below ContinuationOptions::min_step: the state ends at a fold before the pose).
 enum class SolveStatus { Converged = 0, MaxIterations = 1, LoopCollapsed = 2, Stalled = 3, BranchEnded = 4 };
 // Which rung of equilibrate_at's ladder produced the result.
-enum class Strategy { Direct = 0, Warm = 1, Substeps = 2, DescentFlow = 3 };
+enum class Strategy { Direct = 0, Warm = 1, Substeps = 2, DescentFlow = 3, FixedMesh = 4 };
 
 // When the mesh asks for upkeep between two sweeps: an edge longer than 1.1 split_ratio times its
 // target (UpkeepOptions), an interior edge between two boundary vertices, or a triangle angle
@@ -51,6 +51,11 @@ struct UpkeepPolicy {
 struct FallbackOptions {
   // Sub-steps: continue from the previous pose to the new one with step control.
   bool substeps = true;
+  // Newton at the new pose on the mesh as it stands (no upkeep, every iteration in one sweep).
+  // Near detachment, and more so with the object against the tube wall, the contact loop runs
+  // fast over the object and the remeshing between sweeps can keep moving the discrete
+  // equilibrium by more than the sweep tolerance, where the mesh itself is good.
+  bool fixed_mesh = true;
   // Descent flow at the new pose: the gradient method until it converges or the contact loop
   // collapses (the attached state is gone: detachment).
   bool descent_flow = true;

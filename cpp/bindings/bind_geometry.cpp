@@ -6,6 +6,7 @@
 #include "sqfilm/geometry/contact.hpp"
 #include "sqfilm/geometry/functionals.hpp"
 #include "sqfilm/geometry/surfaces.hpp"
+#include "sqfilm/geometry/wetted_area.hpp"
 
 namespace py = pybind11;
 using namespace sqfilm;
@@ -124,4 +125,29 @@ void bind_geometry(py::module_& m) {
                                  const ConeQuadrature& q) { return cone_volume_change(s, ref, loop, q); },
         py::arg("object"), py::arg("ref"), py::arg("loop"), py::arg("quadrature") = ConeQuadrature(),
         "cone_volume_lower(loop) - cone_volume_lower(ref), from the strip between the two (m, 3) loops");
+
+  m.def("wetted_area", [](const SuperQuadric& s, const CRefX3d& loop, const ConeQuadrature& q, double surface_area) {
+          return wetted_area(s, loop, q, surface_area);
+        }, py::arg("object"), py::arg("loop"), py::arg("quadrature") = ConeQuadrature(), py::arg("surface_area") = -1.0,
+        "|S_lower| of the (m, 3) loop by the pole fan (surface_area < 0: the object's, computed when needed)");
+  m.def("wetted_area_change", [](const SuperQuadric& s, const CRefX3d& ref, const CRefX3d& loop,
+                                 const ConeQuadrature& q) { return wetted_area_change(s, ref, loop, q); },
+        py::arg("object"), py::arg("ref"), py::arg("loop"), py::arg("quadrature") = ConeQuadrature(),
+        "wetted_area(loop) - wetted_area(ref), from the strip between the two (m, 3) loops");
+  m.def("wetted_area_gradient", [](const SuperQuadric& s, const CRefX3d& loop, const ConeQuadrature& q) {
+          return wetted_area_gradient(s, loop, q);
+        }, py::arg("object"), py::arg("loop"), py::arg("quadrature") = ConeQuadrature(),
+        "d|S_lower|/d loop points, (m, 3)");
+  m.def("object_surface_area", [](const SuperQuadric& s, const ConeQuadrature& q) { return object_surface_area(s, q); },
+        py::arg("object"), py::arg("quadrature") = ConeQuadrature(), "the object's whole surface area");
+  m.def("wetted_area_density", [](const SuperQuadric& s, const CRefX3d& Y) {
+          Eigen::VectorXd out(Y.rows());
+          for (Eigen::Index i = 0; i < Y.rows(); ++i) out[i] = wetted_area_density(s, Y.row(i).transpose());
+          return out;
+        }, py::arg("object"), py::arg("offsets"), "g(y) = |grad F| F^-3 at (n, 3) offsets from the centre -> (n,)");
+  m.def("surface_conormal", [](const SuperQuadric& s, const CRefX3d& loop, const ConeQuadrature& q) {
+          const ConormalIntegrals c = surface_conormal(s, loop, q);
+          return py::make_tuple(c.force, c.torque);
+        }, py::arg("object"), py::arg("loop"), py::arg("quadrature") = ConeQuadrature(),
+        "(int mu ds, int (x - c) x mu ds) along the contact curve, mu the conormal of S_lower pointing out of it");
 }

@@ -240,7 +240,11 @@ void bind_film(py::module_& m) {
       .def_property_readonly("wall", &Film::wall)
       .def_property("sizing", &Film::sizing, &Film::set_sizing)
       .def_property("dp", &Film::pressure_jump, &Film::set_pressure_jump)
-      .def("area", &Film::area, "film triangles + wall gaps")
+      .def("area", &Film::area, "the energy: film triangles + wall gaps - cos(contact_angle) * wetted_area")
+      .def_property("contact_angle", &Film::contact_angle, &Film::set_contact_angle,
+                    "contact angle on the object through the lower bubble, rad in (0, pi)")
+      .def("wetted_area", py::overload_cast<>(&Film::wetted_area, py::const_),
+           "|S_lower|: the object's surface below the contact loop (0 when free)")
       .def_property_readonly("cone_reference", [](const Film& f) -> std::optional<std::tuple<RowMatX3d, double, int>> {
         const Film::ConeReferenceState r = f.cone_reference();
         if (r.loop_body.rows() == 0) return std::nullopt;
@@ -273,15 +277,16 @@ void bind_film(py::module_& m) {
       }, py::arg("centre"), py::arg("R"), py::arg("options"),
       "move the object to (centre, R) and equilibrate there, warm (predictor, then the fallback ladder)")
       .def_static("attached_by_continuation", [](const Cylinder& wall, const SuperQuadric& obj, double vt,
-                                                 const Sizing& s, const SolverOptions& o) {
+                                                 const Sizing& s, const SolverOptions& o, double theta) {
         SolveReport rep;
         std::optional<Film> film;
         {
           py::gil_scoped_release release;
-          film.emplace(attached_by_continuation(wall, obj, vt, s, o, rep));
+          film.emplace(attached_by_continuation(wall, obj, vt, s, o, rep, theta));
         }
         return py::make_tuple(std::move(*film), rep);
       }, py::arg("wall"), py::arg("object"), py::arg("target_volume"), py::arg("sizing"), py::arg("options"),
+      py::arg("contact_angle") = M_PI / 2,
       "the attached equilibrium at the object's pose from scratch -> (film, report); report.converged is "
       "False when the attached branch ended before the pose (no attached state there)")
       .def("upkeep", &upkeep, py::arg("options"))

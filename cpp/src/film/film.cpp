@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "sqfilm/geometry/wetted_area.hpp"
 
 namespace sqfilm {
 
@@ -39,7 +42,11 @@ Film::Film(const Film& o)
       object_loop_(o.object_loop_),
       wall_loop_(o.wall_loop_),
       wall_edges_(o.wall_edges_),
-      cone_ref_(o.cone_ref_) {}
+      cone_ref_(o.cone_ref_),
+      contact_angle_(o.contact_angle_),
+      wetting_(o.wetting_),
+      wet_ref_(o.wet_ref_),
+      surface_area_(o.surface_area_) {}
 
 Film& Film::operator=(const Film& o) {
   if (this != &o) *this = Film(o);
@@ -102,7 +109,43 @@ double Film::cone_volume_lower(const RowMatX3d& loop) const {
   return ref.volume;
 }
 
+void Film::set_contact_angle(double theta) {
+  if (!(theta > 0.0 && theta < M_PI))
+    throw Error("contact_angle must be in (0, pi) rad, got " + std::to_string(theta));
+  contact_angle_ = theta;
+  wetting_ = theta == M_PI / 2 ? 0.0 : std::cos(theta);
+}
+
+void Film::wetted_fan(const RowMatX3d& loop) const {
+  // The fan is taken at the loop as the body frame gives it back, so that the reference is the
+  // same function of loop_body however it was set.
+  static const ConeQuadrature fan_rule = ConeQuadrature::reference_fan();
+  const Vec3& c = object_.centre();
+  const Mat3& R = object_.rotation();
+  wet_ref_.valid = true;
+  wet_ref_.loop_body = (loop.rowwise() - c.transpose()) * R;
+  const RowMatX3d world = (wet_ref_.loop_body * R.transpose()).rowwise() + c.transpose();
+  if (surface_area_ < 0.0) surface_area_ = object_surface_area(object_, fan_rule);
+  wet_ref_.area = sqfilm::wetted_area(object_, world, fan_rule, surface_area_);
+}
+
+double Film::wetted_area(const RowMatX3d& loop) const {
+  if (loop.rows() < 3) return 0.0;
+  const Vec3& c = object_.centre();
+  const Mat3& R = object_.rotation();
+  if (wet_ref_.valid && wet_ref_.loop_body.rows() == loop.rows()) {
+    const RowMatX3d ref_world = (wet_ref_.loop_body * R.transpose()).rowwise() + c.transpose();
+    if ((loop - ref_world).rowwise().norm().maxCoeff() <= 0.2 * object_.r_s())
+      return wet_ref_.area + wetted_area_change(object_, ref_world, loop);
+  }
+  wetted_fan(loop);
+  return wet_ref_.area;
+}
+
+double Film::wetted_area() const { return attached() ? wetted_area(object_loop_points()) : 0.0; }
+
 void Film::rebase_cone_reference() const {
+  if (attached() && wetting_ != 0.0) wetted_fan(object_loop_points());
   if (!attached() || object_.lam() == 2) return;
   ConeReference& ref = cone_ref_;
   if (ref.valid && ref.rebases >= kMaxConeRebases) ref.valid = false;  // time for a new fan
@@ -153,6 +196,14 @@ FilmEval Film::evaluate(bool gradients, bool with_volume) const {
         e.grad_area.row(object_loop_[i]) -= li.grad_sliver_area.row(i);
       }
     }
+    if (wetting_ != 0.0) {
+      const RowMatX3d loop = object_loop_points();
+      e.area -= wetting_ * wetted_area(loop);
+      if (gradients) {
+        const RowMatX3d g = wetted_area_gradient(object_, loop);
+        for (size_t i = 0; i < object_loop_.size(); ++i) e.grad_area.row(object_loop_[i]) -= wetting_ * g.row(i);
+      }
+    }
   }
   return e;
 }
@@ -163,6 +214,15 @@ Forces Film::forces() const {
   const LoopIntegrals li = loop_integrals(false, false);
   f.Fn = li.network_force;
   f.taun = li.network_torque;
+  if (wetting_ != 0.0) {
+    // Young's law: the film leaves the object along sin(theta) n - cos(theta) mu, so its tension
+    // pulls the line (and the object) that way; -dE/dpose gives the same at equilibrium (the
+    // film's pull along n, and the wetting term's along the object when the line slides).
+    const ConormalIntegrals mu = surface_conormal(object_, object_loop_points());
+    const double sn = std::sin(contact_angle_);
+    f.Fn = sn * li.network_force - wetting_ * mu.force;
+    f.taun = sn * li.network_torque - wetting_ * mu.torque;
+  }
   f.Fp = -dp_ * li.vector_area_lower;
   f.taup = -dp_ * li.moment_lower;
   f.contact_length = li.length;
@@ -281,6 +341,7 @@ Film close_contact_hole(const Film& f) {
   Film out(HalfedgeMesh(F, n + 1), std::move(X), std::move(tags), f.wall(), f.object(),
            f.target_volume(), f.sizing());
   out.set_object_below(true);
+  out.set_contact_angle(f.contact_angle());
   return out;
 }
 

@@ -53,6 +53,10 @@ RowMatX3d respond(const ResponseModel& m, Film moved, double dV, int steps) {
 Correction consistency_correction(const Film& film, const CorrectionOptions& opt) {
   Correction c;
   if (!film.attached()) return c;
+  // The excess estimate is derived for a film that meets the object at a right angle; at another
+  // angle its boundary terms are not known, and a silent wrong correction is worse than none.
+  if (film.wetting() != 0.0)
+    throw Error("consistency_correction: only for contact_angle = pi/2 (the film meets the object at a right angle)");
   if (!(opt.step > 0) || !(opt.volume_step > 0)) throw Error("consistency_correction: steps must be > 0");
   const RowMatX3i& F = film.faces();
   const RowMatX3i opp = face_opposite_vertices(F, film.n_vertices());

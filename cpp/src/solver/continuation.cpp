@@ -172,8 +172,45 @@ void refine_to(Film& f, const Sizing& s, const SolverOptions& opt, SolveReport& 
 
 }  // namespace
 
+SolveStatus continue_contact_angle(Film& f, double theta, const SolverOptions& opt, const ContinuationOptions& co,
+                                   SolveReport& rep) {
+  const double theta0 = f.contact_angle();
+  const double length = std::abs(theta - theta0) * f.object().r_s();
+  if (!(length > 0.0)) return SolveStatus::Converged;
+  SolverOptions step_opt = opt;
+  step_opt.max_iterations = std::min(opt.max_iterations, co.max_step_iterations * (opt.method == Method::Gradient ? 20 : 1));
+  step_opt.fallback.substeps = false;
+  step_opt.fallback.descent_flow = false;
+  double s = 0.0, ds = std::min(1.0, co.first_step / length);
+  SolveStatus last_failure = SolveStatus::MaxIterations;
+  while (s < 1.0) {
+    const double s1 = std::min(1.0, s + ds);
+    const Film saved = f;
+    f.set_contact_angle(s1 == 1.0 ? theta : theta0 + s1 * (theta - theta0));
+    SolveReport step;
+    detail::SolveWorkspace ws;
+    const SolveStatus st = detail::run_sweeps(f, step_opt, ws, step);
+    add_work(rep, step);
+    if (st == SolveStatus::Converged) {
+      s = s1;
+      ++rep.continuation_steps;
+      if (step.iterations <= co.easy_iterations) ds = std::min(ds * co.grow, co.max_step / length);
+      if (step.iterations > co.hard_iterations) ds *= co.slow_down;
+      continue;
+    }
+    f = saved;
+    last_failure = st;
+    ds *= co.shrink;
+    if (ds * length < co.min_step)
+      return last_failure == SolveStatus::LoopCollapsed ? SolveStatus::LoopCollapsed : SolveStatus::BranchEnded;
+  }
+  return SolveStatus::Converged;
+}
+
 Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, double target_volume,
-                              const Sizing& sizing, const SolverOptions& opt, SolveReport& rep) {
+                              const Sizing& sizing, const SolverOptions& opt, SolveReport& rep, double contact_angle) {
+  if (!(contact_angle > 0.0 && contact_angle < M_PI))
+    throw Error("contact_angle must be in (0, pi) rad, got " + std::to_string(contact_angle));
   const auto t0 = std::chrono::steady_clock::now();
   const ContinuationOptions& co = opt.continuation;
   const double mid = 0.5 * wall.height;
@@ -224,7 +261,8 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
       return f;
     }
   }
-  SolveStatus st = continue_to_pose(f, c_start, object.rotation(), o, co, rep);
+  SolveStatus st = continue_contact_angle(f, contact_angle, o, co, rep);
+  if (st == SolveStatus::Converged) st = continue_to_pose(f, c_start, object.rotation(), o, co, rep);
   if (st == SolveStatus::Converged) st = continue_to_pose(f, object.centre(), object.rotation(), o, co, rep);
   for (int level = levels - 1; level >= 0; --level) {
     if (st != SolveStatus::Converged && st != SolveStatus::BranchEnded) break;

@@ -5,6 +5,7 @@
 
 #include "sqfilm/geometry/contact.hpp"
 #include "sqfilm/geometry/functionals.hpp"
+#include "sqfilm/geometry/wetted_area.hpp"
 
 namespace sqfilm {
 
@@ -160,15 +161,18 @@ void ReducedHessian::assemble(const Film& f, const FilmEval& e, const RowMatX3d&
     const int* s = &face_slots_[9 * k];
     for (int q = 0; q < 9; ++q) val[s[q]] += h(q / 3, q % 3);
   }
-  // The boundary terms (contact sliver, cap and cone volumes on the object's loop; the chord/arc
+  // The boundary terms (contact sliver, wetted area, cap and cone volumes on the object's loop; the chord/arc
   // gaps on the wall's) couple each boundary vertex with its two neighbours only.
   size_t slot0 = 0;
   const auto& loop = f.object_loop();
   if (loop.size() >= 3) {
     const SuperQuadric& sq = f.object();
+    const double k = f.wetting();
     add_ring_hessian(loop, X, D, val, slot0, [&](const RowMatX3d& P) {
       const LoopIntegrals li = loop_integrals(sq, P, true, ConeQuadrature(), false);
-      return RowMatX3d(-li.grad_sliver_area - mu * (li.grad_cap_column_volume - li.grad_cone_volume_lower));
+      RowMatX3d g = -li.grad_sliver_area - mu * (li.grad_cap_column_volume - li.grad_cone_volume_lower);
+      if (k != 0.0) g -= k * wetted_area_gradient(sq, P);
+      return g;
     });
     slot0 += 2 * loop.size();
   }

@@ -41,7 +41,7 @@ class Parser(argparse.ArgumentParser):
 
 
 def parse_angle_text(text: str) -> float:
-    """An angle option: radians or a multiple of pi (``0.3pi``, ``pi/4``).
+    """An angle option: radians, a multiple of pi (``0.3pi``, ``pi/4``) or degrees (``60deg``).
 
     Parameters
     ----------
@@ -173,6 +173,8 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
                               ("--h", "h", parse_float), ("--bond", "bond", parse_float),
                               ("--gamma", "gamma", parse_float), ("--d-c", "d_c", parse_float)):
         add_option(model, flag, field, kind, config_help(field))
+    add_option(model, "--contact-angle", "contact_angle", parse_angle_text, config_help("contact_angle"),
+               metavar="ANGLE")
     mesh = parser.add_argument_group("mesh and solver")
     for flag, field, kind in (("--edge", "edge", parse_float), ("--edge-far", "edge_far", parse_float),
                               ("--grading", "grading", parse_float), ("--correction", "correction", parse_on_off),
@@ -192,7 +194,7 @@ def add_pose_options(parser: argparse.ArgumentParser) -> None:
     parser : argparse.ArgumentParser
         The subcommand's parser.
     """
-    pose = parser.add_argument_group("pose (angles in radians or as 0.3pi, pi/4)")
+    pose = parser.add_argument_group("pose (angles in radians or as 0.3pi, pi/4, 60deg)")
     for flag, field in (("--x0", "x0"), ("--y0", "y0"), ("--z0", "z0")):
         add_option(pose, flag, field, parse_float, config_help(field))
     for flag, field in (("--phi0", "phi0"), ("--theta0", "theta0"), ("--psi0", "psi0")):

@@ -40,7 +40,7 @@ __all__ = ["Config", "Param", "PARAMETERS", "check_field", "require_config", "ME
 #: Minimisation methods of the core.
 METHODS = ("newton", "gradient")
 #: Fields that may be given as angle strings (``"0.3pi"``, ``"pi/4"``).
-ANGLE_FIELDS = ("phi0", "theta0", "psi0")
+ANGLE_FIELDS = ("phi0", "theta0", "psi0", "contact_angle")
 #: Distance from the object over which the target edge length grows by one edge: a length, so
 #: that the whole sizing field scales with the edge and refinement is self-similar (at the default
 #: edge 0.08 it is a growth of 0.3 per unit distance).
@@ -203,7 +203,10 @@ class Param:
         if self.kind == "switch":
             return "one of true, false"
         if self.kind == "angle":
-            return "an angle between -2pi and 2pi (radians, or as 0.3pi, pi/4)"
+            if self.low is not None:
+                return (f"an angle between {_num(math.degrees(self.low))}deg and {_num(math.degrees(self.high))}deg "
+                        f"(radians, or as 0.3pi, pi/4, 60deg)")
+            return "an angle between -2pi and 2pi (radians, or as 0.3pi, pi/4, 60deg)"
         what = {"real": "a number", "int": "an integer", "even": "an even integer"}[self.kind]
         return f"{what} between {_num(self.low)} and {_num(self.high)}"
 
@@ -277,7 +280,8 @@ class Param:
                 angle = parse_angle(value)  # type: ignore[arg-type]
             except ValueError as exc:
                 raise ValueError(f"{self.name} must be {self.range_text()}: {exc}") from None
-            if not -_TWO_PI <= angle <= _TWO_PI:
+            low, high = (-_TWO_PI, _TWO_PI) if self.low is None else (self.low, self.high)
+            if not low <= angle <= high:
                 raise ValueError(f"{self.name} must be {self.range_text()}, got {_fmt(value)}")
             return angle
         if self.kind in ("int", "even"):
@@ -309,6 +313,11 @@ PARAMETERS: Tuple[Param, ...] = (
           optional="1/(400 bond)"),
     Param("d_c", "critical separation: the film attaches when the object comes this close", "L", "real", 1e-4, 10,
           relation="less than r_s"),
+    # The bounds keep the film off tangency with the object (at 0 and pi the contact line has no
+    # direction to move in across itself).
+    Param("contact_angle", "contact angle of the film on the object, measured through the lower bubble (pi/2: "
+          "the film meets the object at a right angle, the paper's model)", "rad", "angle",
+          math.radians(1.0), math.radians(179.0)),
     Param("phi0", "initial rotation about x (R0 = Rz(psi0) Ry(theta0) Rx(phi0))", "rad", "angle"),
     Param("theta0", "initial rotation about y", "rad", "angle"),
     Param("psi0", "initial rotation about z", "rad", "angle"),
@@ -327,7 +336,7 @@ PARAMETERS: Tuple[Param, ...] = (
     Param("curvature_angle", "refine where the film turns by more than this across an edge (0 = off)", "rad", "real",
           0, 1),
     Param("correction", "correct area, dp, forces and torques of attached films for the leading error of the "
-          "piecewise-linear film", "", "switch", choices=(False, True)),
+          "piecewise-linear film", "", "switch", choices=(False, True), relation="only with contact_angle = pi/2"),
     Param("tol", "convergence: relative area change between solver sweeps", "", "real", 1e-14, 1e-3),
     Param("grad_tol", "convergence: projected area gradient per vertex area (a curvature residual)", "1/L", "real",
           1e-12, 1e-3),
@@ -450,6 +459,7 @@ class Config:
     gamma: float = 0.5
     epsilon: Optional[float] = None
     d_c: float = 0.05
+    contact_angle: float = math.pi / 2
     # the initial pose
     phi0: float = 0.0
     theta0: float = 0.0
@@ -491,6 +501,9 @@ class Config:
         if not self.edge <= self.r_s / 2.0:
             raise ValueError(f"edge must be at most r_s/2 = {self.r_s / 2.0!r} (the object needs edges "
                              f"across it), got {self.edge!r}")
+        if self.correction and self.contact_angle != math.pi / 2:
+            raise ValueError(f"correction is only for contact_angle = pi/2 (the excess estimate assumes a right "
+                             f"angle), got contact_angle = {self.contact_angle!r}")
         if self.edge_far is not None:
             high = self.r_c / 4.0
             if not self.edge <= self.edge_far <= high:

@@ -241,11 +241,14 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None):
         else:
             raise ValueError(f"attached=False: the object at z0 = {obj.centre[2]:g} crosses the free "
                              f"film (z = {cfg.flat_height_above:.4f} above it, {cfg.flat_height_below:.4f} below)")
-        return C.Film.make_free(wall, obj, z_film, cfg.target_volume, sizing(cfg)), None
+        film = C.Film.make_free(wall, obj, z_film, cfg.target_volume, sizing(cfg))
+        film.contact_angle = cfg.contact_angle
+        return film, None
 
     # Attached: the core's continuation from the object centred on the rest plane with its axes on
     # the world's (the flat film is then an equilibrium), rotated and moved to the pose.
-    film, report = C.Film.attached_by_continuation(wall, obj, cfg.target_volume, sizing(cfg), solver_options(cfg))
+    film, report = C.Film.attached_by_continuation(wall, obj, cfg.target_volume, sizing(cfg), solver_options(cfg),
+                                                   contact_angle=cfg.contact_angle)
     if report.status in (C.SolveStatus.branch_ended, C.SolveStatus.loop_collapsed):
         reached = film.object.centre
         raise RuntimeError(f"no attached state at z0 = {obj.centre[2]:g}: the attached branch ends at "

@@ -150,7 +150,9 @@ class FilmTracker:
         cfg = self.cfg
         C = self._C
         z = cfg.flat_height_below if below else cfg.flat_height_above
-        return C.Film.make_free(C.Cylinder(cfg.r_c, cfg.h), obj, z, cfg.target_volume, equilibria.sizing(cfg))
+        film = C.Film.make_free(C.Cylinder(cfg.r_c, cfg.h), obj, z, cfg.target_volume, equilibria.sizing(cfg))
+        film.contact_angle = cfg.contact_angle
+        return film
 
     def restore(self, state: FilmState, centre, R) -> None:
         """Start the tracker in ``state`` at a pose, with a film built from scratch (used to resume a
@@ -197,9 +199,11 @@ class FilmTracker:
         """The film built from its arrays, as a checkpoint restores it."""
         cfg, C = self.cfg, self._C
         obj = equilibria.make_object(cfg, centre, R)
-        return C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, vertices, np.asarray(faces, dtype=np.int32),
+        film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, vertices, np.asarray(faces, dtype=np.int32),
                                   np.asarray(tags, dtype=np.int32), cfg.target_volume, equilibria.sizing(cfg),
                                   object_below, dp, cone_reference)
+        film.contact_angle = cfg.contact_angle
+        return film
 
     def _canonical(self) -> None:
         """Replace the film by the one its arrays build. The half-edge order of a film that went

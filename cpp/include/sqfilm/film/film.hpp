@@ -7,6 +7,7 @@
 // vertices and faces() the dense face array; both, the boundary loops and the wall edges are
 // rebuilt by edit_topology() after every change of the connectivity.
 #pragma once
+#include <cmath>
 #include <vector>
 
 #include "sqfilm/film/sizing.hpp"
@@ -19,14 +20,18 @@
 namespace sqfilm {
 
 struct FilmEval {
-  double area = 0.0;  // film triangles + wall gaps (the energy, 2 gamma = 1)
+  // The energy (2 gamma = 1): film triangles + wall gaps, minus cos(theta) |S_lower| when the
+  // contact angle theta is not a right angle (see Film::contact_angle).
+  double area = 0.0;
   double volume = 0.0;  // lower-bubble gas volume
   RowMatX3d grad_area, grad_volume;  // Cartesian, (n, 3)
 };
 
 // The film's force and torque on the object (2 gamma = 1), torques about the object's centre.
 struct Forces {
-  Vec3 Fn = Vec3::Zero();  // network: the tension pulling along the contact line
+  // network: the tension pulling along the contact line, sin(theta) n - cos(theta) mu per length
+  // (n the object's normal, mu the conormal of S_lower pointing out of it; see Film::forces)
+  Vec3 Fn = Vec3::Zero();
   Vec3 Fp = Vec3::Zero();  // pressure: -dp times the vector area of the object below the line
   Vec3 taun = Vec3::Zero(), taup = Vec3::Zero();
   double contact_length = 0.0;
@@ -60,6 +65,16 @@ class Film {
   double target_volume() const { return target_volume_; }
   const Sizing& sizing() const { return sizing_; }
   void set_sizing(const Sizing& s) { sizing_ = s; }
+  // The contact angle theta on the object, measured through the lower bubble (0 < theta < pi;
+  // pi/2 by default).  The energy is A - cos(theta) |S_lower|: Young's law at the contact line
+  // is its stationarity under moves of the line along the object.  At pi/2 exactly the wetting
+  // term is not evaluated at all.
+  double contact_angle() const { return contact_angle_; }
+  void set_contact_angle(double theta);
+  // cos(theta), exactly 0 at theta = pi/2.
+  double wetting() const { return wetting_; }
+  // |S_lower| of the current loop (0 when free).
+  double wetted_area() const;
   double pressure_jump() const { return dp_; }
   void set_pressure_jump(double dp) { dp_ = dp; }
 
@@ -103,7 +118,10 @@ class Film {
   // pose) and rebases it at each pose, so it is part of the film's state: a checkpoint that must
   // continue bit for bit saves it (cone_reference) and restores it (set_cone_reference).
   // The cache makes const evaluation write: one Film must not be evaluated from two threads.
-  void reset_cone_reference() const { cone_ref_.valid = false; }
+  void reset_cone_reference() const {
+    cone_ref_.valid = false;
+    wet_ref_.valid = false;
+  }
   // Makes the current loop the reference, its volume the present reference's plus the strip
   // between the two (narrow when the loop moved little since: the strips of the evaluations that
   // follow stay narrow and cheap).  Each rebase adds a strip's quadrature error (below 1e-11 for
@@ -161,6 +179,21 @@ class Film {
   };
   mutable ConeReference cone_ref_;
   double cone_volume_lower(const RowMatX3d& loop) const;
+  double contact_angle_ = M_PI / 2;
+  double wetting_ = 0.0;
+  // The wetted area's reference, as the cone volume's: a fan at a loop kept in the body frame,
+  // the strip since added.  Always a fresh fan at the loop it holds (never chained), so that it is
+  // a function of that loop alone: it needs no place in a checkpoint, since each pose rebases it
+  // at the loop the pose starts from (rebase_cone_reference).
+  struct WettedReference {
+    bool valid = false;
+    RowMatX3d loop_body;
+    double area = 0.0;
+  };
+  mutable WettedReference wet_ref_;
+  mutable double surface_area_ = -1.0;  // of the object (pose-independent), once computed
+  double wetted_area(const RowMatX3d& loop) const;
+  void wetted_fan(const RowMatX3d& loop) const;
 };
 
 template <class Fn>

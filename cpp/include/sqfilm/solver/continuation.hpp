@@ -7,6 +7,8 @@
 // shorter step; a step that would have to shrink below min_step ends the branch there (near a
 // fold of the attached state, where it ceases to exist).
 #pragma once
+#include <cmath>
+
 #include "sqfilm/film/film.hpp"
 
 namespace sqfilm {
@@ -59,7 +61,15 @@ Mat3 symmetric_start_rotation(int lam, const Mat3& R);
 // rotation about the centre to R, then the centre to its target.  rep.status
 // is Converged at the target; otherwise the branch ended before it (no attached state there) and
 // the film is the last converged one on the way.
+// contact_angle: the film's (Film::contact_angle); away from pi/2 the start is first followed in
+// the angle from pi/2 (continue_contact_angle), at the start pose, before the pose is.
 Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, double target_volume,
-                              const Sizing& sizing, const SolverOptions& opt, SolveReport& rep);
+                              const Sizing& sizing, const SolverOptions& opt, SolveReport& rep,
+                              double contact_angle = M_PI / 2);
+// Follows the film's equilibrium at its pose from its contact angle to `theta`, with the step
+// control of continue_to_pose (steps in radians; first_step and min_step are read as radians
+// times r_s, the scale by which the contact line moves).  Returns Converged or BranchEnded.
+SolveStatus continue_contact_angle(Film& film, double theta, const SolverOptions& opt, const ContinuationOptions& co,
+                                   SolveReport& rep);
 
 }  // namespace sqfilm

@@ -33,6 +33,10 @@ PI = math.pi
         (" pi / 2 ", PI / 2),
         (0.7, 0.7),
         (2, 2.0),
+        ("60deg", PI / 3),
+        ("-30 deg", -PI / 6),
+        ("90°", PI / 2),
+        ("1.5e2deg", 5 * PI / 6),
     ],
 )
 def test_parse_angle_accepts_radians_and_multiples_of_pi(text, value):
@@ -43,10 +47,11 @@ def test_parse_angle_accepts_radians_and_multiples_of_pi(text, value):
 @pytest.mark.parametrize(
     "text",
     ["1+", "__import__('os')", "", "pi/0", "nan", "inf", "1e999", "pipi", "2 3", "pi/4/2", "2**pi",
-     "pi+1", "sin(1)", "0x10", True, None, float("nan"), float("inf")],
+     "pi+1", "sin(1)", "0x10", "deg", "60degs", "pi deg", "60deg/2", True, None, float("nan"), float("inf")],
 )
 def test_parse_angle_rejects_everything_else(text):
-    with pytest.raises(ValueError, match=r"is not a number or a multiple of pi \(e\.g\. 0\.3pi, pi/4\)"):
+    with pytest.raises(ValueError, match=r"is not a number \(radians\), a multiple of pi \(e\.g\. 0\.3pi, pi/4\) or "
+                                         r"degrees \(e\.g\. 60deg\)"):
         parse_angle(text)
 
 
@@ -141,6 +146,8 @@ BAD_VALUES = [
     ("gamma", 0.0), ("gamma", -0.5), ("gamma", NAN),
     ("epsilon", 0.0), ("epsilon", -1e-3), ("epsilon", NAN), ("epsilon", INF), ("epsilon", "small"),
     ("d_c", 0.0), ("d_c", -0.05), ("d_c", 1.0), ("d_c", 2.0), ("d_c", NAN),
+    ("contact_angle", 0.0), ("contact_angle", "180deg"), ("contact_angle", math.pi), ("contact_angle", "0.5deg"),
+    ("contact_angle", -1.0), ("contact_angle", NAN), ("contact_angle", None), ("contact_angle", "60 degrees"),
     ("phi0", NAN), ("phi0", INF), ("phi0", "1+"), ("phi0", None), ("phi0", "__import__('os')"),
     ("theta0", NAN), ("theta0", "pi*"), ("theta0", True),
     ("psi0", -INF), ("psi0", "2pie"), ("psi0", [0.1]),

@@ -120,6 +120,24 @@ def loop_integrals(
 def cone_volume_change(object: SuperQuadric, ref: FloatArray, loop: FloatArray, quadrature: ConeQuadrature = ...) -> float:
     """cone_volume_lower(loop) - cone_volume_lower(ref), from the strip between the two (m, 3) loops."""
 
+def wetted_area(object: SuperQuadric, loop: FloatArray, quadrature: ConeQuadrature = ..., surface_area: float = -1.0) -> float:
+    """|S_lower| of the (m, 3) loop by the pole fan (surface_area < 0: the object's, computed when needed)."""
+
+def wetted_area_change(object: SuperQuadric, ref: FloatArray, loop: FloatArray, quadrature: ConeQuadrature = ...) -> float:
+    """wetted_area(loop) - wetted_area(ref), from the strip between the two (m, 3) loops."""
+
+def wetted_area_gradient(object: SuperQuadric, loop: FloatArray, quadrature: ConeQuadrature = ...) -> FloatArray:
+    """d|S_lower|/d loop points, (m, 3)."""
+
+def object_surface_area(object: SuperQuadric, quadrature: ConeQuadrature = ...) -> float:
+    """The object's whole surface area."""
+
+def wetted_area_density(object: SuperQuadric, offsets: FloatArray) -> FloatArray:
+    """g(y) = |grad F| F^-3 at (n, 3) offsets from the centre -> (n,)."""
+
+def surface_conormal(object: SuperQuadric, loop: FloatArray, quadrature: ConeQuadrature = ...) -> Tuple[FloatArray, FloatArray]:
+    """(int mu ds, int (x - c) x mu ds) along the contact curve, mu the conormal of S_lower pointing out of it."""
+
 # --- film, upkeep, solver ---------------------------------------------------------------------
 
 class Sizing:
@@ -429,7 +447,11 @@ class Film:
     @property
     def wall(self) -> Cylinder: ...
     def area(self) -> float:
-        """Film triangles + wall gaps."""
+        """The energy: film triangles + wall gaps - cos(contact_angle) * wetted_area."""
+    contact_angle: float
+    """Contact angle on the object through the lower bubble, rad in (0, pi)."""
+    def wetted_area(self) -> float:
+        """|S_lower|: the object's surface below the contact loop (0 when free)."""
     @property
     def cone_reference(self) -> Optional[Tuple[FloatArray, float, int]]:
         """(loop (m, 3) in the object's body frame, its cone volume, strips chained onto its fan) of
@@ -448,7 +470,8 @@ class Film:
         """Move the object to (centre, R) and equilibrate there, warm (predictor, then the fallback ladder)."""
     @staticmethod
     def attached_by_continuation(
-        wall: Cylinder, object: SuperQuadric, target_volume: float, sizing: Sizing, options: SolverOptions
+        wall: Cylinder, object: SuperQuadric, target_volume: float, sizing: Sizing, options: SolverOptions,
+        contact_angle: float = ...,
     ) -> Tuple[Film, SolveReport]:
         """The attached equilibrium at the object's pose from scratch -> (film, report); report.converged
         is False when the attached branch ended before the pose (no attached state there)."""

@@ -67,12 +67,14 @@ FIELDS: Dict[str, Field] = {
     "alpha": Field(np.float64, (3,), ANGLE, "angles alpha_k = arccos(R[2, k]) between the body axes N_k and "
                    "the z axis"),
     "Fn": Field(np.float64, (3,), FORCE, "network force of the film on the object, 2 gamma times the integral "
-                "of n ds along the contact line (its chords projected onto the object)"),
+                "of sin(theta) n - cos(theta) mu ds along the contact line (its chords projected onto the object; "
+                "theta the contact angle, n ds at 90 degrees)"),
     "Fp": Field(np.float64, (3,), FORCE, "pressure force on the object, -dp times the integral of n dA over "
                 "its part in the lower bubble"),
     "taun": Field(np.float64, (3,), TORQUE, "network torque on the object about its centre"),
     "taup": Field(np.float64, (3,), TORQUE, "pressure torque on the object about its centre"),
-    "area": Field(np.float64, (), AREA, "film area A (the film's energy is 2 gamma A)"),
+    "area": Field(np.float64, (), AREA, "film area A (the film's energy is 2 gamma A); at a contact angle theta other than "
+                 "pi/2, the energy over 2 gamma, A - cos(theta) |S_lower|"),
     "dp": Field(np.float64, (), PRESSURE, "pressure jump dp = p_lower - p_upper across the film"),
     "volume_lower": Field(np.float64, (), VOLUME, "gas volume of the lower bubble (held at V_t)"),
     "contact_length": Field(np.float64, (), LENGTH, "length of the contact line on the object (0 while the "
@@ -131,6 +133,8 @@ CONVENTIONS = {
               "a positive z component pulls the object up; torques are about the object's centre",
     "pressure": "dp = p_lower - p_upper, positive when the lower bubble is at the higher pressure",
     "tags": "vertex tags: 0 interior, 1 on the tube wall, 2 on the object",
+    "contact_angle": "the film meets the object at the config's contact_angle, measured through the lower bubble; "
+                     "a config without it (older files) is at pi/2, the film at a right angle",
     "tube": "a cylinder of radius r_c about the z axis from z = 0 to z = h; the lower bubble is below the film",
 }
 

@@ -302,3 +302,26 @@ def test_contact_angle_range_is_checked():
     for bad in (0.0, math.pi, -1.0, float("nan")):
         with pytest.raises(RuntimeError, match="contact_angle must be in"):
             film.contact_angle = bad
+
+
+def test_cli_takes_the_contact_angle_in_degrees_or_radians(tmp_path):
+    """`sqfilm equilibrium --contact-angle 60deg` and `--contact-angle 0.3333333333333333pi` give the
+    same forces as the Python API at 60 degrees (sphere, z0 = 4.5, edge 0.16), to 1e-12; the run's
+    config records the angle in radians; an old config without it is at pi/2."""
+    import json
+    import subprocess
+    import sys
+
+    want = sqfilm.equilibrium(sqfilm.Config(lam=2, edge=0.16, contact_angle=math.pi / 3), centre=[0, 0, 4.5],
+                              attached=True)
+    for text in ("60deg", "0.3333333333333333pi"):
+        proc = subprocess.run([sys.executable, "-m", "sqfilm", "equilibrium", "--lam", "2", "--z0", "4.5", "--edge",
+                               "0.16", "--contact-angle", text, "--json"],
+                              capture_output=True, text=True, cwd=tmp_path, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        out = json.loads(proc.stdout)
+        assert np.allclose(out["Fn"], want.Fn, rtol=0, atol=1e-12), text
+    proc = subprocess.run([sys.executable, "-m", "sqfilm", "equilibrium", "--contact-angle", "200deg"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 2 and "contact_angle must be an angle between 1deg and 179deg" in proc.stderr
+    assert sqfilm.Config.from_dict({"lam": 2}).contact_angle == math.pi / 2

@@ -60,6 +60,7 @@ TYPICAL = {
     "h": st.floats(8.0, 14.0), "bond": st.floats(0.5, 5.0), "gamma": st.floats(0.1, 2.0),
     "epsilon": st.floats(1e-4, 1e-2), "d_c": st.floats(0.01, 0.2), "phi0": st.floats(-3.0, 3.0),
     "theta0": st.floats(-3.0, 3.0), "psi0": st.floats(-3.0, 3.0), "x0": st.floats(-0.5, 0.5),
+    "contact_angle": st.floats(0.5, 2.6),
     "y0": st.floats(-0.5, 0.5), "z0": st.floats(4.0, 7.5), "edge": st.floats(0.05, 0.5),
     "edge_far": st.floats(0.1, 0.9), "grading": st.floats(0.1, 2.0), "curvature_angle": st.floats(0.0, 1.0),
     "correction": st.booleans(), "tol": st.floats(1e-12, 1e-4),

@@ -29,6 +29,7 @@ OUT_OF_RANGE = {
     "phi0": ["inf", "1+"],
     "theta0": ["nan", "pi*"],
     "psi0": ["-inf", "2pie"],
+    "contact_angle": ["0", "180deg", "3.5", "60degrees"],  # outside 1deg..179deg, not an angle
     "x0": ["3.5", "nan"],                     # outside the cylinder
     "y0": ["-3.5"],
     "z0": ["20", "1.2", "5.0"],               # above the lid, through the base, through the film

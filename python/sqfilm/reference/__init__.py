@@ -8,7 +8,7 @@ Modules:
   cube-map quadrature), cube-sphere triangulation of the object;
 - :mod:`.loop` -- S_lower integrals by clipped facet sums (and exact ones for a sphere), cap
   column volume, network force and torque, the cone-volume change between two loops;
-- :mod:`.wetted_area` -- the wetted area |S_lower| by the pole fan, its gradient and the surface
+- :mod:`.wetted_area` -- the wetted area ``|S_lower|`` by the pole fan, its gradient and the surface
   conormal along the contact curve (the contact angle's terms);
 - :mod:`.minimize` -- a projected-gradient minimiser of a free film;
 - :mod:`.axisymmetric` -- the exact film around an object of revolution on the tube's axis (a

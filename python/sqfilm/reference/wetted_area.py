@@ -1,10 +1,10 @@
-"""The wetted area |S_lower| from the contact loop, its gradient, and the surface conormal along
+"""The wetted area ``|S_lower|`` from the contact loop, its gradient, and the surface conormal along
 the contact curve: numpy twins of the C++ geometry/wetted_area.
 
-For a gauge F of degree one (the surface F = 1; here F(y) = ||R^T y||_lam / r_s) the surface
-area element over the solid angle is dA = |grad F(u)| F(u)^-3 dOmega, so the density
-g(y) = |grad F(y)| F(y)^-3 (degree -3) makes g(y) y divergence-free and |S_lower| its flux through
-any surface spanning the cone from c over S_lower.  This twin takes a fan of flat triangles from
+For a gauge F of degree one (the surface F = 1; here ``F(y) = ||R^T y||_lam / r_s``) the surface
+area element over the solid angle is ``dA = |grad F(u)| F(u)^-3 dOmega``, so the density
+``g(y) = |grad F(y)| F(y)^-3`` (degree -3) makes g(y) y divergence-free and ``|S_lower|`` its flux through
+any surface spanning the cone from c over S_lower. This twin takes a fan of flat triangles from
 the pole inside the smaller cap, each by a composite tensor Gauss-Legendre rule on uniform panels
 (not the C++ graded ones), and the whole surface as the same flux through the 48 triangles of the
 body cube's faces cut by the diagonal planes.
@@ -20,7 +20,7 @@ __all__ = ["wetted_area_density", "wetted_area", "object_surface_area", "wetted_
 
 
 def wetted_area_density(lam, r_s, R, Y):
-    """g(y) = r_s^2 |grad phi(c + y)| / ||R^T y||^3 at offsets Y (..., 3) from the centre.
+    """``g(y) = r_s^2 |grad phi(c + y)| / ||R^T y||^3`` at offsets Y (..., 3) from the centre.
 
     Parameters
     ----------
@@ -94,7 +94,7 @@ def object_surface_area(lam, r_s, R=np.eye(3), panels=24, points=8):
 
 
 def wetted_area(lam, r_s, c, R, loop, panels=6, points=8, surface_area=None):
-    """|S_lower| of the loop by the pole fan.
+    """``|S_lower|`` of the loop by the pole fan.
 
     Parameters
     ----------
@@ -136,7 +136,7 @@ def wetted_area(lam, r_s, c, R, loop, panels=6, points=8, surface_area=None):
 
 
 def wetted_area_gradient(lam, r_s, c, R, loop, points=8):
-    """d|S_lower| / d loop points (m, 3): row i is (a_i x a_{i+1}) int (1 - s) g(w) ds plus
+    """``d|S_lower| / d loop points`` (m, 3): row i is (a_i x a_{i+1}) int (1 - s) g(w) ds plus
     (a_{i-1} x a_i) int s g(w) ds along the previous chord.
 
     Parameters

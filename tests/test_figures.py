@@ -27,6 +27,7 @@ SELECTION = {
     "orientation": ["flat", "rotated", "tilt_x_0.10pi"],
     "position": ["flat10_r0.125", "diagonal_x_r0.125"],
     "random": ["random_000[01]"],
+    "wetting": ["sphere_theta045", "sphere_theta060"],
 }
 
 #: The figures a complete tiny sweep gives (every study has snapshots, so every one has films).
@@ -35,6 +36,7 @@ EXPECTED = {
     "orientation_stable_forces", "orientation_single_axis", "orientation_alpha_map", "orientation_films",
     "position_radial", "position_films",
     "random_classes", "random_start_end", "random_films",
+    "wetting_wetting", "wetting_films",
 }
 
 #: Non-blank, two ways. (1) The pixel standard deviation (RGB in [0, 1]) exceeds MIN_STD: a blank

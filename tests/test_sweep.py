@@ -75,6 +75,21 @@ def test_the_studies_have_the_papers_runs():
         assert r.cfg.z0 >= base.z0
 
 
+def test_the_wetting_study_spans_30_to_150_degrees():
+    """The sphere and the flat lam = 10 cube, centred, at 30, 45, ..., 150 degrees: 18 runs, the
+    90-degree ones exactly at pi/2 (the paper's model, bit for bit) and the consistency correction
+    kept only there (a base asking for it does not make the other angles invalid)."""
+    runs = runs_of("wetting", sqfilm.Config(correction=True))
+    assert len(runs) == 18
+    assert sorted({r.cfg.lam for r in runs}) == [2, 10]
+    degrees = sorted({round(math.degrees(r.cfg.contact_angle), 9) for r in runs})
+    assert degrees == [30, 45, 60, 75, 90, 105, 120, 135, 150]
+    for r in runs:
+        assert r.cfg.correction == (r.cfg.contact_angle == math.pi / 2)
+        assert r.cfg.phi0 == r.cfg.theta0 == r.cfg.x0 == 0.0
+        r.cfg.check_fall_start()
+
+
 def test_named_orientations_have_the_spec_alphas():
     """flat (pi/2, pi/2, 0), diagonal (pi/2, pi/4, pi/4), rotated all arccos(1/sqrt 3), to 1e-12."""
     by_name = {r.name: r.cfg for r in runs_of("orientation", sqfilm.Config())}

@@ -56,6 +56,7 @@ FIGSIZE: Dict[str, tuple] = {
     "radial": (13.0, 7.6),          # position: r_xy / r_c vs z0 per object
     "classes": (6.4, 4.8),          # random: final classes with Wilson intervals
     "start_end": (6.6, 6.2),        # random: folded (beta_2, beta_3) start -> end
+    "wetting": (13.0, 4.6),         # wetting: drag, attach / detach heights vs contact angle
     "films": (15.0, 5.4),           # three film snapshots of one run
     "fall": (10.0, 7.0),            # one trajectory at a glance
 }
@@ -512,12 +513,71 @@ def fall_figure(path: Union[str, Path], data: Optional[dict] = None):
     return trajectory_figure(t, title=title, events=_events_z(data), figsize=FIGSIZE["fall"], dpi=DPI)
 
 
+# ---------------------------------------------------------------------- wetting
+def wetting_figure(sweep: Sweep):
+    """Per object, versus the contact angle: (a) the largest upward network and pressure forces of
+    the fall (the drag) next to the weight; (b) the heights z0 of attachment and detachment, with
+    an x at the last height of a run that never detached (the film holds the object, or the run
+    ended first)."""
+    from ..core.config import Config
+
+    by_object: Dict[str, list] = {}
+    for r in sweep.runs:
+        if r.row is None:
+            continue
+        deg = r.labels.get("contact_angle_deg")
+        if deg is None:
+            deg = math.degrees(float(r.config.get("contact_angle", PI / 2)))
+        by_object.setdefault(str(r.labels.get("object", f"lam {r.lam}")), []).append((float(deg), r))
+    if not by_object:
+        log.info("note: wetting: no run has a summary row yet; skipping the wetting figure")
+        return None
+    fig = _figure("wetting")
+    ax_f, ax_z = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for k, (name, pts) in enumerate(sorted(by_object.items())):
+        pts.sort(key=lambda p: p[0])
+        deg = np.array([p[0] for p in pts])
+        colour = f"C{k}"
+        fn = np.array([p[1].value("Fnz_max") for p in pts], dtype=float)
+        fp = np.array([p[1].value("Fpz_max") for p in pts], dtype=float)
+        ax_f.plot(deg, fn, "o-", color=colour, label=f"{name}: $F^n_z$ max")
+        ax_f.plot(deg, fp, "s--", color=colour, ms=4, label=f"{name}: $F^p_z$ max")
+        try:
+            weight = Config.from_dict(pts[0][1].config).weight
+            ax_f.axhline(weight, color=colour, lw=0.8, ls=":", label=f"{name}: weight")
+        except (ValueError, TypeError):
+            pass
+        za = np.array([p[1].value("attach_z") for p in pts], dtype=float)
+        zd = np.array([p[1].value("detach_z") for p in pts], dtype=float)
+        ax_z.plot(deg, za, "o-", color=colour, label=f"{name}: attach")
+        ax_z.plot(deg, zd, "s--", color=colour, label=f"{name}: detach")
+        held = [(d, p[1]) for d, p, z in zip(deg, pts, zd) if not math.isfinite(z)]
+        last = []
+        for d, r in held:
+            t = r.trajectory
+            if t is not None and len(t["centre"]):
+                last.append((d, float(np.asarray(t["centre"])[-1, 2])))
+        if last:
+            ax_z.plot(*zip(*last), "x", color=colour, ms=9, mew=2, label=f"{name}: no detachment (last z0)")
+    for ax in (ax_f, ax_z):
+        ax.set_xlabel(r"contact angle $\theta$ [deg]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    ax_f.set_ylabel(r"force [$\gamma r_s$]")
+    ax_f.set_title("(a) the largest upward forces of the fall", fontsize=10)
+    ax_z.set_ylabel(r"$z_0$")
+    ax_z.set_title("(b) attachment and detachment heights", fontsize=10)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.91, wspace=0.22)
+    return fig
+
+
 #: For each study, the runs whose film figure is preferred (the paper's snapshot figures), in order.
 FILM_PREFERENCE = {
     "shape": ("lam20", "lam10", "lam04"),
     "orientation": ("tilt_x_0.20pi", "tilt_x_0.30pi", "rotated"),  # the paper's figure 7: alpha_2 = 0.3 pi
     "position": ("flat10_r0.250", "sphere_r0.250"),  # the paper's figure 8
     "random": (),
+    "wetting": ("sphere_theta060", "flat10_theta060"),
 }
 
 
@@ -546,6 +606,7 @@ STUDY_FIGURES: Dict[str, tuple] = {
     "orientation": ("stable_forces", "single_axis", "alpha_map"),
     "position": ("radial",),
     "random": ("classes", "start_end"),
+    "wetting": ("wetting",),
 }
 
 
@@ -561,6 +622,7 @@ def _sweep_figures(sweep: Sweep, out_dir: Path, stem: str, sphere: Optional[RunD
         "radial": lambda: radial_figure(sweep),
         "classes": lambda: classes_figure(sweep),
         "start_end": lambda: start_end_figure(sweep),
+        "wetting": lambda: wetting_figure(sweep),
     }
     if kind not in STUDY_FIGURES:
         log.info("note: %s: unknown sweep kind %r; drawing only its film snapshots", sweep.directory, kind)

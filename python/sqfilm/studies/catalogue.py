@@ -18,9 +18,9 @@ from ..core.config import Config
 from ..core.rotations import euler_angles, uniform_rotations
 
 __all__ = ["Run", "KINDS", "NAMED", "POSITION_OBJECTS", "RADIAL_FRACTIONS", "ROTATED_THETA0", "START_CLEARANCE",
-           "runs_of", "select", "start_above_film"]
+           "WETTING_ANGLES_DEG", "WETTING_OBJECTS", "runs_of", "select", "start_above_film"]
 
-KINDS = ("shape", "orientation", "position", "random")
+KINDS = ("shape", "orientation", "position", "random", "wetting")
 
 PI = math.pi
 #: The rotated orientation (a body diagonal vertical): phi0 = pi/4, theta0 = -arctan(1/sqrt 2).
@@ -144,6 +144,24 @@ def random_runs(base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     return runs
 
 
+#: The wetting study's contact angles (degrees) and objects (name -> lam, flat and centred).
+WETTING_ANGLES_DEG = (30, 45, 60, 75, 90, 105, 120, 135, 150)
+WETTING_OBJECTS = {"sphere": 2, "flat10": 10}
+
+
+def wetting_runs(base: Config) -> List[Run]:
+    """The sphere and the flat lam = 10 cube, centred, at contact angles 30 to 150 degrees: 18
+    runs. The consistency correction (right angles only) is kept at 90 degrees alone."""
+    runs = []
+    for name, lam in WETTING_OBJECTS.items():
+        for deg in WETTING_ANGLES_DEG:
+            cfg = base.replace(lam=lam, phi0=0.0, theta0=0.0, psi0=0.0, x0=0.0, y0=0.0,
+                               contact_angle=math.pi / 2 if deg == 90 else math.radians(deg),
+                               correction=base.correction and deg == 90)
+            runs.append(Run(f"{name}_theta{deg:03d}", cfg, {"object": name, "contact_angle_deg": deg}))
+    return runs
+
+
 def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     """The runs of study ``kind`` (one of :data:`KINDS`) on top of ``base``; each starts at the
     base's z0 or, if its object would reach into the film there, just above the film.
@@ -151,7 +169,7 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     Parameters
     ----------
     kind : str
-        ``"shape"``, ``"orientation"``, ``"position"`` or ``"random"``.
+        ``"shape"``, ``"orientation"``, ``"position"``, ``"random"`` or ``"wetting"``.
     base : Config
         What the study does not vary (mesh, epsilon, z0, ...).
     n : int, optional
@@ -174,6 +192,8 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ValueError(f"n must be an integer >= 1 (the number of random orientations), got {n!r}")
         runs = random_runs(base, n, seed)
+    elif kind == "wetting":
+        runs = wetting_runs(base)
     else:
         raise ValueError(f"the study must be one of {', '.join(KINDS)}, got {kind!r}")
     return [Run(r.name, start_above_film(r.cfg), r.labels) for r in runs]

@@ -96,6 +96,9 @@ FIGURE_CAPTIONS = {
     "random_classes": "Random orientations: final classes with 95 % Wilson intervals.",
     "random_start_end": "Random orientations: folded angles at the start and end of each fall.",
     "random_films": "Random orientations: the film around one cube.",
+    "wetting_wetting": "Contact angle: the largest upward forces, and the heights of attachment and detachment, "
+                       "versus the contact angle on the object (sphere and flat λ = 10 cube; not in the paper).",
+    "wetting_films": "Contact angle: the film around one object at a contact angle other than 90°.",
 }
 
 
@@ -218,7 +221,8 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
     lines.append("## Figures")
     lines.append("")
     titles = {"shape": "Variation of shape (§3.1)", "orientation": "Variation of initial orientation (§3.2)",
-              "position": "Variation of initial position (§3.3)", "random": "Random orientations (Monte Carlo)"}
+              "position": "Variation of initial position (§3.3)", "random": "Random orientations (Monte Carlo)",
+              "wetting": "Contact angle on the object (beyond the paper)"}
     if not any(p.suffix == ".png" for ps in figures.values() for p in ps):
         lines.append("No figure could be drawn (no run has trajectory rows yet).")
         lines.append("")

@@ -325,3 +325,21 @@ def test_cli_takes_the_contact_angle_in_degrees_or_radians(tmp_path):
                           capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert proc.returncode == 2 and "contact_angle must be an angle between 1deg and 179deg" in proc.stderr
     assert sqfilm.Config.from_dict({"lam": 2}).contact_angle == math.pi / 2
+
+
+def test_a_resumed_fall_at_another_angle_repeats_the_run(tmp_path):
+    """Sphere at 60 degrees, edge 0.16, twice the paper's step: a fall stopped at step 70 (attached
+    since step ~20) and resumed to step 120 repeats the uninterrupted 120 steps to 1e-12 (the
+    wetted area's reference is a fresh fan at each pose's start loop, a function of the film
+    alone, so the checkpoint needs nothing more; measured bit for bit)."""
+    from sqfilm.engine.fall import resume, simulate
+    from sqfilm.io.h5io import load
+
+    cfg = sqfilm.Config(lam=2, edge=0.16, epsilon=0.0025641, contact_angle="60deg")
+    simulate(cfg.replace(max_steps=120), out=tmp_path / "whole.h5", progress=False)
+    simulate(cfg.replace(max_steps=70), out=tmp_path / "part.h5", progress=False)
+    resume(tmp_path / "part.h5", progress=False, max_steps=120)
+    a, b = load(tmp_path / "part.h5"), load(tmp_path / "whole.h5")
+    assert a["events"] == b["events"] and b["events"] and b["events"][0][1] < 60, b["events"]
+    for name in ("centre", "R", "Fn", "Fp", "area", "dp", "volume_lower"):
+        assert np.abs(a["trajectory"][name] - b["trajectory"][name]).max() <= 1e-12, name

@@ -43,6 +43,9 @@ APPENDED = {
     ".venv/bin/sqfilm sweep orientation --out study/orientation": SMALL + ["--select", "diagonal", "--workers", "1"],
     ".venv/bin/sqfilm sweep position --out study/position": SMALL + ["--select", "sphere_r0.125", "--workers", "1"],
     ".venv/bin/sqfilm sweep random --n 200 --out study/random": SMALL + ["--select", "random_0000", "--workers", "1"],
+    ".venv/bin/sqfilm equilibrium --lam 2 --z0 4.5 --contact-angle 120deg": ["--edge", "0.25"],
+    # 18 runs: one that passes the film
+    ".venv/bin/sqfilm sweep wetting --out study/wetting": SMALL + ["--select", "sphere_theta060", "--workers", "1"],
 }
 
 #: README commands not run here, and why.

@@ -18,9 +18,10 @@ from ..core.config import Config
 from ..core.rotations import euler_angles, uniform_rotations
 
 __all__ = ["Run", "KINDS", "NAMED", "POSITION_OBJECTS", "RADIAL_FRACTIONS", "ROTATED_THETA0", "START_CLEARANCE",
-           "WETTING_ANGLES_DEG", "WETTING_OBJECTS", "runs_of", "select", "start_above_film"]
+           "ASPECT_RATIOS", "ASPECT_POSES", "ASPECT_RADIUS", "WETTING_ANGLES_DEG", "WETTING_OBJECTS", "runs_of",
+           "select", "start_above_film"]
 
-KINDS = ("shape", "orientation", "position", "random", "wetting")
+KINDS = ("shape", "orientation", "position", "random", "aspect", "wetting")
 
 PI = math.pi
 #: The rotated orientation (a body diagonal vertical): phi0 = pi/4, theta0 = -arctan(1/sqrt 2).
@@ -144,19 +145,45 @@ def random_runs(base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     return runs
 
 
+#: The aspect study's ratios c/a of the spheroid's polar to equatorial semi-axis (0.25 to 4, evenly
+#: in log), its poses (name -> theta0, the tilt of the axis N3 about y) and the radius of the sphere
+#: of equal volume [r_s]: 0.75 keeps the longest spheroid (c = 4^(2/3) 0.75 = 1.89) inside the
+#: default tube when it starts upright above the film.
+ASPECT_RATIOS = (0.25, 0.35, 0.5, 0.71, 1.0, 1.41, 2.0, 2.83, 4.0)
+ASPECT_POSES = {"vertical": 0.0, "horizontal": PI / 2, "tilted": PI / 6}
+ASPECT_RADIUS = 0.75
+
+
+def aspect_runs(base: Config) -> List[Run]:
+    """Spheroids (lam_h = lam_v = 2) of one volume, that of a sphere of radius ASPECT_RADIUS r_s,
+    with c/a in ASPECT_RATIOS, centred, the axis vertical, horizontal (along x) and tilted by pi/6
+    (which way it ends up); 27 runs. The Bond number is base.bond / ASPECT_RADIUS^2: the sphere of
+    equal volume has the base's Bond number in its own radius (the paper's sphere, scaled)."""
+    runs = []
+    bond = base.bond / ASPECT_RADIUS**2
+    for k in ASPECT_RATIOS:
+        a = ASPECT_RADIUS * k ** (-1.0 / 3.0)
+        axes = (round(a, 9), round(a, 9), round(k * a, 9))
+        for pose, theta0 in ASPECT_POSES.items():
+            cfg = base.replace(lam=2, axes=axes, lam_h=2.0, lam_v=2.0, bond=bond, phi0=0.0, theta0=theta0, psi0=0.0,
+                               x0=0.0, y0=0.0)
+            runs.append(Run(f"aspect{k:.2f}_{pose}", cfg, {"aspect": k, "pose": pose}))
+    return runs
+
+
 #: The wetting study's contact angles (degrees) and objects (name -> lam, flat and centred).
 WETTING_ANGLES_DEG = (30, 45, 60, 75, 90, 105, 120, 135, 150)
 WETTING_OBJECTS = {"sphere": 2, "flat10": 10}
 
 
 def wetting_runs(base: Config) -> List[Run]:
-    """The sphere and the flat lam = 10 cube, centred, at contact angles 30 to 150 degrees: 18
-    runs. The consistency correction (right angles only) is kept at 90 degrees alone."""
+    """The paper's sphere and flat lam = 10 cube (whatever shape the base has), centred, at contact
+    angles 30 to 150 degrees: 18 runs. The consistency correction (right angles only) is kept at 90 degrees alone."""
     runs = []
     for name, lam in WETTING_OBJECTS.items():
         for deg in WETTING_ANGLES_DEG:
-            cfg = base.replace(lam=lam, phi0=0.0, theta0=0.0, psi0=0.0, x0=0.0, y0=0.0,
-                               contact_angle=math.pi / 2 if deg == 90 else math.radians(deg),
+            cfg = base.replace(lam=lam, axes=None, lam_h=None, lam_v=None, phi0=0.0, theta0=0.0, psi0=0.0, x0=0.0,
+                               y0=0.0, contact_angle=math.pi / 2 if deg == 90 else math.radians(deg),
                                correction=base.correction and deg == 90)
             runs.append(Run(f"{name}_theta{deg:03d}", cfg, {"object": name, "contact_angle_deg": deg}))
     return runs
@@ -169,7 +196,7 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     Parameters
     ----------
     kind : str
-        ``"shape"``, ``"orientation"``, ``"position"``, ``"random"`` or ``"wetting"``.
+        ``"shape"``, ``"orientation"``, ``"position"``, ``"random"``, ``"aspect"`` or ``"wetting"``.
     base : Config
         What the study does not vary (mesh, epsilon, z0, ...).
     n : int, optional
@@ -192,6 +219,8 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ValueError(f"n must be an integer >= 1 (the number of random orientations), got {n!r}")
         runs = random_runs(base, n, seed)
+    elif kind == "aspect":
+        runs = aspect_runs(base)
     elif kind == "wetting":
         runs = wetting_runs(base)
     else:

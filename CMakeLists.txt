@@ -22,6 +22,7 @@ add_library(sqfilm_core STATIC
   cpp/src/geometry/surfaces.cpp
   cpp/src/geometry/functionals.cpp
   cpp/src/geometry/contact.cpp
+  cpp/src/geometry/fan_breaks.cpp
   cpp/src/geometry/wetted_area.cpp
   cpp/src/geometry/interpolation_error.cpp
   cpp/src/film/sizing.cpp

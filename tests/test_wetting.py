@@ -14,7 +14,7 @@ from sqfilm.reference import loop as L
 from sqfilm.reference import wetted_area as W
 from sqfilm.reference.axisymmetric import SphereMeridian, solve_axisymmetric
 from sqfilm.reference.film import film_area
-from sqfilm.reference.superquadric import triangulate_superquadric
+from sqfilm.reference.superquadric import Shape, triangulate_superquadric
 
 FAN = C.ConeQuadrature.reference_fan()
 CENTRE = np.array([0.1, -0.2, 5.0])
@@ -111,6 +111,42 @@ def test_kernel_matches_the_numpy_twin(lam, z):
     f, t = C.surface_conormal(s, lp)
     fr, tr = W.surface_conormal(lam, 1.0, CENTRE, TILT, lp)
     assert np.abs(f - fr).max() < 1e-12 and np.abs(t - tr).max() < 1e-12
+
+
+SPHEROID = Shape((0.6, 0.6, 1.2), 2.0, 2.0)
+ROD = Shape((0.5, 0.5, 1.3), 2.0, 12.0)
+ODD = Shape((0.7, 0.5, 0.9), 3.0, 7.5)
+
+
+@pytest.mark.parametrize("shape, z", [(SPHEROID, 5.3), (ROD, 5.6), (ROD, 4.2), (ODD, 5.2)])
+def test_super_ellipsoid_kernel_matches_the_numpy_twin(shape, z):
+    """C++ against reference.wetted_area on super-ellipsoids (a prolate spheroid, a lam_h = 2,
+    lam_v = 12 rod cut through its flat top and its rounded side, and lam_h = 3, lam_v = 7.5 with
+    three unequal axes, whose coordinate planes are breaks too) on random loops: the whole area to
+    1e-9 relative and |S_lower| to 1e-9 of it.  The twin's uniform panels are not split where the
+    rod's density changes fast (its rim), so they agree with the graded, split C++ rule only if
+    both are converged: the twin moves by < 1e-15 from 24 to 48 panels, and the two differ by
+    < 1e-10 where they were measured."""
+    s = C.SuperQuadric(np.array(shape.axes), shape.lam_h, shape.lam_v, CENTRE, TILT)
+    lp = L.horizontal_loop(shape, None, CENTRE, TILT, z, 40)
+    lp = s.project(lp + 0.03 * np.random.default_rng(int(10 * z)).normal(size=lp.shape))
+    whole = C.object_surface_area(s, FAN)
+    assert whole == pytest.approx(W.object_surface_area(shape, None, TILT), rel=1e-9)
+    ref = W.wetted_area(shape, None, CENTRE, TILT, lp, panels=12, surface_area=whole)
+    assert abs(C.wetted_area(s, lp, FAN) - ref) < 1e-9 * whole
+    assert np.abs(C.wetted_area_gradient(s, lp) - W.wetted_area_gradient(shape, None, CENTRE, TILT, lp)).max() < 1e-12
+
+
+@pytest.mark.parametrize("a, c", [(0.6, 1.2), (0.5, 2.0), (1.0, 1.3)])
+def test_prolate_spheroid_area_is_closed_form(a, c):
+    """The whole surface of a tilted prolate spheroid is 2 pi a^2 (1 + c/(a e) asin e),
+    e^2 = 1 - a^2/c^2, to 1e-12 relative: the density of an ellipsoid is smooth (analytic away
+    from the centre), so the graded Gauss rule is exact to round-off (measured 4e-15 at c/a = 2);
+    1e-12 leaves room for the sums of 48 triangles' fluxes."""
+    s = C.SuperQuadric(np.array([a, a, c]), 2.0, 2.0, CENTRE, TILT)
+    e = math.sqrt(1.0 - a * a / (c * c))
+    exact = 2.0 * math.pi * a * a * (1.0 + c / (a * e) * math.asin(e))
+    assert C.object_surface_area(s, FAN) == pytest.approx(exact, rel=1e-12)
 
 
 def test_density_is_the_area_element_over_the_solid_angle():
@@ -261,6 +297,18 @@ def test_forces_and_torques_agree_with_virtual_work(lam, theta_deg, z0, phi0):
     diff = max(np.linalg.norm(vw.force_difference), np.linalg.norm(vw.torque_difference)) / scale
     print(f"lam={lam} theta={theta_deg} z0={z0} phi0={phi0:.3f}: F={vw.direct_force}, |direct - vw|/|F| = {diff:.2e}")
     assert diff < 0.01
+
+
+@pytest.mark.parametrize("shape", [dict(axes=(0.6, 0.6, 1.2), theta0=0.5, contact_angle="120deg"),
+                                   dict(axes=(0.5, 0.5, 1.0), lam_h=2.0, lam_v=12.0, phi0=0.4, contact_angle="60deg")])
+def test_super_ellipsoid_forces_agree_with_virtual_work(shape):
+    """As above for a tilted prolate spheroid at 120 degrees and a tilted lam_h = 2, lam_v = 12 rod
+    at 60 degrees (the wetted area's fan on the general object enters E and its derivatives):
+    within 1 % of |F| (measured 2.6e-3 for both)."""
+    cfg = sqfilm.Config(lam=2, **shape)
+    vw = sqfilm.virtual_work(cfg, centre=[0, 0, 4.6], attached=True)
+    scale = np.linalg.norm(vw.direct_force)
+    assert max(np.linalg.norm(vw.force_difference), np.linalg.norm(vw.torque_difference)) / scale < 0.01
 
 
 @pytest.mark.parametrize("theta_deg", [60, 120])

@@ -1,5 +1,7 @@
 #include "sqfilm/geometry/contact.hpp"
 
+#include "fan_breaks.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -51,70 +53,16 @@ double solid_angle(const Vec3& p, const Vec3& a, const Vec3& b) {
 }
 
 // int_0^1 tau G(P + tau (w - P)) dtau with G = s^3 N(R^T y)^-3, split where the integrand of a
-// large-exponent object changes fast and graded geometrically towards every break.  In the
-// scaled body coordinates q = (p1/a, p2/b, p3/c) those are the planes |q_i| = |q_j| when
-// lam_h = lam_v (the cube's diagonal planes for the paper's family), otherwise the plane
-// |q1| = |q2| (the horizontal section's corners) and the rim H(q) = |q3|, H = ||(q1, q2)||_lam_h,
-// where the horizontal and the vertical terms of F trade places.
+// large-exponent object changes fast (fan_breaks, in the scaled body coordinates) and graded
+// geometrically towards every break.
 double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, const ConeQuadrature& q) {
   const Mat3& R = sq.rotation();
-  // (the paper's family in p itself: the same planes, and the products below exact)
-  const Vec3 unit = sq.paper_family() ? Vec3::Ones() : sq.axes();
+  const Vec3 unit = detail::fan_unit(sq);
   const Vec3 inv = unit.cwiseInverse();
   const Vec3 p0 = (R.transpose() * P).cwiseProduct(inv), dp = (R.transpose() * (w - P)).cwiseProduct(inv);
   const double len = (w - P).norm();
-  double breaks[48];
-  int nb = 0;
-  breaks[nb++] = 0.0;
-  breaks[nb++] = 1.0;
-  const bool same = sq.lam_h() == sq.lam_v();
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) {
-      if (!same && j == 2) continue;
-      for (double s : {1.0, -1.0}) {
-        const double den = dp[i] - s * dp[j];
-        if (std::abs(den) < 1e-300) continue;
-        const double t = (s * p0[j] - p0[i]) / den;
-        if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
-      }
-    }
-  // |q_i|^lam is smooth at q_i = 0 only for even integer lam: for any other exponent the
-  // coordinate planes are breaks too (the integrand's derivatives of order > lam jump there).
-  for (int i = 0; i < 3; ++i) {
-    const double e = i < 2 ? sq.lam_h() : sq.lam_v();
-    if (e == std::floor(e) && std::fmod(e, 2.0) == 0.0) continue;
-    if (std::abs(dp[i]) < 1e-300) continue;
-    const double t = -p0[i] / dp[i];
-    if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
-  }
-  if (!same) {
-    // Roots of H(q(t)) - |q3(t)| on a sample of the path, each refined by bisection.
-    const double lh = sq.lam_h();
-    auto f = [&](double t) {
-      const Vec3 qq = p0 + t * dp;
-      const double u = std::abs(qq[0]), v = std::abs(qq[1]), m = std::max(u, v);
-      const double H = m == 0.0 ? 0.0 : m * std::pow(std::pow(u / m, lh) + std::pow(v / m, lh), 1.0 / lh);
-      return H - std::abs(qq[2]);
-    };
-    const int ns = 32;
-    double t0 = 0.0, f0 = f(0.0);
-    for (int k = 1; k <= ns && nb < 46; ++k) {
-      const double t1 = static_cast<double>(k) / ns, f1 = f(t1);
-      if ((f0 < 0.0) != (f1 < 0.0)) {
-        double lo = t0, hi = t1;
-        const bool neg_lo = f0 < 0.0;
-        for (int it = 0; it < 50; ++it) {
-          const double mid = 0.5 * (lo + hi);
-          ((f(mid) < 0.0) == neg_lo ? lo : hi) = mid;
-        }
-        const double t = 0.5 * (lo + hi);
-        if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
-      }
-      t0 = t1;
-      f0 = f1;
-    }
-  }
-  std::sort(breaks, breaks + nb);
+  double breaks[detail::kMaxFanBreaks];
+  const int nb = detail::fan_breaks(sq, p0, dp, breaks);
   const double* gx;
   const double* gw;
   gauss_legendre01(q.panel_points, gx, gw);

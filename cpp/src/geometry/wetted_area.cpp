@@ -1,5 +1,7 @@
 #include "sqfilm/geometry/wetted_area.hpp"
 
+#include "fan_breaks.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -7,9 +9,9 @@
 namespace sqfilm {
 
 double wetted_area_density(const SuperQuadric& sq, const Vec3& y) {
-  // F = norm / r_s and |grad F| = |gradient| / r_s, so |grad F| F^-3 = r_s^2 |gradient| / norm^3.
+  // F = norm / s and |grad F| = |gradient| / s, so |grad F| F^-3 = s^2 |gradient| / norm^3.
   const double N = sq.norm(sq.rotation().transpose() * y);
-  const double r = sq.r_s();
+  const double r = sq.scale();
   return r * r * sq.gradient(sq.centre() + y).norm() / (N * N * N);
 }
 
@@ -36,29 +38,18 @@ void graded(double a, double b, double h0, double growth, Panel&& panel) {
   }
 }
 
-// Sorted parameters t in (0, 1) where the body-frame segment p0 + t dp crosses a plane
-// |p_i| = |p_j| (where the density of a large-exponent object changes fast), with 0 and 1.
-int diagonal_breaks(const Vec3& p0, const Vec3& dp, double* breaks) {
-  int nb = 0;
-  breaks[nb++] = 0.0;
-  breaks[nb++] = 1.0;
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j)
-      for (double s : {1.0, -1.0}) {
-        const double den = dp[i] - s * dp[j];
-        if (std::abs(den) < 1e-300) continue;
-        const double t = (s * p0[j] - p0[i]) / den;
-        if (t > 1e-12 && t < 1.0 - 1e-12) breaks[nb++] = t;
-      }
-  std::sort(breaks, breaks + nb);
-  return nb;
+// The breaks (fan_breaks, 0 and 1 included) of the world-frame offset segment P -> w.
+int segment_breaks(const SuperQuadric& sq, const Vec3& P, const Vec3& w, double* breaks) {
+  const Mat3& R = sq.rotation();
+  const Vec3 inv = detail::fan_unit(sq).cwiseInverse();
+  return detail::fan_breaks(sq, (R.transpose() * P).cwiseProduct(inv), (R.transpose() * (w - P)).cwiseProduct(inv),
+                            breaks);
 }
 
-// int_0^1 tau g(P + tau (w - P)) dtau, split at the diagonal planes and graded towards each break.
+// int_0^1 tau g(P + tau (w - P)) dtau, split where g changes fast and graded towards each break.
 double radial_integral(const SuperQuadric& sq, const Vec3& P, const Vec3& w, const ConeQuadrature& q) {
-  const Mat3& R = sq.rotation();
-  double breaks[16];
-  const int nb = diagonal_breaks(R.transpose() * P, R.transpose() * (w - P), breaks);
+  double breaks[detail::kMaxFanBreaks];
+  const int nb = segment_breaks(sq, P, w, breaks);
   const double* gx;
   const double* gw;
   gauss_legendre01(q.panel_points, gx, gw);
@@ -99,7 +90,13 @@ double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const
     I += (b - a) * s;
   };
   if (graded_edge) {
-    graded(0.0, 1.0, q.first_panel / std::max((C - B).norm(), 1e-300), q.growth, edge_panel);
+    // Split where the edge itself crosses a break (the rim of a rod, which runs across the cube's
+    // faces), and graded towards those and the edge's ends.
+    double breaks[detail::kMaxFanBreaks];
+    const int nb = segment_breaks(sq, B, C, breaks);
+    const double h0 = q.first_panel / std::max((C - B).norm(), 1e-300);
+    for (int k = 0; k + 1 < nb; ++k)
+      if (breaks[k + 1] > breaks[k]) graded(breaks[k], breaks[k + 1], h0, q.growth, edge_panel);
   } else {
     edge_panel(0.0, 1.0);
   }
@@ -151,6 +148,9 @@ double wetted_area_change(const SuperQuadric& sq, const RowMatX3d& ref, const Ro
 
 double object_surface_area(const SuperQuadric& sq, const ConeQuadrature& q) {
   const Mat3& R = sq.rotation();
+  // The cube |q|_inf = 1 in the scaled body coordinates: its triangles' edges lie on the breaks
+  // |q_i| = |q_j| and on the coordinate planes; the graded rules find the rim inside them.
+  const Vec3 unit = detail::fan_unit(sq);
   double total = 0.0;
   // Face k = +-1 of the body cube: centre e, and its 8 triangles (e, e + s1 u + ..., ...) between
   // the face's edge midpoints and corners, each oriented outward.
@@ -165,7 +165,8 @@ double object_surface_area(const SuperQuadric& sq, const ConeQuadrature& q) {
         ring[k] = e + std::clamp(cu, -1.0, 1.0) * u + std::clamp(cv, -1.0, 1.0) * v;
       }
       for (int k = 0; k < 8; ++k) {
-        const Vec3 B = R * ring[k], C = R * ring[(k + 1) % 8], A = R * e;
+        const Vec3 B = R * ring[k].cwiseProduct(unit), C = R * ring[(k + 1) % 8].cwiseProduct(unit),
+                   A = R * e.cwiseProduct(unit);
         const double f = triangle_flux(sq, A, B, C, q, true);
         total += std::abs(f);  // every triangle is swept once; its orientation is the face's
       }

@@ -1,33 +1,36 @@
 """The wetted area ``|S_lower|`` from the contact loop, its gradient, and the surface conormal along
 the contact curve: numpy twins of the C++ geometry/wetted_area.
 
-For a gauge F of degree one (the surface F = 1; here ``F(y) = ||R^T y||_lam / r_s``) the surface
+For a gauge F of degree one (the surface F = 1; here ``F(y) = N(R^T y) / s``, ``||R^T y||_lam / r_s``
+for the paper's object) the surface
 area element over the solid angle is ``dA = |grad F(u)| F(u)^-3 dOmega``, so the density
 ``g(y) = |grad F(y)| F(y)^-3`` (degree -3) makes g(y) y divergence-free and ``|S_lower|`` its flux through
 any surface spanning the cone from c over S_lower. This twin takes a fan of flat triangles from
 the pole inside the smaller cap, each by a composite tensor Gauss-Legendre rule on uniform panels
-(not the C++ graded ones), and the whole surface as the same flux through the 48 triangles of the
-body cube's faces cut by the diagonal planes.
+(not the C++ graded ones, and not split where the density changes fast), and the whole surface
+as the same flux through the 48 triangles of the faces of the cube ``|p / axes|_inf = 1`` cut by
+the planes ``|p_i / a_i| = |p_j / a_j|``. The shape is the paper's ``(lam, r_s)`` or a
+:class:`~sqfilm.reference.superquadric.Shape` in place of lam (r_s then unused).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .superquadric import lam_norm, level_gradient, outward_normal
+from .superquadric import as_shape, level_gradient, outward_normal, shape_norm
 
 __all__ = ["wetted_area_density", "wetted_area", "object_surface_area", "wetted_area_gradient",
            "surface_conormal"]
 
 
 def wetted_area_density(lam, r_s, R, Y):
-    """``g(y) = r_s^2 |grad phi(c + y)| / ||R^T y||^3`` at offsets Y (..., 3) from the centre.
+    """``g(y) = s^2 |grad phi(c + y)| / N(R^T y)^3`` at offsets Y (..., 3) from the centre.
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     R : array_like, shape (3, 3)
         Its orientation.
     Y : ndarray, shape (..., 3)
@@ -41,9 +44,10 @@ def wetted_area_density(lam, r_s, R, Y):
     Y = np.asarray(Y, dtype=float)
     shape = Y.shape[:-1]
     Y2 = Y.reshape(-1, 3)
-    N = lam_norm(Y2 @ np.asarray(R, dtype=float), lam)
-    g = level_gradient(Y2, lam, r_s, np.zeros(3), R)
-    return (r_s ** 2 * np.linalg.norm(g, axis=1) / N ** 3).reshape(shape)
+    sh = as_shape(lam, r_s)
+    N = shape_norm(Y2 @ np.asarray(R, dtype=float), sh)
+    g = level_gradient(Y2, sh, None, np.zeros(3), R)
+    return (sh.scale ** 2 * np.linalg.norm(g, axis=1) / N ** 3).reshape(shape)
 
 
 def _triangle_flux(lam, r_s, R, A, B, C, panels, points):
@@ -66,10 +70,10 @@ def object_surface_area(lam, r_s, R=np.eye(3), panels=24, points=8):
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     R : array_like, shape (3, 3), optional
         Its orientation (the area does not depend on it).
     panels, points : int, optional
@@ -81,15 +85,17 @@ def object_surface_area(lam, r_s, R=np.eye(3), panels=24, points=8):
         The area.
     """
     R = np.asarray(R, dtype=float)
+    ax = np.asarray(as_shape(lam, r_s).axes, dtype=float)
     ring = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)]
     total = 0.0
     for axis in range(3):
         for sign in (1.0, -1.0):
             e = sign * np.eye(3)[axis]
             u, v = np.eye(3)[(axis + 1) % 3], np.eye(3)[(axis + 2) % 3]
-            pts = [e + a * u + b * v for a, b in ring]
+            pts = [(e + a * u + b * v) * ax for a, b in ring]
             for k in range(8):
-                total += abs(_triangle_flux(lam, r_s, R, R @ e, R @ pts[k], R @ pts[(k + 1) % 8], panels, points))
+                total += abs(_triangle_flux(lam, r_s, R, R @ (e * ax), R @ pts[k], R @ pts[(k + 1) % 8], panels,
+                                            points))
     return total
 
 
@@ -98,10 +104,10 @@ def wetted_area(lam, r_s, c, R, loop, panels=6, points=8, surface_area=None):
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)
@@ -127,7 +133,8 @@ def wetted_area(lam, r_s, c, R, loop, panels=6, points=8, surface_area=None):
     cu = a @ up / np.linalg.norm(a, axis=1)
     pole_up = cu.min() > (-cu).min()
     d = up if pole_up else -up
-    P = r_s * d / lam_norm(d @ R, lam)
+    sh = as_shape(lam, r_s)
+    P = sh.scale * d / shape_norm(d @ R, sh)
     fan = sum(_triangle_flux(lam, r_s, R, P, a[i], b[i], panels, points) for i in range(len(a)))
     if not pole_up:
         return -fan
@@ -141,10 +148,10 @@ def wetted_area_gradient(lam, r_s, c, R, loop, points=8):
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)
@@ -178,10 +185,10 @@ def surface_conormal(lam, r_s, c, R, loop, points=4):
 
     Parameters
     ----------
-    lam : int
-        The shape exponent.
-    r_s : float
-        The object size.
+    lam : int or Shape
+        The paper's even exponent, or the shape (:class:`~sqfilm.reference.superquadric.Shape`).
+    r_s : float or None
+        The paper's object size (unused for a Shape).
     c : array_like, shape (3,)
         The object's centre.
     R : array_like, shape (3, 3)

@@ -3,7 +3,7 @@
 // the contact curve, which the contact angle adds to the line force.
 //
 // Let F be the object's gauge: degree-one homogeneous, the surface F(y) = 1 (y = x - c); here
-// F(y) = norm(R^T y) / r_s and grad F = gradient(x) / r_s.  A surface point x = u / F(u) over the
+// F(y) = norm(R^T y) / s and grad F = gradient(x) / s (s the object's scale()).  A surface point x = u / F(u) over the
 // unit direction u is at distance rho = 1 / F(u), and x . n = 1 / |grad F(x)| (Euler: x . grad F =
 // F = 1), so dA = rho^2 dOmega / (n . u) = |grad F(u)| F(u)^-3 dOmega.  The density
 // g(y) = |grad F(y)| F(y)^-3 is homogeneous of degree -3, so g(y) y is divergence-free and its
@@ -17,8 +17,9 @@
 namespace sqfilm {
 
 // The whole surface area of the object: the flux of g y through the 48 triangles into which the
-// diagonal planes |p_i| = |p_j| cut the faces of the body-frame cube |p|_inf = 1 (a rule graded
-// towards every edge of them in both directions).  Independent of the pose.
+// planes |q_i| = |q_j| cut the faces of the cube |q|_inf = 1 in the scaled body coordinates
+// q = p / axes (a rule graded towards every edge of them in both directions, and towards the
+// rim, where the rim of a lam_h != lam_v object crosses them).  Independent of the pose.
 double object_surface_area(const SuperQuadric& sq, const ConeQuadrature& q = ConeQuadrature());
 
 // |S_lower| for the loop (m, 3): a fan of flat triangles from a pole inside the smaller of the two

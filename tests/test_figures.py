@@ -29,6 +29,7 @@ SELECTION = {
     "random": ["random_000[01]"],
     "tube": ["flat10_rc3_L5", "flat10_rc4_L5"],
     "foam": ["offcentre_sphere_r0.125", "random_0000", "short_flat10"],  # through two films, not four or six
+    "wetting": ["sphere_theta045", "sphere_theta060"],
 }
 
 #: The figures a complete tiny sweep gives (every study has snapshots, so every one has films).
@@ -39,6 +40,7 @@ EXPECTED = {
     "random_classes", "random_start_end", "random_films",
     "tube_tube_forces", "tube_films",
     "foam_foam_radial", "foam_foam_flat", "foam_foam_short", "foam_films",
+    "wetting_wetting", "wetting_films",
 }
 
 

@@ -46,6 +46,12 @@ APPENDED = {
     ".venv/bin/sqfilm sweep random --n 200 --out study/random": SMALL + ["--select", "random_0000", "--workers", "1"],
     ".venv/bin/sqfilm sweep tube --out study/tube": SMALL + ["--select", "sphere_rc3_L5", "--workers", "1"],
     ".venv/bin/sqfilm sweep foam --out study/foam": SMALL + ["--select", "short_sphere", "--workers", "1"],
+    ".venv/bin/sqfilm equilibrium --lam 2 --z0 4.5 --contact-angle 120deg": ["--edge", "0.25"],
+    # 18 runs: one that passes the film
+    ".venv/bin/sqfilm sweep wetting --out study/wetting": SMALL + ["--select", "sphere_theta060", "--workers", "1"],
+    ".venv/bin/sqfilm equilibrium --lam 2 --axes 0.7,0.7,1.4 --theta0 pi/6 --z0 4.5": ["--edge", "0.25"],
+    # 27 runs: the sphere of the study
+    ".venv/bin/sqfilm sweep aspect --out study/aspect": SMALL + ["--select", "aspect1.00_vertical", "--workers", "1"],
 }
 
 #: README commands not run here, and why.

@@ -145,8 +145,9 @@ def add_parser(subparsers) -> None:
                     "position (24 off-centre runs), random (N orientations uniform on SO(3)), tube (the "
                     "sphere and the flat lam = 10 cube in tubes of r_c = 3..6 and two bubble lengths), foam "
                     "(off-centre objects through 6 films, N random orientations through 4 films, and a foam "
-                    "of short bubbles) or aspect (27 spheroids of one volume, c/a = 0.25..4, axis vertical, "
-                    "horizontal and tilted by pi/6). One HDF5 file per run and a summary table in --out. "
+                    "of short bubbles), aspect (27 spheroids of one volume, c/a = 0.25..4, axis vertical, "
+                    "horizontal and tilted by pi/6) or wetting (the sphere and the flat lam = 10 cube at "
+                    "contact angles 30..150 degrees). One HDF5 file per run and a summary table in --out. "
                     "Running it again skips finished runs, resumes interrupted ones and retries failed ones. "
                     "One sweep at a time per directory; the workers end with the sweep, however it ends.",
     )

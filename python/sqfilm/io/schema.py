@@ -67,12 +67,15 @@ FIELDS: Dict[str, Field] = {
     "alpha": Field(np.float64, (3,), ANGLE, "angles alpha_k = arccos(R[2, k]) between the body axes N_k and "
                    "the z axis"),
     "Fn": Field(np.float64, (3,), FORCE, "network force of the films on the object, 2 gamma times the integral "
-                "of n ds along the contact lines (their chords projected onto the object)"),
+                "of sin(theta) n - cos(theta) mu ds along the contact lines (their chords projected onto the "
+                "object; theta the contact angle, n ds at 90 degrees)"),
     "Fp": Field(np.float64, (3,), FORCE, "pressure force on the object, -dp times the integral of n dA over "
                 "its part in the lower bubble (summed over the films)"),
     "taun": Field(np.float64, (3,), TORQUE, "network torque of the films on the object about its centre"),
     "taup": Field(np.float64, (3,), TORQUE, "pressure torque on the object about its centre (summed over the films)"),
-    "area": Field(np.float64, (), AREA, "film area A, all films (the films' energy is 2 gamma A)"),
+    "area": Field(np.float64, (), AREA, "film area A, all films (the films' energy is 2 gamma A); at a contact angle "
+                 "theta other than pi/2, the energy over 2 gamma: A minus cos(theta) times the area of the object "
+                 "below the contact lines"),
     "dp": Field(np.float64, (), PRESSURE, "pressure jump dp = p_lower - p_upper across the current film (the lowest "
                "attached, else the next below the object, else the lowest)"),
     "volume_lower": Field(np.float64, (), VOLUME, "gas volume of the bubble below the current film (held at V_t)"),
@@ -158,6 +161,8 @@ CONVENTIONS = {
               "a positive z component pulls the object up; torques are about the object's centre",
     "pressure": "dp = p_lower - p_upper, positive when the lower bubble is at the higher pressure",
     "tags": "vertex tags: 0 interior, 1 on the tube wall, 2 on the object",
+    "contact_angle": "the film meets the object at the config's contact_angle, measured through the lower bubble; "
+                     "a config without it (older files) is at pi/2, the film at a right angle",
     "tube": "a cylinder of radius r_c about the z axis from z = 0 to z = h; the lower bubble is below the film",
 }
 

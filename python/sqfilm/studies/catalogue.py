@@ -21,9 +21,9 @@ from ..core.rotations import euler_angles, uniform_rotations
 __all__ = ["Run", "KINDS", "NAMED", "POSITION_OBJECTS", "RADIAL_FRACTIONS", "ROTATED_THETA0", "START_CLEARANCE",
            "TUBE_OBJECTS", "TUBE_RADII", "TUBE_BUBBLES", "FOAM_OBJECTS", "FOAM_FRACTIONS", "FOAM_FILMS",
            "FOAM_RANDOM_FILMS", "FOAM_BUBBLE", "FOAM_SHORT_BUBBLE", "FOAM_SHORT_FILMS", "ASPECT_RATIOS", "ASPECT_POSES",
-           "ASPECT_RADIUS", "runs_of", "select", "start_above_film", "tube"]
+           "ASPECT_RADIUS", "WETTING_ANGLES_DEG", "WETTING_OBJECTS", "runs_of", "select", "start_above_film", "tube"]
 
-KINDS = ("shape", "orientation", "position", "random", "tube", "foam", "aspect")
+KINDS = ("shape", "orientation", "position", "random", "tube", "foam", "aspect", "wetting")
 
 PI = math.pi
 #: The rotated orientation (a body diagonal vertical): phi0 = pi/4, theta0 = -arctan(1/sqrt 2).
@@ -261,6 +261,24 @@ def aspect_runs(base: Config) -> List[Run]:
     return runs
 
 
+#: The wetting study's contact angles (degrees) and objects (name -> lam, flat and centred).
+WETTING_ANGLES_DEG = (30, 45, 60, 75, 90, 105, 120, 135, 150)
+WETTING_OBJECTS = {"sphere": 2, "flat10": 10}
+
+
+def wetting_runs(base: Config) -> List[Run]:
+    """The paper's sphere and flat lam = 10 cube (whatever shape the base has), centred, at contact
+    angles 30 to 150 degrees: 18 runs. The consistency correction (right angles only) is kept at 90 degrees alone."""
+    runs = []
+    for name, lam in WETTING_OBJECTS.items():
+        for deg in WETTING_ANGLES_DEG:
+            cfg = base.replace(lam=lam, axes=None, lam_h=None, lam_v=None, phi0=0.0, theta0=0.0, psi0=0.0, x0=0.0,
+                               y0=0.0, contact_angle=math.pi / 2 if deg == 90 else math.radians(deg),
+                               correction=base.correction and deg == 90)
+            runs.append(Run(f"{name}_theta{deg:03d}", cfg, {"object": name, "contact_angle_deg": deg}))
+    return runs
+
+
 def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     """The runs of study ``kind`` (one of :data:`KINDS`) on top of ``base``; each starts at the
     base's z0 (the tube and foam studies: above their top film) or, if its object would reach into
@@ -270,7 +288,7 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
     ----------
     kind : str
         One of :data:`KINDS`: ``"shape"``, ``"orientation"``, ``"position"``, ``"random"``,
-        ``"tube"``, ``"foam"`` or ``"aspect"``.
+        ``"tube"``, ``"foam"``, ``"aspect"`` or ``"wetting"``.
     base : Config
         What the study does not vary (mesh, epsilon, z0, ...).
     n : int, optional
@@ -299,6 +317,8 @@ def runs_of(kind: str, base: Config, n: int = 100, seed: int = 0) -> List[Run]:
         runs = foam_runs(base, n, seed)
     elif kind == "aspect":
         runs = aspect_runs(base)
+    elif kind == "wetting":
+        runs = wetting_runs(base)
     else:
         raise ValueError(f"the study must be one of {', '.join(KINDS)}, got {kind!r}")
     return [Run(r.name, start_above_film(r.cfg), r.labels) for r in runs]

@@ -105,6 +105,9 @@ FIGURE_CAPTIONS = {
     "foam_foam_short": "Foam of short bubbles: the vertical force of each film and of all films together "
                        "(shaded: two films attached).",
     "foam_films": "Foam: the films around one object.",
+    "wetting_wetting": "Contact angle: the largest upward forces, and the heights of attachment and detachment, "
+                       "versus the contact angle on the object (sphere and flat λ = 10 cube; not in the paper).",
+    "wetting_films": "Contact angle: the film around one object at a contact angle other than 90°.",
 }
 
 
@@ -229,7 +232,8 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
     lines.append("")
     titles = {"shape": "Variation of shape (§3.1)", "orientation": "Variation of initial orientation (§3.2)",
               "position": "Variation of initial position (§3.3)", "random": "Random orientations (Monte Carlo)",
-              "tube": "Tubes of other sizes (beyond the paper)", "foam": "Bamboo foams (beyond the paper)"}
+              "tube": "Tubes of other sizes (beyond the paper)", "foam": "Bamboo foams (beyond the paper)",
+              "wetting": "Contact angle on the object (beyond the paper)"}
     if not any(p.suffix == ".png" for ps in figures.values() for p in ps):
         lines.append("No figure could be drawn (no run has trajectory rows yet).")
         lines.append("")

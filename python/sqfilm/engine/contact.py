@@ -168,12 +168,36 @@ class Body:
 
     @classmethod
     def paper(cls, lam: int, r_s: float) -> "Body":
-        """The paper's super-quadric of exponent ``lam`` and size ``r_s``."""
+        """The paper's super-quadric of exponent ``lam`` and size ``r_s``.
+
+        Parameters
+        ----------
+        lam : int
+            The shape exponent.
+        r_s : float
+            The size [r_s].
+
+        Returns
+        -------
+        Body
+            The shape.
+        """
         return cls((float(r_s),) * 3, float(lam), float(lam), int(lam))
 
     @classmethod
     def of(cls, cfg) -> "Body":
-        """The object of a :class:`~sqfilm.core.config.Config`."""
+        """The object of a :class:`~sqfilm.core.config.Config`.
+
+        Parameters
+        ----------
+        cfg : Config
+            The run's parameters.
+
+        Returns
+        -------
+        Body
+            Its object's shape.
+        """
         if cfg.paper_object:
             return cls.paper(cfg.lam, cfg.r_s)
         axes, lam_h, lam_v = cfg.shape
@@ -186,7 +210,20 @@ class Body:
         return max(self.axes)
 
     def core(self, c, R):
-        """The core's object at the pose (c, R)."""
+        """The core's object at a pose.
+
+        Parameters
+        ----------
+        c : array_like, shape (3,)
+            The centre [r_s].
+        R : array_like, shape (3, 3)
+            The orientation.
+
+        Returns
+        -------
+        sqfilm._core.SuperQuadric
+            The object.
+        """
         c, R = np.asarray(c, float), np.asarray(R, float)
         if self.lam:
             return native().SuperQuadric(self.lam, self.axes[0], c, R)
@@ -195,7 +232,18 @@ class Body:
     def support(self, W) -> np.ndarray:
         """The support function ``max over the object of w·p`` for each column w of the body-frame
         directions ``W`` (3, n): by Hölder level by level, the nested dual norm
-        ``||( ||(a w1, b w2)||_eh, c |w3| )||_ev`` with ``e = lam/(lam − 1)``."""
+        ``||( ||(a w1, b w2)||_eh, c |w3| )||_ev`` with ``e = lam/(lam − 1)``.
+
+        Parameters
+        ----------
+        W : array_like, shape (3, n)
+            Directions in the body frame.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            The support values [r_s].
+        """
         W = np.abs(np.asarray(W, float))
         a, b, c = self.axes
         eh, ev = self.lam_h / (self.lam_h - 1.0), self.lam_v / (self.lam_v - 1.0)

@@ -36,3 +36,28 @@ def small_fall(tmp_path_factory):
                           capture_output=True, text=True, cwd=directory, timeout=600)
     assert proc.returncode == 0, proc.stderr
     return directory / "fall.h5"
+
+
+def _markdown_table(text, heading):
+    """The rows (lists of stripped cells; escaped pipes kept inside their cell) of the first table
+    after the line ``heading`` of a markdown text, header row first; AssertionError if none."""
+    import re
+
+    lines = text.splitlines()
+    assert heading in lines, heading
+    rows = []
+    for line in lines[lines.index(heading) + 1:]:
+        if line.startswith("#"):
+            break
+        if line.startswith("|"):
+            if not line.startswith("|---"):
+                rows.append([c.strip() for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]])
+        elif rows:
+            break
+    assert rows, f"no table under {heading}"
+    return rows
+
+
+@pytest.fixture(name="markdown_table")
+def markdown_table_fixture():
+    return _markdown_table

@@ -70,3 +70,39 @@ def test_a_tilted_prolate_spheroid_turns(aspect_sweep):
         assert start == pytest.approx(math.pi / 6, abs=1e-12)
         assert abs(end - start) > 0.05
         assert np.isfinite(end)
+
+
+def test_the_report_states_the_aspect_results(aspect_sweep, tmp_path, markdown_table):
+    """`sqfilm report` on the aspect sweep: its section beyond the paper has one row per run with
+    the summary's attachment and detachment heights, max Fn_z and final α_3 (printed to 3 decimals:
+    within 5e-4 of the summary), says a run passes exactly when its status is detached, names where
+    the axis ends from the folded final angle min(α_3, π − α_3) (within CLASS_TOL of 0: vertical,
+    of π/2: horizontal), and embeds the study's two figures with their captions."""
+    from sqfilm.analysis import report
+    from sqfilm.analysis.report.markdown import FIGURE_CAPTIONS
+    from sqfilm.studies.outcomes import CLASS_TOL
+
+    md = report.write_report(aspect_sweep, tmp_path / "report.md")
+    text = md.read_text()
+    header, *rows = markdown_table(text, "### Spheroids of other aspect ratios")
+    col = {name: i for i, name in enumerate(header)}
+    runs = [r for r in Sweep(aspect_sweep).runs if r.row is not None]
+    assert len(rows) == len(runs) == 2
+    for r in runs:
+        (row,) = [x for x in rows if float(x[col["c/a"]]) == pytest.approx(r.labels["aspect"], abs=5e-3)
+                  and x[col["pose"]] == r.labels["pose"]]
+        for key, column in (("attach_z", "attach z0"), ("detach_z", "detach z0"), ("Fnz_max", "max Fn_z")):
+            assert float(row[col[column]]) == pytest.approx(float(r.value(key)), abs=5e-4), (r.name, key)
+        start, end = (float(x) for x in row[col["α_3 start → end [rad]"]].split("→"))
+        assert start == pytest.approx(float(r.value("alpha3_start")), abs=5e-4)
+        assert end == pytest.approx(float(r.value("alpha3_end")), abs=5e-4)
+        assert (row[col["passes"]] == "passes (detached)") == r.detached, row
+        beta = min(float(r.value("alpha3_end")), math.pi - float(r.value("alpha3_end")))
+        expected = ("axis vertical" if beta <= CLASS_TOL else "axis horizontal" if abs(beta - math.pi / 2) <= CLASS_TOL
+                    else "in between")
+        assert row[col["axis ends"]].startswith(expected), row
+        if r.labels["pose"] == "tilted":
+            assert f"{row[col['axis ends']].split(' (')[0]}: c/a = 2" in text.split("Tilted starts, by where the axis ends")[1]
+    for key in ("aspect_aspect_forces", "aspect_aspect_orientation"):
+        assert f"**{FIGURE_CAPTIONS[key]}**" in text
+        assert (tmp_path / "figures" / f"reproduction_{key}.png").is_file()

@@ -18,6 +18,7 @@ import pytest
 
 import sqfilm
 from sqfilm.analysis import figures, report, rundata
+from sqfilm.analysis.report.beyond import beyond_lines
 from sqfilm.studies.catalogue import runs_of, select
 from sqfilm.studies.sweep import run_sweep
 
@@ -231,6 +232,7 @@ def test_report_has_one_row_per_claim_with_a_rule_verdict_and_existing_images(ro
     assert by_key["C4"] in ("agrees", "differs")  # the tube sweep varies r_c
     assert "r_c = 3, 4" in rows[[r[0] for r in rows].index("C4")][4]
     assert "## Beyond the paper" in text and "### Bamboo foams" in text and "### Tubes of other sizes" in text
+    assert "### Contact angles other than 90°" in text
     assert by_key["P4"] == "not run"  # only one diagonal cube was run
     assert by_key["S3"] == "agrees" and by_key["S6"] == "agrees"  # robust at any resolution
     # header: version and resolution from the sweeps' base configs
@@ -255,6 +257,50 @@ def test_verdicts_follow_the_data(root):
     only_shape = report.Results([res.sweep("shape")])
     found = dict((c.key, f.verdict) for c, f in report.evaluate(only_shape))
     assert all(v == "not run" for k, v in found.items() if k[0] in "OP")
+
+
+def _wetting_rows(lines, markdown_table):
+    header, *rows = markdown_table("\n".join(lines), "### Contact angles other than 90°")
+    return [dict(zip(header, row)) for row in rows]
+
+
+def test_report_states_the_wetting_results(root, markdown_table):
+    """The section beyond the paper has one row per wetting run with the summary's max Fn_z,
+    max Fp_z, attachment and detachment heights (printed to 3 decimals: within 5e-4 of the
+    summary), and says the run passes exactly when its status is detached."""
+    res = report.Results(rundata.find_sweeps(root))
+    rows = _wetting_rows(beyond_lines(res), markdown_table)
+    runs = [r for r in res.sweep("wetting").runs if r.row is not None]
+    assert len(rows) == len(runs) == len(SELECTION["wetting"])
+    for r in runs:
+        (row,) = [x for x in rows if x["object"] == r.labels["object"]
+                  and float(x["θ [deg]"]) == r.labels["contact_angle_deg"]]
+        for key, column in (("Fnz_max", "max Fn_z"), ("Fpz_max", "max Fp_z"), ("attach_z", "attach z0"),
+                            ("detach_z", "detach z0")):
+            assert float(row[column]) == pytest.approx(float(r.value(key)), abs=5e-4), (r.name, key)
+        assert (row["passes"] == "passes (detached)") == r.detached, row
+
+
+def test_wetting_passage_follows_the_status(root, markdown_table):
+    """A run still attached at its last step is reported held, with its max_steps and the last
+    height of its trajectory; a failed one with its reason; the object's line sorts the angles
+    by outcome. (The statuses are set on the summary rows in memory; the files are not touched.)"""
+    res = report.Results(rundata.find_sweeps(root))
+    held, failed = sorted((r for r in res.sweep("wetting").runs if r.row is not None),
+                          key=lambda r: r.labels["contact_angle_deg"])
+    reason = "step 7 (z0 = 5.0000): iteration cap reached before convergence"
+    held.row["status"], failed.row["status"] = "completed", f"failed: {reason}"
+    lines = beyond_lines(res)
+    rows = {float(x["θ [deg]"]): x["passes"] for x in _wetting_rows(lines, markdown_table)}
+    last_z = float(np.asarray(held.trajectory["centre"])[-1, 2])
+    assert rows[held.labels["contact_angle_deg"]] == (
+        f"not passed: still attached after all its max_steps = {held.config['max_steps']} steps "
+        f"(last z0 = {last_z:.3f})")
+    assert rows[failed.labels["contact_angle_deg"]] == f"unknown: the run failed: {reason}"
+    summary = [line for line in lines if line.startswith(f"- {held.labels['object']} (weight ")]
+    assert len(summary) == 1
+    assert (f"still held by it when the run ended at θ = {held.labels['contact_angle_deg']}; "
+            f"the run failed at θ = {failed.labels['contact_angle_deg']}.") in summary[0]
 
 
 def test_report_on_a_subset_marks_the_rest_not_run(root, tmp_path):

@@ -1,7 +1,9 @@
-"""The report's section beyond the paper: foams of many films, tubes of other sizes, the wall.
+"""The report's section beyond the paper: foams of many films, tubes of other sizes, the wall,
+spheroids of other aspect ratios and contact angles other than 90°.
 
 Nothing here is judged against the paper (it has no such results, only a conjecture: that a sphere
-falling through a long foam would move towards the wall); the section states what our runs give.
+falling through a long foam would move towards the wall; and, in its conclusions, ellipsoids and
+other contact angles as next steps); the section states what our runs give.
 """
 
 from __future__ import annotations
@@ -11,6 +13,9 @@ from typing import List
 
 import numpy as np
 
+from ...core.config import Config
+from ...core.status import Status
+from ...studies.outcomes import CLASS_TOL
 from ..foam import double_attachment, flat_after_each_film, group_runs, offcentre_table, tube_table
 from .rules import Results
 
@@ -115,6 +120,144 @@ def _foam_lines(res: Results) -> List[str]:
     return lines
 
 
+def _cell(text: str) -> str:
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
+def _passage(r) -> tuple:
+    """Whether the run passed the film: ``(outcome, words)`` with outcome ``"passes"``, ``"held"``
+    (the film still holds it when the run ended: its last step, or at rest on the base) or
+    ``"failed"`` (the run ended before saying: the words give the reason)."""
+    status = r.run_status
+    if status is None:
+        return "failed", "no data"
+    if status.kind is Status.DETACHED:
+        return "passes", "passes (detached)"
+    t = r.trajectory
+    last = f" (last z0 = {_f(float(np.asarray(t['centre'])[-1, 2]))})" if t is not None and len(t["centre"]) else ""
+    if status.kind is Status.COMPLETED:
+        steps = r.config.get("max_steps")
+        cap = f"all its max_steps = {int(steps)} steps" if steps is not None else "all its steps"
+        return "held", f"not passed: still attached after {cap}{last}"
+    if status.kind is Status.RESTED:
+        return "held", f"not passed: at rest on the base, held by the film{last}"
+    if status.reason:
+        return "failed", f"unknown: the run {status.kind.value.replace('_', ' ')}: {status.reason}"
+    return "failed", f"unknown: the run is {status.kind.value}{last}"
+
+
+def _weight(r) -> float:
+    try:
+        return Config.from_dict(r.config).weight
+    except (ValueError, TypeError):
+        return float("nan")
+
+
+def _volume(r) -> float:
+    try:
+        return Config.from_dict(r.config).object_volume
+    except (ValueError, TypeError):
+        return float("nan")
+
+
+#: The aspect study's poses in the order the table gives them.
+_POSES = ("vertical", "horizontal", "tilted")
+
+
+def _axis_end(r) -> str:
+    """Which way the spheroid's axis ends: upright, lying, or in between (the folded angle
+    min(α_3, π − α_3) within CLASS_TOL of 0 or π/2, as the cube's orientations are named)."""
+    if abs(float(r.labels.get("aspect", float("nan"))) - 1.0) < 1e-9:
+        return "sphere (no axis)"
+    alpha = float(r.value("alpha3_end"))
+    if not math.isfinite(alpha):
+        return "—"
+    beta = min(alpha, math.pi - alpha)
+    if beta <= CLASS_TOL:
+        return "axis vertical"
+    if abs(beta - math.pi / 2) <= CLASS_TOL:
+        return "axis horizontal"
+    return f"in between ({beta / math.pi:.2f}π from the vertical)"
+
+
+def _aspect_lines(res: Results) -> List[str]:
+    s = res.by_kind.get("aspect")
+    if s is None:
+        return []
+    runs = [r for r in s.runs if r.row is not None]
+    head = ["### Spheroids of other aspect ratios", ""]
+    if not runs:
+        return head + ["No run of the aspect sweep has a summary yet.", ""]
+    order = {p: i for i, p in enumerate(_POSES)}
+    runs.sort(key=lambda r: (float(r.labels.get("aspect", float("nan"))),
+                             order.get(str(r.labels.get("pose")), len(order)), r.name))
+    volumes = sorted({round(_volume(r), 6) for r in runs})
+    volume = f"volume {_f(volumes[0], 4)}" if len(volumes) == 1 else "volumes " + ", ".join(_f(v, 4) for v in volumes)
+    lines = head + [
+        f"Spheroids (λ = 2, {volume}), centred, by aspect ratio c/a and the start of their axis (vertical, "
+        "horizontal, or tilted from the vertical): the heights z0 of the centre where the film attaches and "
+        "detaches, the largest network drag max Fn_z of the fall, whether the spheroid passes the film, and the "
+        "angle α_3 between its axis and the vertical at the start and the end of the fall.", "",
+        "| c/a | pose | attach z0 | detach z0 | max Fn_z | passes | α_3 start → end [rad] | axis ends |",
+        "|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        lines.append(f"| {float(r.labels.get('aspect', float('nan'))):g} | {r.labels.get('pose', '—')} | "
+                     f"{_f(float(r.value('attach_z')))} | {_f(float(r.value('detach_z')))} | "
+                     f"{_f(float(r.value('Fnz_max')))} | {_cell(_passage(r)[1])} | "
+                     f"{_f(float(r.value('alpha3_start')))} → {_f(float(r.value('alpha3_end')))} | {_axis_end(r)} |")
+    lines.append("")
+    tilted = [r for r in runs if r.labels.get("pose") == "tilted" and abs(float(r.labels.get("aspect", 1.0)) - 1.0) >= 1e-9]
+    if tilted:
+        ends: dict = {}
+        for r in tilted:
+            end = _axis_end(r)
+            name, _, angle = end.partition(" (")
+            ends.setdefault(name, []).append(f"{float(r.labels['aspect']):g}" + (f" ({angle}" if angle else ""))
+        lines.append("Tilted starts, by where the axis ends (α_3 folded into [0, π/2], named within "
+                     f"{CLASS_TOL:g} rad of 0 or π/2): " +
+                     "; ".join(f"{end}: c/a = {', '.join(ks)}" for end, ks in ends.items()) + ".")
+        lines.append("")
+    return lines
+
+
+def _wetting_lines(res: Results) -> List[str]:
+    s = res.by_kind.get("wetting")
+    if s is None:
+        return []
+    head = ["### Contact angles other than 90°", ""]
+    by_object: dict = {}
+    for r in s.runs:
+        if r.row is None:
+            continue
+        deg = r.labels.get("contact_angle_deg")
+        if deg is None:
+            deg = math.degrees(float(r.config.get("contact_angle", math.pi / 2)))
+        by_object.setdefault(str(r.labels.get("object", f"lam {r.lam}")), []).append((float(deg), r))
+    if not by_object:
+        return head + ["No run of the wetting sweep has a summary yet.", ""]
+    lines = head + [
+        "The centred object at contact angle θ on its surface (measured through the lower bubble; the wall keeps "
+        "90°): the largest upward network and pressure forces of the fall, the heights z0 of the centre where "
+        "the film attaches and detaches, and whether the object passes the film.", "",
+        "| object | θ [deg] | max Fn_z | max Fp_z | attach z0 | detach z0 | passes |",
+        "|---|---|---|---|---|---|---|"]
+    for name, pts in by_object.items():
+        for deg, r in sorted(pts, key=lambda p: p[0]):
+            lines.append(f"| {name} | {deg:g} | {_f(float(r.value('Fnz_max')))} | {_f(float(r.value('Fpz_max')))} | "
+                         f"{_f(float(r.value('attach_z')))} | {_f(float(r.value('detach_z')))} | {_cell(_passage(r)[1])} |")
+    lines.append("")
+    words = {"passes": "passes the film", "held": "still held by it when the run ended",
+             "failed": "the run failed"}
+    for name, pts in by_object.items():
+        outcomes: dict = {}
+        for deg, r in sorted(pts, key=lambda p: p[0]):
+            outcomes.setdefault(_passage(r)[0], []).append(f"{deg:g}")
+        lines.append(f"- {name} (weight {_f(_weight(pts[0][1]))}): " +
+                     "; ".join(f"{words[k]} at θ = {', '.join(outcomes[k])}" for k in words if k in outcomes) + ".")
+    lines.append("")
+    return lines
+
+
 def beyond_lines(res: Results) -> List[str]:
     """The markdown lines of the section beyond the paper.
 
@@ -126,11 +269,12 @@ def beyond_lines(res: Results) -> List[str]:
     Returns
     -------
     list of str
-        The lines (empty when no tube, foam or position sweep is there).
+        The lines (empty when no tube, position, foam, aspect or wetting sweep is there).
     """
-    body = _tube_lines(res) + _position_lines(res) + _foam_lines(res)
+    body = _tube_lines(res) + _position_lines(res) + _foam_lines(res) + _aspect_lines(res) + _wetting_lines(res)
     if not body:
         return []
     return ["## Beyond the paper", "",
             "Results the paper does not show, not judged against it: tubes of other sizes, the object "
-            "against the wall, and foams of many films.", ""] + body
+            "against the wall, foams of many films, spheroids of other aspect ratios and contact angles other "
+            "than 90° (the last two are next steps the paper's conclusions name).", ""] + body

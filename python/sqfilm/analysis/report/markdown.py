@@ -105,6 +105,12 @@ FIGURE_CAPTIONS = {
     "foam_foam_short": "Foam of short bubbles: the vertical force of each film and of all films together "
                        "(shaded: two films attached).",
     "foam_films": "Foam: the films around one object.",
+    "aspect_aspect_forces": "Aspect ratio: |Fn_z| just after attachment and just before detachment, and the heights "
+                            "of attachment and detachment, versus c/a for spheroids of one volume, axis vertical "
+                            "and horizontal (not in the paper).",
+    "aspect_aspect_orientation": "Aspect ratio: the angle between the axis and the vertical at the end of the fall "
+                                 "of the tilted starts versus c/a (0: axis vertical, π/2: horizontal; not in the paper).",
+    "aspect_films": "Aspect ratio: the film around one spheroid, coloured by height.",
     "wetting_wetting": "Contact angle: the largest upward forces, and the heights of attachment and detachment, "
                        "versus the contact angle on the object (sphere and flat λ = 10 cube; not in the paper).",
     "wetting_films": "Contact angle: the film around one object at a contact angle other than 90°.",
@@ -233,6 +239,7 @@ def write_report(root: Union[str, Path], out_md: Union[str, Path], figures_dir: 
     titles = {"shape": "Variation of shape (§3.1)", "orientation": "Variation of initial orientation (§3.2)",
               "position": "Variation of initial position (§3.3)", "random": "Random orientations (Monte Carlo)",
               "tube": "Tubes of other sizes (beyond the paper)", "foam": "Bamboo foams (beyond the paper)",
+              "aspect": "Spheroids of other aspect ratios (beyond the paper)",
               "wetting": "Contact angle on the object (beyond the paper)"}
     if not any(p.suffix == ".png" for ps in figures.values() for p in ps):
         lines.append("No figure could be drawn (no run has trajectory rows yet).")

@@ -300,7 +300,7 @@ def test_wetting_passage_follows_the_status(root, markdown_table):
     summary = [line for line in lines if line.startswith(f"- {held.labels['object']} (weight ")]
     assert len(summary) == 1
     assert (f"still held by it when the run ended at θ = {held.labels['contact_angle_deg']}; "
-            f"the run failed at θ = {failed.labels['contact_angle_deg']}.") in summary[0]
+            f"the run ended without passing or being held at θ = {failed.labels['contact_angle_deg']}.") in summary[0]
 
 
 def test_report_on_a_subset_marks_the_rest_not_run(root, tmp_path):

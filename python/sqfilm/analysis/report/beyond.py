@@ -247,7 +247,7 @@ def _wetting_lines(res: Results) -> List[str]:
                          f"{_f(float(r.value('attach_z')))} | {_f(float(r.value('detach_z')))} | {_cell(_passage(r)[1])} |")
     lines.append("")
     words = {"passes": "passes the film", "held": "still held by it when the run ended",
-             "failed": "the run failed"}
+             "failed": "the run ended without passing or being held"}
     for name, pts in by_object.items():
         outcomes: dict = {}
         for deg, r in sorted(pts, key=lambda p: p[0]):

@@ -50,8 +50,10 @@ APPENDED = {
     # 18 runs: one that passes the film
     ".venv/bin/sqfilm sweep wetting --out study/wetting": SMALL + ["--select", "sphere_theta060", "--workers", "1"],
     ".venv/bin/sqfilm equilibrium --lam 2 --axes 0.7,0.7,1.4 --theta0 pi/6 --z0 4.5": ["--edge", "0.25"],
-    # 27 runs: the sphere of the study
-    ".venv/bin/sqfilm sweep aspect --out study/aspect": SMALL + ["--select", "aspect1.00_vertical", "--workers", "1"],
+    # 27 runs: the sphere of the study, on a mesh fine enough for the study's flattest spheroid
+    # (every semi-axis at least 2 edges: c = 0.30 at c/a = 0.25), which is checked before one is picked
+    ".venv/bin/sqfilm sweep aspect --out study/aspect": ["--edge", "0.14", "--epsilon", "0.01", "--select",
+                                                          "aspect1.00_vertical", "--workers", "1"],
 }
 
 #: README commands not run here, and why.

@@ -90,6 +90,21 @@ def test_the_wetting_study_spans_30_to_150_degrees():
         r.cfg.check_fall_start()
 
 
+@pytest.mark.parametrize("kind", ["tube", "foam"])
+def test_falls_through_taller_tubes_get_proportionally_more_steps(kind):
+    """A tube of several bubbles is a longer fall: every run of the tube and foam studies has at
+    least max_steps * h / h_base steps (the base's budget is for its own height), and a base's own
+    max_steps is never lowered; the six-film foam's 35 r_s tube gets 3.5 times the paper's 5000."""
+    base = sqfilm.Config(max_steps=4000)
+    runs = runs_of(kind, base, n=3)
+    for r in runs:
+        assert r.cfg.max_steps >= base.max_steps * r.cfg.h / base.h - 1, r.name
+        assert r.cfg.max_steps >= base.max_steps, r.name
+    if kind == "foam":
+        six = [r for r in runs_of(kind, sqfilm.Config(), n=1) if r.cfg.films == 6]
+        assert six and all(r.cfg.max_steps == 17500 for r in six)
+
+
 def test_named_orientations_have_the_spec_alphas():
     """flat (pi/2, pi/2, 0), diagonal (pi/2, pi/4, pi/4), rotated all arccos(1/sqrt 3), to 1e-12."""
     by_name = {r.name: r.cfg for r in runs_of("orientation", sqfilm.Config())}

@@ -177,7 +177,10 @@ def tube(base: Config, r_c: float, bubble_length: float, films: int = 1) -> Conf
         The config in that tube.
     """
     h = (films + 1) * bubble_length
-    return base.replace(r_c=r_c, films=films, bubble_length=bubble_length, h=h,
+    # The fall is as long as the tube: the base's step budget is for its own height, so a taller
+    # tube gets proportionally more steps (six films of bubbles of 5 take 3.5 times the paper's).
+    max_steps = max(base.max_steps, int(math.ceil(base.max_steps * h / base.h)))
+    return base.replace(r_c=r_c, films=films, bubble_length=bubble_length, h=h, max_steps=max_steps,
                         z0=round(default_start(films, h, base.object_reach), 6))
 
 

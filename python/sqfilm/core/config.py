@@ -818,11 +818,8 @@ class Config:
         if self.paper_object:
             q = self.lam / (self.lam - 1.0)
             support = self.r_s * np.sum(w**q, axis=0) ** (1.0 / q)
-        else:  # the nested dual norm (sqfilm.core.shape.superellipsoid_support), for every direction at once
-            (sa, sb, sc), lh, lv = self.shape
-            eh, ev = lh / (lh - 1.0), lv / (lv - 1.0)
-            horizontal = ((sa * w[0]) ** eh + (sb * w[1]) ** eh) ** (1.0 / eh)
-            support = (horizontal**ev + (sc * w[2]) ** ev) ** (1.0 / ev)
+        else:
+            support = superellipsoid_support(*self.shape, w.T)
         return float(np.max(self.x0 * u[0] + self.y0 * u[1] + support))
 
     def initial_rotation(self) -> np.ndarray:

@@ -59,23 +59,18 @@ def superellipsoid_F(p, axes: Sequence[float], lam_h: float, lam_v: float) -> np
         F(p).
     """
     q = np.abs(np.asarray(p, dtype=float)) / np.asarray(axes, dtype=float)
-
-    def two(x, y, e):
-        m = np.maximum(x, y)
-        safe = np.where(m > 0, m, 1.0)
-        return np.where(m > 0, safe * ((x / safe) ** e + (y / safe) ** e) ** (1.0 / e), 0.0)
-
-    return two(two(q[..., 0], q[..., 1], lam_h), q[..., 2], lam_v)
+    return _norm2(_norm2(q[..., 0], q[..., 1], lam_h), q[..., 2], lam_v)
 
 
-def _norm2(x: float, y: float, q: float) -> float:
-    m = max(x, y)
-    if m == 0.0:
-        return 0.0
-    return m * ((x / m) ** q + (y / m) ** q) ** (1.0 / q)
+def _norm2(x, y, e):
+    """``(x^e + y^e)^(1/e)`` of non-negative x, y (elementwise), scaled by the larger so that the
+    powers neither overflow nor underflow."""
+    m = np.maximum(x, y)
+    safe = np.where(m > 0, m, 1.0)
+    return np.where(m > 0, safe * ((x / safe) ** e + (y / safe) ** e) ** (1.0 / e), 0.0)
 
 
-def superellipsoid_support(axes: Sequence[float], lam_h: float, lam_v: float, w: Sequence[float]) -> float:
+def superellipsoid_support(axes: Sequence[float], lam_h: float, lam_v: float, w):
     """``max w·p`` over the object in its body frame: the nested dual norm
     ``||( ||(a w1, b w2)||_{lh*}, c |w3| )||_{lv*}``, ``q* = q/(q−1)`` (Hölder level by level).
 
@@ -85,17 +80,19 @@ def superellipsoid_support(axes: Sequence[float], lam_h: float, lam_v: float, w:
         The semi-axes.
     lam_h, lam_v : float
         The exponents.
-    w : sequence of float
-        The direction in the body frame.
+    w : array_like, shape (..., 3)
+        Directions in the body frame.
 
     Returns
     -------
-    float
-        The support value.
+    float or ndarray, shape (...)
+        The support values (a float for one direction).
     """
     a, b, c = (float(v) for v in axes)
     eh, ev = lam_h / (lam_h - 1.0), lam_v / (lam_v - 1.0)
-    return _norm2(_norm2(a * abs(w[0]), b * abs(w[1]), eh), c * abs(w[2]), ev)
+    u = np.abs(np.asarray(w, dtype=float))
+    h = _norm2(_norm2(a * u[..., 0], b * u[..., 1], eh), c * u[..., 2], ev)
+    return float(h) if h.ndim == 0 else h
 
 
 def superellipsoid_reach(axes: Sequence[float], lam_h: float, lam_v: float) -> float:

@@ -39,6 +39,7 @@ from typing import Callable, Dict, List, Tuple
 import numpy as np
 
 from ..core.native import native
+from ..core.shape import superellipsoid_support
 
 __all__ = ["Body", "ContactOptions", "ContactStep", "TubeContact", "support_point", "wall_contact", "wall_contacts",
            "base_contact", "constrained_step", "CONTACT_KINDS"]
@@ -245,12 +246,10 @@ class Body:
             The support values [r_s].
         """
         W = np.abs(np.asarray(W, float))
-        a, b, c = self.axes
-        eh, ev = self.lam_h / (self.lam_h - 1.0), self.lam_v / (self.lam_v - 1.0)
         if self.lam:
-            return a * np.sum(W**eh, axis=0) ** (1.0 / eh)
-        horizontal = ((a * W[0]) ** eh + (b * W[1]) ** eh) ** (1.0 / eh)
-        return (horizontal**ev + (c * W[2]) ** ev) ** (1.0 / ev)
+            q = self.lam_h / (self.lam_h - 1.0)
+            return self.axes[0] * np.sum(W**q, axis=0) ** (1.0 / q)
+        return superellipsoid_support(self.axes, self.lam_h, self.lam_v, W.T)
 
     def support_point(self, R, v) -> Tuple[float, np.ndarray]:
         """``(h, p)``: the support function ``h(v) = max over the object of v·(x − c)`` and the

@@ -440,9 +440,21 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     st = continue_to_pose(f, centre, R, o, o.continuation, rep);
     last = nullptr;
   }
-  if (failed() && o.fallback.fixed_mesh) {
-    const Film before = f;
+  const auto absorb = [&](const SolveReport& r) {
+    rep.iterations += r.iterations;
+    rep.gradient_evaluations += r.gradient_evaluations;
+    rep.sweeps += r.sweeps;
+    rep.upkeeps += r.upkeeps;
+    rep.residual = r.residual;
+    last = nullptr;
+  };
+  const auto at_pose = [&] {
     if (f.object().centre() != centre || f.object().rotation() != R) f.set_object_pose(centre, R);
+  };
+  // Newton on the mesh as it stands; a failure leaves the film as it found it.
+  const auto fixed_mesh_newton = [&] {
+    const Film before = f;
+    at_pose();
     rep.strategy = Strategy::FixedMesh;
     SolverOptions fixed = o;
     fixed.upkeep = false;
@@ -450,17 +462,14 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     detail::SolveWorkspace fixed_ws;
     SolveReport fixed_rep;
     st = detail::run_sweeps(f, fixed, fixed_ws, fixed_rep);
-    rep.iterations += fixed_rep.iterations;
-    rep.gradient_evaluations += fixed_rep.gradient_evaluations;
-    rep.sweeps += fixed_rep.sweeps;
-    rep.residual = fixed_rep.residual;
-    if (failed()) f = before;  // the descent flow starts from the last converged film
-    last = nullptr;
-  }
+    absorb(fixed_rep);
+    if (failed()) f = before;
+  };
+  if (failed() && o.fallback.fixed_mesh) fixed_mesh_newton();
   if (failed() && o.fallback.descent_flow) {
     // No attached equilibrium within reach: follow the descent at this pose and see whether the
     // contact loop collapses over the object (detachment) or settles.
-    if (f.object().centre() != centre || f.object().rotation() != R) f.set_object_pose(centre, R);
+    at_pose();
     rep.strategy = Strategy::DescentFlow;
     SolverOptions flow = o;
     flow.method = Method::Gradient;
@@ -468,12 +477,10 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     detail::SolveWorkspace flow_ws;
     SolveReport flow_rep;
     st = detail::run_sweeps(f, flow, flow_ws, flow_rep);
-    rep.iterations += flow_rep.iterations;
-    rep.gradient_evaluations += flow_rep.gradient_evaluations;
-    rep.sweeps += flow_rep.sweeps;
-    rep.upkeeps += flow_rep.upkeeps;
-    rep.residual = flow_rep.residual;
-    last = nullptr;
+    absorb(flow_rep);
+    // A film pinched between the object and the tube's base or wall descends slowly and may end
+    // the flow neither settled nor collapsed: where the flow has brought it, Newton may finish.
+    if (failed() && o.fallback.fixed_mesh) fixed_mesh_newton();
   }
   detail::finish_report(f, st, rep, t0, last);
   return rep;

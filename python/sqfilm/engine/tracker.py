@@ -289,17 +289,6 @@ class FilmTracker:
             report = self.film.equilibrate(self.solver_options())
         iterations += report.iterations
         evaluations += report.gradient_evaluations
-        if self.state is FilmState.ATTACHED and report.status not in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
-            # The core's ladder ends with a descent flow of a few thousand iterations, enough for a
-            # film that leaves a free object. A film pinched between the object and the tube's base
-            # or wall descends much more slowly: where the flow has brought it, Newton on its mesh as
-            # it stands may finish; else follow the flow further before calling the step failed.
-            for options in (self.fixed_mesh_options(), self._flow_options()):
-                report = self.film.equilibrate(options)
-                iterations += report.iterations
-                evaluations += report.gradient_evaluations
-                if report.status in (C.SolveStatus.converged, C.SolveStatus.loop_collapsed):
-                    break
         if self.state is FilmState.ATTACHED and report.status == C.SolveStatus.loop_collapsed:
             self.film = self.film.closed()
             self.state = FilmState.BELOW

@@ -54,7 +54,9 @@ struct FallbackOptions {
   // Newton at the new pose on the mesh as it stands (no upkeep, every iteration in one sweep).
   // Near detachment, and more so with the object against the tube wall, the contact loop runs
   // fast over the object and the remeshing between sweeps can keep moving the discrete
-  // equilibrium by more than the sweep tolerance, where the mesh itself is good.
+  // equilibrium by more than the sweep tolerance, where the mesh itself is good.  Tried again
+  // after a descent flow that ends neither settled nor collapsed (a film pinched against the
+  // tube's base or wall descends slowly), from where the flow brought the film.
   bool fixed_mesh = true;
   // Descent flow at the new pose: the gradient method until it converges or the contact loop
   // collapses (the attached state is gone: detachment).

@@ -228,6 +228,25 @@ def _row_value(name: str, value: Any, fields: Mapping[str, Field] = FIELDS) -> n
     return a.astype(dtype)
 
 
+class _RowWriter:
+    """Writes row n of one trajectory dataset through h5py's low-level calls. ``ds[n] = value``
+    builds a selection from Python objects on every call, ~0.1 ms, which made the writes of a row
+    cost more than a warm equilibrium of a coarse film; the hyperslab here is one C call."""
+
+    __slots__ = ("_id", "_row", "_memory", "_dtype")
+
+    def __init__(self, ds) -> None:
+        self._id = ds.id
+        self._row = (1,) + tuple(ds.shape[1:])
+        self._memory = h5py.h5s.create_simple(self._row)
+        self._dtype = ds.dtype
+
+    def write(self, n: int, value: np.ndarray) -> None:
+        space = self._id.get_space()
+        space.select_hyperslab((n,) + (0,) * (len(self._row) - 1), self._row)
+        self._id.write(self._memory, space, np.ascontiguousarray(value, dtype=self._dtype).reshape(self._row))
+
+
 # ---------------------------------------------------------------------- room allocated beforehand
 def _early_dcpl():
     """Dataset creation properties that allocate every chunk when the extent is set (at creation
@@ -337,6 +356,37 @@ def _slot_room_of(group, attrs: Mapping[str, Any] = _SLOT_ATTRS) -> Optional[tup
         return None
 
 
+def _write_rows(dsid, a: np.ndarray) -> None:
+    """Write ``a`` over the first len(a) rows of the dataset ``dsid`` (low level, see _RowWriter)."""
+    if not len(a):
+        return
+    space = dsid.get_space()
+    space.select_hyperslab((0,) * a.ndim, a.shape)
+    dsid.write(h5py.h5s.create_simple(a.shape), space, np.ascontiguousarray(a))
+
+
+class _SlotFilm:
+    """One film's group of a checkpoint slot with its datasets and fixed-size attributes kept
+    open, and the version it holds (remembered, not read back: only this writer changes it)."""
+
+    def __init__(self, group, attrs: Mapping[str, Any]) -> None:
+        self._datasets = {name: group[name].id for name in _FILM_DATASETS}
+        self._dtypes = {name: group[name].dtype for name in _FILM_DATASETS}
+        self._attrs = {name: h5py.h5a.open(group.id, name.encode()) for name in attrs if name != "step"}
+        self.version = bytes(group.attrs["version"])
+
+    def write_rows(self, name: str, a: np.ndarray) -> None:
+        _write_rows(self._datasets[name], np.asarray(a, dtype=self._dtypes[name]))
+
+    def write_attrs(self, **values: Any) -> None:
+        for name, value in values.items():
+            self._attrs[name].write(np.asarray(value))
+
+    def write_version(self, version: bytes) -> None:
+        self._attrs["version"].write(np.asarray(version, dtype=_VERSION_DTYPE))
+        self.version = version
+
+
 class TrajectoryWriter:
     """Writes a trajectory file row by row (see the module docstring for the layout and for how
     every change of the file survives a kill).
@@ -402,10 +452,8 @@ class TrajectoryWriter:
         self._target = self.path  # the file written (a symbolic link's target)
         self._file: Optional[h5py.File] = None
         self._lock: Optional[FileLock] = None
-        self._datasets: Optional[dict] = None
-        self._valid_rows: list = []  # the valid_rows attributes of the row datasets, open for writing in place
         self._capacity = 0
-        self._slots: dict = {}  # (slot name, film) -> the (vertices, faces) room it was checked to have
+        self._forget_handles()
 
     @classmethod
     def reopen(cls, path: Union[str, Path], cfg: Any = None, lock: Optional[FileLock] = None) -> "TrajectoryWriter":
@@ -522,9 +570,18 @@ class TrajectoryWriter:
 
     def _open(self) -> None:
         self._file = h5py.File(self._target, "r+", locking=False)
-        self._datasets = None
+        self._forget_handles()
         self._capacity = int(self._file["trajectory"]["step"].shape[0])
-        self._slots = {}
+
+    def _forget_handles(self) -> None:
+        """Drop what is kept open or remembered about the file between steps (its version is
+        replaced whenever its structure changes)."""
+        self._datasets: Optional[dict] = None
+        self._row_writers: dict = {}  # field -> _RowWriter of its dataset
+        self._valid_rows: list = []  # the valid_rows attributes of the row datasets, open for writing in place
+        self._n_rows_attr = None
+        self._slots: dict = {}  # (slot name, film) -> the (vertices, faces) room it was checked to have
+        self._slot_films: dict = {}  # (slot name, film) -> _SlotFilm, its group and attributes kept open
 
     def _replace(self, change: Callable[[h5py.File], None], final: bool = False) -> None:
         """Change the file's structure atomically: apply ``change`` to a copy, rename it over the
@@ -548,7 +605,7 @@ class TrajectoryWriter:
                 if self._file is not None:
                     self._file.close()  # the old version: no longer the file's
                     self._file = None
-                self._datasets = None
+                self._forget_handles()
                 if old is not None:
                     old.release()
         finally:
@@ -606,23 +663,26 @@ class TrajectoryWriter:
             capacity = max(2 * self._capacity, n + 1)
             self._replace(lambda g: _rows_room(g["trajectory"], n, capacity, fields))
         f = self._file
-        datasets = self._row_datasets(f["trajectory"])
-        for name, ds in datasets.items():
-            ds[n] = values[name]
+        if self._datasets is None:
+            self._row_datasets(f["trajectory"])
+        for name, writer in self._row_writers.items():
+            writer.write(n, values[name])
         f.flush()  # the row on disk before the count that makes it part of the file
         count = np.array(n + 1, dtype=np.int64)
         for attribute in self._valid_rows:  # in place, through handles kept open (h5py's attrs cost 0.1 ms each)
             attribute.write(count)
-        f["trajectory"].attrs.modify("n_rows", np.int64(n + 1))
+        self._n_rows_attr.write(count)
         f.flush()
         self.n_rows = n + 1
 
     def _row_datasets(self, traj) -> dict:
-        """The trajectory datasets by name, kept between rows (an h5py lookup by name costs more
-        than the write of a row)."""
+        """The trajectory datasets by name, kept between rows with their row writers and the
+        attributes that count the rows (an h5py lookup by name costs more than the write of a row)."""
         if self._datasets is None:
             self._datasets = {name: traj[name] for name in self.fields}
+            self._row_writers = {name: _RowWriter(ds) for name, ds in self._datasets.items()}
             self._valid_rows = [h5py.h5a.open(ds.id, VALID_ROWS.encode()) for ds in self._datasets.values()]
+            self._n_rows_attr = h5py.h5a.open(traj.id, b"n_rows")
         return self._datasets
 
     def event(self, kind: str, step: int, film: int = 0) -> None:
@@ -764,12 +824,15 @@ class TrajectoryWriter:
             return slot if single else slot[f"film{k}"]
 
         film_attrs = _SLOT_ATTRS if single else _FILM_ATTRS
+        # Every film of the slot already checked in this version of the file: its structure is
+        # known, nothing needs to be looked up.
+        known = all((name, k) in self._slots for k in range(len(checked)))
         rooms = {}
         grow = []
-        slot_ok = "checkpoint" in f and name in f["checkpoint"] and (
+        slot_ok = known or ("checkpoint" in f and name in f["checkpoint"] and (
             single or ("step" in f["checkpoint"][name].attrs and
                        f["checkpoint"][name].attrs.get_id("step").dtype == np.dtype(np.int64) and
-                       not any(n in f["checkpoint"][name] for n in _MESH)))
+                       not any(n in f["checkpoint"][name] for n in _MESH))))
         for k, (v, t, *_rest, (loop, _, _)) in enumerate(checked):
             room = self._slots.get((name, k))
             if room is None and slot_ok and (single or f"film{k}" in f["checkpoint"][name]):
@@ -796,30 +859,30 @@ class TrajectoryWriter:
             f = self._file
         for k in rooms:
             self._slots[(name, k)] = rooms[k]
-        slot = f["checkpoint"][name]
-        slot.attrs.modify("step", np.int64(-1))
+        step_attr = self._slot_films.get((name, None))
+        if step_attr is None:
+            step_attr = self._slot_films[(name, None)] = h5py.h5a.open(f["checkpoint"][name].id, b"step")
+        step_attr.write(np.array(-1, dtype=np.int64))
         f.flush()  # invalid on disk before its films are overwritten
         for k, (v, t, g, state_bytes, version_bytes, dp, object_below, (loop, cone_volume, rebases)) in \
                 enumerate(checked):
-            group = group_of(f, k)
-            if version_bytes and bytes(group.attrs["version"]) == version_bytes:
+            film = self._slot_films.get((name, k))
+            if film is None:
+                film = self._slot_films[(name, k)] = _SlotFilm(group_of(f, k), film_attrs)
+            if version_bytes and film.version == version_bytes:
                 continue  # the slot holds this film as it is
-            group["vertices"][: len(v)] = v
-            group["faces"][: len(t)] = t
-            group["tags"][: len(g)] = g
-            group.attrs.modify("n_vertices", np.int64(len(v)))
-            group.attrs.modify("n_faces", np.int64(len(t)))
-            group.attrs.modify("state", np.asarray(state_bytes, dtype=_STATE_DTYPE))
-            group.attrs.modify("dp", np.float64(dp))
-            group.attrs.modify("object_below", np.bool_(object_below))
+            film.write_rows("vertices", v)
+            film.write_rows("faces", t)
+            film.write_rows("tags", g)
             if len(loop):
-                group["cone_loop"][: len(loop)] = loop
-            group.attrs.modify("n_cone_loop", np.int64(len(loop)))
-            group.attrs.modify("cone_volume", np.float64(cone_volume))
-            group.attrs.modify("cone_rebases", np.int64(rebases))
-            group.attrs.modify("version", np.asarray(version_bytes, dtype=_VERSION_DTYPE))
+                film.write_rows("cone_loop", loop)
+            film.write_attrs(n_vertices=np.int64(len(v)), n_faces=np.int64(len(t)),
+                             state=np.asarray(state_bytes, dtype=_STATE_DTYPE), dp=np.float64(dp),
+                             object_below=np.bool_(object_below), n_cone_loop=np.int64(len(loop)),
+                             cone_volume=np.float64(cone_volume), cone_rebases=np.int64(rebases))
+            film.write_version(version_bytes)
         f.flush()  # the films on disk before the step that makes the slot valid
-        slot.attrs.modify("step", np.int64(step))
+        step_attr.write(np.array(step, dtype=np.int64))
         f.flush()
 
     def close(self, status: str) -> None:
@@ -867,8 +930,7 @@ class TrajectoryWriter:
                 self._file = None
             if self._lock is not None:
                 self._lock.release()
-            self._datasets = None
-            self._valid_rows = []
+            self._forget_handles()
 
     # ------------------------------------------------------------------ context manager
     def __enter__(self) -> "TrajectoryWriter":

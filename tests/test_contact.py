@@ -231,3 +231,47 @@ def test_a_cube_pressed_into_the_wall_and_the_base_at_once_is_held_off_both():
             if st.reactions[kind] > 0:
                 assert gap <= D_C + 1e-9, (kind, gap)
         assert st.force[2] >= 0 and st.force @ u <= 0
+
+
+def _pinches(film):
+    """Edges inside the film joining a vertex of the object's loop to one of the wall's (tags 2
+    and 1): the film cut through between them."""
+    tags = np.asarray(film.tags)
+    F = np.asarray(film.faces)
+    edges = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    unique, count = np.unique(edges, axis=0, return_counts=True)
+    inner = unique[count == 2]  # an edge of two faces is inside the film
+    t = np.sort(tags[inner], axis=1)
+    return int(np.sum((t[:, 0] == 1) & (t[:, 1] == 2)))
+
+
+@pytest.mark.parametrize("tilt", [0.2, 0.7])
+def test_a_tilted_cube_against_the_wall_attaches_from_scratch(tilt):
+    """The flat lam = 10 cube tilted by `tilt` about y (as it leaves a film it slid down the wall
+    with), held d_c from the wall, its lowest corner d_c/2 above the flat film: where it meets the
+    next film of a foam. The attached state there exists (it is reached from the centred one) and
+    the film runs between the object and the wall all along, closer than an edge: turning the
+    object at the wall swept its corners through that film, and remeshing it pinched the film to
+    an edge. From scratch at the default edge: converged at the pose itself, a valid mesh, no edge
+    across the gap."""
+    from sqfilm.core import equilibria
+
+    cfg = sqfilm.Config(lam=10)
+    R = rotation_zyx(0.0, tilt, 0.0)
+    C = native()
+
+    def gap(x):  # the object's gap to the wall at (x, 0, 6)
+        return cfg.r_c - C.SuperQuadric(10, 1.0, np.array([x, 0.0, 6.0]), R).max_radius()
+
+    lo, hi = 0.0, 3.0
+    for _ in range(60):  # the x at which the gap is d_c
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if gap(mid) > cfg.d_c else (lo, mid)
+    z = 6.0 - (C.SuperQuadric(10, 1.0, np.array([lo, 0.0, 6.0]), R).z_min() - 0.5 * cfg.h) + 0.5 * cfg.d_c
+    obj = equilibria.make_object(cfg, np.array([lo, 0.0, z]), R)
+    film, report = equilibria.build_film(cfg, obj, attached=True)
+    assert report.status == C.SolveStatus.converged, report.reason
+    assert np.array_equal(np.asarray(film.object.centre), obj.centre) and np.array_equal(np.asarray(film.object.R), R)
+    film.validate()
+    assert _pinches(film) == 0
+    assert cfg.r_c - film.object.max_radius() == pytest.approx(cfg.d_c, abs=1e-9)

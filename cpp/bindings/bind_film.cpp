@@ -106,7 +106,9 @@ void bind_film(py::module_& m) {
       .def_readwrite("max_step_iterations", &ContinuationOptions::max_step_iterations)
       .def_readwrite("start_slope", &ContinuationOptions::start_slope)
       .def_readwrite("start_smoothing", &ContinuationOptions::start_smoothing)
-      .def_readwrite("coarse_edge", &ContinuationOptions::coarse_edge);
+      .def_readwrite("coarse_edge", &ContinuationOptions::coarse_edge)
+      .def_readwrite("wall_clearance", &ContinuationOptions::wall_clearance)
+      .def_readwrite("finish_attempts", &ContinuationOptions::finish_attempts);
   py::class_<FallbackOptions>(m, "FallbackOptions", "the ladder equilibrate_at climbs when a warm solve fails")
       .def(py::init<>())
       .def_readwrite("substeps", &FallbackOptions::substeps)

@@ -145,3 +145,51 @@ TEST_CASE("set_positions refuses a wrong number of rows", "[film]") {
   f.set_positions(X);
   CHECK(f.X() == X);
 }
+
+namespace {
+
+// Interior edges whose two ends lie on different boundary loops: the film pinched to nothing
+// between the object and the wall there.
+int pinches(const Film& f) {
+  int n = 0;
+  for (Edge e : f.mesh().edges()) {
+    const Halfedge h = HalfedgeMesh::halfedge(e);
+    const VertexTag a = f.tag(f.mesh().tail(h)), b = f.tag(f.mesh().head(h));
+    n += !f.mesh().is_boundary(e) && a != VertexTag::Interior && b != VertexTag::Interior && a != b;
+  }
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("the upkeep never pinches the film between an object and a wall closer than an edge", "[film][upkeep]") {
+  // The sphere (r_s = 1) in a tube of radius 1.05: the film is an annulus 0.05 wide, three rings
+  // (object, interior, wall) of N = 24 vertices, its radial edges 0.025 long against a target
+  // edge of 0.16. Collapsing an interior vertex onto the object or the wall would join the two
+  // loops by an edge; splitting that edge would bring the vertex back at the next upkeep, and so
+  // on (the solver then never gets a mesh the upkeep leaves alone). Every upkeep must keep the
+  // loops apart.
+  const double rc = 1.05;
+  const int N = 24;
+  const SuperQuadric sq(2, 1.0, Vec3(0.0, 0.0, 5.0), Mat3::Identity());
+  RowMatX3d X(3 * N, 3);
+  std::vector<VertexTag> tags(3 * N, VertexTag::Interior);
+  for (int i = 0; i < N; ++i)
+    for (int k = 0; k < 3; ++k) {
+      X.row(k * N + i) = (Vec3(0.0, 0.0, 5.0) + (1.0 + 0.5 * k * (rc - 1.0)) * fixtures::direction(i, N)).transpose();
+      tags[k * N + i] = k == 0 ? VertexTag::Object : k == 2 ? VertexTag::Wall : VertexTag::Interior;
+    }
+  std::vector<std::array<int, 3>> faces;
+  fixtures::band(faces, 0, N, N);
+  fixtures::band(faces, N, 2 * N, N);
+  const Cylinder wall{rc, 10.0};
+  const double volume = 0.5 * (M_PI * rc * rc * 10.0 - sq.volume());
+  Film f(HalfedgeMesh(fixtures::face_array(faces), 3 * N), X, tags, wall, sq, volume, Sizing{0.16, 0.4, 0.3});
+  REQUIRE(pinches(f) == 0);
+  for (int pass = 0; pass < 4; ++pass) {
+    upkeep(f, UpkeepOptions());
+    REQUIRE_NOTHROW(f.validate(1e-12));
+    check_in_step(f);
+    CHECK(pinches(f) == 0);
+  }
+}

@@ -309,6 +309,8 @@ class ContinuationOptions:
     start_slope: float
     start_smoothing: int
     coarse_edge: float
+    wall_clearance: float
+    finish_attempts: int
     def __init__(self) -> None: ...
 
 class FallbackOptions:

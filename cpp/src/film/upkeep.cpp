@@ -105,6 +105,18 @@ bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& kee
   return true;
 }
 
+// True if collapsing b into the boundary vertex a would join a by an interior edge to a vertex of
+// another boundary loop: the film pinched between the object and the wall, where they are closer
+// than an edge.  The split of that edge and this collapse would undo each other, upkeep after upkeep.
+bool joins_other_loop(const Remesher& r, Vertex a, Vertex b, std::vector<Halfedge>& ring) {
+  r.m.outgoing(b, ring);
+  for (Halfedge g : ring) {
+    const Vertex x = r.m.head(g);
+    if (x != a && !r.interior(x) && r.tags[x] != r.tags[a]) return true;
+  }
+  return false;
+}
+
 // Collapses every edge shorter than collapse_ratio times its target, shortest (relative) first.
 // The interior end goes (boundary vertices stay on their surfaces); an edge of two boundary
 // vertices collapses only along its own loop, to its midpoint projected onto the surface; an edge
@@ -133,6 +145,7 @@ int collapse_short_edges(Remesher& r, const UpkeepOptions& opt) {
     }
     if (!r.interior(a) && !r.interior(b) && (r.tags[a] != r.tags[b] || !m.is_boundary(e))) continue;
     if (!m.collapse_ok(h)) continue;
+    if (!r.interior(a) && joins_other_loop(r, a, b, ring)) continue;
     Vec3 keep = r.X[a];
     if (r.interior(a)) keep = 0.5 * (r.X[a] + r.X[b]);
     else if (!r.interior(b)) keep = r.project(r.tags[a], 0.5 * (r.X[a] + r.X[b]));

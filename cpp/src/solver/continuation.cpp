@@ -92,6 +92,31 @@ double flat_band(const SuperQuadric& sq, double slope) {
   return lo;
 }
 
+// Where the object, above `start` and turning on the geodesic from R0 to R1, keeps `clearance`
+// from the wall: `start` itself if it does, else moved horizontally towards the axis (bisection on
+// the fraction of its distance kept; the axis if even there it does not).
+Vec3 turning_centre(const Cylinder& wall, const SuperQuadric& object, const Vec3& start, const Mat3& R0,
+                    const Mat3& R1, double clearance) {
+  constexpr int samples = 16;  // the corners' path between samples bulges by < 1 - cos(pi/32) of its radius
+  const auto clears = [&](double k) {
+    const Vec3 c(k * start.x(), k * start.y(), start.z());
+    for (int i = 0; i <= samples; ++i) {
+      Vec3 ignored;
+      Mat3 R;
+      pose_between(start, R0, start, R1, static_cast<double>(i) / samples, ignored, R);
+      if (object.moved(c, R).max_radius() > wall.radius - clearance) return false;
+    }
+    return true;
+  };
+  if (clears(1.0)) return start;
+  double lo = 0.0, hi = 1.0;
+  for (int it = 0; it < 30; ++it) {
+    const double m = 0.5 * (lo + hi);
+    (clears(m) ? lo : hi) = m;
+  }
+  return Vec3(lo * start.x(), lo * start.y(), start.z());
+}
+
 }  // namespace
 
 SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const SolverOptions& opt,
@@ -119,6 +144,7 @@ SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const Solv
   }
   double s = 0.0, ds = std::min(1.0, co.first_step / length);
   SolveStatus last_failure = SolveStatus::MaxIterations;
+  int finish = 0;  // the attempts made to finish a branch that would end (see below)
   while (s < 1.0) {
     const double s1 = std::min(1.0, s + ds);
     Vec3 c;
@@ -147,8 +173,25 @@ SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const Solv
     f = saved;
     last_failure = st;
     ds *= co.shrink;
-    if (ds * length < co.min_step)
-      return last_failure == SolveStatus::LoopCollapsed ? SolveStatus::LoopCollapsed : SolveStatus::BranchEnded;
+    if (ds * length < co.min_step) {
+      // Before the branch is declared ended, where the film is pinched between the object and the
+      // wall closer than an edge: there each remeshing between sweeps restarts Newton on a mesh
+      // whose angles no remeshing can open, which eats a step's budget.  The rest of the path is
+      // followed with twice the budget, then on the mesh as it stands; a branch that ends in
+      // both ends.
+      if (st == SolveStatus::LoopCollapsed || finish >= co.finish_attempts || !step_opt.upkeep)
+        return last_failure == SolveStatus::LoopCollapsed ? SolveStatus::LoopCollapsed : SolveStatus::BranchEnded;
+      ++finish;
+      for (SolverOptions* o : {&step_opt, &last_opt}) {
+        if (finish == 1) {
+          o->max_iterations = std::min(opt.max_iterations, 2 * o->max_iterations);
+        } else {
+          o->upkeep = false;
+          o->sweep_iterations = o->max_iterations;
+        }
+      }
+      ds = std::min(1.0, co.first_step / length);
+    }
   }
   return SolveStatus::Converged;
 }
@@ -252,7 +295,12 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
   const double mid = rest_height;
   const Mat3 R_start = symmetric_start_rotation(object.is_sphere() ? 2 : 0, object.rotation());
   const double band = flat_band(object.moved(Vec3(0.0, 0.0, mid), R_start), co.start_slope);
-  const Vec3 c_start(object.centre().x(), object.centre().y(), std::clamp(object.centre().z(), mid - band, mid + band));
+  const Vec3 above(object.centre().x(), object.centre().y(), std::clamp(object.centre().z(), mid - band, mid + band));
+  // Turning the object sweeps its far corners outwards: next to the wall (an object that slides
+  // along it) they would cut through the film between it and the wall.
+  const Vec3 c_start = (R_start - object.rotation()).norm() > 0.0
+                           ? turning_centre(wall, object, above, R_start, object.rotation(), co.wall_clearance)
+                           : above;
   const SuperQuadric start = object.moved(c_start, R_start);
   if (start.max_radius() >= wall.radius)
     throw Error("the object at (x0, y0) = (" + std::to_string(c_start.x()) + ", " + std::to_string(c_start.y()) +

@@ -24,6 +24,10 @@ struct ContinuationOptions {
   double slow_down = 0.7;  // after a hard step
   double shrink = 0.5;  // after a failed step
   int max_step_iterations = 12;  // Newton iterations of one step before it counts as failed
+  // A branch that would end (not by a collapse) is followed on from there: first with twice the
+  // iterations per step, then on the mesh as it stands (no upkeep); only a branch that ends in
+  // every attempt ends.  0: none, 1: the first, 2: both.
+  int finish_attempts = 2;
   // attached_by_continuation starts where the flat film meets the object within this much of a
   // right angle (the largest |n_z| of the object's normal along the cut).
   double start_slope = 0.05;
@@ -33,6 +37,10 @@ struct ContinuationOptions {
   // ... and follows the path on a mesh coarser by halvings of the edge, up to this edge near the
   // object, refining it at the pose (a finer sizing than this costs the path at its fine mesh).
   double coarse_edge = 0.08;
+  // ... and turns the object from its start rotation to its own where every rotation on the way
+  // keeps it this far from the tube wall [r_s]: nearer the axis than its target, if need be (an
+  // object sliding along the wall), and carries it out to its place with the rest of the path.
+  double wall_clearance = 0.25;
 };
 
 struct SolverOptions;
@@ -43,7 +51,8 @@ enum class SolveStatus;
 // straight line, the rotation on the geodesic, both at the same pace.  Each step's solve gets at
 // most min(opt.max_iterations, max_step_iterations) iterations.  Returns Converged at the
 // target, or BranchEnded (LoopCollapsed when the last failure was a collapse) when the step had
-// to shrink below min_step: the film is then the last converged one.  Adds its work to `rep`.
+// to shrink below min_step (after the attempts of co.finish_attempts to go on):
+// the film is then the last converged one.  Adds its work to `rep`.
 SolveStatus continue_to_pose(Film& film, const Vec3& centre, const Mat3& R, const SolverOptions& opt,
                              const ContinuationOptions& co, SolveReport& rep);
 
@@ -59,7 +68,9 @@ Mat3 symmetric_start_rotation(int lam, const Mat3& R);
 // its equator, z0 = rest_height; for a cube the band of its flat faces).  That film is an equilibrium
 // up to the volume, which one Newton step puts right by a small vertical shift (at z0 = rest_height:
 // half the object lies below it).  Then continuation (by Newton, whatever opt.method): the
-// rotation about the centre to R, then the centre to its target.  rep.status
+// rotation about the centre to R, then the centre to its target (where turning the object above
+// (x0, y0) would bring it within co.wall_clearance of the wall, the start and the turn are moved
+// towards the axis until it clears the wall all the way).  rep.status
 // is Converged at the target; otherwise the branch ended before it (no attached state there) and
 // the film is the last converged one on the way.
 // contact_angle: the film's (Film::contact_angle); away from pi/2 the start is first followed in

@@ -141,6 +141,33 @@ def test_free_films_follow_the_volume_bookkeeping(far_apart):
     assert np.allclose([r["Fn"] for r in rows], [r["film_Fn"].sum(axis=0) for r in rows], rtol=0, atol=1e-12)
 
 
+def test_a_settled_free_film_is_not_solved_again(far_apart):
+    """Along the same descent, a free film is solved only when something can change it: at the
+    first pose, at its attach and detach and until its closed film has converged. The object's
+    pose does not enter a free film's equilibrium (flat at its gas's height): the poses where a film
+    is left alone record the results of its last solve, forces exactly 0, and the solves of a
+    free film give the same area to 1e-12 (measured 2e-13)."""
+    cfg, poses, _ = far_apart
+    foam = FoamTracker(cfg)
+    foam.start(poses[0][0], poses[0][1])
+    solved_free, areas = np.zeros(cfg.films, int), [[] for _ in range(cfg.films)]
+    for c, R in poses:
+        step = foam.step(c, R)
+        assert step.converged
+        for rec in step.films:
+            if rec.state.value == "attached":
+                continue
+            r = rec.result
+            assert np.all(r.forces.Fn == 0.0) and np.all(r.forces.Fp == 0.0)
+            areas[rec.index].append(r.area)
+            solved_free[rec.index] += rec.solved
+    print("free-film solves per film:", solved_free.tolist(), "of", len(poses), "poses")
+    # the first pose; the detach and the few poses of the closed film settling; no others
+    assert np.all(solved_free <= 8), solved_free
+    for k in range(cfg.films):
+        assert np.ptp(areas[k]) < 1e-12 * max(areas[k])
+
+
 # ---------------------------------------------------------------------- two films at once
 SHORT = dict(lam=10, films=2, bubble_length=2.8, phi0=0.3, x0=0.4)
 

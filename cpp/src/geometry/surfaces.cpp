@@ -197,19 +197,25 @@ Vec3 SuperQuadric::project_radial(const Vec3& x) const {
 }
 
 Vec3 SuperQuadric::project(const Vec3& x) const {
-  Vec3 y = x;
-  double phi = level(y);
-  if (std::abs(phi) > 0.1 * s_) {
-    y = project_radial(y);
-    phi = level(y);
-  }
+  // Newton on phi along grad phi in the body frame, about the centre: in world coordinates the
+  // round-off of x - c grows with |x| (1e-15 s already at the paper's film height, 7e-15 s at
+  // z = 30 in a tall tube or a foam), so the tolerance 1e-15 s was never met and every
+  // projection ran its 50 iterations.
+  Vec3 q = body(x);
+  double phi = norm(q) - s_;
+  const auto radial = [&] {
+    const double N = norm(q);
+    q = N == 0.0 ? Vec3(0.0, 0.0, axes_[2]) : Vec3((s_ / N) * q);
+    phi = norm(q) - s_;
+  };
+  if (std::abs(phi) > 0.1 * s_) radial();
   for (int it = 0; it < 50 && std::abs(phi) > 1e-15 * s_; ++it) {
-    const Vec3 g = gradient(y);
-    y -= (phi / g.squaredNorm()) * g;
-    phi = level(y);
+    const Vec3 g = norm(q) == 0.0 ? Vec3::UnitZ() : norm_gradient(q);
+    q -= (phi / g.squaredNorm()) * g;
+    phi = norm(q) - s_;
   }
-  if (std::abs(phi) > 1e-13 * s_) y = project_radial(y);  // never leave a point off the surface
-  return y;
+  if (std::abs(phi) > 1e-13 * s_) radial();  // never leave a point off the surface
+  return c_ + R_ * q;
 }
 
 double SuperQuadric::normal_curvature(const Vec3& x, const Vec3& d) const {

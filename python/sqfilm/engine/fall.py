@@ -181,6 +181,7 @@ def _resume(path: Path, progress: bool, overrides: dict, lock: FileLock) -> Traj
     if checkpoint is not None and not detached and not complete:
         try:  # the films of the last step as they were: the resumed run continues the same meshes
             tracker.restore_checkpoints(checkpoint["films"], last["centre"], last["R"])
+            tracker.settle_from_row(last)
         except (ValueError, RuntimeError) as exc:
             raise RunFileError(f"{path} is damaged: its checkpoint of step {last_step} cannot be restored "
                                f"({' '.join(str(exc).split())})") from None

@@ -6,9 +6,9 @@
 on its own, and what the object feels is the sum over the films: forces, torques and the total
 area (the energy). Two films may hold the object at once when the bubbles are short.
 
-A free film far from the object is exactly flat at the height its gas gives and its mesh has
-nothing to adapt to (the target edge length is the far one all over it), so it is not solved
-again until the object comes within reach of it: a foam costs what its attached films cost.
+A free film is exactly flat at the height its gas gives, whatever the object's pose, as long as
+the object stays on one side of it; once solved to convergence in that state it is not solved
+again until the object comes within d_c of it: a foam costs what its attached films cost.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ class FilmRecord:
     result : StepResult
         Its equilibrium.
     solved : bool
-        Whether it was solved this step (False: a far free film, left as it was).
+        Whether it was solved this step (False: a settled free film, left as it was).
     """
 
     index: int
@@ -166,12 +166,7 @@ class FoamTracker:
         self.trackers = list(trackers) if trackers is not None else [FilmTracker(cfg, k) for k in range(cfg.films)]
         if len(self.trackers) != cfg.films:
             raise ValueError(f"a tube of {cfg.films} film(s) needs as many trackers, got {len(self.trackers)}")
-        # How far from a free film the object must be for the film's mesh to have nothing to adapt
-        # to: where the target edge length has grown to the far one, and two far edges more.
-        far = cfg.edge_far_value
-        self.reach = (far - cfg.edge) * cfg.grading / cfg.edge + 2.0 * far
         self._last: List[Optional[FilmRecord]] = [None] * cfg.films
-        self._far: List[bool] = [False] * cfg.films
         # what a checkpoint needs to tell a changed film from one left alone
         self._token = uuid.uuid4().hex
         self._changes = [0] * cfg.films
@@ -232,17 +227,20 @@ class FoamTracker:
             if t.film is None and obj.z_max() < t.spec.flat_below:
                 t.restore(FilmState.BELOW, centre, R)
 
-    def _distance(self, tracker: FilmTracker, obj) -> float:
-        """Distance between the object and a free film's plane (inf for a film still to build)."""
-        if tracker.film is None:
-            return float("inf")
-        if tracker.state is FilmState.ABOVE:
-            return obj.z_min() - tracker.spec.flat_above
-        return tracker.spec.flat_below - obj.z_max()
+    def _settled(self, k: int, obj) -> bool:
+        """Whether film ``k`` is free and was last solved to convergence in its state, with the
+        object not within reach of attaching it. Its equilibrium is then the flat film at its
+        bubbles' height, whatever the object's pose: the volume under a free film does not change
+        while the object stays on one side of it, and a free film exerts no force (its solves
+        return the same area to 1e-13 and forces of exactly 0). It is left as it is."""
+        t, last = self.trackers[k], self._last[k]
+        if t.state is FilmState.ATTACHED or last is None or last.state is not t.state or not last.result.converged:
+            return False
+        return not (t.state is FilmState.ABOVE and t.attach_due(obj))
 
     def step(self, centre, R) -> FoamStep:
-        """Every film at the object's next pose: each film near the object (or attached) is
-        solved, a free film far from it is left as it was.
+        """Every film at the object's next pose: each attached film (or one the object is
+        about to attach) is solved, a free film that has settled is left as it was.
 
         Parameters
         ----------
@@ -261,9 +259,8 @@ class FoamTracker:
         records: List[FilmRecord] = []
         events: List[Tuple[str, int]] = []
         for k, t in enumerate(self.trackers):
-            far = t.state is not FilmState.ATTACHED and self._distance(t, obj) > self.reach
             last = self._last[k]
-            if far and self._far[k] and last is not None and last.state is t.state:
+            if self._settled(k, obj):
                 res = replace(last.result, event=None, iterations=0, seconds=0.0, gradient_evaluations=0)
                 records.append(FilmRecord(k, t.state, last.height, res, solved=False))
                 continue
@@ -272,7 +269,6 @@ class FoamTracker:
             rec = FilmRecord(k, t.state, film_height(t.film), res, solved=True)
             records.append(rec)
             self._last[k] = rec
-            self._far[k] = far and t.state is not FilmState.ATTACHED
             if res.event:
                 events.append((res.event, k))
         return self._combine(records, events, time.perf_counter() - t0)
@@ -336,6 +332,34 @@ class FoamTracker:
         for k, (t, s) in enumerate(zip(self.trackers, states)):
             t.restore(s, centre, R)
             self._changes[k] += 1
+
+    def settle_from_row(self, row) -> None:
+        """Mark every restored free film as settled with the results the run recorded for it at
+        ``row``: the uninterrupted run leaves such a film as it is, so the resumed one must not
+        solve it again (its mesh would then follow the object's pose and part from the run's).
+
+        Parameters
+        ----------
+        row : mapping
+            The last recorded step (its per-film fields ``film_state``, ``film_height``,
+            ``film_area``, ``film_dp``, ``film_volume``, ``film_contact_length``, ``film_Fn``,
+            ``film_Fp``).
+        """
+        names = ("film_height", "film_area", "film_dp", "film_volume", "film_contact_length", "film_Fn", "film_Fp")
+        if any(name not in row for name in names):
+            return  # a file from before the per-film fields: its free films are solved once more
+        for k, t in enumerate(self.trackers):
+            if t.state is FilmState.ATTACHED or t.film is None:
+                continue
+            dp = float(row["film_dp"][k])
+            zero = np.zeros(3)
+            forces = FilmForces(Fn=np.array(row["film_Fn"][k], float), Fp=np.array(row["film_Fp"][k], float),
+                                taun=zero, taup=zero.copy(), dp=dp,
+                                contact_length=float(row["film_contact_length"][k]))
+            res = StepResult(attached=False, event=None, area=float(row["film_area"][k]), dp=dp,
+                             volume_lower=float(row["film_volume"][k]), forces=forces, iterations=0, seconds=0.0,
+                             converged=True, reason="converged")
+            self._last[k] = FilmRecord(k, t.state, float(row["film_height"][k]), res, solved=False)
 
     def restore_checkpoints(self, checkpoints: Sequence[dict], centre, R) -> None:
         """Every film from its saved mesh (see :meth:`FilmTracker.restore_checkpoint`).

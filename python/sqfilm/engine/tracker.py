@@ -234,6 +234,22 @@ class FilmTracker:
                                   f.tags, f.object_below, f.dp, f.cone_reference)
         self._canonical_film, self._canonical_faces = self.film, faces
 
+    def attach_due(self, obj) -> bool:
+        """Whether the object (at its pose) is within d_c of this free flat film from above: the
+        film attaches at the next step.
+
+        Parameters
+        ----------
+        obj : sqfilm._core.SuperQuadric
+            The object at its pose.
+
+        Returns
+        -------
+        bool
+            True if ``z_min - flat_above < d_c``.
+        """
+        return obj.z_min() - self.spec.flat_above < self.cfg.d_c
+
     def step(self, centre, R) -> StepResult:
         """Equilibrate the film with the object at a new pose, attaching or detaching it when due.
 
@@ -267,7 +283,7 @@ class FilmTracker:
                 self.film = self._free_film(obj, below=False)
             else:
                 self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
-            if obj.z_min() - self.spec.flat_above < cfg.d_c:
+            if self.attach_due(obj):
                 film, cont = equilibria.build_film(cfg, obj, attached=True, film=self.spec)
                 iterations += cont.iterations
                 if cont.status != C.SolveStatus.converged:

@@ -162,6 +162,17 @@ Vec3 SuperQuadric::norm_gradient(const Vec3& p) const {
   return g;
 }
 
+Vec3 SuperQuadric::norm_gradient_at(const Vec3& p, double N) const {
+  if (N == 0.0) return Vec3::UnitZ();
+  if (lam_ == 0) return s_ * nested(p.cwiseQuotient(axes_), lam_h_, lam_v_, false).g.cwiseQuotient(axes_);
+  Vec3 g;
+  for (int i = 0; i < 3; ++i) {
+    const double q = p[i] / N;
+    g[i] = q * ipow(q * q, lam_ / 2 - 1);  // q^(lam-1), sign of q
+  }
+  return g;
+}
+
 Mat3 SuperQuadric::norm_hessian(const Vec3& p) const {
   if (lam_ == 0) {
     const Vec3 d = axes_.cwiseInverse();
@@ -210,7 +221,7 @@ Vec3 SuperQuadric::project(const Vec3& x) const {
   };
   if (std::abs(phi) > 0.1 * s_) radial();
   for (int it = 0; it < 50 && std::abs(phi) > 1e-15 * s_; ++it) {
-    const Vec3 g = norm(q) == 0.0 ? Vec3::UnitZ() : norm_gradient(q);
+    const Vec3 g = norm_gradient_at(q, phi + s_);
     q -= (phi / g.squaredNorm()) * g;
     phi = norm(q) - s_;
   }

@@ -94,6 +94,9 @@ class SuperQuadric {
   double support(const Vec3& v) const;
 
  private:
+  // grad N at p given N = N(p) (e_z where N = 0, as gradient() gives): for the paper's family
+  // without a second power of the sum.
+  Vec3 norm_gradient_at(const Vec3& p, double N) const;
   int lam_ = 0;  // the paper's even exponent, 0 outside its family
   Vec3 axes_;
   double lam_h_, lam_v_;

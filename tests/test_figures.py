@@ -259,6 +259,21 @@ def test_verdicts_follow_the_data(root):
     assert all(v == "not run" for k, v in found.items() if k[0] in "OP")
 
 
+def test_report_states_each_films_part_where_two_hold_the_object(root):
+    """The short-bubble foam run (two films 2.5 apart) is held by both films at once; the report
+    gives the summed vertical film force at its largest and the two films' parts there, which add
+    up to it (the lower film may pull the other way, so a share of the sum would mean nothing)."""
+    from sqfilm.analysis.foam import double_attachment
+
+    res = report.Results(rundata.find_sweeps(root))
+    run = next(r for r in res.sweep("foam").runs if r.name == "short_flat10")
+    d = double_attachment(run)
+    assert d["steps"] > 0 and d["pairs"] == [(0, 1)]
+    assert d["upper"] + d["lower"] == pytest.approx(d["max_force"], rel=1e-12, abs=1e-12)
+    line = next(x for x in beyond_lines(res) if x.startswith("- short_flat10"))
+    assert f"upper film {d['upper']:.3f}, lower film {d['lower']:.3f}" in line, line
+
+
 def _wetting_rows(lines, markdown_table):
     header, *rows = markdown_table("\n".join(lines), "### Contact angles other than 90°")
     return [dict(zip(header, row)) for row in rows]

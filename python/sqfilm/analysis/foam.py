@@ -128,7 +128,8 @@ def double_attachment(run: RunData) -> dict:
     """How two films held a run's object at once: ``steps`` (the number of steps with two attached),
     ``z_range`` (z0 from the first to the last such step), ``pairs`` (the film pairs),
     ``max_force`` (the largest upward film force Fn_z + Fp_z summed over the films at such a step)
-    and ``share`` (the lower film's part of it there).
+    and ``upper``, ``lower`` (the upper and the lowest attached film's parts of it there: the two
+    may pull in opposite directions, so a share of the sum would say nothing).
 
     Parameters
     ----------
@@ -144,7 +145,7 @@ def double_attachment(run: RunData) -> dict:
     attached = t["film_state"] == FILM_STATE_CODES["attached"]
     both = np.flatnonzero(attached.sum(axis=1) >= 2)
     out = {"steps": int(len(both)), "z_range": (float("nan"), float("nan")), "pairs": [], "max_force": float("nan"),
-           "share": float("nan")}
+           "upper": float("nan"), "lower": float("nan")}
     if not len(both):
         return out
     z = np.asarray(t["centre"])[:, 2]
@@ -155,7 +156,7 @@ def double_attachment(run: RunData) -> dict:
     pair = np.flatnonzero(attached[i])
     out.update(z_range=(float(z[both[0]]), float(z[both[-1]])),
                pairs=sorted({tuple(int(k) for k in np.flatnonzero(attached[s])) for s in both}),
-               max_force=float(total[j]), share=float(fz[i, pair[-1]] / total[j]) if total[j] else float("nan"))
+               max_force=float(total[j]), upper=float(fz[i, pair[0]]), lower=float(fz[i, pair[-1]]))
     return out
 
 

@@ -110,7 +110,7 @@ def _foam_lines(res: Results) -> List[str]:
             lines.append(f"- {r.name} (bubbles of length {length:g}): two films hold the object for {d['steps']} "
                          f"steps (z0 {d['z_range'][0]:.2f} → {d['z_range'][1]:.2f}, film pairs "
                          f"{', '.join(str(p) for p in d['pairs'])}); the largest summed vertical film force there "
-                         f"is {_f(d['max_force'])}, {_f(100 * d['share'], 0)} % of it from the lower film; "
+                         f"is {_f(d['max_force'])} (upper film {_f(d['upper'])}, lower film {_f(d['lower'])}); "
                          f"status {r.status}.")
         else:
             lines.append(f"- {r.name} (bubbles of length {length:g}): never held by two films at once; "

@@ -229,7 +229,7 @@ class FoamTracker:
 
     def _settled(self, k: int, obj) -> bool:
         """Whether film ``k`` is free and was last solved to convergence in its state, with the
-        object not within reach of attaching it. Its equilibrium is then the flat film at its
+        object not within d_c above it (about to attach it). Its equilibrium is then the flat film at its
         bubbles' height, whatever the object's pose: the volume under a free film does not change
         while the object stays on one side of it, and a free film exerts no force (its solves
         return the same area to 1e-13 and forces of exactly 0). It is left as it is."""

@@ -117,52 +117,42 @@ Vec3 turning_centre(const Cylinder& wall, const SuperQuadric& object, const Vec3
   return Vec3(lo * start.x(), lo * start.y(), start.z());
 }
 
-}  // namespace
+// The options of one continuation step: the caller's, without the warm ladder (a failed step is
+// retried shorter instead) and with at most max_step_iterations (the gradient method's iterations
+// are many more and much cheaper, as in its sweeps; the caller's own budget caps each step too).
+SolverOptions step_options(const SolverOptions& opt, const ContinuationOptions& co) {
+  SolverOptions o = opt;
+  o.max_iterations = std::min(opt.max_iterations, co.max_step_iterations * (opt.method == Method::Gradient ? 20 : 1));
+  o.fallback.substeps = false;
+  o.fallback.fixed_mesh = false;
+  o.fallback.descent_flow = false;
+  return o;
+}
 
-SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const SolverOptions& opt,
-                             const ContinuationOptions& co, SolveReport& rep) {
-  const Vec3 c0 = f.object().centre();
-  const Mat3 R0 = f.object().rotation();
-  const double length = contact_displacement(f, c1, R1);
-  SolverOptions step_opt = opt;
-  // The gradient method's iterations are many more and much cheaper (as in its sweeps); the
-  // caller's own budget per solve caps each step too.
-  step_opt.max_iterations = std::min(opt.max_iterations, co.max_step_iterations * (opt.method == Method::Gradient ? 20 : 1));
-  step_opt.fallback.substeps = false;
-  step_opt.fallback.fixed_mesh = false;
-  step_opt.fallback.descent_flow = false;
-  // Each step starts with the upkeep the last one's mesh asks for: no second solve per step.
-  // The last step remeshes as the caller's options say.
-  SolverOptions last_opt = step_opt;
-  step_opt.upkeep_policy.after_convergence = false;
-  if (!(length > 0.0)) {
-    SolveReport step;
-    detail::SolveWorkspace ws;
-    const SolveStatus st = detail::warm_solve(f, c1, R1, step_opt, ws, step);
-    add_work(rep, step);
-    return st;
-  }
+// The step control of both continuations, along a path s in [0, 1] of `length` (the largest move
+// of the contact line, r_s): solve(s, options, report) solves at s, the film as the last
+// converged step left it; a failed step is undone and retried shorter.  `step_opt` serves every
+// step but the last, `last_opt` the last.  A branch that would end (the step below min_step, not
+// by a collapse) first gets up to `finish_attempts` attempts to go on: twice the iterations per
+// step (up to `budget`, the caller's per solve), then the mesh as it stands (no upkeep).  Where
+// the film is pinched between the object and the wall closer than an edge, each remeshing
+// between sweeps restarts Newton on a mesh whose angles no remeshing can open, which eats a
+// step's budget.
+template <class Solve>
+SolveStatus follow_branch(Film& f, double length, const ContinuationOptions& co, int finish_attempts, int budget,
+                          SolverOptions step_opt, SolverOptions last_opt, SolveReport& rep, Solve solve) {
   double s = 0.0, ds = std::min(1.0, co.first_step / length);
   SolveStatus last_failure = SolveStatus::MaxIterations;
-  int finish = 0;  // the attempts made to finish a branch that would end (see below)
+  int finish = 0;
   while (s < 1.0) {
     const double s1 = std::min(1.0, s + ds);
-    Vec3 c;
-    Mat3 R;
-    if (s1 == 1.0) {
-      c = c1;
-      R = R1;
-    } else {
-      pose_between(c0, R0, c1, R1, s1, c, R);
-    }
     const Film saved = f;
     SolveReport step;
-    detail::SolveWorkspace ws;
-    const SolveStatus st = detail::warm_solve(f, c, R, s1 == 1.0 ? last_opt : step_opt, ws, step);
+    const SolveStatus st = solve(s1, s1 == 1.0 ? last_opt : step_opt, step);
     add_work(rep, step);
     if (std::getenv("SQFILM_DEBUG"))
-      std::fprintf(stderr, "continuation s=%.6f ds=%.3e (contact move %.2e) z=%.5f: %s in %d iterations, %d upkeeps\n", s1, ds,
-                   ds * length, c.z(), status_text(st), step.iterations, step.upkeeps);
+      std::fprintf(stderr, "continuation s=%.6f ds=%.3e (contact move %.2e): %s in %d iterations, %d upkeeps\n", s1, ds,
+                   ds * length, status_text(st), step.iterations, step.upkeeps);
     if (st == SolveStatus::Converged) {
       s = s1;
       ++rep.continuation_steps;
@@ -173,27 +163,49 @@ SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const Solv
     f = saved;
     last_failure = st;
     ds *= co.shrink;
-    if (ds * length < co.min_step) {
-      // Before the branch is declared ended, where the film is pinched between the object and the
-      // wall closer than an edge: there each remeshing between sweeps restarts Newton on a mesh
-      // whose angles no remeshing can open, which eats a step's budget.  The rest of the path is
-      // followed with twice the budget, then on the mesh as it stands; a branch that ends in
-      // both ends.
-      if (st == SolveStatus::LoopCollapsed || finish >= co.finish_attempts || !step_opt.upkeep)
-        return last_failure == SolveStatus::LoopCollapsed ? SolveStatus::LoopCollapsed : SolveStatus::BranchEnded;
-      ++finish;
-      for (SolverOptions* o : {&step_opt, &last_opt}) {
-        if (finish == 1) {
-          o->max_iterations = std::min(opt.max_iterations, 2 * o->max_iterations);
-        } else {
-          o->upkeep = false;
-          o->sweep_iterations = o->max_iterations;
-        }
+    if (ds * length >= co.min_step) continue;
+    if (st == SolveStatus::LoopCollapsed || finish >= finish_attempts || !step_opt.upkeep)
+      return last_failure == SolveStatus::LoopCollapsed ? SolveStatus::LoopCollapsed : SolveStatus::BranchEnded;
+    ++finish;
+    for (SolverOptions* o : {&step_opt, &last_opt}) {
+      if (finish == 1) {
+        o->max_iterations = std::min(budget, 2 * o->max_iterations);
+      } else {
+        o->upkeep = false;
+        o->sweep_iterations = o->max_iterations;
       }
-      ds = std::min(1.0, co.first_step / length);
     }
+    ds = std::min(1.0, co.first_step / length);
   }
   return SolveStatus::Converged;
+}
+
+}  // namespace
+
+SolveStatus continue_to_pose(Film& f, const Vec3& c1, const Mat3& R1, const SolverOptions& opt,
+                             const ContinuationOptions& co, SolveReport& rep) {
+  const Vec3 c0 = f.object().centre();
+  const Mat3 R0 = f.object().rotation();
+  const double length = contact_displacement(f, c1, R1);
+  SolverOptions step_opt = step_options(opt, co);
+  // Each step starts with the upkeep the last one's mesh asks for: no second solve per step.
+  // The last step remeshes as the caller's options say.
+  const SolverOptions last_opt = step_opt;
+  step_opt.upkeep_policy.after_convergence = false;
+  const auto solve_at = [&](double s, const SolverOptions& o, SolveReport& step) {
+    Vec3 c = c1;
+    Mat3 R = R1;
+    if (s < 1.0) pose_between(c0, R0, c1, R1, s, c, R);
+    detail::SolveWorkspace ws;
+    return detail::warm_solve(f, c, R, o, ws, step);
+  };
+  if (!(length > 0.0)) {
+    SolveReport step;
+    const SolveStatus st = solve_at(1.0, step_opt, step);
+    add_work(rep, step);
+    return st;
+  }
+  return follow_branch(f, length, co, co.finish_attempts, opt.max_iterations, step_opt, last_opt, rep, solve_at);
 }
 
 Mat3 symmetric_start_rotation(int lam, const Mat3& R) {
@@ -254,35 +266,12 @@ SolveStatus continue_contact_angle(Film& f, double theta, const SolverOptions& o
   const double theta0 = f.contact_angle();
   const double length = std::abs(theta - theta0) * f.object().r_s();
   if (!(length > 0.0)) return SolveStatus::Converged;
-  SolverOptions step_opt = opt;
-  step_opt.max_iterations = std::min(opt.max_iterations, co.max_step_iterations * (opt.method == Method::Gradient ? 20 : 1));
-  step_opt.fallback.substeps = false;
-  step_opt.fallback.fixed_mesh = false;
-  step_opt.fallback.descent_flow = false;
-  double s = 0.0, ds = std::min(1.0, co.first_step / length);
-  SolveStatus last_failure = SolveStatus::MaxIterations;
-  while (s < 1.0) {
-    const double s1 = std::min(1.0, s + ds);
-    const Film saved = f;
-    f.set_contact_angle(s1 == 1.0 ? theta : theta0 + s1 * (theta - theta0));
-    SolveReport step;
+  const SolverOptions step_opt = step_options(opt, co);
+  return follow_branch(f, length, co, 0, opt.max_iterations, step_opt, step_opt, rep, [&](double s, const SolverOptions& o, SolveReport& step) {
+    f.set_contact_angle(s == 1.0 ? theta : theta0 + s * (theta - theta0));
     detail::SolveWorkspace ws;
-    const SolveStatus st = detail::run_sweeps(f, step_opt, ws, step);
-    add_work(rep, step);
-    if (st == SolveStatus::Converged) {
-      s = s1;
-      ++rep.continuation_steps;
-      if (step.iterations <= co.easy_iterations) ds = std::min(ds * co.grow, co.max_step / length);
-      if (step.iterations > co.hard_iterations) ds *= co.slow_down;
-      continue;
-    }
-    f = saved;
-    last_failure = st;
-    ds *= co.shrink;
-    if (ds * length < co.min_step)
-      return last_failure == SolveStatus::LoopCollapsed ? SolveStatus::LoopCollapsed : SolveStatus::BranchEnded;
-  }
-  return SolveStatus::Converged;
+    return detail::run_sweeps(f, o, ws, step);
+  });
 }
 
 Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, double rest_height,

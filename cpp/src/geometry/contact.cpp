@@ -123,36 +123,6 @@ double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const
   return det / 3.0 * I;
 }
 
-// Flux through the bilinear patch with corners a_i, a_j (u = 0, 1 at v = 0) and r_i, r_j (at
-// v = 1), oriented by its boundary a_i -> a_j -> r_j -> r_i.  The patch is a thin strip, so a
-// tensor Gauss rule with few points across it is as accurate as the long rays of a fan.
-double strip_flux(const SuperQuadric& sq, const Vec3& ai, const Vec3& aj, const Vec3& ri, const Vec3& rj,
-                  const ConeQuadrature& q) {
-  // Points across as the strip widens; along, as many as the fan puts on a chord, more for long
-  // chords (coarse meshes), where the integrand of a large-lam object varies on a scale s/lam.
-  const double width = std::max((ri - ai).norm(), (rj - aj).norm());
-  const double chord = std::max((aj - ai).norm(), (rj - ri).norm());
-  const int nv = std::clamp(static_cast<int>(std::ceil(width / q.strip_spacing)), 2, 32);
-  const int nu = std::clamp(static_cast<int>(std::ceil(chord / (2.0 * q.strip_spacing))), q.edge_points, 32);
-  const double *ux, *uw, *vx, *vw;
-  gauss_legendre01(nu, ux, uw);
-  gauss_legendre01(nv, vx, vw);
-  const Mat3& R = sq.rotation();
-  double I = 0.0;
-  for (int b = 0; b < nv; ++b) {
-    const double v = vx[b];
-    const Vec3 Xu = (1.0 - v) * (aj - ai) + v * (rj - ri);
-    for (int k = 0; k < nu; ++k) {
-      const double u = ux[k];
-      const Vec3 X = (1.0 - v) * ((1.0 - u) * ai + u * aj) + v * ((1.0 - u) * ri + u * rj);
-      const Vec3 Xv = (1.0 - u) * (ri - ai) + u * (rj - aj);
-      const double N = sq.norm(R.transpose() * X);
-      I += vw[b] * uw[k] * X.dot(Xu.cross(Xv)) / (N * N * N);
-    }
-  }
-  return sq.scale() * sq.scale() * sq.scale() / 3.0 * I;
-}
-
 }  // namespace
 
 double cone_volume_change(const SuperQuadric& sq, const RowMatX3d& ref, const RowMatX3d& loop,
@@ -171,7 +141,11 @@ double cone_volume_change(const SuperQuadric& sq, const RowMatX3d& ref, const Ro
     if (sq.is_sphere()) {
       strip += sq.scale() * sq.scale() * sq.scale() / 3.0 * (solid_angle(ai, aj, rj) + solid_angle(ai, rj, ri));
     } else {
-      strip += strip_flux(sq, ai, aj, ri, rj, q);
+      const Mat3& R = sq.rotation();
+      strip += sq.scale() * sq.scale() * sq.scale() / 3.0 * detail::strip_flux(ai, aj, ri, rj, q, [&](const Vec3& X) {
+                 const double N = sq.norm(R.transpose() * X);
+                 return 1.0 / (N * N * N);
+               });
     }
   }
   return -strip;  // the fan counts the upper side; C_lower is its complement

@@ -103,32 +103,6 @@ double triangle_flux(const SuperQuadric& sq, const Vec3& A, const Vec3& B, const
   return det * I;
 }
 
-// Flux of g(y) y through the bilinear patch with corners a_i, a_j (v = 0) and r_i, r_j (v = 1),
-// oriented by its boundary a_i -> a_j -> r_j -> r_i: points across as the strip widens, along as
-// for the fan's chords, more for long chords (as the cone volume's strip_flux).
-double strip_flux(const SuperQuadric& sq, const Vec3& ai, const Vec3& aj, const Vec3& ri, const Vec3& rj,
-                  const ConeQuadrature& q) {
-  const double width = std::max((ri - ai).norm(), (rj - aj).norm());
-  const double chord = std::max((aj - ai).norm(), (rj - ri).norm());
-  const int nv = std::clamp(static_cast<int>(std::ceil(width / q.strip_spacing)), 2, 32);
-  const int nu = std::clamp(static_cast<int>(std::ceil(chord / (2.0 * q.strip_spacing))), q.edge_points, 32);
-  const double *ux, *uw, *vx, *vw;
-  gauss_legendre01(nu, ux, uw);
-  gauss_legendre01(nv, vx, vw);
-  double I = 0.0;
-  for (int b = 0; b < nv; ++b) {
-    const double v = vx[b];
-    const Vec3 Xu = (1.0 - v) * (aj - ai) + v * (rj - ri);
-    for (int k = 0; k < nu; ++k) {
-      const double u = ux[k];
-      const Vec3 X = (1.0 - v) * ((1.0 - u) * ai + u * aj) + v * ((1.0 - u) * ri + u * rj);
-      const Vec3 Xv = (1.0 - u) * (ri - ai) + u * (rj - aj);
-      I += vw[b] * uw[k] * X.dot(Xu.cross(Xv)) * wetted_area_density(sq, X);
-    }
-  }
-  return I;
-}
-
 }  // namespace
 
 double wetted_area_change(const SuperQuadric& sq, const RowMatX3d& ref, const RowMatX3d& loop,
@@ -140,8 +114,8 @@ double wetted_area_change(const SuperQuadric& sq, const RowMatX3d& ref, const Ro
   for (int i = 0; i < m; ++i) {
     const int j = (i + 1) % m;
     if (loop.row(i) == ref.row(i) && loop.row(j) == ref.row(j)) continue;
-    strip += strip_flux(sq, loop.row(i).transpose() - c, loop.row(j).transpose() - c, ref.row(i).transpose() - c,
-                        ref.row(j).transpose() - c, q);
+    strip += detail::strip_flux(loop.row(i).transpose() - c, loop.row(j).transpose() - c, ref.row(i).transpose() - c,
+                                ref.row(j).transpose() - c, q, [&](const Vec3& X) { return wetted_area_density(sq, X); });
   }
   return -strip;  // the flux counts the upper cap; S_lower is its complement
 }

@@ -86,6 +86,13 @@ LoopIntegrals Film::loop_integrals(bool gradients, bool with_cone) const {
   return li;
 }
 
+LoopIntegrals Film::loop_energy_terms(bool gradients, bool with_cone) const {
+  const RowMatX3d loop = object_loop_points();
+  LoopIntegrals li = sqfilm::loop_energy_terms(object_, loop, gradients, ConeQuadrature(), false);
+  if (with_cone) li.cone_volume_lower = cone_volume_lower(loop);
+  return li;
+}
+
 double Film::cone_volume_lower(const RowMatX3d& loop) const {
   // A sphere's fan is closed-form solid angles: nothing to save.
   if (object_.is_sphere()) return sqfilm::cone_volume_lower(object_, loop);
@@ -186,7 +193,7 @@ FilmEval Film::evaluate(bool gradients, bool with_volume) const {
   }
   if (!attached() && object_below_ && with_volume) e.volume -= object_.volume();
   if (attached()) {
-    const LoopIntegrals li = loop_integrals(gradients, with_volume);
+    const LoopIntegrals li = loop_energy_terms(gradients, with_volume);
     e.volume += li.cap_column_volume - li.cone_volume_lower;
     e.area -= li.sliver_area;
     if (gradients) {

@@ -151,8 +151,10 @@ double cone_volume_change(const SuperQuadric& sq, const RowMatX3d& ref, const Ro
   return -strip;  // the fan counts the upper side; C_lower is its complement
 }
 
-LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
-                             const ConeQuadrature& q, bool with_cone) {
+namespace {
+
+LoopIntegrals loop_terms(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients, const ConeQuadrature& q,
+                         bool with_cone, bool with_forces) {
   LoopIntegrals out;
   const int m = static_cast<int>(loop.rows());
   if (gradients) {
@@ -170,14 +172,12 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
   const double* cw;
   gauss_legendre01(q.chord_points, cx, cw);
 
-  Vec3 n_up = Vec3::Zero();
   for (int i = 0; i < m; ++i) {
     const int j = (i + 1) % m;
     const Vec3& ai = a[i];
     const Vec3& aj = a[j];
     const Vec3 X = loop.row(i).transpose(), Y = loop.row(j).transpose();
     const Vec3 axb = ai.cross(aj);
-    n_up += axb;
     const double l = (Y - X).norm();
     const Vec3 mid = 0.5 * (X + Y);
     // Network force and torque along the chord's projection onto the surface (SuperQuadric::
@@ -185,7 +185,7 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
     // a_j: the slivers are measured along the same normals.  On the rounded edges and corners of
     // a large-lam object the normal turns fast along a chord and the midpoint rule l n(m) errs by
     // O(l^2 kappa^2); for the sphere the projection is radial and both are exact.
-    {
+    if (with_forces) {
       const double* ax;
       const double* aw;
       gauss_legendre01(q.arc_points, ax, aw);
@@ -207,15 +207,16 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
     {
       // Sag of the chord midpoint below the surface, to first order in the sag:
       // sag = -phi(m)/|grad phi(m)|, d sag/dm = -n + phi H n / |grad phi|^2.
-      const Vec3 gm = sq.gradient(mid);
+      const SuperQuadric::Local at_mid = sq.local(mid, gradients);
+      const Vec3& gm = at_mid.gradient;
       const double gn = gm.norm();
-      const double phi = sq.level(mid);
+      const double phi = at_mid.level;
       const double sag = -phi / gn;
       out.sliver_area += (2.0 / 3.0) * l * sag;
       if (gradients && l > 0) {
         const Vec3 e = (Y - X) / l;
         const Vec3 n = gm / gn;
-        const Vec3 dsag = 0.5 * (-n + (phi / (gn * gn)) * (sq.hessian(mid) * n));  // per endpoint
+        const Vec3 dsag = 0.5 * (-n + (phi / (gn * gn)) * (at_mid.hessian * n));  // per endpoint
         out.grad_sliver_area.row(i) += ((2.0 / 3.0) * (-sag * e + l * dsag)).transpose();
         out.grad_sliver_area.row(j) += ((2.0 / 3.0) * (sag * e + l * dsag)).transpose();
       }
@@ -235,6 +236,7 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
         out.grad_cap_column_volume(j, 2) += s / 6.0;
       }
     }
+    if (!with_forces && !gradients) continue;
     // Sector integrals along the chord w(s) = (1-s) a_i + s a_j.
     double s2 = 0.0, g0 = 0.0, g1 = 0.0;
     Vec3 s3 = Vec3::Zero();
@@ -247,8 +249,10 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
       g0 += cw[k] * (1.0 - cx[k]) * iN3;
       g1 += cw[k] * cx[k] * iN3;
     }
-    out.vector_area_lower -= 0.5 * r_s * r_s * s2 * axb;
-    out.moment_lower -= (r_s * r_s * r_s / 3.0) * s3.cross(axb);
+    if (with_forces) {
+      out.vector_area_lower -= 0.5 * r_s * r_s * s2 * axb;
+      out.moment_lower -= (r_s * r_s * r_s / 3.0) * s3.cross(axb);
+    }
     if (gradients) {
       // Moving a_i sweeps the arcs (a_i, a_j) and (a_h, a_i) over the sphere of directions:
       // d(vol)/da_i = (a_i x a_j)/3 int (1-s) G(w) ds along the chord (and the mirror term for
@@ -261,6 +265,18 @@ LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool
 
   if (with_cone) out.cone_volume_lower = cone_volume_lower(sq, loop, q);
   return out;
+}
+
+}  // namespace
+
+LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
+                             const ConeQuadrature& q, bool with_cone) {
+  return loop_terms(sq, loop, gradients, q, with_cone, true);
+}
+
+LoopIntegrals loop_energy_terms(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
+                                const ConeQuadrature& q, bool with_cone) {
+  return loop_terms(sq, loop, gradients, q, with_cone, false);
 }
 
 double cone_volume_lower(const SuperQuadric& sq, const RowMatX3d& loop, const ConeQuadrature& q) {

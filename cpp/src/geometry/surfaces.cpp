@@ -174,11 +174,14 @@ Vec3 SuperQuadric::norm_gradient_at(const Vec3& p, double N) const {
 }
 
 Mat3 SuperQuadric::norm_hessian(const Vec3& p) const {
+  return norm_hessian_at(p, lam_ == 0 ? 0.0 : norm(p));  // the nested form finds its own N
+}
+
+Mat3 SuperQuadric::norm_hessian_at(const Vec3& p, double N) const {
   if (lam_ == 0) {
     const Vec3 d = axes_.cwiseInverse();
     return s_ * (d.asDiagonal() * nested(p.cwiseQuotient(axes_), lam_h_, lam_v_, true).h * d.asDiagonal());
   }
-  const double N = norm(p);
   Vec3 q1, q2;  // q^(lam-1), q^(lam-2)
   for (int i = 0; i < 3; ++i) {
     const double q = p[i] / N;
@@ -235,7 +238,18 @@ double SuperQuadric::normal_curvature(const Vec3& x, const Vec3& d) const {
 }
 
 double SuperQuadric::distance_estimate(const Vec3& x) const {
-  return level(x) / gradient(x).norm();
+  const Local l = local(x, false);
+  return l.level / l.gradient.norm();
+}
+
+SuperQuadric::Local SuperQuadric::local(const Vec3& x, bool with_hessian) const {
+  Local l;
+  const Vec3 p = body(x);
+  const double N = norm(p);
+  l.level = N - s_;
+  l.gradient = N == 0.0 ? Vec3(R_.col(2)) : Vec3(R_ * norm_gradient_at(p, N));
+  if (with_hessian) l.hessian = R_ * norm_hessian_at(p, N) * R_.transpose();
+  return l;
 }
 
 double SuperQuadric::cone_density(const Vec3& y) const {

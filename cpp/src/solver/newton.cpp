@@ -169,7 +169,7 @@ void ReducedHessian::assemble(const Film& f, const FilmEval& e, const RowMatX3d&
     const SuperQuadric& sq = f.object();
     const double k = f.wetting();
     add_ring_hessian(loop, X, D, val, slot0, [&](const RowMatX3d& P) {
-      const LoopIntegrals li = loop_integrals(sq, P, true, ConeQuadrature(), false);
+      const LoopIntegrals li = loop_energy_terms(sq, P, true, ConeQuadrature(), false);
       RowMatX3d g = -li.grad_sliver_area - mu * (li.grad_cap_column_volume - li.grad_cone_volume_lower);
       if (k != 0.0) g -= k * wetted_area_gradient(sq, P);
       return g;

@@ -109,6 +109,7 @@ class Film {
   double volume_lower() const { return evaluate(false).volume; }
   RowMatX3d object_loop_points() const;
   LoopIntegrals loop_integrals(bool gradients, bool with_cone = true) const;
+  LoopIntegrals loop_energy_terms(bool gradients, bool with_cone = true) const;  // see sqfilm::loop_energy_terms
   Forces forces() const;  // from the current film and pressure jump
   // The minimiser evaluates the cone volume many times per solve with the loop barely moving, so
   // the film keeps one pole fan (its reference loop, in the object's body frame) and adds the

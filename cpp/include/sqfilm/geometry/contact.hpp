@@ -69,6 +69,14 @@ struct ConeQuadrature {
 LoopIntegrals loop_integrals(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
                              const ConeQuadrature& q = ConeQuadrature(), bool with_cone = true);
 
+// The terms of the film's energy and volume alone (sliver_area, cap_column_volume and, with_cone,
+// cone_volume_lower, with their gradients), the others left zero: what every evaluation of the
+// minimiser needs.  The force terms (five projections onto the surface at each of a chord's
+// arc_points, and the sector integrals) cost several times the energy terms and are needed once
+// per pose.
+LoopIntegrals loop_energy_terms(const SuperQuadric& sq, const RowMatX3d& loop, bool gradients,
+                                const ConeQuadrature& q = ConeQuadrature(), bool with_cone = true);
+
 // The cone_volume_lower of loop_integrals alone (the pole fan).
 double cone_volume_lower(const SuperQuadric& sq, const RowMatX3d& loop,
                          const ConeQuadrature& q = ConeQuadrature());

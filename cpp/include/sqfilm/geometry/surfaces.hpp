@@ -71,6 +71,14 @@ class SuperQuadric {
   double normal_curvature(const Vec3& x, const Vec3& d) const;
   // Signed distance estimate phi/|grad phi| (exact on the surface to first order).
   double distance_estimate(const Vec3& x) const;
+  // phi, grad phi and, with_hessian, the Hessian of phi at x (world frame) from one evaluation of
+  // the norm: level(x), gradient(x) and hessian(x) each evaluate it again.
+  struct Local {
+    double level = 0.0;
+    Vec3 gradient = Vec3::Zero();
+    Mat3 hessian = Mat3::Zero();
+  };
+  Local local(const Vec3& x, bool with_hessian) const;
 
   // g(y) = N(R^T y)^{-3} (= F^-3 / s^3) for a world-frame offset y from the centre, and its
   // gradient.  Cone integrals of the object are s^3 times integrals of g over flat triangles (see
@@ -97,6 +105,7 @@ class SuperQuadric {
   // grad N at p given N = N(p) (e_z where N = 0, as gradient() gives): for the paper's family
   // without a second power of the sum.
   Vec3 norm_gradient_at(const Vec3& p, double N) const;
+  Mat3 norm_hessian_at(const Vec3& p, double N) const;  // the same for the Hessian
   int lam_ = 0;  // the paper's even exponent, 0 outside its family
   Vec3 axes_;
   double lam_h_, lam_v_;

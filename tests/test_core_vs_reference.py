@@ -355,6 +355,34 @@ def test_superquadric_extent_vs_dense_sampling(lam, pose):
     assert abs(c[2] - obj.support(np.array([0, 0, -1.0])) - z_min) < 1e-12
 
 
+SHAPES_FOR_EXTENT = {"sphere": (2,), "lam4": (4,), "lam20": (20,), "lam100": (100,),
+                     "rod": ((0.5, 0.5, 1.2), 2.0, 12.0), "plate": ((1.3, 0.9, 0.3), 8.0, 3.0)}
+
+
+@pytest.mark.parametrize("shape", list(SHAPES_FOR_EXTENT))
+def test_max_radius_is_the_highest_peak_of_the_shadow(shape):
+    """max_radius is max over horizontal unit v of c.v + h(v) (h the support function). Its scan
+    brackets the highest local maximum, also for sharp corners (lam = 100) and flat or long
+    super-ellipsoids at random poses: against 20,000 directions (spacing 3e-4 rad, so the sampled
+    maximum is short of the true one by <= kappa_max |c| (3e-4)^2 / 2 ~ 1e-6 for the largest
+    curvature here) it is never below the samples (1e-12 rounding) and within 2e-6 above."""
+    rng = np.random.default_rng(17)
+    args = SHAPES_FOR_EXTENT[shape]
+    a = np.linspace(0.0, 2.0 * np.pi, 20000, endpoint=False)
+    V = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+    for _ in range(6):
+        q = rng.standard_normal(4)
+        q /= np.linalg.norm(q)
+        w, x, y, z = q
+        R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        c = np.array([*rng.uniform(-1.5, 1.5, 2), 5.0])
+        obj = C.SuperQuadric(args[0], 1.0, c, R) if len(args) == 1 else C.SuperQuadric(np.array(args[0]), args[1], args[2], c, R)
+        sampled = max(c @ v + obj.support(v) for v in V)
+        assert sampled - 1e-12 <= obj.max_radius() <= sampled + 2e-6
+
+
 # ------------------------------------------------------------------------ loop integrals
 LOOP_KINDS = {"above": 0.5, "centre": 0.0, "below": -0.6, "wavy": None}
 

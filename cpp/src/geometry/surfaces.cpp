@@ -297,12 +297,16 @@ double SuperQuadric::z_min() const { return c_.z() - support(-Vec3::UnitZ()); }
 double SuperQuadric::z_max() const { return c_.z() + support(Vec3::UnitZ()); }
 
 double SuperQuadric::max_radius() const {
-  // max over horizontal unit v of c.v + h(v): coarse scan, then golden-section refinement.
+  if (is_sphere()) return std::hypot(c_.x(), c_.y()) + s_;
+  // max over horizontal unit v of c.v + h(v): a scan at 3 degrees, then golden-section search
+  // between the best sample's neighbours.  The local maxima are the outermost points of the
+  // object's shadow on the horizontal plane, at least ~30 degrees apart even for the sharpest
+  // corners (each a lobe of a cosine), so the scan brackets the highest one.
   auto f = [&](double a) {
     const Vec3 v(std::cos(a), std::sin(a), 0.0);
     return c_.dot(v) + support(v);
   };
-  const int n = 720;
+  const int n = 120;
   int best = 0;
   double fb = -1e300;
   for (int i = 0; i < n; ++i) {
@@ -311,11 +315,24 @@ double SuperQuadric::max_radius() const {
   }
   double a = 2 * M_PI * (best - 1) / n, b = 2 * M_PI * (best + 1) / n;
   const double gr = 0.5 * (std::sqrt(5.0) - 1.0);
-  for (int it = 0; it < 60; ++it) {
-    const double x1 = b - gr * (b - a), x2 = a + gr * (b - a);
-    if (f(x1) > f(x2)) b = x2; else a = x1;
+  double x1 = b - gr * (b - a), x2 = a + gr * (b - a);
+  double f1 = f(x1), f2 = f(x2);
+  for (int it = 0; it < 70; ++it) {  // the bracket shrinks by 0.618 per evaluation, to ~1e-16 rad
+    if (f1 > f2) {
+      b = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = b - gr * (b - a);
+      f1 = f(x1);
+    } else {
+      a = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = a + gr * (b - a);
+      f2 = f(x2);
+    }
   }
-  return std::max(fb, f(0.5 * (a + b)));
+  return std::max({fb, f1, f2});
 }
 
 Mat3 rotation_zyx(double phi, double theta, double psi) {

@@ -228,23 +228,31 @@ def _row_value(name: str, value: Any, fields: Mapping[str, Field] = FIELDS) -> n
     return a.astype(dtype)
 
 
+_INT64_TYPE = h5py.h5t.py_create(np.dtype(np.int64))  # the row counts' in-memory type, made once
+
+
 class _RowWriter:
     """Writes row n of one trajectory dataset through h5py's low-level calls. ``ds[n] = value``
     builds a selection from Python objects on every call, ~0.1 ms, which made the writes of a row
     cost more than a warm equilibrium of a coarse film; the hyperslab here is one C call."""
 
-    __slots__ = ("_id", "_row", "_memory", "_dtype")
+    __slots__ = ("_id", "_row", "_memory", "_space", "_zeros", "_dtype", "_type")
 
     def __init__(self, ds) -> None:
         self._id = ds.id
         self._row = (1,) + tuple(ds.shape[1:])
         self._memory = h5py.h5s.create_simple(self._row)
+        # The file space of the dataset's extent now: the writer lives no longer than the extent
+        # (a resize replaces the file, and the writers with it).
+        self._space = self._id.get_space()
+        self._zeros = (0,) * (len(self._row) - 1)
         self._dtype = ds.dtype
+        self._type = h5py.h5t.py_create(ds.dtype)  # else made anew for every write
 
     def write(self, n: int, value: np.ndarray) -> None:
-        space = self._id.get_space()
-        space.select_hyperslab((n,) + (0,) * (len(self._row) - 1), self._row)
-        self._id.write(self._memory, space, np.ascontiguousarray(value, dtype=self._dtype).reshape(self._row))
+        self._space.select_hyperslab((n,) + self._zeros, self._row)
+        self._id.write(self._memory, self._space, np.ascontiguousarray(value, dtype=self._dtype).reshape(self._row),
+                       self._type)
 
 
 # ---------------------------------------------------------------------- room allocated beforehand
@@ -356,13 +364,14 @@ def _slot_room_of(group, attrs: Mapping[str, Any] = _SLOT_ATTRS) -> Optional[tup
         return None
 
 
-def _write_rows(dsid, a: np.ndarray) -> None:
-    """Write ``a`` over the first len(a) rows of the dataset ``dsid`` (low level, see _RowWriter)."""
+def _write_rows(dsid, a: np.ndarray, mtype=None) -> None:
+    """Write ``a`` over the first len(a) rows of the dataset ``dsid`` (low level, see _RowWriter;
+    ``mtype`` the HDF5 type of a's dtype, made here if not given)."""
     if not len(a):
         return
     space = dsid.get_space()
     space.select_hyperslab((0,) * a.ndim, a.shape)
-    dsid.write(h5py.h5s.create_simple(a.shape), space, np.ascontiguousarray(a))
+    dsid.write(h5py.h5s.create_simple(a.shape), space, np.ascontiguousarray(a), mtype)
 
 
 class _SlotFilm:
@@ -372,18 +381,22 @@ class _SlotFilm:
     def __init__(self, group, attrs: Mapping[str, Any]) -> None:
         self._datasets = {name: group[name].id for name in _FILM_DATASETS}
         self._dtypes = {name: group[name].dtype for name in _FILM_DATASETS}
+        # HDF5 types of the in-memory arrays, made once (h5py makes one per write otherwise).
+        self._types = {name: h5py.h5t.py_create(dtype) for name, dtype in self._dtypes.items()}
         self._attrs = {name: h5py.h5a.open(group.id, name.encode()) for name in attrs if name != "step"}
+        self._attr_dtypes = {name: a.dtype for name, a in self._attrs.items()}
+        self._attr_types = {name: h5py.h5t.py_create(dtype) for name, dtype in self._attr_dtypes.items()}
         self.version = bytes(group.attrs["version"])
 
     def write_rows(self, name: str, a: np.ndarray) -> None:
-        _write_rows(self._datasets[name], np.asarray(a, dtype=self._dtypes[name]))
+        _write_rows(self._datasets[name], np.asarray(a, dtype=self._dtypes[name]), self._types[name])
 
     def write_attrs(self, **values: Any) -> None:
         for name, value in values.items():
-            self._attrs[name].write(np.asarray(value))
+            self._attrs[name].write(np.asarray(value, dtype=self._attr_dtypes[name]), self._attr_types[name])
 
     def write_version(self, version: bytes) -> None:
-        self._attrs["version"].write(np.asarray(version, dtype=_VERSION_DTYPE))
+        self._attrs["version"].write(np.asarray(version, dtype=_VERSION_DTYPE), self._attr_types["version"])
         self.version = version
 
 
@@ -670,8 +683,8 @@ class TrajectoryWriter:
         f.flush()  # the row on disk before the count that makes it part of the file
         count = np.array(n + 1, dtype=np.int64)
         for attribute in self._valid_rows:  # in place, through handles kept open (h5py's attrs cost 0.1 ms each)
-            attribute.write(count)
-        self._n_rows_attr.write(count)
+            attribute.write(count, _INT64_TYPE)
+        self._n_rows_attr.write(count, _INT64_TYPE)
         f.flush()
         self.n_rows = n + 1
 

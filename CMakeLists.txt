@@ -82,7 +82,8 @@ if(SQFILM_BUILD_TESTS)
     cpp/tests/test_main.cpp
     cpp/tests/test_halfedge_mesh.cpp
     cpp/tests/test_mesh_data.cpp
-    cpp/tests/test_film.cpp)
+    cpp/tests/test_film.cpp
+    cpp/tests/test_geometry.cpp)
   target_link_libraries(sqfilm_tests PRIVATE sqfilm_core Catch2::Catch2)
   target_compile_options(sqfilm_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
   catch_discover_tests(sqfilm_tests)

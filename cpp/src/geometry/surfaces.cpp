@@ -148,6 +148,9 @@ double SuperQuadric::norm(const Vec3& p) const {
     const double q = p[i] / m;
     s += ipow(q * q, n);
   }
+  // The root by square roots where it is one (the sphere, lam = 4): a third of pow's time.
+  if (lam_ == 2) return m * std::sqrt(s);
+  if (lam_ == 4) return m * std::sqrt(std::sqrt(s));
   return m * std::pow(s, 1.0 / lam_);
 }
 

@@ -29,6 +29,8 @@ def stopped_run(tmp_path_factory):
         f.attrs["status"] = "stopped"
     data = load(path)
     assert len(data["trajectory"]["step"]) == 20 and data["events"] == [("attach", 10)]
+    with h5py.File(path, "r") as f:  # the last film carries a path term: its damages can be tried
+        assert int(_last_slot(f).attrs["n_path"]) == int(_last_slot(f).attrs["n_vertices"])
     return path
 
 
@@ -64,6 +66,11 @@ DAMAGE = {
                                        "not finite"),
     "checkpoint of another step": (lambda f: _last_slot(f).attrs.modify("step", np.int64(-1)),
                                    "not of its last row (step 19)"),
+    "checkpoint path term not finite": (lambda f: _last_slot(f)["path_correction"].__setitem__((0, 0), np.inf),
+                                        "path term that is not finite"),
+    "checkpoint path term of another mesh": (
+        lambda f: _last_slot(f).attrs.modify("n_path", np.int64(int(_last_slot(f).attrs["n_vertices"]) - 1)),
+        "claims a path term of"),
 }
 
 

@@ -177,3 +177,69 @@ def test_probe_writes_the_run_layout(tmp_path):
     assert len(t["step"]) == len(traj.rows) == 13
     assert t["attached"].sum() > 0 and data["events"][0][0] == "attach"
     assert np.allclose(t["area"], [r["area"] for r in traj.rows])
+
+
+def _descent(cfg, second_order, z_from, z_to, dz=0.01):
+    """Attached warm poses of a prescribed descent: (area, dp, Fn, Fp, Newton iterations) each,
+    with or without the predictor's path term."""
+
+    class Tracker(FilmTracker):
+        def solver_options(self, **kw):
+            o = super().solver_options(**kw)
+            o.predictor.second_order = second_order
+            return o
+
+    tracker, rows = Tracker(cfg), []
+    for c, R in descent_poses(cfg, z_from, z_to, dz):
+        r = tracker.step(c, R)
+        if r.attached and r.event is None:
+            rows.append((r.area, r.dp, *r.forces.Fn, *r.forces.Fp, r.iterations))
+    return tracker, np.array(rows)
+
+
+def test_the_path_term_changes_the_work_not_the_equilibria():
+    """The predictor's second-order path term (the last pose's correction, rescaled to this move)
+    changes only where Newton starts. Along the lam = 10 descent at the default edge, dz = 0.01,
+    every attached pose's area, dp and network and pressure forces agree with those of the
+    first-order predictor alone to the solver's tolerance: both stop at a curvature residual
+    below 1e-7 of the same discrete equilibrium, so the films differ by ~1e-8 (measured: area
+    3.4e-9, forces 5.6e-8); bounds 1e-7 on the area (2e-9 of it) and 5e-7 on the forces (2e-7 of
+    |F|). The Newton iterations per pose (the predictor's solve counted) drop from 2.36 to 1.86 on
+    this stretch; asserted: by at least 0.3."""
+    cfg = sqfilm.Config(lam=10)
+    _, with_term = _descent(cfg, True, 6.2, 4.9)
+    _, without = _descent(cfg, False, 6.2, 4.9)
+    assert with_term.shape == without.shape and len(with_term) > 80
+    assert np.abs(with_term[:, 0] - without[:, 0]).max() <= 1e-7
+    assert np.abs(with_term[:, 2:8] - without[:, 2:8]).max() <= 5e-7
+    assert np.abs(with_term[:, 1] - without[:, 1]).max() <= 5e-7
+    assert with_term[:, 8].mean() <= without[:, 8].mean() - 0.3
+
+
+def test_the_path_term_follows_the_mesh():
+    """The path term is one correction per vertex of the mesh it was measured on: a copy of the
+    film carries it, a film rebuilt from its arrays takes it back (as a resumed run does), a term
+    of another length is refused, and a pose that remeshes leaves none (its correction holds the
+    new mesh's relaxation too, no path curvature)."""
+    cfg = sqfilm.Config(lam=10)
+    tracker, _ = _descent(cfg, True, 6.2, 5.5)
+    film = tracker.film
+    term = film.path_term
+    assert term is not None and np.asarray(term[0]).shape == (film.n_vertices, 3)
+    assert np.array_equal(np.asarray(film.copy().path_term[0]), np.asarray(term[0]))
+    C = equilibria.native()
+    args = (film.wall, film.object, film.vertices, film.faces, np.asarray(film.tags), film.target_volume,
+            film.sizing, film.object_below, film.dp, film.cone_reference)
+    rebuilt = C.Film.from_arrays(*args, term)
+    assert np.array_equal(np.asarray(rebuilt.path_term[0]), np.asarray(term[0]))
+    with pytest.raises(RuntimeError, match="one row per vertex"):
+        C.Film.from_arrays(*args, (np.asarray(term[0])[:-1], *term[1:]))
+    # A finer sizing: the upkeep splits before the prediction.
+    finer = film.copy()
+    s = finer.sizing
+    s.edge_near, s.edge_far = 0.5 * s.edge_near, 0.5 * s.edge_far
+    finer.sizing = s
+    c = np.array(film.object.centre) - np.array([0.0, 0.0, 0.01])
+    rep = finer.equilibrate_at(c, np.asarray(film.object.R), tracker.solver_options(warm=True))
+    assert rep.converged and rep.upkeeps > 0 and finer.n_vertices > film.n_vertices
+    assert finer.path_term is None

@@ -92,7 +92,9 @@ void bind_film(py::module_& m) {
       .def_readwrite("enabled", &PredictorOptions::enabled)
       .def_readwrite("fd_displacement", &PredictorOptions::fd_displacement)
       .def_readwrite("max_shift", &PredictorOptions::max_shift)
-      .def_readwrite("corrector_reuses", &PredictorOptions::corrector_reuses);
+      .def_readwrite("corrector_reuses", &PredictorOptions::corrector_reuses)
+      .def_readwrite("second_order", &PredictorOptions::second_order)
+      .def_readwrite("min_alignment", &PredictorOptions::min_alignment);
   py::class_<ContinuationOptions>(m, "ContinuationOptions", "continuation in the pose with step control")
       .def(py::init<>())
       .def_readwrite("first_step", &ContinuationOptions::first_step)
@@ -208,7 +210,8 @@ void bind_film(py::module_& m) {
                   }, py::arg("wall"), py::arg("object"), py::arg("z_plane"), py::arg("target_volume"), py::arg("sizing"))
       .def_static("from_arrays", [](const Cylinder& wall, const SuperQuadric& obj, const RowMatX3d& X,
                                     const RowMatX3i& F, const Eigen::VectorXi& tags, double vt, const Sizing& s,
-                                    bool object_below, double dp, std::optional<std::tuple<RowMatX3d, double, int>> cone) {
+                                    bool object_below, double dp, std::optional<std::tuple<RowMatX3d, double, int>> cone,
+                                    std::optional<std::tuple<RowMatX3d, double, Vec3, Vec3>> path) {
                     // A film saved by `vertices`, `faces`, `tags` (a run's checkpoint), rebuilt as it was.
                     if (tags.size() != X.rows()) throw Error("Film.from_arrays: tags and vertices differ in length");
                     if (F.size() && (F.minCoeff() < 0 || F.maxCoeff() >= X.rows()))
@@ -223,11 +226,13 @@ void bind_film(py::module_& m) {
                     film.set_pressure_jump(dp);
                     film.validate(1e-9);
                     if (cone) film.set_cone_reference({std::get<0>(*cone), std::get<1>(*cone), std::get<2>(*cone)});
+                    if (path) film.set_path_term({std::get<0>(*path), std::get<1>(*path), std::get<2>(*path), std::get<3>(*path)});
                     return film;
                   }, py::arg("wall"), py::arg("object"), py::arg("vertices"), py::arg("faces"), py::arg("tags"),
                   py::arg("target_volume"), py::arg("sizing"), py::arg("object_below"), py::arg("dp"),
-                  py::arg("cone_reference") = py::none(),
-                  "cone_reference: (loop (m, 3) in the body frame, volume, rebases) as Film.cone_reference gives it")
+                  py::arg("cone_reference") = py::none(), py::arg("path_term") = py::none(),
+                  "cone_reference: (loop (m, 3) in the body frame, volume, rebases) as Film.cone_reference gives it; "
+                  "path_term: (correction (n, 3), dmu, dcentre (3,), drotation (3,)) as Film.path_term gives it")
       .def_property_readonly("vertices", [](const Film& f) { return f.X(); }, "(n, 3) float64 (copy)")
       .def_property_readonly("faces", [](const Film& f) { return f.faces(); }, "(m, 3) int32 (copy)")
       .def_property_readonly("tags", [](const Film& f) {
@@ -257,6 +262,12 @@ void bind_film(py::module_& m) {
         return std::make_tuple(r.loop_body, r.volume, r.rebases);
       }, "(loop (m, 3) in the object's body frame, its cone volume, strips chained onto its fan) of the "
          "cone-volume reference, or None")
+      .def_property_readonly("path_term", [](const Film& f) -> std::optional<std::tuple<RowMatX3d, double, Vec3, Vec3>> {
+        const Film::PathTerm& t = f.path_term();
+        if (t.empty()) return std::nullopt;
+        return std::make_tuple(t.correction, t.dmu, t.dcentre, t.drotation);
+      }, "(correction (n, 3), dmu, dcentre (3,), drotation (3,)): what the corrector added to the last warm "
+         "pose's first-order prediction and that pose's move, the next prediction's second-order term; or None")
       .def("reset_cone_reference", &Film::reset_cone_reference,
            "the next cone volume is a fresh pole fan at the current loop (see Film in film.hpp)")
       .def("volume_lower", &Film::volume_lower)

@@ -292,6 +292,8 @@ class PredictorOptions:
     fd_displacement: float
     max_shift: float
     corrector_reuses: bool
+    second_order: bool
+    min_alignment: float
     def __init__(self) -> None: ...
 
 class ContinuationOptions:
@@ -449,9 +451,10 @@ class Film:
         object_below: bool,
         dp: float,
         cone_reference: Optional[Tuple[ArrayLike, float, int]] = None,
+        path_term: Optional[Tuple[ArrayLike, float, ArrayLike, ArrayLike]] = None,
     ) -> Film:
-        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film; cone_reference as
-        Film.cone_reference gives it."""
+        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film; cone_reference and
+        path_term as Film.cone_reference and Film.path_term give them."""
     @property
     def vertices(self) -> FloatArray:
         """(n, 3) float64 (copy)."""
@@ -487,6 +490,11 @@ class Film:
     def cone_reference(self) -> Optional[Tuple[FloatArray, float, int]]:
         """(loop (m, 3) in the object's body frame, its cone volume, strips chained onto its fan) of
         the cone-volume reference, or None."""
+    @property
+    def path_term(self) -> Optional[Tuple[FloatArray, float, FloatArray, FloatArray]]:
+        """(correction (n, 3), dmu, dcentre (3,), drotation (3,)): what the corrector added to the
+        last warm pose's first-order prediction and that pose's move, the next prediction's
+        second-order term; or None."""
     def reset_cone_reference(self) -> None: ...
     def volume_lower(self) -> float: ...
     def evaluate(self) -> Tuple[float, float, FloatArray, FloatArray]:

@@ -43,6 +43,7 @@ Film::Film(const Film& o)
       wall_loop_(o.wall_loop_),
       wall_edges_(o.wall_edges_),
       cone_ref_(o.cone_ref_),
+      path_term_(o.path_term_),
       contact_angle_(o.contact_angle_),
       wetting_(o.wetting_),
       wet_ref_(o.wet_ref_),
@@ -53,7 +54,18 @@ Film& Film::operator=(const Film& o) {
   return *this;
 }
 
+void Film::set_path_term(PathTerm term) {
+  if (!term.empty() && term.correction.rows() != n_vertices())
+    throw Error("Film::set_path_term: the correction needs one row per vertex (" + std::to_string(n_vertices()) +
+                "), got " + std::to_string(term.correction.rows()));
+  if (!term.correction.allFinite() || !std::isfinite(term.dmu) || !term.dcentre.allFinite() ||
+      !term.drotation.allFinite())
+    throw Error("Film::set_path_term: the term must be finite");
+  path_term_ = std::move(term);
+}
+
 void Film::refresh_topology() {
+  path_term_ = PathTerm{};  // its rows are the old mesh's vertices
   mesh_.compress();  // X_ and tags_ are permuted along
   faces_ = mesh_.to_face_array();
   object_loop_.clear();

@@ -126,6 +126,7 @@ SolverOptions step_options(const SolverOptions& opt, const ContinuationOptions& 
   o.fallback.substeps = false;
   o.fallback.fixed_mesh = false;
   o.fallback.descent_flow = false;
+  o.predictor.second_order = false;  // the steps' moves are the continuation's, not the path term's
   return o;
 }
 

@@ -349,8 +349,9 @@ SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverO
   // Strips from the loop as it stands: narrow for the whole pose.
   f.rebase_cone_reference();
   if (o.method == Method::Newton && o.predictor.enabled && f.attached()) {
-    // Upkeep first, at the old pose, so that the prediction and the solve share one mesh.
-    upkeep_if_asked(f, o, rep, false);
+    // Upkeep first, at the old pose, so that the prediction and the solve share one mesh (a new
+    // one has no path term).
+    if (upkeep_if_asked(f, o, rep, false)) f.clear_path_term();
     predict_pose(f, centre, R, o, ws, rep);
   } else {
     f.set_object_pose(centre, R);
@@ -481,6 +482,19 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     // A film pinched between the object and the tube's base or wall descends slowly and may end
     // the flow neither settled nor collapsed: where the flow has brought it, Newton may finish.
     if (failed() && o.fallback.fixed_mesh) fixed_mesh_newton();
+  }
+  // The correction of a plain warm pose on an unchanged mesh is the next pose's path term.  A
+  // pose with an upkeep leaves none: its correction also holds the relaxation of the new mesh.
+  if (st == SolveStatus::Converged && rep.strategy == Strategy::Warm && rep.upkeeps == 0 &&
+      ws.first_order.rows() == f.n_vertices() && f.attached()) {
+    Film::PathTerm term;
+    term.correction = f.X() - ws.first_order;
+    term.dmu = ws.mu - ws.mu_first;
+    term.dcentre = ws.dcentre;
+    term.drotation = ws.drotation;
+    f.set_path_term(std::move(term));
+  } else {
+    f.clear_path_term();
   }
   detail::finish_report(f, st, rep, t0, last);
   return rep;

@@ -26,6 +26,33 @@ RowMatX3d carried_directions(const Film& f, const RowMatX3d& D, const Mat3& dR) 
   return out;
 }
 
+Vec3 rotation_vector(const Mat3& dR) {
+  const Eigen::AngleAxisd aa(dR);
+  return aa.angle() * aa.axis();
+}
+
+// The last pose's correction (Film::path_term) scaled to this move, added to the first-order
+// prediction in the film; object vertices' corrections are turned with the object.
+void add_path_term(Film& f, detail::SolveWorkspace& ws, const Mat3& dR, double min_alignment) {
+  const Film::PathTerm& term = f.path_term();
+  if (term.empty() || term.correction.rows() != f.n_vertices()) return;
+  const double L = f.object().scale();  // rotation in units of the surface's displacement
+  Eigen::Matrix<double, 6, 1> now, last;
+  now << ws.dcentre, L * ws.drotation;
+  last << term.dcentre, L * term.drotation;
+  const double nn = now.norm(), nl = last.norm();
+  if (!(nn > 0 && nl > 0) || now.dot(last) < min_alignment * nn * nl) return;
+  const double s = now.dot(last) / (nl * nl);
+  if (s < 0.5 || s > 2.0) return;
+  const double s2 = s * s;
+  for (int v = 0; v < f.n_vertices(); ++v) {
+    Vec3 d = term.correction.row(v).transpose();
+    if (f.tag(Vertex(v)) == VertexTag::Object) d = dR * d;
+    f.set_position(Vertex(v), f.project(Vertex(v), ws.first_order.row(v).transpose() + s2 * d));
+  }
+  ws.mu += s2 * term.dmu;
+}
+
 }  // namespace
 
 double contact_displacement(const Film& f, const Vec3& centre, const Mat3& R) {
@@ -89,6 +116,11 @@ void predict_pose(Film& f, const Vec3& centre, const Mat3& R, const SolverOption
   const RowMatX3d carried = f.X();
   displace(f, carried, carried_directions(f, m0.D, R * R0.transpose()), s.t);
   ws.mu = mu + s.dmu;
+  ws.first_order = f.X();
+  ws.mu_first = ws.mu;
+  ws.dcentre = centre - c0;
+  ws.drotation = rotation_vector(R * R0.transpose());
+  if (o.predictor.second_order) add_path_term(f, ws, R * R0.transpose(), o.predictor.min_alignment);
   ws.reuse_left = o.predictor.corrector_reuses ? o.reuse_steps : 0;
   ws.last_residual = std::numeric_limits<double>::infinity();
   ++rep.iterations;

@@ -30,6 +30,11 @@ struct SolveWorkspace {
   // serve, and the residual where the last step started.
   int reuse_left = 0;
   double last_residual = std::numeric_limits<double>::infinity();
+  // The pose's first-order prediction (predictor.hpp), its multiplier and move: the solve's
+  // correction from it is the next pose's path term.
+  RowMatX3d first_order;
+  double mu_first = 0.0;
+  Vec3 dcentre = Vec3::Zero(), drotation = Vec3::Zero();
   // The film's mesh or positions changed behind the solver's back (upkeep): nothing carries over.
   void mesh_changed() {
     have_eval = false;

@@ -206,16 +206,17 @@ class FilmTracker:
             Its orientation; column k is the body axis N_k.
         """
         self.film = self._rebuilt(centre, R, checkpoint["vertices"], checkpoint["faces"], checkpoint["tags"],
-                                  checkpoint["object_below"], checkpoint["dp"], checkpoint.get("cone_reference"))
+                                  checkpoint["object_below"], checkpoint["dp"], checkpoint.get("cone_reference"),
+                                  checkpoint.get("path_term"))
         self.state = FilmState(checkpoint["state"])
 
-    def _rebuilt(self, centre, R, vertices, faces, tags, object_below, dp, cone_reference):
+    def _rebuilt(self, centre, R, vertices, faces, tags, object_below, dp, cone_reference, path_term=None):
         """The film built from its arrays, as a checkpoint restores it."""
         cfg, C = self.cfg, self._C
         obj = equilibria.make_object(cfg, centre, R)
         film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, vertices, np.asarray(faces, dtype=np.int32),
                                   np.asarray(tags, dtype=np.int32), self.spec.target_volume, equilibria.sizing(cfg),
-                                  object_below, dp, cone_reference)
+                                  object_below, dp, cone_reference, path_term)
         film.contact_angle = cfg.contact_angle
         return film
 
@@ -231,7 +232,7 @@ class FilmTracker:
             return  # positions moved on the rebuilt film's own half-edges: it is what a rebuild gives
         obj = f.object  # its own pose: a solve that failed may have stopped short of the step's
         self.film = self._rebuilt(np.array(obj.centre, dtype=float), np.array(obj.R, dtype=float), f.vertices, faces,
-                                  f.tags, f.object_below, f.dp, f.cone_reference)
+                                  f.tags, f.object_below, f.dp, f.cone_reference, f.path_term)
         self._canonical_film, self._canonical_faces = self.film, faces
 
     def attach_due(self, obj) -> bool:

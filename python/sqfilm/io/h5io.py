@@ -20,7 +20,10 @@ description, which the writer puts on the dataset as the attributes ``units`` an
                            object_below, n_vertices, n_faces (while a file is written the datasets
                            may have room for a larger film: the film is their first n_vertices /
                            n_faces rows); cone_loop (its first n_cone_loop rows), cone_volume,
-                           cone_rebases: the film's cone-volume reference (none for a free film).
+                           cone_rebases: the film's cone-volume reference (none for a free film);
+                           path_correction (its first n_path rows), path_dmu, path_dcentre,
+                           path_drotation: the warm predictor's path term (none after a step
+                           without one).
                            In a tube of several films the slot holds one group film<j> per film
                            (top first) with these datasets and attributes (its own attribute step
                            stays on the slot); a film left unchanged since the slot last took it
@@ -98,11 +101,14 @@ _LOOP_CHUNK = 256
 # the fixed-size attributes of a saved film (and "step" on its slot)
 _FILM_ATTRS = {"n_vertices": np.int64, "n_faces": np.int64, "state": _STATE_DTYPE, "dp": np.float64,
                "object_below": np.bool_, "version": _VERSION_DTYPE,
-               "n_cone_loop": np.int64, "cone_volume": np.float64, "cone_rebases": np.int64}
+               "n_cone_loop": np.int64, "cone_volume": np.float64, "cone_rebases": np.int64,
+               "n_path": np.int64, "path_dmu": np.float64, "path_dcentre": np.float64, "path_drotation": np.float64}
+# the attributes that are 3-vectors (all others are scalars)
+_VECTOR_ATTRS = ("path_dcentre", "path_drotation")
 _SLOT_ATTRS = {"step": np.int64, **_FILM_ATTRS}
 _MESH = ("vertices", "faces", "tags")
 # the datasets of a saved film: its mesh and its cone-volume reference loop
-_FILM_DATASETS = _MESH + ("cone_loop",)
+_FILM_DATASETS = _MESH + ("cone_loop", "path_correction")
 
 #: The trajectory fields added with foams and wall contact: a file written before has none of them
 #: (it reads as a one-film tube), a file with only some of them is damaged.
@@ -316,15 +322,21 @@ def _slot_room(group, vertices: int, faces: int, loop: int, attrs: Mapping[str, 
     used_v = int(group.attrs["n_vertices"]) if "n_vertices" in group.attrs else 0
     used_f = int(group.attrs["n_faces"]) if "n_faces" in group.attrs else 0
     used_l = int(group.attrs["n_cone_loop"]) if "n_cone_loop" in group.attrs else 0
+    used_p = int(group.attrs["n_path"]) if "n_path" in group.attrs else 0
     _room(group, "vertices", vertices, used_v, MESH_FIELDS["vertices"], _SLOT_CHUNK)
     _room(group, "faces", faces, used_f, MESH_FIELDS["faces"], _SLOT_CHUNK)
     _room(group, "tags", vertices, used_v, MESH_FIELDS["tags"], _SLOT_CHUNK)
     _room(group, "cone_loop", loop, used_l, CHECKPOINT_FIELDS["cone_loop"], _LOOP_CHUNK)
+    _room(group, "path_correction", vertices, used_p, CHECKPOINT_FIELDS["path_correction"], _SLOT_CHUNK)
     old = {k: group.attrs[k] for k in group.attrs}
     for name, dtype in attrs.items():
         if name in group.attrs:
             del group.attrs[name]
         default = {"state": b"", "object_below": False, "version": b""}.get(name, 0)
+        if name in _VECTOR_ATTRS:
+            default = np.zeros(3)
+            if name in old and np.shape(old[name]) != (3,):
+                del old[name]
         value = old.get(name, default) if name != "version" else b""
         if name == "state":
             value = value.encode() if isinstance(value, str) else bytes(value)
@@ -356,10 +368,12 @@ def _slot_room_of(group, attrs: Mapping[str, Any] = _SLOT_ATTRS) -> Optional[tup
         if any(name not in group.attrs or group.attrs.get_id(name).dtype != np.dtype(dtype)
                for name, dtype in attrs.items()):
             return None
+        if any(group.attrs.get_id(name).shape != (3,) for name in _VECTOR_ATTRS if name in attrs):
+            return None
         if not all(_is_early(group[n]) for n in _FILM_DATASETS):
             return None
-        return (min(group["vertices"].shape[0], group["tags"].shape[0]), group["faces"].shape[0],
-                group["cone_loop"].shape[0])
+        return (min(group["vertices"].shape[0], group["tags"].shape[0], group["path_correction"].shape[0]),
+                group["faces"].shape[0], group["cone_loop"].shape[0])
     except (KeyError, AttributeError):
         return None
 
@@ -795,8 +809,9 @@ class TrajectoryWriter:
             ``tags`` (N,), ``dp`` (its pressure jump [gamma/r_s]), ``object_below`` (whether the
             object is below it), optionally ``cone_reference`` (``(loop (m, 3) in the body
             frame, cone volume, rebases)`` as ``Film.cone_reference`` gives it; None or absent
-            for a free film) and optionally ``version`` (a text that changes whenever the film
-            does).
+            for a free film), optionally ``path_term`` (``(correction (N, 3), dmu, dcentre (3,),
+            drotation (3,))`` as ``Film.path_term`` gives it; None or absent for none) and
+            optionally ``version`` (a text that changes whenever the film does).
         """
         f = self._open_file()
         if len(films) != self.films:
@@ -829,8 +844,19 @@ class TrajectoryWriter:
                         not math.isfinite(cone_volume):
                     raise ValueError(f"a checkpoint's cone_reference needs a finite loop (m, 3) and volume, got "
                                      f"{loop.shape}, {cone_volume!r}")
+            path_term = film.get("path_term")
+            if path_term is None:
+                path = (np.zeros((0, 3)), 0.0, np.zeros(3), np.zeros(3))
+            else:
+                path = (np.asarray(path_term[0], dtype=np.float64), float(path_term[1]),
+                        np.asarray(path_term[2], dtype=np.float64), np.asarray(path_term[3], dtype=np.float64))
+                if path[0].shape != v.shape or path[2].shape != (3,) or path[3].shape != (3,) or not (
+                        np.all(np.isfinite(path[0])) and math.isfinite(path[1]) and np.all(np.isfinite(path[2]))
+                        and np.all(np.isfinite(path[3]))):
+                    raise ValueError(f"a checkpoint's path_term needs a finite correction of the vertices' shape "
+                                     f"{v.shape} and a finite move, got {path[0].shape}")
             checked.append((v, t, g, state_bytes, version_bytes, float(film["dp"]), bool(film["object_below"]),
-                            (loop, cone_volume, rebases)))
+                            (loop, cone_volume, rebases), path))
 
         def group_of(h, k):
             slot = h["checkpoint"][name]
@@ -846,7 +872,7 @@ class TrajectoryWriter:
             single or ("step" in f["checkpoint"][name].attrs and
                        f["checkpoint"][name].attrs.get_id("step").dtype == np.dtype(np.int64) and
                        not any(n in f["checkpoint"][name] for n in _MESH))))
-        for k, (v, t, *_rest, (loop, _, _)) in enumerate(checked):
+        for k, (v, t, *_rest, (loop, _, _), _path) in enumerate(checked):
             room = self._slots.get((name, k))
             if room is None and slot_ok and (single or f"film{k}" in f["checkpoint"][name]):
                 room = _slot_room_of(group_of(f, k), film_attrs)
@@ -877,7 +903,7 @@ class TrajectoryWriter:
             step_attr = self._slot_films[(name, None)] = h5py.h5a.open(f["checkpoint"][name].id, b"step")
         step_attr.write(np.array(-1, dtype=np.int64))
         f.flush()  # invalid on disk before its films are overwritten
-        for k, (v, t, g, state_bytes, version_bytes, dp, object_below, (loop, cone_volume, rebases)) in \
+        for k, (v, t, g, state_bytes, version_bytes, dp, object_below, (loop, cone_volume, rebases), path) in \
                 enumerate(checked):
             film = self._slot_films.get((name, k))
             if film is None:
@@ -889,10 +915,14 @@ class TrajectoryWriter:
             film.write_rows("tags", g)
             if len(loop):
                 film.write_rows("cone_loop", loop)
+            if len(path[0]):
+                film.write_rows("path_correction", path[0])
             film.write_attrs(n_vertices=np.int64(len(v)), n_faces=np.int64(len(t)),
                              state=np.asarray(state_bytes, dtype=_STATE_DTYPE), dp=np.float64(dp),
                              object_below=np.bool_(object_below), n_cone_loop=np.int64(len(loop)),
-                             cone_volume=np.float64(cone_volume), cone_rebases=np.int64(rebases))
+                             cone_volume=np.float64(cone_volume), cone_rebases=np.int64(rebases),
+                             n_path=np.int64(len(path[0])), path_dmu=np.float64(path[1]), path_dcentre=path[2],
+                             path_drotation=path[3])
             film.write_version(version_bytes)
         f.flush()  # the films on disk before the step that makes the slot valid
         step_attr.write(np.array(step, dtype=np.int64))
@@ -929,7 +959,9 @@ class TrajectoryWriter:
                     if "n_vertices" in group.attrs and "n_faces" in group.attrs:
                         nv, nf = int(group.attrs["n_vertices"]), int(group.attrs["n_faces"])
                         nl = int(group.attrs["n_cone_loop"]) if "n_cone_loop" in group.attrs else 0
-                        for key, rows in (("vertices", nv), ("tags", nv), ("faces", nf), ("cone_loop", nl)):
+                        npath = int(group.attrs["n_path"]) if "n_path" in group.attrs else 0
+                        for key, rows in (("vertices", nv), ("tags", nv), ("faces", nf), ("cone_loop", nl),
+                                          ("path_correction", npath)):
                             if key in group and group[key].shape[0] > rows:
                                 group[key].resize(rows, axis=0)
             g.attrs["status"] = status
@@ -1312,9 +1344,25 @@ def _slot_film(path: Path, name: str, g, step: int) -> dict:
         if loop.shape != (nl, 3) or not np.all(np.isfinite(loop)) or not math.isfinite(cone_volume):
             raise _damaged(path, f"{where} has a cone-volume reference that is not finite")
         cone_reference = (loop, cone_volume, int(g.attrs["cone_rebases"]))
+    path_term = None
+    npath = int(g.attrs["n_path"]) if "n_path" in g.attrs else 0  # none in a file from before the path term
+    if npath > 0:
+        if npath != nv or "path_correction" not in g or g["path_correction"].shape[0] < npath or not all(
+                name in g.attrs for name in ("path_dmu", "path_dcentre", "path_drotation")):
+            raise _damaged(path, f"{where} claims a path term of {npath} rows for {nv} vertices but does not hold it")
+        correction = np.asarray(g["path_correction"][:npath], dtype=np.float64)
+        dmu = float(g.attrs["path_dmu"])
+        dcentre = np.asarray(g.attrs["path_dcentre"], dtype=np.float64)
+        drotation = np.asarray(g.attrs["path_drotation"], dtype=np.float64)
+        if correction.shape != (nv, 3) or dcentre.shape != (3,) or drotation.shape != (3,) or not (
+                np.all(np.isfinite(correction)) and math.isfinite(dmu) and np.all(np.isfinite(dcentre))
+                and np.all(np.isfinite(drotation))):
+            raise _damaged(path, f"{where} has a path term that is not finite")
+        path_term = (correction, dmu, dcentre, drotation)
     return {"state": _attr_str(g.attrs["state"]), "dp": dp,
             "object_below": bool(g.attrs["object_below"]), "vertices": vertices,
-            "faces": faces.astype(np.int64), "tags": tags.astype(np.int64), "cone_reference": cone_reference}
+            "faces": faces.astype(np.int64), "tags": tags.astype(np.int64), "cone_reference": cone_reference,
+            "path_term": path_term}
 
 
 def checkpoint_steps(path: Union[str, Path]) -> list:
@@ -1346,7 +1394,8 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
 
         {"step": int, "films": [{"state": str, "dp": float, "object_below": bool,
                                  "vertices": (N, 3), "faces": (M, 3), "tags": (N,),
-                                 "cone_reference": (loop (m, 3), volume, rebases) or None}, ...]}
+                                 "cone_reference": (loop (m, 3), volume, rebases) or None,
+                                 "path_term": (correction (N, 3), dmu, dcentre (3,), drotation (3,)) or None}, ...]}
 
     one entry per film, top first (one for a one-film tube). A slot that cannot be read, or whose
     mesh is inconsistent, is a :class:`RunFileError`.

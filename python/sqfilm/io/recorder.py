@@ -222,7 +222,8 @@ class Recorder:
                     self.writer.checkpoint(step, [dict(state=t.state.value, vertices=t.film.vertices,
                                                        faces=t.film.faces, tags=t.film.tags, dp=t.film.dp,
                                                        object_below=t.film.object_below,
-                                                       cone_reference=t.film.cone_reference, version=v)
+                                                       cone_reference=t.film.cone_reference,
+                                                       path_term=t.film.path_term, version=v)
                                                   for t, v in zip(tracker.trackers, tracker.versions())])
                 for kind, film in events:
                     self.writer.event(kind, step, film)

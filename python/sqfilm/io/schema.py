@@ -129,11 +129,14 @@ MESH_FIELDS: Dict[str, Field] = {
 }
 
 #: What a checkpoint slot holds besides the mesh: the contact loop of the film's cone-volume
-#: reference (the warm solver carries it from step to step; a film restored with it repeats the
-#: run's next steps exactly).
+#: reference and the warm predictor's path term (the warm solver carries both from step to step;
+#: a film restored with them repeats the run's next steps exactly).
 CHECKPOINT_FIELDS: Dict[str, Field] = {
     "cone_loop": Field(np.float64, (3,), LENGTH, "contact loop of the film's cone-volume reference in the object's "
                        "body frame (its first n_cone_loop rows; none for a free film)"),
+    "path_correction": Field(np.float64, (3,), LENGTH, "what the solver added to the last step's first-order "
+                             "prediction of the film, per vertex: the next prediction's second-order term (its first "
+                             "n_path rows; none after a step that had none)"),
 }
 
 #: The vertex tag codes.

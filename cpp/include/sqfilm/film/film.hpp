@@ -137,6 +137,22 @@ class Film {
   ConeReferenceState cone_reference() const;
   void set_cone_reference(const ConeReferenceState& state);
 
+  // The equilibrium path's second-order term for the warm predictor (predictor.hpp): what the
+  // corrector added to the last warm pose's first-order prediction, per vertex and for the
+  // multiplier, with that pose's move (the centre's and the rotation vector's changes).  Empty on
+  // a new film and after any change of the mesh.  Like the cone reference it is part of the
+  // film's state: a checkpoint that must continue bit for bit saves and restores it.
+  struct PathTerm {
+    RowMatX3d correction;  // (n, 3); empty: none
+    double dmu = 0.0;
+    Vec3 dcentre = Vec3::Zero();
+    Vec3 drotation = Vec3::Zero();
+    bool empty() const { return correction.rows() == 0; }
+  };
+  const PathTerm& path_term() const { return path_term_; }
+  void set_path_term(PathTerm term);  // an empty term, or one row per vertex
+  void clear_path_term() { path_term_ = PathTerm{}; }
+
   // Move the object to a new pose; contact vertices are carried rigidly and re-projected.
   void set_object_pose(const Vec3& centre, const Mat3& R);
 
@@ -179,6 +195,7 @@ class Film {
     int rebases = 0;  // strips chained onto the last fan by rebase_cone_reference
   };
   mutable ConeReference cone_ref_;
+  PathTerm path_term_;
   double cone_volume_lower(const RowMatX3d& loop) const;
   double contact_angle_ = M_PI / 2;
   double wetting_ = 0.0;

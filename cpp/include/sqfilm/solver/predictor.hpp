@@ -27,6 +27,14 @@ struct PredictorOptions {
   // converges quadratically only on the new Hessian (measured, lam = 10 descent at dz = 0.01:
   // 2.9 steps per pose with a new factorisation first, 3.6 with the old one reused).
   bool corrector_reuses = false;
+  // Second order: the corrector's share of a pose is the path's curvature term, which changes
+  // little from one pose to the next along a fall or a descent.  The last warm pose's share
+  // (Film::path_term), scaled by s^2 with s this move's length along that pose's move, is added
+  // to the first-order prediction when the two moves point the same way (the cosine of their
+  // angle at least min_alignment, s in [1/2, 2]) and the mesh is the same; the residual left for
+  // the corrector then drops from second to third order in the move.
+  bool second_order = true;
+  double min_alignment = 0.95;
 };
 
 struct SolverOptions;
@@ -35,8 +43,9 @@ namespace detail {
 struct SolveWorkspace;
 }
 
-// Moves the object of `film` to (centre, R) and the film to its first-order prediction there;
-// leaves the multiplier estimate in the workspace.  Counts its evaluation, factorisation and step.
+// Moves the object of `film` to (centre, R) and the film to its prediction there (first order,
+// plus the path term where it applies); leaves the multiplier estimate, and the first-order
+// prediction that the pose's correction is measured from, in the workspace.  Counts its evaluation, factorisation and step.
 void predict_pose(Film& film, const Vec3& centre, const Mat3& R, const SolverOptions& opt,
                   detail::SolveWorkspace& ws, SolveReport& rep);
 

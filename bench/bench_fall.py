@@ -9,8 +9,8 @@ of the next finer mesh (edge / 2).
 
 One process, one core (the solver is single-threaded). Wall time depends on the machine and its
 load (this machine is shared: compare numbers from one run); gradient evaluations per step do not.
-Target: the lam = 10 fall in <= 60 s at an edge whose forces are within 1 % of the next
-finer one's.
+Targets at the default edge: the lam = 10 fall in <= 4 s and the sphere's in <= 5 s, with forces
+within 1 % of the next finer edge's.
 """
 
 import argparse

@@ -4,8 +4,9 @@ evaluations per pose along z0 = 6.2 -> 2.5 (dz = 0.01) at the default edge.
     PYTHONPATH=python python bench/bench_probe.py [--lam 10] [--edge 0.08] [--dz 0.01]
 
 Wall time is machine-dependent (this machine is shared: compare within one run); the gradient
-evaluations per pose are the machine-independent figure. Targets: <= 30 evaluations and
-<= 25 ms per pose on one core.
+evaluations and Newton iterations per pose (the predictor's solve counted as one) are the
+machine-independent figures. Targets per attached pose: <= 2 Newton iterations, <= 8 gradient
+evaluations and <= 5 ms on one core.
 """
 
 import argparse

@@ -71,10 +71,11 @@ CLAIMS: Tuple[Claim, ...] = (
           "(max − min)/mean of |Fn_z| after attachment over λ ≤ {independent_spread:.0%}",
           rules.check_attach_force_independent, notes.ATTACH),
     Claim("S3", "3.1", "|Fn_z| instantaneously before detachment increases with λ (fig. 2c).",
-          "|Fn_z| before detachment strictly increasing in λ", rules.check_detach_force_increases, notes.GENERIC),
+          "|Fn_z| before detachment increasing in λ from the first to the last, no neighbour lower by more "
+          "than the measure's noise ({detach_force_noise:.1%})", rules.check_detach_force_increases, notes.GENERIC),
     Claim("S4", "3.1", "The network drag before detachment tends to 2π r_s as λ grows.",
-          "increasing in λ, mean increment of the upper half of the λ below that of the lower half, and "
-          "never above 2π r_s (2γ = 1); needs 3 λ",
+          "increasing in λ as in S3, mean increment of the upper half of the λ below that of the lower half, "
+          "and never above 2π r_s (2γ = 1); needs 3 λ",
           rules.check_detach_force_limit, notes.GENERIC),
     Claim("S5", "3.1", "The interval of heights in contact grows with λ: the film stays on the top "
                        "edges longer and detaches lower.",

@@ -118,6 +118,12 @@ def _increasing(values: Sequence[float]) -> bool:
     return all(b > a for a, b in zip(values, values[1:]))
 
 
+def _increasing_within(values: Sequence[float], noise: float) -> bool:
+    """Increasing from the first to the last value, no neighbour falling by more than ``noise`` of
+    its size (a measure whose noise is known)."""
+    return values[-1] > values[0] and all(b >= a - noise * max(abs(a), abs(b)) for a, b in zip(values, values[1:]))
+
+
 def _decreasing(values: Sequence[float]) -> bool:
     return all(b < a for a, b in zip(values, values[1:]))
 
@@ -268,7 +274,7 @@ def check_detach_force_increases(res: Results, tol: Tolerances) -> Finding:
     """
     runs = _shape_runs(res, "Fnz_before_detach", need=2)
     vals, text = _per_lam(runs, "Fnz_before_detach", absolute=True)
-    return Finding(f"|Fn_z| before detach: {text}", _verdict(_increasing(vals)))
+    return Finding(f"|Fn_z| before detach: {text}", _verdict(_increasing_within(vals, tol.detach_force_noise)))
 
 
 def check_detach_force_limit(res: Results, tol: Tolerances) -> Finding:
@@ -300,7 +306,7 @@ def check_detach_force_limit(res: Results, tol: Tolerances) -> Finding:
     # lower half (single increments carry the step-size noise of "one step before detachment")
     half = len(steps) // 2
     saturating = float(np.mean(steps[half:])) < float(np.mean(steps[:max(1, half)]))
-    ok = _increasing(vals) and saturating and max(vals) <= limit
+    ok = _increasing_within(vals, tol.detach_force_noise) and saturating and max(vals) <= limit
     return Finding(f"increments {', '.join(_f(x, 2) for x in steps)} (λ={runs[0].lam}→{runs[-1].lam}); "
                    f"largest {_f(max(vals))} = {max(vals) / limit:.0%} of 2π r_s = {_f(limit)}", _verdict(ok))
 

@@ -66,6 +66,11 @@ class Tolerances:
     bubble_rtol : float
         Bubble size "does not affect the forces": max Fn_z equal to this relative tolerance; default
         0.05.
+    detach_force_noise : float
+        abs(Fn_z) one step before detachment, near the fold where the attached state ends (F grows
+        like the square root of the distance to it), moves by up to 0.4 % between two runs whose
+        equilibria agree to 6e-8 (a 1e-4 shift of the last attached height); "increases with
+        lam" allows a decrease of at most this fraction between neighbouring lam; default 0.005.
     """
 
     attach_z: float = 0.1
@@ -85,6 +90,7 @@ class Tolerances:
     tilt_min: float = 1e-2
     late_fraction: float = 0.5
     bubble_rtol: float = 0.05
+    detach_force_noise: float = 0.005
 
 
 TOLERANCES = Tolerances()

@@ -61,7 +61,7 @@ TEST_CASE("the loop's energy terms alone equal those of the full loop integrals"
   }
 }
 
-TEST_CASE("SuperQuadric::local gives level, gradient and Hessian as computed one by one", "[geometry]") {
+TEST_CASE("SuperQuadric::local gives level, gradient and Hessian as the body-frame norm gives them", "[geometry]") {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-2.5, 2.5);
   for (const SuperQuadric& sq : objects()) {
@@ -69,7 +69,8 @@ TEST_CASE("SuperQuadric::local gives level, gradient and Hessian as computed one
       const Vec3 x = sq.centre() + Vec3(u(rng), u(rng), u(rng));
       const SuperQuadric::Local l = sq.local(x, true);
       REQUIRE(l.level == sq.level(x));
-      REQUIRE(l.gradient == sq.gradient(x));
+      // gradient(x) is local's; against the body frame's norm gradient, turned to the world.
+      REQUIRE(l.gradient == Vec3(sq.rotation() * sq.norm_gradient(sq.body(x))));
       // R H R^T of the same H; the compiler may order the products differently: rounding only.
       const Mat3 H = sq.hessian(x);
       REQUIRE((l.hessian - H).cwiseAbs().maxCoeff() <= 1e-14 * (1.0 + H.cwiseAbs().maxCoeff()));

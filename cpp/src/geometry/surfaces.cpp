@@ -156,13 +156,7 @@ double SuperQuadric::norm(const Vec3& p) const {
 
 Vec3 SuperQuadric::norm_gradient(const Vec3& p) const {
   if (lam_ == 0) return s_ * nested(p.cwiseQuotient(axes_), lam_h_, lam_v_, false).g.cwiseQuotient(axes_);
-  const double N = norm(p);
-  Vec3 g;
-  for (int i = 0; i < 3; ++i) {
-    const double q = p[i] / N;
-    g[i] = q * ipow(q * q, lam_ / 2 - 1);  // q^(lam-1), sign of q
-  }
-  return g;
+  return norm_gradient_at(p, norm(p));
 }
 
 Vec3 SuperQuadric::norm_gradient_at(const Vec3& p, double N) const {
@@ -196,11 +190,7 @@ Mat3 SuperQuadric::norm_hessian_at(const Vec3& p, double N) const {
   return H;
 }
 
-Vec3 SuperQuadric::gradient(const Vec3& x) const {
-  const Vec3 p = body(x);
-  if (norm(p) == 0.0) return R_.col(2);
-  return R_ * norm_gradient(p);
-}
+Vec3 SuperQuadric::gradient(const Vec3& x) const { return local(x, false).gradient; }
 
 Mat3 SuperQuadric::hessian(const Vec3& x) const {
   return R_ * norm_hessian(body(x)) * R_.transpose();

@@ -16,12 +16,6 @@ namespace sqfilm {
 
 namespace {
 
-void pose_between(const Vec3& c0, const Mat3& R0, const Vec3& c1, const Mat3& R1, double s, Vec3& c, Mat3& R) {
-  const Eigen::AngleAxisd aa(Mat3(R1 * R0.transpose()));
-  c = c0 + s * (c1 - c0);
-  R = Eigen::AngleAxisd(s * aa.angle(), aa.axis()).toRotationMatrix() * R0;
-}
-
 void add_work(SolveReport& into, const SolveReport& step) {
   into.iterations += step.iterations;
   into.predictor_steps += step.predictor_steps;

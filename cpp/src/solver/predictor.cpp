@@ -10,14 +10,6 @@ namespace sqfilm {
 
 namespace {
 
-// The pose a fraction h of the way from (c0, R0) to (c1, R1): straight line for the centre, the
-// geodesic for the rotation.
-void pose_between(const Vec3& c0, const Mat3& R0, const Vec3& c1, const Mat3& R1, double h, Vec3& c, Mat3& R) {
-  const Eigen::AngleAxisd aa(Mat3(R1 * R0.transpose()));
-  c = c0 + h * (c1 - c0);
-  R = Eigen::AngleAxisd(h * aa.angle(), aa.axis()).toRotationMatrix() * R0;
-}
-
 // The directions D with the contact vertices' rows turned by dR (they are fixed in the object).
 RowMatX3d carried_directions(const Film& f, const RowMatX3d& D, const Mat3& dR) {
   RowMatX3d out = D;
@@ -54,6 +46,12 @@ void add_path_term(Film& f, detail::SolveWorkspace& ws, const Mat3& dR, double m
 }
 
 }  // namespace
+
+void pose_between(const Vec3& c0, const Mat3& R0, const Vec3& c1, const Mat3& R1, double s, Vec3& c, Mat3& R) {
+  const Eigen::AngleAxisd aa(Mat3(R1 * R0.transpose()));
+  c = c0 + s * (c1 - c0);
+  R = Eigen::AngleAxisd(s * aa.angle(), aa.axis()).toRotationMatrix() * R0;
+}
 
 double contact_displacement(const Film& f, const Vec3& centre, const Mat3& R) {
   const Vec3 c0 = f.object().centre();

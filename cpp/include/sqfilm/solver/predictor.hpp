@@ -53,4 +53,8 @@ void predict_pose(Film& film, const Vec3& centre, const Mat3& R, const SolverOpt
 // (centre, R) carrying them.
 double contact_displacement(const Film& film, const Vec3& centre, const Mat3& R);
 
+// The pose a fraction s of the way from (c0, R0) to (c1, R1): the straight line for the centre,
+// the geodesic for the rotation.
+void pose_between(const Vec3& c0, const Mat3& R0, const Vec3& c1, const Mat3& R1, double s, Vec3& c, Mat3& R);
+
 }  // namespace sqfilm

@@ -29,8 +29,9 @@ def stopped_run(tmp_path_factory):
         f.attrs["status"] = "stopped"
     data = load(path)
     assert len(data["trajectory"]["step"]) == 20 and data["events"] == [("attach", 10)]
-    with h5py.File(path, "r") as f:  # the last film carries a path term: its damages can be tried
+    with h5py.File(path, "r") as f:  # the last film carries a path term and a linearisation: their damages can be tried
         assert int(_last_slot(f).attrs["n_path"]) == int(_last_slot(f).attrs["n_vertices"])
+        assert int(_last_slot(f).attrs["n_linearisation"]) == int(_last_slot(f).attrs["n_vertices"])
     return path
 
 
@@ -71,6 +72,14 @@ DAMAGE = {
     "checkpoint path term of another mesh": (
         lambda f: _last_slot(f).attrs.modify("n_path", np.int64(int(_last_slot(f).attrs["n_vertices"]) - 1)),
         "claims a path term of"),
+    "checkpoint linearisation not finite": (
+        lambda f: _last_slot(f)["linearisation_points"].__setitem__((0, 1), np.nan), "linearisation that is not finite"),
+    "checkpoint linearisation of another mesh": (
+        lambda f: _last_slot(f).attrs.modify("n_linearisation", np.int64(int(_last_slot(f).attrs["n_vertices"]) + 1)),
+        "claims a linearisation of"),
+    "checkpoint linearisation shift negative": (
+        lambda f: _last_slot(f).attrs.modify("linearisation_shift", np.float64(-1.0)),
+        "linearisation that is not finite"),
 }
 
 

@@ -217,10 +217,11 @@ def test_the_path_term_changes_the_work_not_the_equilibria():
 
 
 def test_the_path_term_follows_the_mesh():
-    """The path term is one correction per vertex of the mesh it was measured on: a copy of the
-    film carries it, a film rebuilt from its arrays takes it back (as a resumed run does), a term
-    of another length is refused, and a pose that remeshes leaves none (its correction holds the
-    new mesh's relaxation too, no path curvature)."""
+    """The path term is one correction per vertex of the film's mesh: a copy of the film carries
+    it, a film rebuilt from its arrays takes it back (as a resumed run does), a term of another
+    length is refused, and a remeshing carries it onto the new mesh: a vertex keeps its row and a
+    new vertex gets its neighbours' mean, so every new row lies within the range of the old rows
+    (the term is a smooth field; remeshing moves where it is sampled)."""
     cfg = sqfilm.Config(lam=10)
     tracker, _ = _descent(cfg, True, 6.2, 5.5)
     film = tracker.film
@@ -234,12 +235,56 @@ def test_the_path_term_follows_the_mesh():
     assert np.array_equal(np.asarray(rebuilt.path_term[0]), np.asarray(term[0]))
     with pytest.raises(RuntimeError, match="one row per vertex"):
         C.Film.from_arrays(*args, (np.asarray(term[0])[:-1], *term[1:]))
-    # A finer sizing: the upkeep splits before the prediction.
+    # A finer sizing: the upkeep splits (and does not collapse) before the prediction.
     finer = film.copy()
     s = finer.sizing
     s.edge_near, s.edge_far = 0.5 * s.edge_near, 0.5 * s.edge_far
     finer.sizing = s
+    upkept = finer.copy()
+    upkept.upkeep(tracker.solver_options(warm=True).upkeep_options)
+    carried = np.asarray(upkept.path_term[0])
+    old = np.asarray(term[0])
+    n = film.n_vertices
+    assert upkept.n_vertices > n and carried.shape == (upkept.n_vertices, 3)
+    assert np.array_equal(carried[:n], old)  # splits append vertices: the old ones keep their rows
+    assert np.all(carried[n:] >= old.min(axis=0)) and np.all(carried[n:] <= old.max(axis=0))
+    # A pose that remeshes passes on the term it was given, on the new mesh.
     c = np.array(film.object.centre) - np.array([0.0, 0.0, 0.01])
     rep = finer.equilibrate_at(c, np.asarray(film.object.R), tracker.solver_options(warm=True))
     assert rep.converged and rep.upkeeps > 0 and finer.n_vertices > film.n_vertices
-    assert finer.path_term is None
+    assert np.asarray(finer.path_term[0]).shape == (finer.n_vertices, 3)
+
+
+def test_a_rebuilt_linearisation_predicts_the_same_pose():
+    """The warm predictor solves with the factorisation the last pose ended with
+    (Film.linearisation: where it was made). A film rebuilt from its arrays, as a resumed run's
+    is, no longer has that factorisation at hand and rebuilds it from the saved point, at the cost
+    of one factorisation (counted as a Newton iteration). The next pose is then the same as the
+    original film's: the same Hessian assembled at the same point (measured: area, forces and
+    vertices equal to the last bit; bound 1e-10, allowing for round-off through the cone-volume
+    reference, which the next pose rebases before the rebuild, and far below the solver's own
+    tolerance, ~1e-8 on the forces)."""
+    cfg = sqfilm.Config(lam=10)
+    tracker, _ = _descent(cfg, True, 6.2, 4.5)
+    film = tracker.film
+    lin = film.linearisation
+    assert lin is not None and np.asarray(lin[0]).shape == (film.n_vertices, 3) and lin[2] >= 0
+    C = equilibria.native()
+    rebuilt = C.Film.from_arrays(film.wall, film.object, film.vertices, film.faces, np.asarray(film.tags),
+                                 film.target_volume, film.sizing, film.object_below, film.dp, film.cone_reference,
+                                 film.path_term, lin)
+    with pytest.raises(RuntimeError, match="one row per vertex"):
+        C.Film.from_arrays(film.wall, film.object, film.vertices, film.faces, np.asarray(film.tags),
+                           film.target_volume, film.sizing, film.object_below, film.dp, film.cone_reference,
+                           film.path_term, (np.asarray(lin[0])[:-1], lin[1], lin[2]))
+    c = np.array(film.object.centre) - np.array([0.0, 0.0, 0.01])
+    R = np.asarray(film.object.R)
+    o = tracker.solver_options(warm=True)
+    a = film.equilibrate_at(c, R, o)  # the factorisation is still held: no new one to predict
+    b = rebuilt.equilibrate_at(c, R, o)
+    assert a.converged and b.converged and a.upkeeps == b.upkeeps == 0
+    assert b.factorisations == a.factorisations + 1 and b.iterations == a.iterations + 1
+    assert abs(a.area - b.area) <= 1e-10
+    fa, fb = film.forces(), rebuilt.forces()
+    assert np.abs(np.asarray(fa.Fn) - np.asarray(fb.Fn)).max() <= 1e-10
+    assert np.abs(np.asarray(fa.Fp) - np.asarray(fb.Fp)).max() <= 1e-10

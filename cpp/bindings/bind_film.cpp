@@ -92,6 +92,7 @@ void bind_film(py::module_& m) {
       .def_readwrite("enabled", &PredictorOptions::enabled)
       .def_readwrite("fd_displacement", &PredictorOptions::fd_displacement)
       .def_readwrite("max_shift", &PredictorOptions::max_shift)
+      .def_readwrite("reuse_factorisation", &PredictorOptions::reuse_factorisation)
       .def_readwrite("corrector_reuses", &PredictorOptions::corrector_reuses)
       .def_readwrite("second_order", &PredictorOptions::second_order)
       .def_readwrite("min_alignment", &PredictorOptions::min_alignment);
@@ -211,7 +212,8 @@ void bind_film(py::module_& m) {
       .def_static("from_arrays", [](const Cylinder& wall, const SuperQuadric& obj, const RowMatX3d& X,
                                     const RowMatX3i& F, const Eigen::VectorXi& tags, double vt, const Sizing& s,
                                     bool object_below, double dp, std::optional<std::tuple<RowMatX3d, double, int>> cone,
-                                    std::optional<std::tuple<RowMatX3d, double, Vec3, Vec3>> path) {
+                                    std::optional<std::tuple<RowMatX3d, double, Vec3, Vec3>> path,
+                                    std::optional<std::tuple<RowMatX3d, double, double>> lin) {
                     // A film saved by `vertices`, `faces`, `tags` (a run's checkpoint), rebuilt as it was.
                     if (tags.size() != X.rows()) throw Error("Film.from_arrays: tags and vertices differ in length");
                     if (F.size() && (F.minCoeff() < 0 || F.maxCoeff() >= X.rows()))
@@ -227,12 +229,15 @@ void bind_film(py::module_& m) {
                     film.validate(1e-9);
                     if (cone) film.set_cone_reference({std::get<0>(*cone), std::get<1>(*cone), std::get<2>(*cone)});
                     if (path) film.set_path_term({std::get<0>(*path), std::get<1>(*path), std::get<2>(*path), std::get<3>(*path)});
+                    if (lin) film.set_linearisation({std::get<0>(*lin), std::get<1>(*lin), std::get<2>(*lin), 0});
                     return film;
                   }, py::arg("wall"), py::arg("object"), py::arg("vertices"), py::arg("faces"), py::arg("tags"),
                   py::arg("target_volume"), py::arg("sizing"), py::arg("object_below"), py::arg("dp"),
                   py::arg("cone_reference") = py::none(), py::arg("path_term") = py::none(),
+                  py::arg("linearisation") = py::none(),
                   "cone_reference: (loop (m, 3) in the body frame, volume, rebases) as Film.cone_reference gives it; "
-                  "path_term: (correction (n, 3), dmu, dcentre (3,), drotation (3,)) as Film.path_term gives it")
+                  "path_term: (correction (n, 3), dmu, dcentre (3,), drotation (3,)) as Film.path_term gives it; "
+                  "linearisation: (points (n, 3), mu, shift) as Film.linearisation gives it")
       .def_property_readonly("vertices", [](const Film& f) { return f.X(); }, "(n, 3) float64 (copy)")
       .def_property_readonly("faces", [](const Film& f) { return f.faces(); }, "(m, 3) int32 (copy)")
       .def_property_readonly("tags", [](const Film& f) {
@@ -268,6 +273,12 @@ void bind_film(py::module_& m) {
         return std::make_tuple(t.correction, t.dmu, t.dcentre, t.drotation);
       }, "(correction (n, 3), dmu, dcentre (3,), drotation (3,)): what the corrector added to the last warm "
          "pose's first-order prediction and that pose's move, the next prediction's second-order term; or None")
+      .def_property_readonly("linearisation", [](const Film& f) -> std::optional<std::tuple<RowMatX3d, double, double>> {
+        const Film::Linearisation& l = f.linearisation();
+        if (l.empty()) return std::nullopt;
+        return std::make_tuple(l.points, l.mu, l.shift);
+      }, "(points (n, 3), mu, shift): where the solver's last factorisation of the film's Hessian was made "
+         "(the vertices, the multiplier, the inertia correction's shift), the next warm prediction's Hessian; or None")
       .def("reset_cone_reference", &Film::reset_cone_reference,
            "the next cone volume is a fresh pole fan at the current loop (see Film in film.hpp)")
       .def("volume_lower", &Film::volume_lower)
@@ -345,7 +356,7 @@ void bind_film(py::module_& m) {
         const double total = interpolation_excess(X, F, opp, &per);
         return py::make_tuple(total, per);
       }, py::arg("vertices"), py::arg("faces"), py::arg("opposite"), "-> (total, per_face)");
-  m.def("newton_directions", &newton_directions, py::arg("film"));
+  m.def("newton_directions", py::overload_cast<const Film&>(&newton_directions), py::arg("film"));
   m.def("symmetric_start_rotation", &symmetric_start_rotation, py::arg("lam"), py::arg("R"),
         "the rotation with R's surface whose body axes are the world's, nearest to R");
   m.def("newton_hessian", &newton_hessian, py::arg("film"), py::arg("mu"),

@@ -291,6 +291,7 @@ class PredictorOptions:
     enabled: bool
     fd_displacement: float
     max_shift: float
+    reuse_factorisation: bool
     corrector_reuses: bool
     second_order: bool
     min_alignment: float
@@ -452,9 +453,11 @@ class Film:
         dp: float,
         cone_reference: Optional[Tuple[ArrayLike, float, int]] = None,
         path_term: Optional[Tuple[ArrayLike, float, ArrayLike, ArrayLike]] = None,
+        linearisation: Optional[Tuple[ArrayLike, float, float]] = None,
     ) -> Film:
-        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film; cone_reference and
-        path_term as Film.cone_reference and Film.path_term give them."""
+        """vertices (n, 3), faces (m, 3), tags (n,) as saved from a film; cone_reference,
+        path_term and linearisation as Film.cone_reference, Film.path_term and
+        Film.linearisation give them."""
     @property
     def vertices(self) -> FloatArray:
         """(n, 3) float64 (copy)."""
@@ -495,6 +498,11 @@ class Film:
         """(correction (n, 3), dmu, dcentre (3,), drotation (3,)): what the corrector added to the
         last warm pose's first-order prediction and that pose's move, the next prediction's
         second-order term; or None."""
+    @property
+    def linearisation(self) -> Optional[Tuple[FloatArray, float, float]]:
+        """(points (n, 3), mu, shift): where the solver's last factorisation of the film's Hessian
+        was made (the vertices, the multiplier, the inertia correction's shift), the next warm
+        prediction's Hessian; or None."""
     def reset_cone_reference(self) -> None: ...
     def volume_lower(self) -> float: ...
     def evaluate(self) -> Tuple[float, float, FloatArray, FloatArray]:

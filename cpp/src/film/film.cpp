@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "sqfilm/geometry/wetted_area.hpp"
@@ -44,6 +45,7 @@ Film::Film(const Film& o)
       wall_edges_(o.wall_edges_),
       cone_ref_(o.cone_ref_),
       path_term_(o.path_term_),
+      linearisation_(o.linearisation_),
       contact_angle_(o.contact_angle_),
       wetting_(o.wetting_),
       wet_ref_(o.wet_ref_),
@@ -64,8 +66,69 @@ void Film::set_path_term(PathTerm term) {
   path_term_ = std::move(term);
 }
 
+VertexData<Vec3> Film::path_term_data() const {
+  const Vec3 unset = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (path_term_.empty()) return VertexData<Vec3>(mesh_, unset);
+  std::vector<Vec3> rows(static_cast<size_t>(path_term_.correction.rows()));
+  for (size_t v = 0; v < rows.size(); ++v) rows[v] = path_term_.correction.row(static_cast<Eigen::Index>(v)).transpose();
+  return VertexData<Vec3>(mesh_, std::move(rows), unset);
+}
+
+void Film::restore_path_term(const VertexData<Vec3>& carried) {
+  if (path_term_.empty()) return;
+  const int n = n_vertices();
+  std::vector<Vec3> c(carried.values().begin(), carried.values().begin() + n);
+  std::vector<Halfedge> ring;
+  // New vertices take their set neighbours' mean, pass by pass (a new vertex may have none yet).
+  for (bool left = true; left;) {
+    left = false;
+    std::vector<std::pair<int, Vec3>> filled;
+    for (Vertex v : mesh_.vertices()) {
+      if (c[v.idx()].allFinite()) continue;
+      mesh_.outgoing(v, ring);
+      Vec3 same = Vec3::Zero(), any = Vec3::Zero();
+      int n_same = 0, n_any = 0;
+      for (Halfedge g : ring) {
+        const Vertex w = mesh_.head(g);
+        if (!c[w.idx()].allFinite()) continue;
+        any += c[w.idx()];
+        ++n_any;
+        if (tags_[w] == tags_[v]) {
+          same += c[w.idx()];
+          ++n_same;
+        }
+      }
+      if (n_any == 0) {
+        left = true;
+        continue;
+      }
+      filled.emplace_back(v.idx(), n_same > 0 ? Vec3(same / n_same) : Vec3(any / n_any));
+    }
+    if (filled.empty()) break;  // vertices with no set vertex around them at all: none left to copy
+    for (const auto& [v, x] : filled) c[v] = x;
+  }
+  RowMatX3d correction(n, 3);
+  for (int v = 0; v < n; ++v) {
+    if (!c[v].allFinite()) {
+      path_term_ = PathTerm{};
+      return;
+    }
+    correction.row(v) = c[v].transpose();
+  }
+  path_term_.correction = std::move(correction);
+}
+
+void Film::set_linearisation(Linearisation lin) {
+  if (!lin.empty() && lin.points.rows() != n_vertices())
+    throw Error("Film::set_linearisation: the points need one row per vertex (" + std::to_string(n_vertices()) +
+                "), got " + std::to_string(lin.points.rows()));
+  if (!lin.points.allFinite() || !std::isfinite(lin.mu) || !(lin.shift >= 0.0) || !std::isfinite(lin.shift))
+    throw Error("Film::set_linearisation: the points and the multiplier must be finite, the shift finite and >= 0");
+  linearisation_ = std::move(lin);
+}
+
 void Film::refresh_topology() {
-  path_term_ = PathTerm{};  // its rows are the old mesh's vertices
+  linearisation_ = Linearisation{};  // a factorisation of the old connectivity
   mesh_.compress();  // X_ and tags_ are permuted along
   faces_ = mesh_.to_face_array();
   object_loop_.clear();
@@ -288,8 +351,8 @@ void Film::project_boundary() {
     if (tags_[v] != VertexTag::Interior) X_.set(v, project(v, X_[v]));
 }
 
-RowMatX3d Film::vertex_normals() const {
-  const RowMatX3d& X = this->X();
+RowMatX3d Film::vertex_normals_at(const RowMatX3d& X) const {
+  if (X.rows() != n_vertices()) throw Error("Film::vertex_normals_at: one row per vertex expected");
   RowMatX3d N = RowMatX3d::Zero(X.rows(), 3);
   for (Eigen::Index k = 0; k < faces_.rows(); ++k) {
     const Vec3 a = X.row(faces_(k, 0)), b = X.row(faces_(k, 1)), c = X.row(faces_(k, 2));

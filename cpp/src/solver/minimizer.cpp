@@ -223,7 +223,12 @@ SweepEnd newton_sweep(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solve
   for (int it = 0;; ++it) {
     if (loop_collapsed(f, o)) return SweepEnd::LoopCollapsed;
     const FilmEval& e = ws.eval;
-    const ReducedModel red = reduce(f, e);
+    // The directions stay those of the Hessian in use (SolverOptions in minimizer.hpp).
+    if (ws.normals.rows() != f.n_vertices()) {
+      ws.normals = f.vertex_normals();
+      ws.normals_current = true;
+    }
+    ReducedModel red = reduce_along(f, e, newton_directions(f, ws.normals));
     rep.residual = red.residual;
     if (!std::isfinite(ws.mu)) ws.mu = red.mu_ls;
     f.set_pressure_jump(red.mu_ls);
@@ -240,6 +245,13 @@ SweepEnd newton_sweep(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solve
       --ws.reuse_left;
     } else {
       ws.reuse_left = o.reuse_steps;
+      if (!ws.normals_current) {
+        // A new Hessian: along the normals of this film.
+        ws.normals = f.vertex_normals();
+        ws.normals_current = true;
+        red = reduce_along(f, e, newton_directions(f, ws.normals));
+        rep.residual = red.residual;
+      }
       {
         Stopwatch sw(rep.timings.assemble);
         ws.hessian.assemble(f, e, red.D, mu);
@@ -248,7 +260,15 @@ SweepEnd newton_sweep(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solve
       const int before = ws.kkt.factorisations();
       factorised = ws.kkt.factorise(ws.hessian.matrix(), red.M, red.b, o.regularisation, ws.shift);
       rep.factorisations += ws.kkt.factorisations() - before;
-      if (!factorised) ws.reuse_left = 0;
+      if (factorised) {
+        ws.factorised_at = f.X();
+        ws.factorised_mu = mu;
+        ws.factorised_shift = ws.kkt.shift();
+        ws.factorised_token = ws.kkt.token();
+      } else {
+        ws.reuse_left = 0;
+        ws.factorised_token = 0;
+      }
     }
     const VecXd r = red.g - mu * red.b;
     VecXd t;
@@ -298,6 +318,7 @@ SweepEnd newton_sweep(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solve
       continue;
     }
     ++rep.iterations;
+    ws.normals_current = false;
     last_change = merit(ls.eval.area, ls.eval.volume, f.target_volume()) - merit0;
     ws.mu = factorised ? mu + ls.alpha * dmu : red.mu_ls;
     ws.eval = std::move(ls.eval);
@@ -315,7 +336,7 @@ SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solv
       end = newton_sweep(f, o, ws, rep, budget);
     } else {
       end = gradient_sweep(f, o, ws, rep);
-      ws.have_eval = false;
+      ws.film_moved();
     }
     if (end == SweepEnd::LoopCollapsed) return SolveStatus::LoopCollapsed;
     if (end == SweepEnd::Converged) {
@@ -349,9 +370,9 @@ SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverO
   // Strips from the loop as it stands: narrow for the whole pose.
   f.rebase_cone_reference();
   if (o.method == Method::Newton && o.predictor.enabled && f.attached()) {
-    // Upkeep first, at the old pose, so that the prediction and the solve share one mesh (a new
-    // one has no path term).
-    if (upkeep_if_asked(f, o, rep, false)) f.clear_path_term();
+    // Upkeep first, at the old pose, so that the prediction and the solve share one mesh (the
+    // path term follows it).
+    upkeep_if_asked(f, o, rep, false);
     predict_pose(f, centre, R, o, ws, rep);
   } else {
     f.set_object_pose(centre, R);
@@ -418,6 +439,7 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
   detail::SolveWorkspace ws;
   if (detail::upkeep_if_asked(f, o, rep, false)) ws.mesh_changed();
   const SolveStatus st = detail::run_sweeps(f, o, ws, rep);
+  f.set_linearisation(st == SolveStatus::Converged && f.attached() ? ws.linearisation(f) : Film::Linearisation{});
   detail::finish_report(f, st, rep, t0, &ws);
   return rep;
 }
@@ -483,19 +505,22 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     // the flow neither settled nor collapsed: where the flow has brought it, Newton may finish.
     if (failed() && o.fallback.fixed_mesh) fixed_mesh_newton();
   }
-  // The correction of a plain warm pose on an unchanged mesh is the next pose's path term.  A
-  // pose with an upkeep leaves none: its correction also holds the relaxation of the new mesh.
-  if (st == SolveStatus::Converged && rep.strategy == Strategy::Warm && rep.upkeeps == 0 &&
-      ws.first_order.rows() == f.n_vertices() && f.attached()) {
+  // The correction of a plain warm pose on an unchanged mesh is the next pose's path term.  The
+  // correction of a pose with an upkeep also holds the relaxation of the new mesh: such a pose
+  // passes on the term it was given (which followed the mesh), the path's curvature changing
+  // little from one pose to the next.
+  const bool warm = st == SolveStatus::Converged && rep.strategy == Strategy::Warm && f.attached();
+  if (warm && rep.upkeeps == 0 && ws.first_order.rows() == f.n_vertices()) {
     Film::PathTerm term;
     term.correction = f.X() - ws.first_order;
     term.dmu = ws.mu - ws.mu_first;
     term.dcentre = ws.dcentre;
     term.drotation = ws.drotation;
     f.set_path_term(std::move(term));
-  } else {
+  } else if (!warm) {
     f.clear_path_term();
   }
+  f.set_linearisation(warm ? ws.linearisation(f) : Film::Linearisation{});
   detail::finish_report(f, st, rep, t0, last);
   return rep;
 }

@@ -1,6 +1,7 @@
 #include "sqfilm/solver/newton.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "sqfilm/geometry/contact.hpp"
@@ -9,8 +10,10 @@
 
 namespace sqfilm {
 
-RowMatX3d newton_directions(const Film& f) {
-  RowMatX3d D = f.vertex_normals();
+RowMatX3d newton_directions(const Film& f) { return newton_directions(f, f.vertex_normals()); }
+
+RowMatX3d newton_directions(const Film& f, const RowMatX3d& normals) {
+  RowMatX3d D = normals;
   for (int v = 0; v < f.n_vertices(); ++v) {
     if (f.tag(Vertex(v)) == VertexTag::Interior) continue;
     const Vec3 x = f.X().row(v).transpose();
@@ -226,6 +229,10 @@ bool KktFactorisation::factorise_at(double delta) {
   // The KKT matrix [[H, b], [b^T, 0]] has inertia (n, 1) iff H is positive definite, or H has one
   // negative eigenvalue that the constraint removes (b^T H^-1 b < 0).
   valid_ = (inertia_.negative == 0 && bw_ > 0) || (inertia_.negative == 1 && bw_ < 0);
+  if (valid_) {
+    static std::atomic<std::uint64_t> next_token{0};
+    token_ = ++next_token;
+  }
   return valid_;
 }
 
@@ -235,8 +242,7 @@ bool KktFactorisation::same_pattern(const SpMat& A) const {
          std::equal(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros(), inner_.data());
 }
 
-bool KktFactorisation::factorise(const SpMat& H, const VecXd& M, const VecXd& b, const RegularisationOptions& o,
-                                 double& remembered) {
+void KktFactorisation::prepare(const SpMat& H, const VecXd& M, const VecXd& b, const RegularisationOptions& o) {
   const Eigen::Index n = H.rows();
   s_ = M.cwiseSqrt().cwiseInverse();
   A_ = H;
@@ -256,6 +262,17 @@ bool KktFactorisation::factorise(const SpMat& H, const VecXd& M, const VecXd& b,
     inner_ = Eigen::Map<const Eigen::VectorXi>(A_.innerIndexPtr(), A_.nonZeros());
     analysed_ = true;
   }
+}
+
+bool KktFactorisation::factorise_with_shift(const SpMat& H, const VecXd& M, const VecXd& b,
+                                            const RegularisationOptions& o, double delta) {
+  prepare(H, M, b, o);
+  return factorise_at(delta);
+}
+
+bool KktFactorisation::factorise(const SpMat& H, const VecXd& M, const VecXd& b, const RegularisationOptions& o,
+                                 double& remembered) {
+  prepare(H, M, b, o);
   // IPOPT's inertia correction: no shift if none was needed last time; otherwise start from a
   // fraction of the last one and grow it until the inertia is right.
   if (remembered == 0.0 && factorise_at(0.0)) return true;

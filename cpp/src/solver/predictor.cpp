@@ -64,25 +64,54 @@ double contact_displacement(const Film& f, const Vec3& centre, const Mat3& R) {
   return move;
 }
 
+// The factorisation of the film's last linearisation, rebuilt from where it was made (a film whose
+// factorisation the thread no longer holds): the same Hessian to round-off, so that the prediction
+// does not depend on whether the film came from a checkpoint.  Counted as a Newton iteration.
+bool rebuild_linearisation(Film& f, const Film::Linearisation& lin, const RowMatX3d& normals,
+                           const SolverOptions& o, detail::SolveWorkspace& ws, SolveReport& rep) {
+  const RowMatX3d X = f.X();
+  f.set_positions(lin.points);
+  const FilmEval e = detail::evaluate_counted(f, rep);
+  const ReducedModel m = reduce_along(f, e, newton_directions(f, normals));
+  ws.hessian.assemble(f, e, m.D, lin.mu);
+  const int before = ws.kkt.factorisations();
+  const bool ok = ws.kkt.factorise_with_shift(ws.hessian.matrix(), m.M, m.b, o.regularisation, lin.shift);
+  rep.factorisations += ws.kkt.factorisations() - before;
+  ++rep.iterations;
+  f.set_positions(X);
+  return ok;
+}
+
 void predict_pose(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, detail::SolveWorkspace& ws,
                   SolveReport& rep) {
   detail::Stopwatch sw(rep.timings.predictor);
   const double move = contact_displacement(f, centre, R);
   if (!(move > 0.0) || !f.attached()) {
     f.set_object_pose(centre, R);
-    ws.have_eval = false;
+    ws.film_moved();
     return;
   }
   const Vec3 c0 = f.object().centre();
   const Mat3 R0 = f.object().rotation();
   if (!ws.have_eval) ws.eval = detail::evaluate_counted(f, rep);
-  const ReducedModel m0 = reduce(f, ws.eval);
+  // The model's Hessian: the film's last factorisation where there is one (its directions are the
+  // normals where it was made), else one at the film as it stands.
+  const Film::Linearisation lin = f.linearisation();
+  const bool inherit = o.predictor.reuse_factorisation && !lin.empty() && lin.points.rows() == f.n_vertices();
+  const RowMatX3d normals = inherit ? f.vertex_normals_at(lin.points) : f.vertex_normals();
+  const ReducedModel m0 = reduce_along(f, ws.eval, newton_directions(f, normals));
   const double mu = m0.mu_ls;
-  ws.hessian.assemble(f, ws.eval, m0.D, mu);
-  const int before = ws.kkt.factorisations();
-  const bool ok = ws.kkt.factorise(ws.hessian.matrix(), m0.M, m0.b, o.regularisation, ws.shift);
-  rep.factorisations += ws.kkt.factorisations() - before;
-  ws.have_eval = false;
+  bool ok = true;
+  if (!inherit) {
+    ws.hessian.assemble(f, ws.eval, m0.D, mu);
+    const int before = ws.kkt.factorisations();
+    ok = ws.kkt.factorise(ws.hessian.matrix(), m0.M, m0.b, o.regularisation, ws.shift);
+    rep.factorisations += ws.kkt.factorisations() - before;
+    ++rep.iterations;
+  } else if (!(lin.token != 0 && ws.kkt.token() == lin.token)) {
+    ok = rebuild_linearisation(f, lin, normals, o, ws, rep);
+  }
+  ws.film_moved();
   if (!ok || ws.kkt.shift() > o.predictor.max_shift) {
     f.set_object_pose(centre, R);
     ws.mu = mu;
@@ -121,7 +150,6 @@ void predict_pose(Film& f, const Vec3& centre, const Mat3& R, const SolverOption
   if (o.predictor.second_order) add_path_term(f, ws, R * R0.transpose(), o.predictor.min_alignment);
   ws.reuse_left = o.predictor.corrector_reuses ? o.reuse_steps : 0;
   ws.last_residual = std::numeric_limits<double>::infinity();
-  ++rep.iterations;
   ++rep.predictor_steps;
 }
 

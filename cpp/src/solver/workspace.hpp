@@ -3,6 +3,7 @@
 // evaluation of the film's current positions when one is at hand.  Private to the solver.
 #pragma once
 #include <chrono>
+#include <cstdint>
 #include <ctime>
 #include <limits>
 
@@ -35,10 +36,37 @@ struct SolveWorkspace {
   RowMatX3d first_order;
   double mu_first = 0.0;
   Vec3 dcentre = Vec3::Zero(), drotation = Vec3::Zero();
+  // The film normals the Newton directions are taken from: those where the Hessian in use was
+  // assembled (the first iterate's until then), and whether they are the current positions'.
+  RowMatX3d normals;
+  bool normals_current = false;
+  // The last factorisation made in this solve: where (Film::Linearisation), for the film to keep.
+  RowMatX3d factorised_at;
+  double factorised_mu = 0.0, factorised_shift = 0.0;
+  std::uint64_t factorised_token = 0;
+  // The film moved outside the Newton steps (predictor, gradient sweep): the evaluation and the
+  // normals are stale.
+  void film_moved() {
+    have_eval = false;
+    normals.resize(0, 3);
+    normals_current = false;
+  }
   // The film's mesh or positions changed behind the solver's back (upkeep): nothing carries over.
   void mesh_changed() {
-    have_eval = false;
+    film_moved();
     reuse_left = 0;
+    factorised_at.resize(0, 3);
+    factorised_token = 0;
+  }
+  // The linearisation of the last factorisation, if it is of this film's mesh and still held.
+  Film::Linearisation linearisation(const Film& f) const {
+    Film::Linearisation lin;
+    if (factorised_at.rows() != f.n_vertices() || factorised_token == 0 || kkt.token() != factorised_token) return lin;
+    lin.points = factorised_at;
+    lin.mu = factorised_mu;
+    lin.shift = factorised_shift;
+    lin.token = factorised_token;
+    return lin;
   }
 };
 

@@ -261,7 +261,8 @@ class FoamTracker:
         for k, t in enumerate(self.trackers):
             last = self._last[k]
             if self._settled(k, obj):
-                res = replace(last.result, event=None, iterations=0, seconds=0.0, gradient_evaluations=0)
+                res = replace(last.result, event=None, iterations=0, seconds=0.0, gradient_evaluations=0,
+                              factorisations=0)
                 records.append(FilmRecord(k, t.state, last.height, res, solved=False))
                 continue
             res = t.step(centre, R)

@@ -70,6 +70,8 @@ class StepResult:
         Why the solver stopped, in words.
     gradient_evaluations : int, optional
         Gradient evaluations of the step (the solver's effort).
+    factorisations : int, optional
+        Factorisations of the reduced Hessian in the step.
     """
 
     attached: bool
@@ -83,6 +85,7 @@ class StepResult:
     converged: bool
     reason: str
     gradient_evaluations: int = 0
+    factorisations: int = 0
 
 
 class FilmTracker:
@@ -207,16 +210,17 @@ class FilmTracker:
         """
         self.film = self._rebuilt(centre, R, checkpoint["vertices"], checkpoint["faces"], checkpoint["tags"],
                                   checkpoint["object_below"], checkpoint["dp"], checkpoint.get("cone_reference"),
-                                  checkpoint.get("path_term"))
+                                  checkpoint.get("path_term"), checkpoint.get("linearisation"))
         self.state = FilmState(checkpoint["state"])
 
-    def _rebuilt(self, centre, R, vertices, faces, tags, object_below, dp, cone_reference, path_term=None):
+    def _rebuilt(self, centre, R, vertices, faces, tags, object_below, dp, cone_reference, path_term=None,
+                 linearisation=None):
         """The film built from its arrays, as a checkpoint restores it."""
         cfg, C = self.cfg, self._C
         obj = equilibria.make_object(cfg, centre, R)
         film = C.Film.from_arrays(C.Cylinder(cfg.r_c, cfg.h), obj, vertices, np.asarray(faces, dtype=np.int32),
                                   np.asarray(tags, dtype=np.int32), self.spec.target_volume, equilibria.sizing(cfg),
-                                  object_below, dp, cone_reference, path_term)
+                                  object_below, dp, cone_reference, path_term, linearisation)
         film.contact_angle = cfg.contact_angle
         return film
 
@@ -232,7 +236,7 @@ class FilmTracker:
             return  # positions moved on the rebuilt film's own half-edges: it is what a rebuild gives
         obj = f.object  # its own pose: a solve that failed may have stopped short of the step's
         self.film = self._rebuilt(np.array(obj.centre, dtype=float), np.array(obj.R, dtype=float), f.vertices, faces,
-                                  f.tags, f.object_below, f.dp, f.cone_reference, f.path_term)
+                                  f.tags, f.object_below, f.dp, f.cone_reference, f.path_term, f.linearisation)
         self._canonical_film, self._canonical_faces = self.film, faces
 
     def attach_due(self, obj) -> bool:
@@ -277,6 +281,7 @@ class FilmTracker:
         event = None
         iterations = 0
         evaluations = 0
+        factorisations = 0
         if self.state is FilmState.ABOVE:
             if self.film is None:
                 if obj.z_min() <= self.spec.flat_above:
@@ -306,6 +311,7 @@ class FilmTracker:
             report = self.film.equilibrate(self.solver_options())
         iterations += report.iterations
         evaluations += report.gradient_evaluations
+        factorisations += report.factorisations
         if self.state is FilmState.ATTACHED and report.status == C.SolveStatus.loop_collapsed:
             self.film = self.film.closed()
             self.state = FilmState.BELOW
@@ -313,6 +319,7 @@ class FilmTracker:
             report = self.film.equilibrate(self.solver_options())
             iterations += report.iterations
             evaluations += report.gradient_evaluations
+            factorisations += report.factorisations
             if report.status != C.SolveStatus.converged:
                 # The closed film starts far from flat (hung over the object, and pinched between it
                 # and the wall when the object touches the wall), where Newton can stall: descend
@@ -321,6 +328,7 @@ class FilmTracker:
                     report = self.film.equilibrate(options)
                     iterations += report.iterations
                     evaluations += report.gradient_evaluations
+                    factorisations += report.factorisations
         area, forces, _ = equilibria.corrected_state(cfg, self.film, report)
         if report.status == C.SolveStatus.converged:  # a failed step ends the run: its film is never resumed
             self._canonical()
@@ -328,4 +336,4 @@ class FilmTracker:
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,
                           converged=report.status == C.SolveStatus.converged, reason=report.reason,
-                          gradient_evaluations=evaluations)
+                          gradient_evaluations=evaluations, factorisations=factorisations)

@@ -23,7 +23,10 @@ description, which the writer puts on the dataset as the attributes ``units`` an
                            cone_rebases: the film's cone-volume reference (none for a free film);
                            path_correction (its first n_path rows), path_dmu, path_dcentre,
                            path_drotation: the warm predictor's path term (none after a step
-                           without one).
+                           without one); linearisation_points (its first n_linearisation rows),
+                           linearisation_mu, linearisation_shift: where the solver's last
+                           factorisation was made, the next prediction's Hessian (none after a
+                           step without one).
                            In a tube of several films the slot holds one group film<j> per film
                            (top first) with these datasets and attributes (its own attribute step
                            stays on the slot); a film left unchanged since the slot last took it
@@ -102,13 +105,14 @@ _LOOP_CHUNK = 256
 _FILM_ATTRS = {"n_vertices": np.int64, "n_faces": np.int64, "state": _STATE_DTYPE, "dp": np.float64,
                "object_below": np.bool_, "version": _VERSION_DTYPE,
                "n_cone_loop": np.int64, "cone_volume": np.float64, "cone_rebases": np.int64,
-               "n_path": np.int64, "path_dmu": np.float64, "path_dcentre": np.float64, "path_drotation": np.float64}
+               "n_path": np.int64, "path_dmu": np.float64, "path_dcentre": np.float64, "path_drotation": np.float64,
+               "n_linearisation": np.int64, "linearisation_mu": np.float64, "linearisation_shift": np.float64}
 # the attributes that are 3-vectors (all others are scalars)
 _VECTOR_ATTRS = ("path_dcentre", "path_drotation")
 _SLOT_ATTRS = {"step": np.int64, **_FILM_ATTRS}
 _MESH = ("vertices", "faces", "tags")
-# the datasets of a saved film: its mesh and its cone-volume reference loop
-_FILM_DATASETS = _MESH + ("cone_loop", "path_correction")
+# the datasets of a saved film: its mesh, its cone-volume reference loop and the warm predictor's state
+_FILM_DATASETS = _MESH + ("cone_loop", "path_correction", "linearisation_points")
 
 #: The trajectory fields added with foams and wall contact: a file written before has none of them
 #: (it reads as a one-film tube), a file with only some of them is damaged.
@@ -323,11 +327,13 @@ def _slot_room(group, vertices: int, faces: int, loop: int, attrs: Mapping[str, 
     used_f = int(group.attrs["n_faces"]) if "n_faces" in group.attrs else 0
     used_l = int(group.attrs["n_cone_loop"]) if "n_cone_loop" in group.attrs else 0
     used_p = int(group.attrs["n_path"]) if "n_path" in group.attrs else 0
+    used_q = int(group.attrs["n_linearisation"]) if "n_linearisation" in group.attrs else 0
     _room(group, "vertices", vertices, used_v, MESH_FIELDS["vertices"], _SLOT_CHUNK)
     _room(group, "faces", faces, used_f, MESH_FIELDS["faces"], _SLOT_CHUNK)
     _room(group, "tags", vertices, used_v, MESH_FIELDS["tags"], _SLOT_CHUNK)
     _room(group, "cone_loop", loop, used_l, CHECKPOINT_FIELDS["cone_loop"], _LOOP_CHUNK)
     _room(group, "path_correction", vertices, used_p, CHECKPOINT_FIELDS["path_correction"], _SLOT_CHUNK)
+    _room(group, "linearisation_points", vertices, used_q, CHECKPOINT_FIELDS["linearisation_points"], _SLOT_CHUNK)
     old = {k: group.attrs[k] for k in group.attrs}
     for name, dtype in attrs.items():
         if name in group.attrs:
@@ -372,7 +378,8 @@ def _slot_room_of(group, attrs: Mapping[str, Any] = _SLOT_ATTRS) -> Optional[tup
             return None
         if not all(_is_early(group[n]) for n in _FILM_DATASETS):
             return None
-        return (min(group["vertices"].shape[0], group["tags"].shape[0], group["path_correction"].shape[0]),
+        return (min(group["vertices"].shape[0], group["tags"].shape[0], group["path_correction"].shape[0],
+                    group["linearisation_points"].shape[0]),
                 group["faces"].shape[0], group["cone_loop"].shape[0])
     except (KeyError, AttributeError):
         return None
@@ -810,8 +817,10 @@ class TrajectoryWriter:
             object is below it), optionally ``cone_reference`` (``(loop (m, 3) in the body
             frame, cone volume, rebases)`` as ``Film.cone_reference`` gives it; None or absent
             for a free film), optionally ``path_term`` (``(correction (N, 3), dmu, dcentre (3,),
-            drotation (3,))`` as ``Film.path_term`` gives it; None or absent for none) and
-            optionally ``version`` (a text that changes whenever the film does).
+            drotation (3,))`` as ``Film.path_term`` gives it; None or absent for none),
+            optionally ``linearisation`` (``(points (N, 3), mu, shift)`` as
+            ``Film.linearisation`` gives it; None or absent for none) and optionally ``version``
+            (a text that changes whenever the film does).
         """
         f = self._open_file()
         if len(films) != self.films:
@@ -855,8 +864,18 @@ class TrajectoryWriter:
                         and np.all(np.isfinite(path[3]))):
                     raise ValueError(f"a checkpoint's path_term needs a finite correction of the vertices' shape "
                                      f"{v.shape} and a finite move, got {path[0].shape}")
+            linearisation = film.get("linearisation")
+            if linearisation is None:
+                lin = (np.zeros((0, 3)), 0.0, 0.0)
+            else:
+                lin = (np.asarray(linearisation[0], dtype=np.float64), float(linearisation[1]),
+                       float(linearisation[2]))
+                if lin[0].shape != v.shape or not (np.all(np.isfinite(lin[0])) and math.isfinite(lin[1])
+                                                   and math.isfinite(lin[2]) and lin[2] >= 0):
+                    raise ValueError(f"a checkpoint's linearisation needs finite points of the vertices' shape "
+                                     f"{v.shape}, a finite multiplier and a shift >= 0, got {lin[0].shape}")
             checked.append((v, t, g, state_bytes, version_bytes, float(film["dp"]), bool(film["object_below"]),
-                            (loop, cone_volume, rebases), path))
+                            (loop, cone_volume, rebases), path, lin))
 
         def group_of(h, k):
             slot = h["checkpoint"][name]
@@ -872,7 +891,7 @@ class TrajectoryWriter:
             single or ("step" in f["checkpoint"][name].attrs and
                        f["checkpoint"][name].attrs.get_id("step").dtype == np.dtype(np.int64) and
                        not any(n in f["checkpoint"][name] for n in _MESH))))
-        for k, (v, t, *_rest, (loop, _, _), _path) in enumerate(checked):
+        for k, (v, t, *_rest, (loop, _, _), _path, _lin) in enumerate(checked):
             room = self._slots.get((name, k))
             if room is None and slot_ok and (single or f"film{k}" in f["checkpoint"][name]):
                 room = _slot_room_of(group_of(f, k), film_attrs)
@@ -903,7 +922,7 @@ class TrajectoryWriter:
             step_attr = self._slot_films[(name, None)] = h5py.h5a.open(f["checkpoint"][name].id, b"step")
         step_attr.write(np.array(-1, dtype=np.int64))
         f.flush()  # invalid on disk before its films are overwritten
-        for k, (v, t, g, state_bytes, version_bytes, dp, object_below, (loop, cone_volume, rebases), path) in \
+        for k, (v, t, g, state_bytes, version_bytes, dp, object_below, (loop, cone_volume, rebases), path, lin) in \
                 enumerate(checked):
             film = self._slot_films.get((name, k))
             if film is None:
@@ -917,12 +936,15 @@ class TrajectoryWriter:
                 film.write_rows("cone_loop", loop)
             if len(path[0]):
                 film.write_rows("path_correction", path[0])
+            if len(lin[0]):
+                film.write_rows("linearisation_points", lin[0])
             film.write_attrs(n_vertices=np.int64(len(v)), n_faces=np.int64(len(t)),
                              state=np.asarray(state_bytes, dtype=_STATE_DTYPE), dp=np.float64(dp),
                              object_below=np.bool_(object_below), n_cone_loop=np.int64(len(loop)),
                              cone_volume=np.float64(cone_volume), cone_rebases=np.int64(rebases),
                              n_path=np.int64(len(path[0])), path_dmu=np.float64(path[1]), path_dcentre=path[2],
-                             path_drotation=path[3])
+                             path_drotation=path[3], n_linearisation=np.int64(len(lin[0])),
+                             linearisation_mu=np.float64(lin[1]), linearisation_shift=np.float64(lin[2]))
             film.write_version(version_bytes)
         f.flush()  # the films on disk before the step that makes the slot valid
         step_attr.write(np.array(step, dtype=np.int64))
@@ -960,8 +982,9 @@ class TrajectoryWriter:
                         nv, nf = int(group.attrs["n_vertices"]), int(group.attrs["n_faces"])
                         nl = int(group.attrs["n_cone_loop"]) if "n_cone_loop" in group.attrs else 0
                         npath = int(group.attrs["n_path"]) if "n_path" in group.attrs else 0
+                        nlin = int(group.attrs["n_linearisation"]) if "n_linearisation" in group.attrs else 0
                         for key, rows in (("vertices", nv), ("tags", nv), ("faces", nf), ("cone_loop", nl),
-                                          ("path_correction", npath)):
+                                          ("path_correction", npath), ("linearisation_points", nlin)):
                             if key in group and group[key].shape[0] > rows:
                                 group[key].resize(rows, axis=0)
             g.attrs["status"] = status
@@ -1359,10 +1382,22 @@ def _slot_film(path: Path, name: str, g, step: int) -> dict:
                 and np.all(np.isfinite(drotation))):
             raise _damaged(path, f"{where} has a path term that is not finite")
         path_term = (correction, dmu, dcentre, drotation)
+    linearisation = None
+    nlin = int(g.attrs["n_linearisation"]) if "n_linearisation" in g.attrs else 0  # none in older files
+    if nlin > 0:
+        if nlin != nv or "linearisation_points" not in g or g["linearisation_points"].shape[0] < nlin or not all(
+                name in g.attrs for name in ("linearisation_mu", "linearisation_shift")):
+            raise _damaged(path, f"{where} claims a linearisation of {nlin} rows for {nv} vertices but does not hold it")
+        points = np.asarray(g["linearisation_points"][:nlin], dtype=np.float64)
+        mu, shift = float(g.attrs["linearisation_mu"]), float(g.attrs["linearisation_shift"])
+        if points.shape != (nv, 3) or not (np.all(np.isfinite(points)) and math.isfinite(mu)
+                                           and math.isfinite(shift) and shift >= 0):
+            raise _damaged(path, f"{where} has a linearisation that is not finite")
+        linearisation = (points, mu, shift)
     return {"state": _attr_str(g.attrs["state"]), "dp": dp,
             "object_below": bool(g.attrs["object_below"]), "vertices": vertices,
             "faces": faces.astype(np.int64), "tags": tags.astype(np.int64), "cone_reference": cone_reference,
-            "path_term": path_term}
+            "path_term": path_term, "linearisation": linearisation}
 
 
 def checkpoint_steps(path: Union[str, Path]) -> list:
@@ -1395,7 +1430,8 @@ def load_checkpoint(path: Union[str, Path], step: Optional[int] = None) -> Optio
         {"step": int, "films": [{"state": str, "dp": float, "object_below": bool,
                                  "vertices": (N, 3), "faces": (M, 3), "tags": (N,),
                                  "cone_reference": (loop (m, 3), volume, rebases) or None,
-                                 "path_term": (correction (N, 3), dmu, dcentre (3,), drotation (3,)) or None}, ...]}
+                                 "path_term": (correction (N, 3), dmu, dcentre (3,), drotation (3,)) or None,
+                                 "linearisation": (points (N, 3), mu, shift) or None}, ...]}
 
     one entry per film, top first (one for a one-film tube). A slot that cannot be read, or whose
     mesh is inconsistent, is a :class:`RunFileError`.

@@ -223,7 +223,8 @@ class Recorder:
                                                        faces=t.film.faces, tags=t.film.tags, dp=t.film.dp,
                                                        object_below=t.film.object_below,
                                                        cone_reference=t.film.cone_reference,
-                                                       path_term=t.film.path_term, version=v)
+                                                       path_term=t.film.path_term,
+                                                       linearisation=t.film.linearisation, version=v)
                                                   for t, v in zip(tracker.trackers, tracker.versions())])
                 for kind, film in events:
                     self.writer.event(kind, step, film)

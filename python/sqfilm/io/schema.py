@@ -129,14 +129,17 @@ MESH_FIELDS: Dict[str, Field] = {
 }
 
 #: What a checkpoint slot holds besides the mesh: the contact loop of the film's cone-volume
-#: reference and the warm predictor's path term (the warm solver carries both from step to step;
-#: a film restored with them repeats the run's next steps exactly).
+#: reference and the warm predictor's path term and linearisation (the warm solver carries them
+#: from step to step; a film restored with them repeats the run's next steps).
 CHECKPOINT_FIELDS: Dict[str, Field] = {
     "cone_loop": Field(np.float64, (3,), LENGTH, "contact loop of the film's cone-volume reference in the object's "
                        "body frame (its first n_cone_loop rows; none for a free film)"),
     "path_correction": Field(np.float64, (3,), LENGTH, "what the solver added to the last step's first-order "
                              "prediction of the film, per vertex: the next prediction's second-order term (its first "
                              "n_path rows; none after a step that had none)"),
+    "linearisation_points": Field(np.float64, (3,), LENGTH, "the film's vertices where the solver's last "
+                                  "factorisation of its Hessian was made, the next prediction's Hessian (its first "
+                                  "n_linearisation rows; none after a step that had none)"),
 }
 
 #: The vertex tag codes.

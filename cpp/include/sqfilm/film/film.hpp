@@ -8,6 +8,7 @@
 // rebuilt by edit_topology() after every change of the connectivity.
 #pragma once
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "sqfilm/film/sizing.hpp"
@@ -140,8 +141,11 @@ class Film {
   // The equilibrium path's second-order term for the warm predictor (predictor.hpp): what the
   // corrector added to the last warm pose's first-order prediction, per vertex and for the
   // multiplier, with that pose's move (the centre's and the rotation vector's changes).  Empty on
-  // a new film and after any change of the mesh.  Like the cone reference it is part of the
-  // film's state: a checkpoint that must continue bit for bit saves and restores it.
+  // a new film.  It follows the mesh through edit_topology: a vertex keeps its row, and a vertex
+  // the edit adds gets the mean of its neighbours' (of its own kind where it has such neighbours):
+  // the term is a smooth field over the film, and remeshing changes where it is sampled, not what
+  // it is.  Like the cone reference it is part of the film's state: a checkpoint that must
+  // continue bit for bit saves and restores it.
   struct PathTerm {
     RowMatX3d correction;  // (n, 3); empty: none
     double dmu = 0.0;
@@ -153,6 +157,24 @@ class Film {
   void set_path_term(PathTerm term);  // an empty term, or one row per vertex
   void clear_path_term() { path_term_ = PathTerm{}; }
 
+  // Where the solver's last factorisation of this film's reduced Hessian was made: the vertices
+  // and the multiplier it was assembled at (the Newton directions are the film normals there,
+  // projected onto the constraint surfaces), the inertia correction's shift, and the token of that
+  // factorisation (KktFactorisation::token).  The next warm pose's predictor solves with that
+  // factorisation while the solver still holds it, and rebuilds it from this point when it does
+  // not (a film restored from a checkpoint, or one of several films on a thread): the prediction
+  // is then the same to round-off.  Empty on a new film and after any change of the mesh.
+  struct Linearisation {
+    RowMatX3d points;  // (n, 3); empty: none
+    double mu = 0.0;
+    double shift = 0.0;  // in the units of RegularisationOptions
+    std::uint64_t token = 0;  // 0: no factorisation held for it
+    bool empty() const { return points.rows() == 0; }
+  };
+  const Linearisation& linearisation() const { return linearisation_; }
+  void set_linearisation(Linearisation lin);  // an empty one, or one row per vertex
+  void clear_linearisation() { linearisation_ = Linearisation{}; }
+
   // Move the object to a new pose; contact vertices are carried rigidly and re-projected.
   void set_object_pose(const Vec3& centre, const Mat3& R);
 
@@ -163,8 +185,9 @@ class Film {
   Vec3 surface_normal(Vertex v, const Vec3& x) const;  // outward normal of v's constraint surface
   double surface_curvature(Vertex v, const Vec3& x, const Vec3& d) const;
 
-  // Unit vertex normals (area weighted), (n, 3).
-  RowMatX3d vertex_normals() const;
+  // Unit vertex normals (area weighted), (n, 3); of the film with its vertices at X (n, 3).
+  RowMatX3d vertex_normals() const { return vertex_normals_at(X()); }
+  RowMatX3d vertex_normals_at(const RowMatX3d& X) const;
   // Lumped vertex areas (one third of the incident faces).
   VecXd vertex_areas() const;
 
@@ -174,6 +197,9 @@ class Film {
 
  private:
   void refresh_topology();
+  // The path term as data that follows the mesh through an edit, and the term rebuilt from it.
+  VertexData<Vec3> path_term_data() const;
+  void restore_path_term(const VertexData<Vec3>& carried);
 
   // The mesh before the data attached to it: members are built, and moved, in this order.
   HalfedgeMesh mesh_;
@@ -196,6 +222,7 @@ class Film {
   };
   mutable ConeReference cone_ref_;
   PathTerm path_term_;
+  Linearisation linearisation_;
   double cone_volume_lower(const RowMatX3d& loop) const;
   double contact_angle_ = M_PI / 2;
   double wetting_ = 0.0;
@@ -220,14 +247,17 @@ void Film::edit_topology(Fn&& fn) {
   object_loop_.clear();
   wall_loop_.clear();
   wall_edges_.resize(0, 2);
+  VertexData<Vec3> carried = path_term_data();
   TopologyEdit edit{mesh_, X_, tags_};
   try {
     fn(edit);
   } catch (...) {
+    path_term_ = PathTerm{};
     refresh_topology();
     throw;
   }
   refresh_topology();
+  restore_path_term(carried);
 }
 
 // Detachment: the film with its contact hole closed by a fan around a new vertex at the loop's

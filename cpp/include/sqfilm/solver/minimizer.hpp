@@ -75,6 +75,12 @@ struct SolverOptions {
   int sweep_iterations = 10;  // Newton iterations on one mesh before upkeep is forced
   int max_sweeps = 60;
   int stall_retries = 3;  // a failed line search is retried with a larger shift this many times
+  // The Newton directions (the film's normals, projected onto the constraint surfaces at boundary
+  // vertices) are those where the Hessian in use was assembled, and are renewed with it: the
+  // Newton model is that of the area along fixed directions.  Re-aiming them at every step would
+  // add the tangential gradient's projection onto the turned normals, an error of first order in
+  // the step that slows the last steps to linear convergence (a contraction of ~1e-3 per step on
+  // the lam = 10 descent, where a warm pose then needed a third step one time in five).
   // Simplified Newton: after a factorisation, up to reuse_steps further steps reuse it instead of
   // assembling and factorising anew, as long as each step cut the residual by reuse_contraction.
   int reuse_steps = 2;
@@ -101,7 +107,9 @@ struct SolveReport {
   SolveStatus status = SolveStatus::MaxIterations;
   Strategy strategy = Strategy::Direct;
   std::string reason;
-  int iterations = 0;  // Newton / gradient iterations over all sweeps, the predictor steps included
+  // Newton / gradient iterations over all sweeps, with the predictor's when it factorised (a
+  // predictor that solves with the film's last factorisation is one solve, no iteration).
+  int iterations = 0;
   int predictor_steps = 0;  // of which the predictor's (one linear solve each, solver/predictor.hpp)
   int gradient_evaluations = 0;  // film evaluations (area, volume and their gradients)
   int factorisations = 0;

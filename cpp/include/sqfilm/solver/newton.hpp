@@ -11,6 +11,7 @@
 #pragma once
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <cstdint>
 #include <vector>
 
 #include "sqfilm/film/film.hpp"
@@ -60,6 +61,8 @@ struct ReducedModel {
 };
 
 RowMatX3d newton_directions(const Film& film);
+// The same from given film normals (projected onto the constraint's tangent plane at boundary vertices).
+RowMatX3d newton_directions(const Film& film, const RowMatX3d& normals);
 ReducedModel reduce(const Film& film, const FilmEval& eval);
 // reduce with the directions D held fixed (finite differences of the model along a pose change).
 ReducedModel reduce_along(const Film& film, const FilmEval& eval, const RowMatX3d& D);
@@ -103,17 +106,29 @@ class KktFactorisation {
   // The symbolic analysis is redone only when H's pattern differs from the last one.
   bool factorise(const SpMat& H, const VecXd& M, const VecXd& b, const RegularisationOptions& o,
                  double& remembered);
+  // Factorises H + delta M at exactly the given shift (no inertia search): rebuilding a
+  // factorisation whose shift is known.  False if its inertia is not that of a minimum.
+  bool factorise_with_shift(const SpMat& H, const VecXd& M, const VecXd& b, const RegularisationOptions& o,
+                            double delta);
   // Solution of (H + delta M) x = y.
   VecXd solve(const VecXd& y) const;
   double shift() const { return delta_; }  // in the units of RegularisationOptions
   double scale() const { return scale_; }
   int factorisations() const { return count_; }
   bool valid() const { return valid_; }
-  void invalidate() { valid_ = false; }
+  void invalidate() {
+    valid_ = false;
+    token_ = 0;
+  }
+  // Names the factorisation held: unique to each successful factorisation in the process (0: none),
+  // so that a film can tell whether the factorisation of its last linearisation is still the one
+  // held (Film::Linearisation).
+  std::uint64_t token() const { return valid_ ? token_ : 0; }
   const Inertia& inertia() const { return inertia_; }
 
  private:
   bool factorise_at(double delta);
+  void prepare(const SpMat& H, const VecXd& M, const VecXd& b, const RegularisationOptions& o);
   bool same_pattern(const SpMat& A) const;
   Eigen::VectorXi outer_, inner_;  // the pattern of the last analysis
   Eigen::SimplicialLDLT<SpMat> ldlt_;
@@ -124,6 +139,7 @@ class KktFactorisation {
   double delta_ = 0.0, scale_ = 1.0, tiny_ = 1e-12, floor_ = 0.0;
   Inertia inertia_;
   int count_ = 0;
+  std::uint64_t token_ = 0;
   bool analysed_ = false, valid_ = false;
   const VecXd* b_ = nullptr;
 };

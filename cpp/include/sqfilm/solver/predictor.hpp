@@ -3,8 +3,9 @@
 // At the current film (an equilibrium, or nearly one, at the object's pose p0) the Newton model at
 // the new pose p1 = p0 + dp is, to first order in dp,
 //     K t - dmu b = -(r + dr/dp dp),    b . t = verr + dverr/dp dp,
-// with K the factorised reduced Hessian at the current film, r = g - mu b its Lagrangian gradient
-// and verr = V_t - V its volume error.  dr/dp dp and dverr/dp dp are the change of the model when
+// with K a factorised reduced Hessian near the current film (the one the last pose ended with,
+// when the mesh is the same: Film::Linearisation), r = g - mu b the Lagrangian gradient and
+// verr = V_t - V the volume error.  dr/dp dp and dverr/dp dp are the change of the model when
 // the object moves by dp carrying the contact vertices with it; they come from a one-sided
 // difference over a small fraction of the move (one extra evaluation).  The predicted film is the
 // carried film moved by t along the (carried) directions: its error is second order in dp, where
@@ -22,6 +23,12 @@ struct PredictorOptions {
   // model of the response (an indefinite or near-singular Hessian: close to a fold); the film is
   // then only carried with the object.
   double max_shift = 1e-2;
+  // The model's Hessian is the factorisation the film's last solve ended with (Film::Linearisation:
+  // the first corrector step's, at that pose's prediction), as long as the mesh is the same: the
+  // prediction then costs a difference quotient and a solve, no factorisation.  Off, or without
+  // one (a new mesh; a pose that converged at its prediction), the Hessian is assembled and
+  // factorised at the film as it stands, which counts as a Newton iteration.
+  bool reuse_factorisation = true;
   // The first corrector step may reuse the prediction's factorisation (the Hessian of the previous
   // pose), as SolverOptions::reuse_steps allows.  Off by default: the first corrector step
   // converges quadratically only on the new Hessian (measured, lam = 10 descent at dz = 0.01:

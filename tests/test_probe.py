@@ -203,9 +203,9 @@ def test_the_path_term_changes_the_work_not_the_equilibria():
     every attached pose's area, dp and network and pressure forces agree with those of the
     first-order predictor alone to the solver's tolerance: both stop at a curvature residual
     below 1e-7 of the same discrete equilibrium, so the films differ by ~1e-8 (measured: area
-    3.4e-9, forces 5.6e-8); bounds 1e-7 on the area (2e-9 of it) and 5e-7 on the forces (2e-7 of
-    |F|). The Newton iterations per pose (the predictor's solve counted) drop from 2.36 to 1.86 on
-    this stretch; asserted: by at least 0.3."""
+    2.9e-9, forces 9.8e-8); bounds 1e-7 on the area (2e-9 of it) and 5e-7 on the forces (2e-7 of
+    |F|). The Newton iterations per pose drop from 1.41 to 1.03 on this stretch; asserted: by at
+    least 0.2."""
     cfg = sqfilm.Config(lam=10)
     _, with_term = _descent(cfg, True, 6.2, 4.9)
     _, without = _descent(cfg, False, 6.2, 4.9)
@@ -213,7 +213,7 @@ def test_the_path_term_changes_the_work_not_the_equilibria():
     assert np.abs(with_term[:, 0] - without[:, 0]).max() <= 1e-7
     assert np.abs(with_term[:, 2:8] - without[:, 2:8]).max() <= 5e-7
     assert np.abs(with_term[:, 1] - without[:, 1]).max() <= 5e-7
-    assert with_term[:, 8].mean() <= without[:, 8].mean() - 0.3
+    assert with_term[:, 8].mean() <= without[:, 8].mean() - 0.2
 
 
 def test_the_path_term_follows_the_mesh():

@@ -193,3 +193,69 @@ TEST_CASE("the upkeep never pinches the film between an object and a wall closer
     CHECK(pinches(f) == 0);
   }
 }
+
+TEST_CASE("the path term follows the mesh through an upkeep, the linearisation does not", "[film][upkeep]") {
+  // A smooth field over the coarse fixture (it splits many edges): every vertex ends with a row,
+  // each new row a mean of neighbours' (so inside the old rows' range, component by component),
+  // and the linearisation, a point of the old connectivity, is gone.
+  Film f = fixtures::attached_film(10, 16, 5);
+  const int n0 = f.n_vertices();
+  Film::PathTerm term;
+  term.correction.resize(n0, 3);
+  for (int v = 0; v < n0; ++v) {
+    const Vec3 x = f.X().row(v).transpose();
+    term.correction.row(v) = Vec3(1e-3 * x.z(), 2e-3 * x.x(), -1e-3 * x.y()).transpose();
+  }
+  term.dmu = 1e-4;
+  term.dcentre = Vec3(0.0, 0.0, -0.01);
+  f.set_path_term(term);
+  Film::Linearisation lin;
+  lin.points = f.X();
+  lin.mu = 0.1;
+  f.set_linearisation(lin);
+  REQUIRE_THROWS_AS(f.set_linearisation(Film::Linearisation{RowMatX3d::Zero(n0 - 1, 3), 0.0, 0.0, 0}), Error);
+  REQUIRE_THROWS_AS(f.set_linearisation(Film::Linearisation{f.X(), 0.0, -1.0, 0}), Error);
+  const UpkeepReport rep = upkeep(f, UpkeepOptions());
+  REQUIRE(rep.splits > 50);
+  const Film::PathTerm& after = f.path_term();
+  REQUIRE(after.correction.rows() == f.n_vertices());
+  CHECK(after.correction.allFinite());
+  const Eigen::RowVector3d lo = term.correction.colwise().minCoeff(), hi = term.correction.colwise().maxCoeff();
+  for (int v = 0; v < f.n_vertices(); ++v)
+    for (int k = 0; k < 3; ++k) {
+      CHECK(after.correction(v, k) >= lo[k]);
+      CHECK(after.correction(v, k) <= hi[k]);
+    }
+  CHECK(after.dmu == term.dmu);
+  CHECK(after.dcentre == term.dcentre);
+  CHECK(f.linearisation().empty());
+}
+
+TEST_CASE("a factorisation rebuilt at its known shift solves as the original", "[solver]") {
+  // The tridiagonal (2 + eps, -1) matrix with a lumped mass: factorise finds its shift, the
+  // rebuild at that shift gives the same solve to the last bit, under a new token.
+  const int n = 40;
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i) {
+    t.emplace_back(i, i, 2.1);
+    if (i + 1 < n) {
+      t.emplace_back(i, i + 1, -1.0);
+      t.emplace_back(i + 1, i, -1.0);
+    }
+  }
+  SpMat H(n, n);
+  H.setFromTriplets(t.begin(), t.end());
+  const VecXd M = VecXd::Constant(n, 0.5), b = VecXd::LinSpaced(n, 1.0, 2.0), y = VecXd::LinSpaced(n, -1.0, 1.0);
+  const RegularisationOptions o;
+  KktFactorisation a, c;
+  double remembered = 0.0;
+  REQUIRE(a.factorise(H, M, b, o, remembered));
+  REQUIRE(c.factorise_with_shift(H, M, b, o, a.shift()));
+  CHECK(a.token() != 0);
+  CHECK(c.token() != 0);
+  CHECK(a.token() != c.token());
+  const VecXd ya = a.solve(y), yc = c.solve(y);
+  CHECK((ya - yc).cwiseAbs().maxCoeff() == 0.0);
+  a.invalidate();
+  CHECK(a.token() == 0);
+}

@@ -1,6 +1,7 @@
 #include "sqfilm/film/vertex_average.hpp"
 
 #include <algorithm>
+#include <vector>
 
 #include "sqfilm/film/curvature_sizing.hpp"
 
@@ -14,6 +15,19 @@ void vertex_average(Film& film, const VertexAverageOptions& opt) {
     const RowMatX3d N = film.vertex_normals();
     const RowMatX3d& X0 = film.X();  // every vertex of a pass moves from the same positions
     RowMatX3d X = X0;
+    // Each face's centroid and weight (its area in units of its target edge squared), once per
+    // pass: three vertices share them, and the sizing's distance to the object is the dear part.
+    std::vector<Vec3> centroid(static_cast<size_t>(m.n_faces()));
+    std::vector<double> weight(static_cast<size_t>(m.n_faces()));
+    for (Face fc : m.faces()) {
+      const std::array<Vertex, 3> f = m.face_vertices(fc);
+      const int i0 = f[0].idx(), i1 = f[1].idx(), i2 = f[2].idx();
+      const Vec3 a = X0.row(i0), b = X0.row(i1), c = X0.row(i2);
+      const Vec3 cen = (a + b + c) / 3.0;
+      const double h = std::min({film.sizing().at(cen, film.object()), curv[i0], curv[i1], curv[i2]});
+      centroid[fc.idx()] = cen;
+      weight[fc.idx()] = 0.5 * (b - a).cross(c - a).norm() / (h * h);
+    }
     for (Vertex v : m.vertices()) {
       const Vec3 x = X0.row(v.idx()).transpose();
       m.outgoing(v, ring);
@@ -22,14 +36,9 @@ void vertex_average(Film& film, const VertexAverageOptions& opt) {
         double wsum = 0.0;
         for (Halfedge g : ring) {
           if (m.is_boundary(g)) continue;
-          const std::array<Vertex, 3> f = m.face_vertices(m.face(g));
-          const int i0 = f[0].idx(), i1 = f[1].idx(), i2 = f[2].idx();
-          const Vec3 a = X0.row(i0), b = X0.row(i1), c = X0.row(i2);
-          const Vec3 cen = (a + b + c) / 3.0;
-          const double h = std::min({film.sizing().at(cen, film.object()), curv[i0], curv[i1], curv[i2]});
-          const double w = 0.5 * (b - a).cross(c - a).norm() / (h * h);
-          acc += w * cen;
-          wsum += w;
+          const int k = m.face(g).idx();
+          acc += weight[k] * centroid[k];
+          wsum += weight[k];
         }
         if (wsum <= 0) continue;
         const Vec3 n = N.row(v.idx()).transpose();

@@ -64,6 +64,8 @@ double contact_displacement(const Film& f, const Vec3& centre, const Mat3& R) {
   return move;
 }
 
+namespace {
+
 // The factorisation of the film's last linearisation, rebuilt from where it was made (a film whose
 // factorisation the thread no longer holds): the same Hessian to round-off, so that the prediction
 // does not depend on whether the film came from a checkpoint.  Counted as a Newton iteration.
@@ -81,6 +83,8 @@ bool rebuild_linearisation(Film& f, const Film::Linearisation& lin, const RowMat
   f.set_positions(X);
   return ok;
 }
+
+}  // namespace
 
 void predict_pose(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o, detail::SolveWorkspace& ws,
                   SolveReport& rep) {

@@ -90,9 +90,9 @@ def test_pressure_force_is_an_order_smaller_with_the_same_sign(lam, z0):
 def test_cli_reports_virtual_work(tmp_path):
     """`sqfilm equilibrium --check-virtual-work --json` adds the virtual-work estimate and its
     difference from Fn + Fp, consistent with the Python API (sphere at z0 = 4.5, edge 0.16). The
-    difference is taken from the film the virtual work polishes to a curvature residual of 1e-10
-    before differencing; the equilibrium's film stops at 1e-7, ~1e-9 r_s away, so their Fn + Fp
-    agree to ~1e-11 (measured 4e-12): bound 1e-9."""
+    difference is that of the film the virtual work differentiates, polished to a curvature
+    residual of 1e-10; the equilibrium's own film stops at 1e-7, ~1e-9 r_s away, so the two films'
+    Fn + Fp agree to ~1e-11 (measured 4e-12): bound 1e-9."""
     import json
     import subprocess
     import sys
@@ -103,6 +103,7 @@ def test_cli_reports_virtual_work(tmp_path):
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     vw = out["virtual_work"]
-    direct = np.add(out["Fn"], out["Fp"])
-    assert np.allclose(np.subtract(direct, vw["force"]), vw["force_difference"], rtol=0, atol=1e-9)
+    assert np.allclose(np.subtract(vw["direct_force"], vw["force"]), vw["force_difference"], rtol=0, atol=1e-12)
+    assert np.allclose(np.subtract(vw["direct_torque"], vw["torque"]), vw["torque_difference"], rtol=0, atol=1e-12)
+    assert np.allclose(vw["direct_force"], np.add(out["Fn"], out["Fp"]), rtol=0, atol=1e-9)
     assert vw["relative_difference"] < 0.01

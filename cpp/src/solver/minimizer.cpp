@@ -261,13 +261,10 @@ SweepEnd newton_sweep(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solve
       factorised = ws.kkt.factorise(ws.hessian.matrix(), red.M, red.b, o.regularisation, ws.shift);
       rep.factorisations += ws.kkt.factorisations() - before;
       if (factorised) {
-        ws.factorised_at = f.X();
-        ws.factorised_mu = mu;
-        ws.factorised_shift = ws.kkt.shift();
-        ws.factorised_token = ws.kkt.token();
+        ws.factorised = Film::Linearisation{f.X(), mu, ws.kkt.shift(), ws.kkt.token()};
       } else {
         ws.reuse_left = 0;
-        ws.factorised_token = 0;
+        ws.factorised = Film::Linearisation{};
       }
     }
     const VecXd r = red.g - mu * red.b;

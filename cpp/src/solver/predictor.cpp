@@ -100,7 +100,7 @@ void predict_pose(Film& f, const Vec3& centre, const Mat3& R, const SolverOption
   if (!ws.have_eval) ws.eval = detail::evaluate_counted(f, rep);
   // The model's Hessian: the film's last factorisation where there is one (its directions are the
   // normals where it was made), else one at the film as it stands.
-  const Film::Linearisation lin = f.linearisation();
+  const Film::Linearisation& lin = f.linearisation();
   const bool inherit = o.predictor.reuse_factorisation && !lin.empty() && lin.points.rows() == f.n_vertices();
   const RowMatX3d normals = inherit ? f.vertex_normals_at(lin.points) : f.vertex_normals();
   const ReducedModel m0 = reduce_along(f, ws.eval, newton_directions(f, normals));

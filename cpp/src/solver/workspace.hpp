@@ -3,7 +3,6 @@
 // evaluation of the film's current positions when one is at hand.  Private to the solver.
 #pragma once
 #include <chrono>
-#include <cstdint>
 #include <ctime>
 #include <limits>
 
@@ -40,10 +39,8 @@ struct SolveWorkspace {
   // assembled (the first iterate's until then), and whether they are the current positions'.
   RowMatX3d normals;
   bool normals_current = false;
-  // The last factorisation made in this solve: where (Film::Linearisation), for the film to keep.
-  RowMatX3d factorised_at;
-  double factorised_mu = 0.0, factorised_shift = 0.0;
-  std::uint64_t factorised_token = 0;
+  // Where the last factorisation of this solve was made, for the film to keep.
+  Film::Linearisation factorised;
   // The film moved outside the Newton steps (predictor, gradient sweep): the evaluation and the
   // normals are stale.
   void film_moved() {
@@ -55,18 +52,12 @@ struct SolveWorkspace {
   void mesh_changed() {
     film_moved();
     reuse_left = 0;
-    factorised_at.resize(0, 3);
-    factorised_token = 0;
+    factorised = Film::Linearisation{};
   }
   // The linearisation of the last factorisation, if it is of this film's mesh and still held.
   Film::Linearisation linearisation(const Film& f) const {
-    Film::Linearisation lin;
-    if (factorised_at.rows() != f.n_vertices() || factorised_token == 0 || kkt.token() != factorised_token) return lin;
-    lin.points = factorised_at;
-    lin.mu = factorised_mu;
-    lin.shift = factorised_shift;
-    lin.token = factorised_token;
-    return lin;
+    const bool held = factorised.points.rows() == f.n_vertices() && factorised.token != 0 && kkt.token() == factorised.token;
+    return held ? factorised : Film::Linearisation{};
   }
 };
 

@@ -88,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         scale = float(np.linalg.norm(vw.direct_force)) or 1.0
         check = {
             "force": vw.force.tolist(), "torque": vw.torque.tolist(),
+            "direct_force": vw.direct_force.tolist(), "direct_torque": vw.direct_torque.tolist(),
             "force_difference": vw.force_difference.tolist(),
             "torque_difference": vw.torque_difference.tolist(),
             "relative_difference": float(max(np.linalg.norm(vw.force_difference),
@@ -160,5 +161,6 @@ def add_parser(subparsers) -> None:
                    help="edge ratio between Richardson levels, 1.2 to 4 (default 2)")
     p.add_argument("--check-virtual-work", action="store_true",
                    help="also estimate force and torque as -dA/dpose at fixed volumes and report "
-                        "the difference (key 'virtual_work' in --json)")
+                        "the difference from Fn + Fp of the film it differentiates (key "
+                        "'virtual_work' in --json)")
     p.set_defaults(handler=run)

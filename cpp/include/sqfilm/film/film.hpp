@@ -173,7 +173,6 @@ class Film {
   };
   const Linearisation& linearisation() const { return linearisation_; }
   void set_linearisation(Linearisation lin);  // an empty one, or one row per vertex
-  void clear_linearisation() { linearisation_ = Linearisation{}; }
 
   // Move the object to a new pose; contact vertices are carried rigidly and re-projected.
   void set_object_pose(const Vec3& centre, const Mat3& R);

@@ -281,6 +281,7 @@ class UpkeepPolicy:
 
     min_angle_deg: float
     after_convergence: bool
+    on_prediction: bool
     hard_min_angle_deg: float
     even_loops: bool
     def __init__(self) -> None: ...

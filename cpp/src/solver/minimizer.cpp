@@ -367,10 +367,14 @@ SolveStatus warm_solve(Film& f, const Vec3& centre, const Mat3& R, const SolverO
   // Strips from the loop as it stands: narrow for the whole pose.
   f.rebase_cone_reference();
   if (o.method == Method::Newton && o.predictor.enabled && f.attached()) {
-    // Upkeep first, at the old pose, so that the prediction and the solve share one mesh (the
-    // path term follows it).
+    // Upkeep first, at the old pose, when the film arrives asking for it (a film from scratch or a
+    // file), so that the prediction and the solve share one mesh (the path term follows it).
     upkeep_if_asked(f, o, rep, false);
     predict_pose(f, centre, R, o, ws, rep);
+    // The move itself is what usually makes the mesh ask (the contact loop slides over the film's
+    // first ring): remeshing the prediction gives the corrector the new mesh's factorisation,
+    // where remeshing the converged film would factorise again.
+    if (o.upkeep_policy.on_prediction && upkeep_if_asked(f, o, rep, false)) ws.mesh_changed();
   } else {
     f.set_object_pose(centre, R);
     upkeep_if_asked(f, o, rep, false);

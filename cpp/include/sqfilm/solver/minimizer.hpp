@@ -41,6 +41,9 @@ struct UpkeepPolicy {
   // warm pose starts with the upkeep anyway, at no extra solve.
   bool after_convergence = true;
   double hard_min_angle_deg = 15.0;
+  // A warm pose whose prediction asks for upkeep is remeshed before the corrector, which then
+  // factorises once, on the new mesh (after convergence the upkeep costs a second factorisation).
+  bool on_prediction = true;
   // A warm solve first spaces the contact loop's vertices evenly along it: the solver moves them
   // across the loop only, and an unevenly spaced loop is the main source of the mesh's spurious
   // torques (1e-3 of the force when its chords vary by 20 %).

@@ -288,3 +288,35 @@ def test_a_rebuilt_linearisation_predicts_the_same_pose():
     fa, fb = film.forces(), rebuilt.forces()
     assert np.abs(np.asarray(fa.Fn) - np.asarray(fb.Fn)).max() <= 1e-10
     assert np.abs(np.asarray(fa.Fp) - np.asarray(fb.Fp)).max() <= 1e-10
+
+
+def test_remeshing_the_prediction_saves_a_factorisation():
+    """A warm pose whose move makes the mesh ask for upkeep (the contact loop sliding over the
+    first ring) is remeshed at its prediction, before the corrector factorises
+    (UpkeepPolicy.on_prediction), instead of after converging on the old mesh. The prediction is
+    within ~1e-6 r_s of the equilibrium, so both remeshings make the same mesh and end at the
+    same discrete equilibrium (measured: area and F_z within 2e-12; bounds 1e-9, the solver's
+    own tolerance on the forces being ~1e-8), with one factorisation and one Newton iteration
+    fewer. The sphere at edge 0.04, stepped down by 0.005 from z0 = 4.5: the first such pose
+    comes within 10 steps."""
+    cfg = sqfilm.Config(lam=2, edge=0.04, z0=4.5)
+    film, _ = equilibria.build_film(cfg, equilibria.make_object(cfg, cfg.initial_centre(), np.eye(3)), True)
+    assert equilibria.solve(cfg, film).converged
+    seen = 0
+    for _ in range(40):
+        c = np.array(film.object.centre) - np.array([0.0, 0.0, 0.005])
+        on, off = film.copy(), film.copy()
+        o_on, o_off = equilibria.solver_options(cfg), equilibria.solver_options(cfg)
+        o_off.upkeep_policy.on_prediction = False
+        r_on, r_off = on.equilibrate_at(c, np.eye(3), o_on), off.equilibrate_at(c, np.eye(3), o_off)
+        assert r_on.converged and r_off.converged
+        assert r_on.upkeeps == r_off.upkeeps
+        if r_on.upkeeps:
+            seen += 1
+            assert on.n_vertices == off.n_vertices and np.array_equal(on.faces, off.faces)
+            assert abs(r_on.area - r_off.area) <= 1e-9
+            assert np.abs(np.asarray(on.forces().Fn) - np.asarray(off.forces().Fn)).max() <= 1e-9
+            assert r_on.factorisations == r_off.factorisations - 1
+            assert r_on.iterations == r_off.iterations - 1
+        film = on
+    assert seen >= 3

@@ -24,8 +24,10 @@ def test_extrapolation_beats_the_finest_level(truth, levels, ratio):
     5 times closer to the exact film than the finest level (measured 25-28 times), and with three
     levels the observed order is 2 and the error estimate is within a factor 6 of the actual
     error. The three-level estimate measures how far the two extrapolations agree; the films'
-    mesh noise (distinct meshes at each level) leaves the extrapolated values off by up to 4.6
-    times that estimate (area 4e-5, Fn_z 1.1e-4), so it is an indication, not a bound (docs/validation.md, section 3.6)."""
+    mesh noise (distinct meshes at each level) can leave the extrapolated values off by several
+    times that estimate (measured: 0.85-1.05 times it on this core's films, up to 4.6 times on
+    earlier cores'), so it is an indication, not a bound, and the factor 6 allows for that noise
+    (docs/validation.md, section 3.6a)."""
     x = richardson(sqfilm.Config(lam=2, edge=0.08), centre=[0, 0, 4.5], levels=levels, ratio=ratio)
     assert len(x.results) == levels and x.edges[0] == 0.08
     assert x.edges[1] == pytest.approx(0.08 * ratio)
@@ -41,7 +43,7 @@ def test_extrapolation_beats_the_finest_level(truth, levels, ratio):
             assert 1.5 < x.observed_order[name] < 2.5
     if levels == 2:
         # the accuracy per face asked of the network force: 2e-4 with at most 10,000 faces in all
-        # (measured 1.2e-4 with 1,897 + 444 faces)
+        # (measured 8.6e-5 with 2,345 faces in all)
         faces = sum(r.n_faces for r in x.results)
         print(f"levels 2: {faces} faces in all, Fn_z error {x.values['Fn'][2] - truth.Fn_z:+.2e}")
         assert faces <= 10000 and abs(x.values["Fn"][2] - truth.Fn_z) <= 2e-4

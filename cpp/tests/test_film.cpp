@@ -2,6 +2,8 @@
 // topology edit, boundary vertices on their surfaces after the upkeep, copies independent.
 #include <catch2/catch.hpp>
 
+#include <random>
+
 #include "fixtures.hpp"
 #include "sqfilm/film/initial_mesh.hpp"
 #include "sqfilm/film/upkeep.hpp"
@@ -258,4 +260,31 @@ TEST_CASE("a factorisation rebuilt at its known shift solves as the original", "
   CHECK((ya - yc).cwiseAbs().maxCoeff() == 0.0);
   a.invalidate();
   CHECK(a.token() == 0);
+}
+
+TEST_CASE("equiangulation tests again only the edges a flip can have changed, and misses none", "[film][upkeep]") {
+  // The coarse fixture refined without flips or averaging, its interior vertices then jittered in
+  // the plane: many edges to flip, in chains.  Flipping until a pass flips nothing, then once more
+  // with every edge tested afresh, must find nothing left: an edge whose test a flip changed and
+  // that was not tested again would be flipped by the second call.
+  Film f = fixtures::attached_film(10, 16, 5);
+  UpkeepOptions refine;
+  refine.flip = false;
+  refine.collapse = false;
+  refine.smooth_passes = 0;
+  REQUIRE(upkeep(f, refine).splits > 50);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.15, 0.15);
+  RowMatX3d X = f.X();
+  for (int v = 0; v < f.n_vertices(); ++v)
+    if (f.tag(Vertex(v)) == VertexTag::Interior) {
+      X(v, 0) += u(rng);
+      X(v, 1) += u(rng);
+    }
+  f.set_positions(X);
+  const int flips = equiangulate(f, 1000);
+  CHECK(flips > 20);
+  CHECK(equiangulate(f, 1) == 0);
+  REQUIRE_NOTHROW(f.validate(1e-12));
+  check_in_step(f);
 }

@@ -158,11 +158,27 @@ int collapse_short_edges(Remesher& r, const UpkeepOptions& opt) {
   return n;
 }
 
+// Marks every edge of every face around v: the edges whose flip test a flip at v can change
+// (their faces, the degree of their ends, or whether the edge joining their opposite vertices
+// exists).
+void mark_around(const HalfedgeMesh& m, Vertex v, std::vector<char>& dirty, std::vector<Halfedge>& ring) {
+  m.outgoing(v, ring);
+  for (Halfedge g : ring) {
+    dirty[HalfedgeMesh::edge(g).idx()] = 1;
+    if (!m.is_boundary(g)) dirty[HalfedgeMesh::edge(m.next(g)).idx()] = 1;
+  }
+}
+
 // One pass of Delaunay flips over the interior edges (not between two boundary vertices, and only
-// if both new faces keep the orientation of the old pair).
-int flip_pass(HalfedgeMesh& m, const VertexPositions& X, const VertexData<VertexTag>& tags) {
+// if both new faces keep the orientation of the old pair).  Only the edges marked dirty are
+// tested: an edge whose test nothing has changed since it last failed would fail again, so the
+// passes flip exactly what testing every edge would, in the same order.
+int flip_pass(HalfedgeMesh& m, const VertexPositions& X, const VertexData<VertexTag>& tags,
+              std::vector<char>& dirty, std::vector<Halfedge>& ring) {
   int n = 0;
   for (Edge e : m.edges()) {
+    if (!dirty[e.idx()]) continue;
+    dirty[e.idx()] = 0;
     if (m.is_boundary(e)) continue;
     const Halfedge h = HalfedgeMesh::halfedge(e, 0), t = HalfedgeMesh::halfedge(e, 1);
     const Vertex a = m.tail(h), b = m.head(h);
@@ -178,15 +194,19 @@ int flip_pass(HalfedgeMesh& m, const VertexPositions& X, const VertexData<Vertex
     const Vec3 n1 = face_normal(xa, xd, xc), n2 = face_normal(xd, xb, xc);
     if (n1.dot(n0) <= 0 || n2.dot(n0) <= 0) continue;
     m.flip_edge(e);
+    for (Vertex v : {a, b, c, d}) mark_around(m, v, dirty, ring);
     ++n;
   }
   return n;
 }
 
 int flip_passes(HalfedgeMesh& m, const VertexPositions& X, const VertexData<VertexTag>& tags, int max_passes) {
+  // Flips keep the edges' indices (flip_edge turns an edge in place).
+  std::vector<char> dirty(static_cast<size_t>(m.n_edges_capacity()), 1);
+  std::vector<Halfedge> ring;
   int total = 0;
   for (int p = 0; p < max_passes; ++p) {
-    const int n = flip_pass(m, X, tags);
+    const int n = flip_pass(m, X, tags, dirty, ring);
     total += n;
     if (n == 0) break;
   }

@@ -22,9 +22,14 @@ import sqfilm  # noqa: E402
 PYTHON_DIR = Path(sqfilm.__file__).resolve().parent.parent
 
 # A startup hook: a real SIGINT sent to the process the moment it starts importing `module`, as
-# Ctrl-C pressed while the command loads numpy or h5py.
+# Ctrl-C pressed while the command loads numpy or h5py.  Ctrl-C at a terminal reaches a foreground
+# process; a suite run from a background job (`cmd &` in a script) starts every process with
+# SIGINT ignored, so the hook first gives the process a foreground one's SIGINT.
 _CTRL_C_AT_IMPORT = textwrap.dedent("""
     import os, signal, sys
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {{signal.SIGINT}})
 
     class CtrlC:
         def find_spec(self, name, path=None, target=None):

@@ -90,6 +90,32 @@ def test_rotation_zyx_convention():
     assert np.allclose(ref.rotation_z(math.pi / 2) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
 
 
+def test_orthonormalize_is_the_nearest_rotation():
+    """orthonormalize(M) is the polar factor U V^T of M's SVD, the rotation nearest M in the
+    Frobenius norm, for M from a rotation off by round-off (a fall's product of steps) to one off
+    by 0.3 per entry (the SVD path): to 1e-13 (the polar factor's conditioning times rounding for
+    these singular values, all > 0.3), orthonormal and det +1 to 2e-15 (a few ulps of 1). A product of two rotations
+    is changed only by rounding (1e-15). det <= 0 is a ValueError: no rotation is nearest."""
+    from sqfilm.core.rotations import orthonormalize, rotation_zyx
+
+    rng = np.random.default_rng(3)
+    for scale in (1e-16, 1e-9, 1e-3, 0.05, 0.3):
+        for _ in range(50):
+            R = rotation_zyx(*rng.uniform(-math.pi, math.pi, 3))
+            M = R + scale * rng.normal(size=(3, 3))
+            u, sv, vt = np.linalg.svd(M)
+            if np.linalg.det(M) <= 0 or sv.min() < 0.3:
+                continue
+            Q = orthonormalize(M)
+            assert np.abs(Q - u @ vt).max() < 1e-13, scale
+            assert np.abs(Q.T @ Q - np.eye(3)).max() < 2e-15 and abs(np.linalg.det(Q) - 1) < 2e-15
+    A, B = rotation_zyx(0.3, -0.7, 1.1), rotation_zyx(-2.0, 0.4, 2.9)
+    assert np.abs(orthonormalize(A @ B) - A @ B).max() < 1e-15
+    for bad in (-np.eye(3), np.diag([1.0, 1.0, 0.0])):
+        with pytest.raises(ValueError, match="det"):
+            orthonormalize(bad)
+
+
 @pytest.mark.parametrize("lam", [2, 10])
 def test_triangulation_closed_outward_on_surface(lam):
     """The cube-sphere triangulation is a closed 2-manifold (every edge in exactly 2 faces), its

@@ -1,4 +1,4 @@
-"""Rotations of the object: the one set of helpers every layer uses (on scipy's Rotation).
+"""Rotations of the object: the one set of helpers every layer uses.
 
 Conventions (docs/model.md): ``R``'s columns are the body axes N_1, N_2, N_3 in world coordinates;
 the initial orientation is ``R_0 = R_z(ψ₀) R_y(θ₀) R_x(φ₀)``; a step of the fall turns the object
@@ -7,6 +7,7 @@ by ``R_j = R_z(ε τ_z) R_y(ε τ_y) R_x(ε τ_x)`` about its centre (right-hand
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -17,6 +18,8 @@ __all__ = ["rotation_x", "rotation_y", "rotation_z", "axis_rotation", "rotation_
 
 #: R = R_z(psi) R_y(theta) R_x(phi) is scipy's intrinsic "ZYX" sequence with angles (psi, theta, phi).
 _SEQUENCE = "ZYX"
+_EYE = np.eye(3)
+_POLAR_STEPS = 8
 
 
 def axis_rotation(axis: int, angle: float) -> np.ndarray:
@@ -100,7 +103,14 @@ def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     ndarray, shape (3, 3)
         ``R``; its columns are the body axes N_1, N_2, N_3 in world coordinates.
     """
-    return Rotation.from_euler(_SEQUENCE, [psi, theta, phi]).as_matrix()
+    # The three factors multiplied out: a fall makes this call every step, where scipy's
+    # Rotation costs ~0.1 ms for what is a dozen products.
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return np.array([[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+                     [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+                     [-st, ct * sf, ct * cf]])
 
 
 def euler_angles(R) -> tuple:
@@ -156,7 +166,26 @@ def orthonormalize(R) -> np.ndarray:
     ndarray, shape (3, 3)
         The nearest rotation.
     """
-    return Rotation.from_matrix(np.asarray(R, dtype=float)).as_matrix()
+    m = np.asarray(R, dtype=float)
+    if m.shape != (3, 3) or not np.all(np.isfinite(m)):
+        raise ValueError(f"R must be a finite 3x3 matrix, got shape {m.shape}")
+    det = (m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1]) - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
+           + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]))
+    if not det > 0:
+        raise ValueError(f"R must be close to a rotation (det > 0), got det {det:.3g}")
+    # Newton's iteration for the polar factor, R <- R (3 I - R^T R) / 2, converges quadratically:
+    # a product of rotations (orthonormal to round-off) needs one step or none, a matrix further
+    # off a few; one whose R^T R is off by 0.5 or more goes to the SVD instead.
+    for _ in range(_POLAR_STEPS):
+        gram = m.T @ m
+        off = np.abs(gram - _EYE).max()
+        if off <= 4e-16:
+            break
+        if not off < 0.5:
+            u, _, vt = np.linalg.svd(m)
+            return u @ vt
+        m = m @ (1.5 * _EYE - 0.5 * gram)
+    return m
 
 
 def orientation_angles(R) -> np.ndarray:

@@ -5,7 +5,8 @@ Cases in turn, drawn with a fixed seed: (a) the paper's object with lam in {24, 
 (b) super-ellipsoids, semi-axes uniform in [0.5, 1.4] and lam_h, lam_v uniform in [2, 12];
 (c) lam in {2, 4, 10} with the contact angle uniform in [0.35 pi, 0.65 pi]; (d) lam in {2, 6, 10}
 in a tube of radius uniform in [2.6, 6]. Orientation uniform on SO(3); (x0, y0) uniform on the disk
-that keeps the object's reach 10 % plus 0.1 from the wall (up to r_xy ~3 in the wider tubes). As
+of radius r_c - 1.1 reach - 0.1 (the object's reach from its centre plus 0.1 + 10 % of it clear of
+the wall). As
 for the stress set, each case's own descent (steps of 0.02) gives the heights where an attached
 state exists, and three heights drawn between its attachment and one step above its detachment
 are solved from scratch (``sqfilm.equilibrium(..., attached=True)``). Printed: every pose, its

@@ -13,11 +13,14 @@ closest points on the exact film, and
 For each triangle T the excess of its discrete Lagrangian over the exact film's patch that T
 covers (T's closest-point image on the exact surface of revolution) is
 
-    e_T = (A_T - A_T*) - dp (V_T - V_T*),   V: the column integral of z n_z over the patch,
+    e_T = (A_T - A_T*) - dp dV_T,   dV_T: the volume between T and its patch,
 
-by a 10 x 10 collapsed Gauss rule on the reference triangle; the patch's exact area and column
-integral use the exact surface's parametrisation (meridian arc length s, azimuth) and the
-closest-point map's Jacobian, so no exact quantity is differenced. Printed per edge: faces,
+by a 10 x 10 collapsed Gauss rule on the reference triangle: the patch's area, and dV_T as the
+integral over the patch of T's height above it along the exact normal (its error is
+O(height^2 x curvature) per unit area, 1e-3 of dV_T for P1 at the default edge, less for P2),
+both in the exact surface's parametrisation (meridian arc length s, azimuth) through the
+closest-point map's Jacobian. Nothing depends on where z = 0 lies, and no exact quantity is
+differenced. Printed per edge: faces,
 P2 nodes (vertices + edges: the unknowns a quadratic film would solve for), the P1 excess (whose
 derivative along the pose is our force error, docs/validation.md section 3.2) against the
 core's estimate `interpolation_excess`, the P2 excess, the ratio, the observed orders in the
@@ -27,7 +30,8 @@ for P1).
     PYTHONPATH=python python bench/curved_elements.py [--edges 0.16,0.08,0.04,0.02] [--far 4]
 
 An interpolation excess is what a discretisation's best film errs by at a fixed mesh; the
-equilibrium of each element type errs by about as much (for P1 the ratio is 1.00, section 3.2).
+equilibrium errs by about as much (for P1 on the default mesh: area error 1.07e-3 against the
+sampled exact film's excess 1.081e-3, docs/validation.md section 3.2).
 """
 
 import argparse
@@ -124,17 +128,15 @@ def excess(mer: Meridian, dp: float, P):
     rv, zv, phv = d_rzphi(xv)
     su = np.where(at_end, 0.0, (ru * tr + zu * tz) / denom)
     sv = np.where(at_end, 0.0, (rv * tr + zv * tz) / denom)
-    det = (su * phv - sv * phu).reshape(nf, nq)
-    tn = np.hypot(tr, tz).reshape(nf, nq)
-    pr, pz, tr = pr.reshape(nf, nq), pz.reshape(nf, nq), tr.reshape(nf, nq)
-    # orientation: the exact surface's (s, phi) normal points up where r' > 0; orient each element
-    # the same way as its patch
-    sign = np.sign(np.sum(w * det, axis=1))
+    det = np.abs(su * phv - sv * phu).reshape(nf, nq)
+    tn = np.hypot(tr, tz)
+    # the element's height above the exact film along its upward normal (-z', r')/|t| (the
+    # meridian runs from the contact line out to the wall): the volume between the two surfaces
+    # is the integral of it over the exact patch, up to O(d^2 curvature) per unit area
+    height = ((-tz * dr + tr * dz) / tn).reshape(nf, nq)
+    dA = w * pr.reshape(nf, nq) * tn.reshape(nf, nq) * det
     A_h = np.sum(w * np.linalg.norm(c, axis=2), axis=1)
-    V_h = sign * np.sum(w * x[:, :, 2] * c[:, :, 2], axis=1)
-    A_x = np.sum(w * pr * tn * np.abs(det), axis=1)
-    V_x = np.sum(w * pz * pr * tr * np.abs(det), axis=1)
-    return (A_h - A_x) - dp * (V_h - V_x)
+    return (A_h - dA.sum(axis=1)) - dp * np.sum(height * dA, axis=1)
 
 
 def element_nodes(mer: Meridian, X, F, curved: bool):
@@ -175,7 +177,7 @@ def main() -> None:
     truth = solve_axisymmetric(SphereMeridian(1.0, Z0))
     mer = Meridian(truth)
     rows = []
-    print("edge   faces  P2 nodes   P1 excess  (core estimate)   P2 excess   P1/P2   contact gap P1 / P2")
+    print("edge   faces vertices P2 nodes   P1 excess  (core estimate)   P2 excess   P1/P2   contact gap P1 / P2")
     for edge in [float(e) for e in args.edges.split(",")]:
         cfg = sqfilm.Config(lam=2, edge=edge, edge_far=args.far * edge, z0=Z0)
         obj = equilibria.make_object(cfg, cfg.initial_centre(), np.eye(3))
@@ -184,7 +186,7 @@ def main() -> None:
         F = np.asarray(film.faces)
         tags = np.asarray(film.tags)
         X = to_exact(mer, np.asarray(film.vertices))
-        n_edges = len(F) * 3 // 2 + int(np.sum(tags != 0)) // 2
+        n_edges = (3 * len(F) + int(np.sum(tags != 0))) // 2  # boundary vertices = boundary edges
         opp = C.face_opposite_vertices(F, len(X))
         estimate = C.interpolation_excess(np.ascontiguousarray(X), F, opp)[0]
         inner = np.all(opp >= 0, axis=1)  # the faces without a boundary edge, as the estimate's
@@ -193,7 +195,7 @@ def main() -> None:
         g1 = contact_gap(mer, X, F, tags, False, truth.r_contact, truth.z_contact)
         g2 = contact_gap(mer, X, F, tags, True, truth.r_contact, truth.z_contact)
         rows.append((edge, len(F), e1, e2))
-        print(f"{edge:.3f} {len(F):7d} {len(X) + n_edges:8d}   {e1:+.3e}  ({estimate:+.3e})    {e2:+.3e}  "
+        print(f"{edge:.3f} {len(F):7d} {len(X):8d} {len(X) + n_edges:8d}   {e1:+.3e}  ({estimate:+.3e})    {e2:+.3e}  "
               f"{e1 / e2:7.0f}   {g1:.1e} / {g2:.1e}")
     for (h0, n0, a0, b0), (h1, n1, a1, b1) in zip(rows, rows[1:]):
         o1 = math.log(abs(a0 / a1)) / math.log(h0 / h1)

@@ -84,7 +84,7 @@ def test_rotation_zyx_convention():
     Rm = ref.rotation_zyx(0.3, -0.7, 1.1)
     assert np.allclose(Rm @ Rm.T, np.eye(3), atol=1e-15)
     assert abs(np.linalg.det(Rm) - 1.0) < 1e-14
-    assert np.allclose(Rm, ref.rotation_z(1.1) @ ref.rotation_y(-0.7) @ ref.rotation_x(0.3), atol=0)
+    assert np.abs(Rm - ref.rotation_z(1.1) @ ref.rotation_y(-0.7) @ ref.rotation_x(0.3)).max() < 1e-15
     assert np.allclose(ref.rotation_x(math.pi / 2) @ [0, 1, 0], [0, 0, 1], atol=1e-15)
     assert np.allclose(ref.rotation_y(math.pi / 2) @ [0, 0, 1], [1, 0, 0], atol=1e-15)
     assert np.allclose(ref.rotation_z(math.pi / 2) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
@@ -92,23 +92,39 @@ def test_rotation_zyx_convention():
 
 def test_orthonormalize_is_the_nearest_rotation():
     """orthonormalize(M) is the polar factor U V^T of M's SVD, the rotation nearest M in the
-    Frobenius norm, for M from a rotation off by round-off (a fall's product of steps) to one off
-    by 0.3 per entry (the SVD path): to 1e-13 (the polar factor's conditioning times rounding for
-    these singular values, all > 0.3), orthonormal and det +1 to 2e-15 (a few ulps of 1). A product of two rotations
-    is changed only by rounding (1e-15). det <= 0 is a ValueError: no rotation is nearest."""
+    Frobenius norm: for M off a rotation by round-off (a fall's product of steps: no Newton-Schulz
+    step or one), by 1e-9 to 0.05 per entry (a few steps) and by 0.3 per entry or with a singular
+    value of 0.01-0.5 (the SVD), to 1e-14: the iteration and the reference SVD each round to a
+    few ulps times the polar factor's conditioning, 2 / (s_2 + s_3) <= 2 for these matrices
+    (measured up to 5e-15); a step short of convergence is off by 1e-9 or more. The result is
+    orthonormal with det +1 to 2e-15. A
+    product of two rotations changes only by rounding (1e-15). det <= 0 is a ValueError: no
+    rotation is nearest."""
     from sqfilm.core.rotations import orthonormalize, rotation_zyx
 
     rng = np.random.default_rng(3)
+    cases = []
     for scale in (1e-16, 1e-9, 1e-3, 0.05, 0.3):
         for _ in range(50):
             R = rotation_zyx(*rng.uniform(-math.pi, math.pi, 3))
-            M = R + scale * rng.normal(size=(3, 3))
-            u, sv, vt = np.linalg.svd(M)
-            if np.linalg.det(M) <= 0 or sv.min() < 0.3:
-                continue
-            Q = orthonormalize(M)
-            assert np.abs(Q - u @ vt).max() < 1e-13, scale
-            assert np.abs(Q.T @ Q - np.eye(3)).max() < 2e-15 and abs(np.linalg.det(Q) - 1) < 2e-15
+            cases.append(R + scale * rng.normal(size=(3, 3)))
+    # A small singular value along (1, 1, 1)/sqrt(3) keeps every entry of R^T R - I below 1/3
+    # (the iteration's range) while the iteration itself would crawl.
+    diagonal, _ = np.linalg.qr(np.column_stack([np.ones(3), rng.normal(size=(3, 2))]))
+    diagonal *= np.sign(np.linalg.det(diagonal))
+    for sigma in (0.01, 0.1, 0.5):
+        for V in (rotation_zyx(*rng.uniform(-math.pi, math.pi, 3)), diagonal):
+            cases.append(rotation_zyx(*rng.uniform(-math.pi, math.pi, 3)) @ np.diag([sigma, 1.0, 1.0]) @ V.T)
+    checked = 0
+    for M in cases:
+        u, sv, vt = np.linalg.svd(M)
+        if np.linalg.det(M) <= 0 or sv[1] < 0.5:  # keep the conditioning bounded (see above)
+            continue
+        Q = orthonormalize(M)
+        assert np.abs(Q - u @ vt).max() < 1e-14
+        assert np.abs(Q.T @ Q - np.eye(3)).max() < 2e-15 and abs(np.linalg.det(Q) - 1) < 2e-15
+        checked += 1
+    assert checked >= 200
     A, B = rotation_zyx(0.3, -0.7, 1.1), rotation_zyx(-2.0, 0.4, 2.9)
     assert np.abs(orthonormalize(A @ B) - A @ B).max() < 1e-15
     for bad in (-np.eye(3), np.diag([1.0, 1.0, 0.0])):

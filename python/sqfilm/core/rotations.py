@@ -19,7 +19,7 @@ __all__ = ["rotation_x", "rotation_y", "rotation_z", "axis_rotation", "rotation_
 #: R = R_z(psi) R_y(theta) R_x(phi) is scipy's intrinsic "ZYX" sequence with angles (psi, theta, phi).
 _SEQUENCE = "ZYX"
 _EYE = np.eye(3)
-_POLAR_STEPS = 8
+_POLAR_STEPS = 6
 
 
 def axis_rotation(axis: int, angle: float) -> np.ndarray:
@@ -173,19 +173,20 @@ def orthonormalize(R) -> np.ndarray:
            + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]))
     if not det > 0:
         raise ValueError(f"R must be close to a rotation (det > 0), got det {det:.3g}")
-    # Newton's iteration for the polar factor, R <- R (3 I - R^T R) / 2, converges quadratically:
-    # a product of rotations (orthonormal to round-off) needs one step or none, a matrix further
-    # off a few; one whose R^T R is off by 0.5 or more goes to the SVD instead.
+    # The Newton-Schulz iteration for the polar factor, R <- R (3 I - R^T R) / 2, converges
+    # quadratically near a rotation: a product of rotations (orthonormal to round-off) needs one
+    # step or none. It converges only slowly for a matrix with a small singular value, so one whose
+    # R^T R is off by 0.1 or more, or that has not converged in a few steps, goes to the SVD.
     for _ in range(_POLAR_STEPS):
         gram = m.T @ m
         off = np.abs(gram - _EYE).max()
         if off <= 4e-16:
+            return m
+        if not off < 0.1:
             break
-        if not off < 0.5:
-            u, _, vt = np.linalg.svd(m)
-            return u @ vt
         m = m @ (1.5 * _EYE - 0.5 * gram)
-    return m
+    u, _, vt = np.linalg.svd(np.asarray(R, dtype=float))
+    return u @ vt
 
 
 def orientation_angles(R) -> np.ndarray:

@@ -245,30 +245,35 @@ def _pinches(film):
     return int(np.sum((t[:, 0] == 1) & (t[:, 1] == 2)))
 
 
-@pytest.mark.parametrize("tilt", [0.2, 0.7])
-def test_a_tilted_cube_against_the_wall_attaches_from_scratch(tilt):
+@pytest.mark.parametrize("lam, tilt, azimuth", [(10, 0.2, 0.0), (10, 0.7, 0.0), (10, 0.2, 45.0), (10, 0.0, 0.0),
+                                                (10, 0.0, 31.0), (10, 0.0, 45.0), (2, 0.0, 0.0), (2, 0.0, 31.0),
+                                                (2, 0.0, 45.0)])
+def test_an_object_against_the_wall_attaches_from_scratch(lam, tilt, azimuth):
     """The flat lam = 10 cube tilted by `tilt` about y (as it leaves a film it slid down the wall
-    with), held d_c from the wall, its lowest corner d_c/2 above the flat film: where it meets the
-    next film of a foam. The attached state there exists (it is reached from the centred one) and
-    the film runs between the object and the wall all along, closer than an edge: turning the
-    object at the wall swept its corners through that film, and remeshing it pinched the film to
-    an edge. From scratch at the default edge: converged at the pose itself, a valid mesh, no edge
-    across the gap."""
+    with), the flat cube itself and the sphere, held d_c from the wall in the direction `azimuth`
+    (degrees from x), the lowest point d_c/2 above the flat film: where it meets the next film of a
+    foam. The attached state there exists (it is reached from the centred one) and the film runs
+    between the object and the wall all along, closer than an edge: turning the object at the
+    wall swept its corners through that film, remeshing it pinched the film to an edge, and the
+    plane's cut of the unturned object there (the flat cube and the sphere at 31 and 45 degrees)
+    was no film the mesher could build (two contact loops on the object). From scratch at the
+    default edge: converged at the pose itself, a valid mesh, no edge across the gap."""
     from sqfilm.core import equilibria
 
-    cfg = sqfilm.Config(lam=10)
+    cfg = sqfilm.Config(lam=lam)
     R = rotation_zyx(0.0, tilt, 0.0)
     C = native()
+    u = np.array([math.cos(math.radians(azimuth)), math.sin(math.radians(azimuth)), 0.0])
 
-    def gap(x):  # the object's gap to the wall at (x, 0, 6)
-        return cfg.r_c - C.SuperQuadric(10, 1.0, np.array([x, 0.0, 6.0]), R).max_radius()
+    def gap(s):  # the object's gap to the wall at s u + (0, 0, 6)
+        return cfg.r_c - C.SuperQuadric(lam, 1.0, s * u + np.array([0.0, 0.0, 6.0]), R).max_radius()
 
     lo, hi = 0.0, 3.0
-    for _ in range(60):  # the x at which the gap is d_c
+    for _ in range(60):  # the distance from the axis at which the gap is d_c
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if gap(mid) > cfg.d_c else (lo, mid)
-    z = 6.0 - (C.SuperQuadric(10, 1.0, np.array([lo, 0.0, 6.0]), R).z_min() - 0.5 * cfg.h) + 0.5 * cfg.d_c
-    obj = equilibria.make_object(cfg, np.array([lo, 0.0, z]), R)
+    z = 6.0 - (C.SuperQuadric(lam, 1.0, lo * u + np.array([0.0, 0.0, 6.0]), R).z_min() - 0.5 * cfg.h) + 0.5 * cfg.d_c
+    obj = equilibria.make_object(cfg, lo * u + np.array([0.0, 0.0, z]), R)
     film, report = equilibria.build_film(cfg, obj, attached=True)
     assert report.status == C.SolveStatus.converged, report.reason
     assert np.array_equal(np.asarray(film.object.centre), obj.centre) and np.array_equal(np.asarray(film.object.R), R)

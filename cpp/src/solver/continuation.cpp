@@ -280,11 +280,11 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
   const Mat3 R_start = symmetric_start_rotation(object.is_sphere() ? 2 : 0, object.rotation());
   const double band = flat_band(object.moved(Vec3(0.0, 0.0, mid), R_start), co.start_slope);
   const Vec3 above(object.centre().x(), object.centre().y(), std::clamp(object.centre().z(), mid - band, mid + band));
-  // Turning the object sweeps its far corners outwards: next to the wall (an object that slides
-  // along it) they would cut through the film between it and the wall.
-  const Vec3 c_start = (R_start - object.rotation()).norm() > 0.0
-                           ? turning_centre(wall, object, above, R_start, object.rotation(), co.wall_clearance)
-                           : above;
+  // Next to the wall (an object that slides along it) the start is moved towards the axis until
+  // it clears the wall by wall_clearance: turning the object sweeps its far corners outwards,
+  // through the film between it and the wall, and even unturned, the plane's cut of an object
+  // closer to the wall than an edge is not a film the mesher can build.
+  const Vec3 c_start = turning_centre(wall, object, above, R_start, object.rotation(), co.wall_clearance);
   const SuperQuadric start = object.moved(c_start, R_start);
   if (start.max_radius() >= wall.radius)
     throw Error("the object at (x0, y0) = (" + std::to_string(c_start.x()) + ", " + std::to_string(c_start.y()) +

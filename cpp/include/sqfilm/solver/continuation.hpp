@@ -68,9 +68,9 @@ Mat3 symmetric_start_rotation(int lam, const Mat3& R);
 // its equator, z0 = rest_height; for a cube the band of its flat faces).  That film is an equilibrium
 // up to the volume, which one Newton step puts right by a small vertical shift (at z0 = rest_height:
 // half the object lies below it).  Then continuation (by Newton, whatever opt.method): the
-// rotation about the centre to R, then the centre to its target (where turning the object above
-// (x0, y0) would bring it within co.wall_clearance of the wall, the start and the turn are moved
-// towards the axis until it clears the wall all the way).  rep.status
+// rotation about the centre to R, then the centre to its target (where the object above (x0, y0),
+// or turning it there, would bring it within co.wall_clearance of the wall, the start and the turn
+// are moved towards the axis until it clears the wall all the way).  rep.status
 // is Converged at the target; otherwise the branch ended before it (no attached state there) and
 // the film is the last converged one on the way.
 // contact_angle: the film's (Film::contact_angle); away from pi/2 the start is first followed in

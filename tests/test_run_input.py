@@ -174,6 +174,20 @@ def test_a_flat_object_keeps_the_default_start(tmp_path):
     assert load(tmp_path / "flat.h5")["config"]["z0"] == 6.2
 
 
+def test_a_tilted_object_that_fits_above_no_film_is_told_so(tmp_path, assert_one_line_error):
+    """Three films in the default tube (bubbles 2.5 long, the top film at z = 7.5): the cube tilted
+    by (0.928, 0.034, -0.284) is 2.654 tall, taller than the 2.61 between that film's flat side and
+    the tube's top. No start above it exists, so the one line says so and gives the start below
+    it that does (z0 < 6.21094), exit 2, no note that a default was raised (the foam's default
+    start is already the highest the tube allows), no file."""
+    proc = _run(tmp_path, "--lam", "10", "--films", "3", "--phi0", "0.928", "--theta0", "0.034", "--psi0",
+                "-0.284", "--out", "t.h5")
+    assert_one_line_error(proc, "z0 must be < 6.21094 (the object, 2.654 tall in this orientation, does not fit "
+                                "between film 0 and the tube's top at z = 10)")
+    assert "note" not in proc.stderr
+    assert not (tmp_path / "t.h5").exists()
+
+
 @pytest.mark.parametrize("given", ["option", "config file"])
 def test_a_given_z0_is_never_raised(tmp_path, given, assert_one_line_error):
     """z0 = 6.2 given (as --z0 or in --config) for the tilted cube is kept, and refused as too low."""

@@ -46,7 +46,7 @@ def raised_start(cfg: Config, args: argparse.Namespace) -> Config:
     if given:
         return cfg
     raised = start_above_film(cfg)
-    if raised.z0 != cfg.z0:
+    if raised.z0 > cfg.z0 + 1e-6:  # not the rounding of a default that already starts there
         print(f"{PROG}: note: z0 = {raised.z0:g} (the default {cfg.z0:g} raised: the object, tilted, starts "
               f"{START_CLEARANCE:g} above the free film; give --z0 to choose)", file=sys.stderr)
     return raised

@@ -777,10 +777,16 @@ class Config:
                 below.append(True)
             else:
                 what = "the film" if self.films == 1 else f"film {spec.index}"
-                raise ValueError(f"z0 must be > {self.z0 - z_min + spec.flat_above:.6g} (or < "
-                                 f"{self.z0 - z_max + spec.flat_below:.6g}) for the object to start clear of "
-                                 f"{what} at z = {spec.flat_above:.6g} (its bottom is at {z_min:.6g}, its top at "
-                                 f"{z_max:.6g}), got {_fmt(self.z0)}")
+                above = self.z0 - z_min + spec.flat_above
+                below_it = f"{self.z0 - z_max + spec.flat_below:.6g}"
+                if above + (z_max - self.z0) < self.h:
+                    choice = f"> {above:.6g} (or < {below_it})"
+                else:  # no room above that film for the object, as tall as it is in this orientation
+                    choice = (f"< {below_it} (the object, {z_max - z_min:.4g} tall in this orientation, does not fit "
+                              f"between {what} and the tube's top at z = {self.h:.6g})")
+                raise ValueError(f"z0 must be {choice} for the object to start clear of {what} at "
+                                 f"z = {spec.flat_above:.6g} (its bottom is at {z_min:.6g}, its top at {z_max:.6g}), "
+                                 f"got {_fmt(self.z0)}")
         return tuple(below)
 
     def check_fall_start(self) -> None:

@@ -302,3 +302,31 @@ def test_halving_epsilon_changes_little(fall, case):
           f"{np.round(b.alpha[-1], 4)}, max |d alpha| = {da:.1e}")
     assert dz < 0.01 * a.fall
     assert da < 0.01
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. a light object
+
+
+def test_a_light_object_ends_held_by_the_film(tmp_path):
+    """The flat lam = 10 cube at Bond 0.3 weighs 1.15 gamma r_s, less than the film's largest
+    pull on it (~6 along the default descent, docs/validation.md section 3.7): the film holds it.
+    The fall ends as soon as the step after a row would move it less than 1e-3 epsilon W (status
+    `held`, in the file too), long before max_steps (5000; measured: 342 steps), attached, off the
+    base and the wall, its film's vertical force equal to the weight to 1e-3 of it: a step is epsilon
+    times the total force, so the criterion is that balance. A finished run: nothing to resume."""
+    from sqfilm.core.status import RunStatus, Status
+    from sqfilm.engine.fall import resume
+    from sqfilm.io.h5io import load
+
+    cfg = sqfilm.Config(lam=10, bond=0.3)
+    traj = simulate(cfg, out=tmp_path / "light.h5", progress=False)
+    assert traj.status.kind is Status.HELD and load(tmp_path / "light.h5")["status"] == "held"
+    assert RunStatus.parse("held").finished
+    assert len(traj.rows) < 1000
+    last = traj.rows[-1]
+    assert last["attached"] and last["base_reaction"] == 0.0 and last["wall_reaction"] == 0.0
+    Fz = float(last["Fn"][2] + last["Fp"][2])
+    assert abs(Fz - cfg.weight) <= 1e-3 * cfg.weight
+    with pytest.raises(ValueError, match="finished"):
+        resume(tmp_path / "light.h5", progress=False)

@@ -27,13 +27,14 @@ class Status(enum.Enum):
     COMPLETED = "completed"  #: reached max_steps (a probe: its last pose) before detaching
     DETACHED = "detached"  #: the normal end of a fall: the film detached and is flat again
     RESTED = "rested"  #: the object came to rest on the base, held there by a film it had not left
+    HELD = "held"  #: the object came to rest off the base, held by a film (the film's force balances its weight)
     REACHED_BOUNDARY = "reached_boundary"  #: (older files) the object came within d_c of the tube
     FAILED = "failed"  #: the solver failed, or the run could not go on
 
     @property
     def finished(self) -> bool:
         """A run that ended on its own with usable data (detached, or ran to its last step)."""
-        return self in (Status.DETACHED, Status.COMPLETED, Status.RESTED)
+        return self in (Status.DETACHED, Status.COMPLETED, Status.RESTED, Status.HELD)
 
     @property
     def resumable(self) -> bool:
@@ -103,10 +104,10 @@ class RunStatus:
         text = " ".join(str(text).split())
         if text.startswith("failed: "):
             return cls.failure(text[len("failed: "):])
-        for kind in (Status.RUNNING, Status.STOPPED, Status.COMPLETED, Status.DETACHED, Status.RESTED):
+        for kind in (Status.RUNNING, Status.STOPPED, Status.COMPLETED, Status.DETACHED, Status.RESTED, Status.HELD):
             if text == kind.value:
                 return cls(kind)
-        raise ValueError(f"{text!r} is not a run status (running, stopped, completed, detached, rested or "
+        raise ValueError(f"{text!r} is not a run status (running, stopped, completed, detached, rested, held or "
                          "failed: <reason>)")
 
     @property

@@ -126,7 +126,7 @@ def _cell(text: str) -> str:
 
 def _passage(r) -> tuple:
     """Whether the run passed the film: ``(outcome, words)`` with outcome ``"passes"``, ``"held"``
-    (the film still holds it when the run ended: its last step, or at rest on the base) or
+    (the film still holds it when the run ended: its last step, or at rest on the base or off it) or
     ``"failed"`` (the run ended before saying: the words give the reason)."""
     status = r.run_status
     if status is None:
@@ -141,6 +141,8 @@ def _passage(r) -> tuple:
         return "held", f"not passed: still attached after {cap}{last}"
     if status.kind is Status.RESTED:
         return "held", f"not passed: at rest on the base, held by the film{last}"
+    if status.kind is Status.HELD:
+        return "held", f"not passed: at rest off the base, held by the film{last}"
     if status.reason:
         return "failed", f"unknown: the run {status.kind.value.replace('_', ' ')}: {status.reason}"
     return "failed", f"unknown: the run is {status.kind.value}{last}"

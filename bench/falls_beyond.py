@@ -7,9 +7,11 @@ lam_h and lam_v uniform in [2, 12]; (c) lam in {2, 4, 10} with the contact angle
 [0.3 pi, 0.7 pi]; (d) lam in {2, 6, 10} in a tube of radius uniform in [2.6, 6]; (e) lam in
 {2, 10} through a foam of 2 or 3 films; (f) lam in {4, 10, 20} with the Bond number uniform in
 [0.3, 8]. Euler angles phi0, psi0 uniform in [-pi, pi], theta0 in [-pi/2, pi/2]; (x0, y0) uniform
-on the disk of radius r_c - 1.2 reach - 0.1; z0 the default raised as `sqfilm run` raises it
-(the object 0.1 above the free film). Each fall runs in memory to its end (detached, rested,
-completed at max_steps, or failed); printed: every run as it ends, then the count of each end.
+on the disk of radius r_c - 1.2 reach - 0.1; z0 as `sqfilm run` starts it (a foam's default start
+above its top film; raised, if tilted, until the object is 0.1 above the free film). Each fall
+runs in memory to its end (detached, rested on the base, held off it by a film, completed at
+max_steps, failed; "error" for one that cannot start, with the reason); printed: every run as it
+ends, then the count of each end.
 
     PYTHONPATH=python python bench/falls_beyond.py [--cases 48] [--seed 11] [--workers 2]
 
@@ -57,7 +59,8 @@ def run_case(args):
     base = sqfilm.Config(**kw)
     r_max = max(0.0, base.r_c - 1.2 * base.object_reach - 0.1)
     r, phi = r_max * math.sqrt(rng.random()), 2 * math.pi * rng.random()
-    cfg = start_above_film(sqfilm.Config(**kw, x0=r * math.cos(phi), y0=r * math.sin(phi)))
+    # as `sqfilm run` builds it: a foam's default start above its top film, then raised if tilted
+    cfg = start_above_film(sqfilm.Config.from_dict(dict(kw, x0=r * math.cos(phi), y0=r * math.sin(phi))))
     t0 = time.perf_counter()
     try:
         traj = sqfilm.simulate(cfg, progress=False)

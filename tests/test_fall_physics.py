@@ -312,9 +312,10 @@ def test_a_light_object_ends_held_by_the_film(tmp_path):
     """The flat lam = 10 cube at Bond 0.3 weighs 1.15 gamma r_s, less than the film's largest
     pull on it (~6 along the default descent, docs/validation.md section 3.7): the film holds it.
     The fall ends as soon as the step after a row would move it less than 1e-3 epsilon W (status
-    `held`, in the file too), long before max_steps (5000; measured: 342 steps), attached, off the
-    base and the wall, its film's vertical force equal to the weight to 1e-3 of it: a step is epsilon
-    times the total force, so the criterion is that balance. A finished run: nothing to resume."""
+    `held`, in the file too), long before max_steps (5000; measured: 342 steps; the old rule ran
+    all 5000), attached, off the base and the wall. A step is epsilon times the total force, so the
+    criterion means the film's vertical force equals the weight to 1e-3 of it (asserted as what the
+    status means, not as an independent check). A finished run: nothing to resume."""
     from sqfilm.core.status import RunStatus, Status
     from sqfilm.engine.fall import resume
     from sqfilm.io.h5io import load

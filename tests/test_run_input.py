@@ -174,17 +174,21 @@ def test_a_flat_object_keeps_the_default_start(tmp_path):
     assert load(tmp_path / "flat.h5")["config"]["z0"] == 6.2
 
 
-def test_a_tilted_object_that_fits_above_no_film_is_told_so(tmp_path, assert_one_line_error):
-    """Three films in the default tube (bubbles 2.5 long, the top film at z = 7.5): the cube tilted
-    by (0.928, 0.034, -0.284) is 2.654 tall, taller than the 2.61 between that film's flat side and
-    the tube's top. No start above it exists, so the one line says so and gives the start below
-    it that does (z0 < 6.21094), exit 2, no note that a default was raised (the foam's default
-    start is already the highest the tube allows), no file."""
+def test_a_tilted_object_that_fits_in_no_bubble_is_told_so(tmp_path, assert_one_line_error):
+    """Three films in the default tube: bubbles 2.5 long between the films' planes (2.46-2.61
+    between their flat sides), and the cube tilted by (0.928, 0.034, -0.284) is 2.654 tall, so no
+    z0 starts it clear of every film. The one line says so (naming z0 and the object's height),
+    exit 2, no note that a default was raised (the foam's default start is already the highest the
+    tube allows), no file. The same tilt by 0.3 about x alone (2.37 tall) fits below the top film:
+    the line gives that range."""
     proc = _run(tmp_path, "--lam", "10", "--films", "3", "--phi0", "0.928", "--theta0", "0.034", "--psi0",
                 "-0.284", "--out", "t.h5")
-    assert_one_line_error(proc, "z0 must be < 6.21094 (the object, 2.654 tall in this orientation, does not fit "
-                                "between film 0 and the tube's top at z = 10)")
+    assert_one_line_error(proc, "z0 cannot be chosen for the object to start clear of film 0")
+    assert "the object, 2.654 tall in this orientation, fits in neither bubble next to film 0" in proc.stderr
     assert "note" not in proc.stderr
+    assert not (tmp_path / "t.h5").exists()
+    proc = _run(tmp_path, "--lam", "10", "--films", "3", "--phi0", "0.3", "--z0", "8.447", "--out", "t.h5")
+    assert_one_line_error(proc, "z0 must be between 6.10956 and 6.35227 for the object to start clear of film 0")
     assert not (tmp_path / "t.h5").exists()
 
 

@@ -286,9 +286,9 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
   // closer to the wall than an edge is not a film the mesher can build.
   const Vec3 c_start = turning_centre(wall, object, above, R_start, object.rotation(), co.wall_clearance);
   const SuperQuadric start = object.moved(c_start, R_start);
-  if (start.max_radius() >= wall.radius)
-    throw Error("the object at (x0, y0) = (" + std::to_string(c_start.x()) + ", " + std::to_string(c_start.y()) +
-                ") reaches the tube wall");
+  if (start.max_radius() >= wall.radius)  // turning_centre gave the axis: even there it touches the wall
+    throw Error("the object does not fit in the tube: on its axis it reaches out to " +
+                std::to_string(start.max_radius()) + ", the wall's radius is " + std::to_string(wall.radius));
   // Coarse to fine: the path is followed on a mesh up to coarse_edge, then refined level by
   // level at the pose (the fine film starts from the coarse one's shape, a few Newton steps away).
   int levels = 0;

@@ -173,7 +173,7 @@ class RunData:
 
     @property
     def finished(self) -> bool:
-        """Whether the run ended on its own (detached or completed).
+        """Whether the run ended on its own (detached, rested, held or completed).
 
         Returns
         -------

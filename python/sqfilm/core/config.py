@@ -769,24 +769,33 @@ class Config:
             of every film).
         """
         z_min, z_max = self.initial_z_extent()
+        specs = self.film_specs
         below = []
-        for spec in self.film_specs:
+        for i, spec in enumerate(specs):
             if z_min > spec.flat_above:
                 below.append(False)
             elif z_max < spec.flat_below:
                 below.append(True)
             else:
                 what = "the film" if self.films == 1 else f"film {spec.index}"
-                above = self.z0 - z_min + spec.flat_above
-                below_it = f"{self.z0 - z_max + spec.flat_below:.6g}"
-                if above + (z_max - self.z0) < self.h:
-                    choice = f"> {above:.6g} (or < {below_it})"
-                else:  # no room above that film for the object, as tall as it is in this orientation
-                    choice = (f"< {below_it} (the object, {z_max - z_min:.4g} tall in this orientation, does not fit "
-                              f"between {what} and the tube's top at z = {self.h:.6g})")
-                raise ValueError(f"z0 must be {choice} for the object to start clear of {what} at "
-                                 f"z = {spec.flat_above:.6g} (its bottom is at {z_min:.6g}, its top at {z_max:.6g}), "
-                                 f"got {_fmt(self.z0)}")
+                # The starts just above and just below this film, each within its bubble: under the
+                # film above it (or the z0 range's top) and over the film below it (or the range's foot).
+                above, below_it = self.z0 - z_min + spec.flat_above, self.z0 - z_max + spec.flat_below
+                ceiling = self.h - self.object_reach if i == 0 else self.z0 - z_max + specs[i - 1].flat_below
+                floor = self.object_reach if i == len(specs) - 1 else self.z0 - z_min + specs[i + 1].flat_above
+                options = []
+                if above < ceiling:
+                    options.append(f"> {above:.6g}" if i == 0 else f"between {above:.6g} and {ceiling:.6g}")
+                if below_it > floor:
+                    options.append(f"< {below_it:.6g}" if i == len(specs) - 1 else
+                                   f"between {floor:.6g} and {below_it:.6g}")
+                where = (f"for the object to start clear of {what} at z = {spec.flat_above:.6g} (its bottom is at "
+                         f"{z_min:.6g}, its top at {z_max:.6g}), got {_fmt(self.z0)}")
+                if not options:
+                    raise ValueError(f"z0 cannot be chosen {where}: the object, {z_max - z_min:.4g} tall in this "
+                                     f"orientation, fits in neither bubble next to {what}")
+                raise ValueError(f"z0 must be {options[0]}" + (f" (or {options[1]})" if len(options) > 1 else "")
+                                 + f" {where}")
         return tuple(below)
 
     def check_fall_start(self) -> None:

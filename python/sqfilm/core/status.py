@@ -33,7 +33,7 @@ class Status(enum.Enum):
 
     @property
     def finished(self) -> bool:
-        """A run that ended on its own with usable data (detached, or ran to its last step)."""
+        """A run that ended on its own with usable data (detached, at rest, or ran to its last step)."""
         return self in (Status.DETACHED, Status.COMPLETED, Status.RESTED, Status.HELD)
 
     @property
@@ -122,7 +122,7 @@ class RunStatus:
 
     @property
     def finished(self) -> bool:
-        """Whether the run ended on its own with usable data (detached or completed).
+        """Whether the run ended on its own with usable data (detached, rested, held or completed).
 
         Returns
         -------

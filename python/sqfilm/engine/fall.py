@@ -5,7 +5,7 @@ Each iteration equilibrates the films with the object fixed (the attach/slide/de
 tau_z) R_y(eps tau_y) R_x(eps tau_x) about its centre; a step that would bring the object closer
 than d_c to the tube's wall or base slides along it instead (:mod:`sqfilm.engine.contact`). The run
 ends when the object has left the last film (the film has then re-equilibrated flat), when it has
-come to rest on the base, or at ``max_steps``.
+come to rest on the base or, off it, held by a film, or at ``max_steps``.
 """
 
 from __future__ import annotations
@@ -49,8 +49,9 @@ def simulate(cfg: Config, out=None, progress: bool = True, tracker=None, overwri
     when ``out`` is given, row by row; an existing ``out`` is replaced only if ``overwrite``
     (else an :class:`~sqfilm.io.outputs.OutputError`, before any work). Status
     (:class:`~sqfilm.core.status.RunStatus`): detached (the normal end: the object has left the
-    last film), rested (it came to rest on the base, a film still holding it), completed
-    (max_steps reached first), stopped (interrupted) or failed (the solver failed).
+    last film), rested (it came to rest on the base, a film still holding it), held (a film holds
+    it at rest off the base), completed (max_steps reached first), stopped (interrupted) or failed
+    (the solver failed).
 
     Parameters
     ----------

@@ -36,8 +36,8 @@ description, which the writer puts on the dataset as the attributes ``units`` an
 A file written before foams and wall contact (no contact reaction, no per-film fields, no events'
 film) reads as a one-film tube: no reaction, the film's columns those of the run.
 
-``status`` is ``running`` while a writer has the file open, then ``detached``, ``stopped``,
-``completed`` or ``failed: <reason>``.
+``status`` is ``running`` while a writer has the file open, then ``detached``, ``rested``,
+``held``, ``stopped``, ``completed`` or ``failed: <reason>``.
 
 How a file survives a kill at any instant
 -----------------------------------------
@@ -951,8 +951,8 @@ class TrajectoryWriter:
         f.flush()
 
     def close(self, status: str) -> None:
-        """Set the final status (``detached``, ``stopped``, ``completed`` or ``failed: <reason>``)
-        and close the file (trimmed to its rows and films). Closing a closed writer does nothing.
+        """Set the final status (``detached``, ``rested``, ``held``, ``stopped``, ``completed`` or
+        ``failed: <reason>``) and close the file (trimmed to its rows and films). Closing a closed writer does nothing.
 
         Parameters
         ----------

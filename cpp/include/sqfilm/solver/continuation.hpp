@@ -37,9 +37,10 @@ struct ContinuationOptions {
   // ... and follows the path on a mesh coarser by halvings of the edge, up to this edge near the
   // object, refining it at the pose (a finer sizing than this costs the path at its fine mesh).
   double coarse_edge = 0.08;
-  // ... and turns the object from its start rotation to its own where every rotation on the way
-  // keeps it this far from the tube wall [r_s]: nearer the axis than its target, if need be (an
-  // object sliding along the wall), and carries it out to its place with the rest of the path.
+  // ... and starts the object, and turns it from its start rotation to its own, where it and every
+  // rotation on the way keep this far from the tube wall [L]: nearer the axis than its target, if
+  // need be (an object sliding along the wall), and carries it out to its place with the rest of
+  // the path.
   double wall_clearance = 0.25;
 };
 

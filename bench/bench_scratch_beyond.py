@@ -19,18 +19,20 @@ Times are wall times of one process on one core (compare runs of one session).
 
 import argparse
 import math
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 import sqfilm
-from sqfilm.core import equilibria
 from sqfilm.core.rotations import uniform_rotations
-from sqfilm.engine.probe import descent_poses
-from sqfilm.engine.tracker import FilmState, FilmTracker
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import stress_set  # noqa: E402 (the stress set's descents, from the tests)
 
 KINDS = ("lam 24-40", "super-ellipsoid", "contact angle", "tube radius")
-DZ = 0.02
+DZ = stress_set.DESCENT_DZ
 
 
 def case_config(kind: int, rng) -> dict:
@@ -42,25 +44,6 @@ def case_config(kind: int, rng) -> dict:
     if kind == 2:
         return dict(lam=int(rng.choice([2, 4, 10])), contact_angle=float(rng.uniform(0.35, 0.65) * math.pi))
     return dict(lam=int(rng.choice([2, 6, 10])), r_c=float(rng.uniform(2.6, 6.0)))
-
-
-def attached_range(cfg, R, x0, y0):
-    """First and last attached z0 of the descent at this orientation and (x0, y0), as
-    tests/stress_set.py finds them."""
-    top = equilibria.make_object(cfg, [x0, y0, 6.0], R)
-    z_start = cfg.flat_height_above + (6.0 - top.z_min()) + 2 * cfg.d_c
-    z_floor = max((6.0 - top.z_min()) + 2 * cfg.d_c, cfg.object_reach + 1e-9)
-    tracker, first, last = FilmTracker(cfg), None, None
-    for c, _ in descent_poses(cfg, z_start, z_floor, DZ):
-        res = tracker.step(c, R)
-        if not res.converged:
-            raise RuntimeError(f"the descent failed at z0 = {c[2]:.4f}: {res.reason}")
-        if tracker.state is FilmState.ATTACHED:
-            first = c[2] if first is None else first
-            last = c[2]
-        elif tracker.state is FilmState.BELOW:
-            break
-    return first, last
 
 
 def main() -> None:
@@ -80,7 +63,7 @@ def main() -> None:
         r, phi = r_max * math.sqrt(rng.random()), 2 * math.pi * rng.random()
         x0, y0 = r * math.cos(phi), r * math.sin(phi)
         cfg = sqfilm.Config(**kw, x0=x0, y0=y0)
-        first, last = attached_range(cfg, R, x0, y0)
+        first, last = stress_set.descent_range(cfg, R, DZ)
         if first is None:
             print(f"case {k} ({KINDS[kind]}) {kw}: the descent never attaches", flush=True)
             continue

@@ -63,7 +63,12 @@ def attached_range(lam: int, R: np.ndarray, x0: float, y0: float, dz: float = DE
     """(first attached z0, last attached z0) of the descent of this pose. The path starts with the
     object clear of the film and ends at detachment or where the object would come within 2 d_c of
     the base (or lower than object_reach above it, where some orientation would leave the tube)."""
-    cfg = sqfilm.Config(lam=lam, x0=x0, y0=y0)
+    return descent_range(sqfilm.Config(lam=lam, x0=x0, y0=y0), R, dz)
+
+
+def descent_range(cfg: sqfilm.Config, R: np.ndarray, dz: float = DESCENT_DZ):
+    """attached_range for any object and tube: ``cfg`` gives them and (x0, y0)."""
+    x0, y0 = cfg.x0, cfg.y0
     top = equilibria.make_object(cfg, [x0, y0, 6.0], R)
     z_start = cfg.flat_height_above + (6.0 - top.z_min()) + 2 * cfg.d_c
     # A path's end must keep the object inside the tube in every orientation (Config's z0 range:
@@ -74,7 +79,8 @@ def attached_range(lam: int, R: np.ndarray, x0: float, y0: float, dz: float = DE
     for c, _ in descent_poses(cfg, z_start, z_floor, dz):
         res = tracker.step(c, R)
         if not res.converged:
-            raise RuntimeError(f"descent of lam = {lam}, ({x0:.3f}, {y0:.3f}) failed at z0 = {c[2]:.4f}: {res.reason}")
+            raise RuntimeError(f"descent of lam = {cfg.lam}, ({x0:.3f}, {y0:.3f}) failed at z0 = {c[2]:.4f}: "
+                               f"{res.reason}")
         if tracker.state is FilmState.ATTACHED:
             first = c[2] if first is None else first
             last = c[2]

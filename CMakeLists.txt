@@ -32,6 +32,7 @@ add_library(sqfilm_core STATIC
   cpp/src/film/vertex_average.cpp
   cpp/src/film/upkeep.cpp
   cpp/src/film/quality.cpp
+  cpp/src/film/neck.cpp
   cpp/src/solver/newton.cpp
   cpp/src/solver/predictor.cpp
   cpp/src/solver/continuation.cpp

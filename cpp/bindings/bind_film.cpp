@@ -10,6 +10,7 @@
 
 #include "sqfilm/film/curvature_sizing.hpp"
 #include "sqfilm/film/initial_mesh.hpp"
+#include "sqfilm/film/neck.hpp"
 #include "sqfilm/film/quality.hpp"
 #include "sqfilm/geometry/interpolation_error.hpp"
 #include "sqfilm/solver/consistency.hpp"
@@ -142,7 +143,8 @@ void bind_film(py::module_& m) {
       .def_readwrite("predictor", &SolverOptions::predictor)
       .def_readwrite("fallback", &SolverOptions::fallback)
       .def_readwrite("continuation", &SolverOptions::continuation)
-      .def_readwrite("collapse_length_factor", &SolverOptions::collapse_length_factor);
+      .def_readwrite("collapse_length_factor", &SolverOptions::collapse_length_factor)
+      .def_readwrite("neck_pinch", &SolverOptions::neck_pinch);
 
   py::class_<SolveTimings>(m, "SolveTimings", "wall time of a solve's parts (seconds)")
       .def_readonly("evaluate", &SolveTimings::evaluate)
@@ -357,6 +359,16 @@ void bind_film(py::module_& m) {
         const double total = interpolation_excess(X, F, opp, &per);
         return py::make_tuple(total, per);
       }, py::arg("vertices"), py::arg("faces"), py::arg("opposite"), "-> (total, per_face)");
+  py::class_<Neck>(m, "Neck", "the shortest level curve of the distance from the contact loop")
+      .def_readonly("length", &Neck::length)
+      .def_readonly("level", &Neck::level);
+  m.def("narrowest_neck",
+        py::overload_cast<const RowMatX3d&, const RowMatX3i&, const std::vector<int>&, const std::vector<int>&>(
+            &narrowest_neck),
+        py::arg("vertices"), py::arg("faces"), py::arg("loop"), py::arg("others"),
+        "the shortest level curve of the edge distance from `loop` below the nearest of `others`");
+  m.def("film_neck", py::overload_cast<const Film&>(&narrowest_neck), py::arg("film"),
+        "the film's narrowest neck between its contact loop and its other boundary");
   m.def("newton_directions", py::overload_cast<const Film&>(&newton_directions), py::arg("film"));
   m.def("symmetric_start_rotation", &symmetric_start_rotation, py::arg("lam"), py::arg("R"),
         "the rotation with R's surface whose body axes are the world's, nearest to R");

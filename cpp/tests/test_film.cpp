@@ -6,6 +6,7 @@
 
 #include "fixtures.hpp"
 #include "sqfilm/film/initial_mesh.hpp"
+#include "sqfilm/film/neck.hpp"
 #include "sqfilm/film/upkeep.hpp"
 #include "sqfilm/solver/minimizer.hpp"
 
@@ -50,6 +51,39 @@ TEST_CASE("a film built from the fixtures is valid and in step", "[film]") {
   REQUIRE_NOTHROW(d.validate(1e-14));
   check_in_step(d);
   CHECK(!d.attached());
+}
+
+TEST_CASE("a film's narrowest neck: the loop of a film that widens from it, the waist of an hourglass", "[film][neck]") {
+  const int N = 24;
+  const double chord = 2.0 * std::sin(M_PI / N);  // a ring polygon is N chord r long
+  // The flat annulus around the sphere widens from its contact loop (radius 1) to the wall.
+  const Film f = fixtures::attached_film(2, N, 6);
+  const Neck flat = narrowest_neck(f);
+  CHECK(flat.length == Approx(N * chord).epsilon(1e-12));
+  CHECK(flat.level == 0.0);
+  // The same rings lifted and drawn in to an hourglass: every vertex of ring k lies at the same
+  // edge distance from the loop (the meridian edges are the shortest way up), so the level curves
+  // through the rings are the ring polygons, and the neck is the narrowest, at its meridian distance.
+  fixtures::Arrays a = fixtures::annulus(2, N, 6);
+  const double radius[6] = {1.0, 0.7, 0.4, 0.7, 1.5, 4.0};
+  for (int k = 0; k < 6; ++k)
+    for (int i = 0; i < N; ++i) {
+      const Vec3 d = fixtures::direction(i, N);
+      a.X.row(k * N + i) << radius[k] * d.x(), radius[k] * d.y(), fixtures::kZ + 0.5 * k;
+    }
+  std::vector<int> loop, wall;
+  for (int i = 0; i < N; ++i) {
+    loop.push_back(i);
+    wall.push_back(5 * N + i);
+  }
+  const Neck waist = narrowest_neck(a.X, a.F, loop, wall);
+  CHECK(waist.length == Approx(N * chord * 0.4).epsilon(1e-12));
+  CHECK(waist.level == Approx(std::hypot(0.3, 0.5) * 2).epsilon(1e-12));
+  // Below the waist as the other boundary: only the levels under it count.
+  std::vector<int> ring1;
+  for (int i = 0; i < N; ++i) ring1.push_back(N + i);
+  CHECK(narrowest_neck(a.X, a.F, loop, ring1).length == Approx(N * chord * 0.7).epsilon(1e-12));
+  CHECK_THROWS_AS(narrowest_neck(a.X, a.F, {6 * N}, wall), Error);
 }
 
 TEST_CASE("the upkeep keeps boundary vertices on their surfaces and the film in step", "[film][upkeep]") {

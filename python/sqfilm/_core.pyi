@@ -348,6 +348,7 @@ class SolverOptions:
     fallback: FallbackOptions
     continuation: ContinuationOptions
     collapse_length_factor: float
+    neck_pinch: bool
     def __init__(self) -> None: ...
 
 class SolveTimings:
@@ -566,6 +567,23 @@ def face_opposite_vertices(faces: IntArray, n_vertices: int) -> IntArray:
 
 def interpolation_excess(vertices: FloatArray, faces: IntArray, opposite: IntArray) -> Tuple[float, FloatArray]:
     """-> (total, per_face (m,))"""
+
+class Neck:
+    """The shortest level curve of the edge distance from a contact loop below the other boundary."""
+
+    @property
+    def length(self) -> float:
+        """Its length (inf if there is none)."""
+    @property
+    def level(self) -> float:
+        """Its distance from the loop along the mesh's edges."""
+
+def narrowest_neck(vertices: FloatArray, faces: IntArray, loop: List[int], others: List[int]) -> Neck:
+    """The shortest level curve of the edge distance from ``loop`` below the nearest vertex of
+    ``others`` (every level if empty); RuntimeError for an index out of range."""
+
+def film_neck(film: Film) -> Neck:
+    """The film's narrowest neck between its contact loop and its other boundary (none if free)."""
 
 def newton_directions(film: Film) -> FloatArray:
     """(n, 3)"""

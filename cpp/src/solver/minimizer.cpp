@@ -7,6 +7,7 @@
 #include <random>
 
 #include "sqfilm/film/curvature_sizing.hpp"
+#include "sqfilm/film/neck.hpp"
 #include "sqfilm/film/quality.hpp"
 #include "sqfilm/solver/continuation.hpp"
 #include "sqfilm/solver/predictor.hpp"
@@ -38,14 +39,19 @@ double restore_volume(Film& f, const RowMatX3d& D, const VecXd& b, int& evals) {
   return err;
 }
 
-// Backtracking on the area at restored volume (the gradient method's line search).
+// Backtracking on the area at restored volume (the gradient method's line search); face_limited:
+// some trial was refused by the face guard.
 double feasible_line_search(Film& f, const ReducedModel& red, const VecXd& t, double slope, int& evals,
-                            const LineSearchOptions& o) {
+                            const LineSearchOptions& o, bool& face_limited) {
   const RowMatX3d X0 = f.X();
   double alpha = 1.0;
+  face_limited = false;
   for (int k = 0; k < o.max_backtracks; ++k, alpha *= o.backtrack) {
     displace(f, X0, red.D, alpha * t);
-    if (!faces_intact(f, X0, o)) continue;
+    if (!faces_intact(f, X0, o)) {
+      face_limited = true;
+      continue;
+    }
     restore_volume(f, red.D, red.b, evals);
     const double A = f.area();
     ++evals;
@@ -62,7 +68,10 @@ detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWo
   double step = 1e-2;
   const int max_it = 20 * o.sweep_iterations;
   for (int it = 0; it < max_it; ++it) {
-    if (detail::loop_collapsed(f, o)) return SweepEnd::LoopCollapsed;
+    // The neck (a search over the film) every few iterations: a neck narrows by a fraction of an
+    // edge per iteration, so this ends the flow a few iterations late at most.
+    if (detail::loop_collapsed(f, o) || (rep.iterations % 8 == 0 && detail::neck_pinched(f, o)))
+      return SweepEnd::LoopCollapsed;
     const FilmEval e = detail::evaluate_counted(f, rep);
     const ReducedModel red = reduce(f, e);
     rep.residual = red.residual;
@@ -89,8 +98,18 @@ detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWo
       slope = r.dot(dir);
     }
     const VecXd t = step * dir;
-    const double alpha = feasible_line_search(f, red, t, step * slope, rep.gradient_evaluations, o.line_search);
+    bool face_limited = false;
+    const double alpha =
+        feasible_line_search(f, red, t, step * slope, rep.gradient_evaluations, o.line_search, face_limited);
+    if (debug_enabled())
+      std::fprintf(stderr, "flow it=%d step=%.3e alpha=%.3g |t|=%.3e res=%.3e area=%.9f%s\n", it, step, alpha,
+                   t.cwiseAbs().maxCoeff(), red.residual, red.area, face_limited ? " face-limited" : "");
     ++rep.iterations;
+    // The face guard cut the step: the mesh, not the flow, limits it (triangles squeezed where the
+    // film moves fastest, as next to a contact loop shrinking over the object).  Shrinking the
+    // step would only stall the flow until the sweep ends; the upkeep between sweeps mends the
+    // mesh now.
+    if (face_limited && alpha < 1.0) return SweepEnd::FaceLimited;
     if (alpha == 0.0) {
       step *= 0.1;
       if (step < 1e-12) return SweepEnd::Stalled;
@@ -201,6 +220,10 @@ bool loop_collapsed(const Film& f, const SolverOptions& o) {
   for (size_t i = 0; i < loop.size(); ++i)
     L += (f.X().row(loop[i]) - f.X().row(loop[(i + 1) % loop.size()])).norm();
   return loop.size() < 4 || L < o.collapse_length_factor * f.sizing().edge_near;
+}
+
+bool neck_pinched(const Film& f, const SolverOptions& o) {
+  return o.neck_pinch && f.attached() && narrowest_neck(f).length < o.collapse_length_factor * f.sizing().edge_near;
 }
 
 bool upkeep_if_asked(Film& f, const SolverOptions& o, SolveReport& rep, bool force) {
@@ -498,6 +521,9 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     SolverOptions flow = o;
     flow.method = Method::Gradient;
     flow.max_iterations = o.fallback.flow_max_iterations;
+    // Its budget is in iterations: a sweep ends at every step the face guard cuts (the upkeep
+    // then mends the mesh), so the sweeps are as many as the iterations may need.
+    flow.max_sweeps = std::max(o.max_sweeps, o.fallback.flow_max_iterations);
     detail::SolveWorkspace flow_ws;
     SolveReport flow_rep;
     st = detail::run_sweeps(f, flow, flow_ws, flow_rep);

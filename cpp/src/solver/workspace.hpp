@@ -86,6 +86,9 @@ inline FilmEval evaluate_counted(const Film& f, SolveReport& rep) {
 }
 
 bool loop_collapsed(const Film& f, const SolverOptions& o);
+// The gradient method's second test of the same event: the film's narrowest neck (film/neck.hpp)
+// is shorter than the loop may be.
+bool neck_pinched(const Film& f, const SolverOptions& o);
 
 // Moves the vertices of a boundary loop along it to equal arc-length spacing (the polygon's arc
 // length, then projected back onto the loop's surface); false for a loop of fewer than 3.

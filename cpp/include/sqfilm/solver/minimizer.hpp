@@ -99,6 +99,12 @@ struct SolverOptions {
   FallbackOptions fallback;
   ContinuationOptions continuation;
   double collapse_length_factor = 2.5;  // loop shorter than this * edge_near: collapsed
+  // The gradient method (the descent flow past a fold among them) also ends as collapsed where
+  // the film's narrowest neck around the loop (film/neck.hpp) is that short: at an obtuse contact
+  // angle the film pinches off above the loop instead of the loop shrinking to nothing, and a
+  // neck narrower than the edges leaves the flow nowhere to go.  Newton does not test it (a
+  // pinching film has no equilibrium for it to converge to: the ladder ends in the flow).
+  bool neck_pinch = true;
 };
 
 // Where a solve spent its time (seconds of the solving thread's CPU time).

@@ -280,3 +280,48 @@ def test_an_object_against_the_wall_attaches_from_scratch(lam, tilt, azimuth):
     film.validate()
     assert _pinches(film) == 0
     assert cfg.r_c - film.object.max_radius() == pytest.approx(cfg.d_c, abs=1e-9)
+
+
+@pytest.mark.parametrize("x0", [2.9, 2.94])
+def test_the_gap_a_film_passes_next_to_the_wall_is_measured(x0):
+    """A sphere from scratch at (x0, 0, 4.5), its equator a gap g = r_c - x0 - r_s from the wall
+    (0.1 and 0.06, under the default edge 0.08 for the second): squeezed_gap finds the film's
+    vertices within an edge of both and measures g from above (a point's distances to the wall
+    and to the object add up to at least g) to within 5 % (the nearest vertex lies off the
+    radius); the centred sphere's film passes no such gap."""
+    from sqfilm.core import equilibria
+    from sqfilm.engine.tracker import squeezed_gap
+    cfg = sqfilm.Config(lam=2)
+    film, rep = equilibria.build_film(cfg, equilibria.make_object(cfg, [x0, 0, 4.5], np.eye(3)), attached=True)
+    assert rep.converged
+    g = cfg.r_c - x0 - cfg.r_s
+    assert g * (1 - 1e-9) <= squeezed_gap(film, cfg.r_c) <= 1.05 * g
+    centred, _ = equilibria.build_film(cfg, equilibria.make_object(cfg, [0, 0, 4.5], np.eye(3)), attached=True)
+    assert squeezed_gap(centred, cfg.r_c) is None
+
+
+@pytest.mark.parametrize("x0, squeezed", [(2.94, True), (0.0, False)])
+def test_a_failed_step_says_when_the_film_is_squeezed_against_the_wall(x0, squeezed):
+    """A step that fails (here made to: one Newton iteration and no fallback) with the film through
+    a gap under one edge between the object and the wall says so in its reason, which a failed
+    run prints and stores; away from the wall the reason is the solver's alone."""
+    from sqfilm.engine.probe import descent_poses
+    from sqfilm.engine.tracker import FilmTracker
+    cfg = sqfilm.Config(lam=2, x0=x0)
+    tr = FilmTracker(cfg)
+    for c, R in descent_poses(cfg, 6.2, 4.6, 0.1):
+        assert tr.step(c, R).converged
+    plain = tr.solver_options
+
+    def starved(warm=False):
+        o = plain(warm)
+        o.max_iterations = 1
+        fb = o.fallback
+        fb.substeps = fb.fixed_mesh = fb.descent_flow = False
+        o.fallback = fb
+        return o
+
+    tr.solver_options = starved
+    r = tr.step(np.array([x0, 0.0, 4.3]), np.eye(3))
+    assert not r.converged
+    assert ("squeezed between the object and the tube wall" in r.reason) == squeezed, r.reason

@@ -88,6 +88,39 @@ class StepResult:
     factorisations: int = 0
 
 
+def squeezed_gap(film, r_c: float) -> Optional[float]:
+    """The width of the narrowest gap an attached film passes between the object and the tube wall,
+    if some interior vertex lies within one edge (the sizing's edge near the object) of both, else
+    None: the width there is the vertex's distance to the wall plus its distance to the object.
+
+    Parameters
+    ----------
+    film : sqfilm._core.Film
+        The film.
+    r_c : float
+        The tube radius [r_s].
+
+    Returns
+    -------
+    float or None
+        The gap [r_s].
+    """
+    if not film.attached:
+        return None
+    edge = film.sizing.edge_near
+    X = np.asarray(film.vertices)
+    interior = np.asarray(film.tags) == 0
+    to_wall = r_c - np.hypot(X[:, 0], X[:, 1])
+    near = np.flatnonzero(interior & (to_wall < edge))
+    if len(near) == 0:
+        return None
+    to_object = np.linalg.norm(X[near] - np.asarray(film.object.project(X[near])), axis=1)
+    inside = to_object < edge
+    if not np.any(inside):
+        return None
+    return float(np.min(to_wall[near][inside] + to_object[inside]))
+
+
 class FilmTracker:
     """One film carried through a sequence of object poses: the one film of the tube, or film
     ``film`` of a foam.
@@ -340,10 +373,16 @@ class FilmTracker:
                 evaluations += report.gradient_evaluations
                 factorisations += report.factorisations
         area, forces, _ = equilibria.corrected_state(cfg, self.film, report)
+        reason = report.reason
         if report.status == C.SolveStatus.converged:  # a failed step ends the run: its film is never resumed
             self._canonical()
+        elif self.state is FilmState.ATTACHED:
+            gap = squeezed_gap(self.film, cfg.r_c)
+            if gap is not None:
+                reason += (f" (the film is squeezed between the object and the tube wall: it passes a gap "
+                           f"{gap:.3g} r_s wide, under one edge, which this mesh cannot resolve)")
         return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=area, dp=forces.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,
-                          converged=report.status == C.SolveStatus.converged, reason=report.reason,
+                          converged=report.status == C.SolveStatus.converged, reason=reason,
                           gradient_evaluations=evaluations, factorisations=factorisations)

@@ -76,8 +76,8 @@ def main() -> None:
             k, j = int(np.argmax(rel)), int(np.argmax(d))
             print(f"edge {e} vs {ref}: {both.sum()} poses, {big.sum()} with |F_z| > 10 % of its max; there "
                   f"max |dF_z| / |F_z| {rel.max():.2e} (z0 = {zb[big][k]:.2f}), median {np.median(rel):.2e}, "
-                  f"{(rel > 1e-3).sum()} above 0.1 %; max |dF_z| / max |F_z| {d.max() / scale:.2e} "
-                  f"(z0 = {zb[j]:.2f}, max |F_z| = {scale:.4f})")
+                  f"{(rel > 1e-3).sum()} above 0.1 % (z0 = {', '.join(f'{x:.2f}' for x in zb[big][rel > 1e-3])}); "
+                  f"max |dF_z| / max |F_z| {d.max() / scale:.2e} (z0 = {zb[j]:.2f}, max |F_z| = {scale:.4f})")
 
 if __name__ == "__main__":
     main()

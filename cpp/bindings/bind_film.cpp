@@ -348,7 +348,7 @@ void bind_film(py::module_& m) {
         o.response_steps = response_steps;
         py::gil_scoped_release release;
         return consistency_correction(f, o);
-      }, py::arg("film"), py::arg("step") = 1e-5, py::arg("volume_step") = 1e-5, py::arg("response_steps") = 2,
+      }, py::arg("film"), py::arg("step") = 1e-5, py::arg("volume_step") = 1e-5, py::arg("response_steps") = 1,
       "the a-posteriori correction of an equilibrated film for its leading discretisation error");
   m.def("corrected_forces", &corrected_forces, py::arg("film"), py::arg("correction"),
         "the film's forces with a correction applied (Fp on the corrected dp, Fn the rest)");

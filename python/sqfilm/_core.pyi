@@ -555,7 +555,7 @@ class Correction:
         """Estimated excess of the discrete Lagrangian over the smooth film's."""
 
 def consistency_correction(film: Film, step: float = 1e-5, volume_step: float = 1e-5,
-                           response_steps: int = 2) -> Correction:
+                           response_steps: int = 1) -> Correction:
     """The a-posteriori correction of an equilibrated film for its leading discretisation error
     (zero for a free film); RuntimeError if the reduced Hessian cannot be factorised."""
 

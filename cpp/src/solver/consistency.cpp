@@ -2,9 +2,12 @@
 
 #include <Eigen/SparseCholesky>
 #include <cmath>
+#include <utility>
 
 #include "sqfilm/geometry/interpolation_error.hpp"
 #include "sqfilm/solver/minimizer.hpp"
+#include "sqfilm/solver/newton.hpp"
+#include "workspace.hpp"
 
 namespace sqfilm {
 
@@ -16,9 +19,33 @@ Mat3 axis_rotation(int k, double a) {
 
 // The equilibrium's reduced Hessian (factorised) and multiplier.
 struct ResponseModel {
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>& ldlt;
   double mu = 0.0;
 };
+
+// The factorisation and the pattern its fill-reducing ordering was computed for, kept per thread
+// from one correction to the next (a fall corrects every pose, mostly on one connectivity): the
+// ordering is a function of the pattern alone, so keeping it changes no result.
+struct ResponseFactorisation {
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  std::vector<int> outer, inner;
+  bool factorise(const Eigen::SparseMatrix<double>& H) {
+    const std::vector<int> o(H.outerIndexPtr(), H.outerIndexPtr() + H.outerSize() + 1);
+    const std::vector<int> i(H.innerIndexPtr(), H.innerIndexPtr() + H.nonZeros());
+    if (o != outer || i != inner) {
+      ldlt.analyzePattern(H);
+      outer = o;
+      inner = i;
+    }
+    ldlt.factorize(H);
+    return ldlt.info() == Eigen::Success;
+  }
+};
+
+ResponseFactorisation& thread_response_factorisation() {
+  thread_local ResponseFactorisation F;
+  return F;
+}
 
 VecXd along(const RowMatX3d& G, const RowMatX3d& D) { return (G.array() * D.array()).rowwise().sum(); }
 
@@ -27,7 +54,8 @@ VecXd along(const RowMatX3d& G, const RowMatX3d& D) { return (G.array() * D.arra
 // along the current film's normal directions, here all with the base film's factorisation (a
 // chord method).  The directions matter at first order: the discrete area is not stationary
 // under tangential moves, so equilibria along the base film's directions and along the moved
-// film's own differ by O(step).  Two steps reproduce a full re-solve to 1e-5 of the step.
+// film's own differ by O(step).  One step reproduces a full re-solve to ~5e-4 of the step, two
+// to 1e-5 (CorrectionOptions::response_steps).
 RowMatX3d respond(const ResponseModel& m, Film moved, double dV, int steps) {
   RowMatX3d X = moved.X();
   for (int it = 0; it < steps; ++it) {
@@ -62,22 +90,28 @@ Correction consistency_correction(const Film& film, const CorrectionOptions& opt
   const RowMatX3i opp = face_opposite_vertices(F, film.n_vertices());
   c.excess = interpolation_excess(film.X(), F, opp);
 
-  // A fresh cone-volume fan at this pose, which the perturbed copies carry along (Film::
-  // set_object_pose): the correction then depends on the film alone, not on the fan it brought
-  // from earlier evaluations (whose quadrature differs at ~1e-10, which the difference
-  // quotients below would amplify).
-  film.reset_cone_reference();
-  film.evaluate(false);
-  ResponseModel m;
-  m.mu = film.pressure_jump();
-  m.ldlt.compute(newton_hessian_sparse(film, m.mu));
-  if (m.ldlt.info() != Eigen::Success) throw Error("consistency_correction: the reduced Hessian is singular");
+  // The cone-volume reference rebased at this loop, which the perturbed copies carry along (Film::
+  // set_object_pose): their strips from it are then as narrow as their moves, and as accurate
+  // (a reference far from the loop would give each copy a wide strip whose quadrature error,
+  // ~1e-11, the difference quotients below would amplify by 1/step).  The reference's own value
+  // enters every response alike and drops out of the differences.
+  film.rebase_cone_reference();
+  ResponseFactorisation& factorisation = thread_response_factorisation();
+  ResponseModel m{factorisation.ldlt, film.pressure_jump()};
+  {
+    // The solver's per-thread Hessian, whose pattern the film's connectivity already built.
+    ReducedHessian& H = detail::thread_hessian();
+    const FilmEval e = film.evaluate(true);
+    H.assemble(film, e, reduce(film, e).D, m.mu);
+    if (!factorisation.factorise(H.matrix()))
+      throw Error("consistency_correction: the reduced Hessian is singular");
+  }
 
   // Forward differences from the base film's own response (which carries its small residual
   // into every perturbed state alike); see CorrectionOptions::step for their error.
   const double h = opt.step;
-  auto excess_at = [&](const Film& moved, double dV) {
-    return interpolation_excess(respond(m, moved, dV, opt.response_steps), F, opp);
+  auto excess_at = [&](Film moved, double dV) {
+    return interpolation_excess(respond(m, std::move(moved), dV, opt.response_steps), F, opp);
   };
   const double e_base = excess_at(film, 0.0);
   const Vec3 centre = film.object().centre();

@@ -379,8 +379,8 @@ class FilmTracker:
         elif self.state is FilmState.ATTACHED:
             gap = squeezed_gap(self.film, cfg.r_c)
             if gap is not None:
-                reason += (f" (the film is squeezed between the object and the tube wall: it passes a gap "
-                           f"{gap:.3g} r_s wide, under one edge, which this mesh cannot resolve)")
+                reason += (f" (the film is squeezed between the object and the tube wall, through a gap "
+                           f"{gap:.3g} r_s wide: within two edges, too narrow for this mesh)")
         return StepResult(attached=self.state is FilmState.ATTACHED, event=event, area=area, dp=forces.dp,
                           volume_lower=report.volume, forces=forces, iterations=iterations,
                           seconds=time.perf_counter() - t0,

@@ -23,7 +23,10 @@ struct CorrectionOptions {
   // leaves ~1e-6 of it; rounding stays near 1e-10.
   double step = 1e-5;  // pose step (translation in world units, rotation in radians)
   double volume_step = 1e-5;  // V_t step (world units^3)
-  int response_steps = 2;  // Newton steps of each linear response (see consistency.cpp)
+  // Newton steps of each linear response (see consistency.cpp).  One leaves the chord step's
+  // error, which moves the correction by under 5e-4 of itself (4.3e-4 at most along the lam = 10
+  // descent against two steps), far below its own accuracy, for 30 % less time than two.
+  int response_steps = 1;
 };
 
 // The amounts to add to the film's area, pressure jump, total force and total torque.

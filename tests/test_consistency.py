@@ -177,3 +177,30 @@ def test_free_film_is_not_corrected():
     """The free film is flat: no correction (and nothing to correct)."""
     res = sqfilm.equilibrium(sqfilm.Config(lam=2, edge=0.16, correction=True), centre=[0, 0, 6.5])
     assert not res.attached and res.correction is None
+
+
+def test_correction_does_not_depend_on_the_films_cone_volume_history():
+    """The correction rebases the film's cone-volume reference at its loop and carries it into the
+    perturbed films, whose strips are then as narrow as their moves; the reference's own value
+    (which a film's history sets: a fan made poses ago and strips chained onto it) enters every
+    response alike and drops out of the differences. The lam = 10 cube at z0 = 4.2 after a warm
+    descent, corrected with the reference its descent left and again from a new fan at its loop:
+    the same correction to 1e-7 of its force and pressure term (measured 1.3e-10 and 3e-9), and
+    one Newton step per response against two moves it by under 1e-3 of itself (measured 3.4e-5
+    here, 4.3e-4 at most along the whole descent)."""
+    from sqfilm.engine.probe import descent_poses
+    from sqfilm.engine.tracker import FilmTracker
+    cfg = sqfilm.Config(lam=10)
+    tr = FilmTracker(cfg)
+    for c, R in descent_poses(cfg, 6.2, 4.2, 0.05):
+        assert tr.step(c, R).converged
+    film = tr.film
+    kept = C.consistency_correction(film)
+    film.reset_cone_reference()
+    fresh = C.consistency_correction(film)
+    two = C.consistency_correction(film, response_steps=2)
+    scale = np.linalg.norm(fresh.force)
+    assert scale > 1e-3
+    assert np.linalg.norm(np.subtract(kept.force, fresh.force)) <= 1e-7 * scale
+    assert abs(kept.dp - fresh.dp) <= 1e-7 * abs(fresh.dp)
+    assert np.linalg.norm(np.subtract(two.force, fresh.force)) <= 1e-3 * scale

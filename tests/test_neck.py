@@ -50,9 +50,9 @@ def test_a_surface_of_revolution_has_its_narrowest_ring_as_neck(radii):
     """Aligned rings (no twist) on a surface of revolution: every vertex of ring k lies at the same
     edge distance from ring 0 (the meridian edges are the shortest way up), so the level curves
     through the rings are the ring polygons and, the length being linear between rings, the neck
-    is the shortest ring polygon, n 2 r sin(pi/n) for the smallest r (the top ring, the other
-    boundary, as the limit of the levels below it), at that ring's height along the meridian: to
-    rounding (1e-12)."""
+    is the shortest ring polygon, n 2 r sin(pi/n) for the smallest r of all the rings (the top
+    ring, the other boundary, counts as the limit of the levels just below it), at that ring's
+    distance along the meridian: to rounding (1e-12)."""
     n = 24
     heights = np.cumsum([0.0] + [0.3] * (len(radii) - 1))
     X, F = revolution_mesh(radii, heights, n)
@@ -67,15 +67,18 @@ def test_a_surface_of_revolution_has_its_narrowest_ring_as_neck(radii):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_kernel_matches_the_numpy_twin_on_random_meshes(seed):
-    """Random meshes: perturbed disks (distance from the centre vertex, separated from the wall
-    ring) and twisted surfaces of revolution with random ring radii (the edge distance then runs
-    along diagonals too, and the level curves cut across faces): the C++ sweep and the twin's
-    face-by-face marching give the same neck, length and level, to 1e-10 (rounding of different
-    summation orders)."""
+    """Random meshes: perturbed disks (the distance from their second ring of vertices, whose
+    level curves run both ways, around the centre and out towards the wall ring) and twisted
+    surfaces of revolution with random ring radii (the edge distance then runs along diagonals
+    too, and the level curves cut across faces): the C++ sweep and the twin's face-by-face
+    marching give the same neck, length and level, to 1e-10 (rounding of different summation
+    orders); each is a proper curve, longer than a tenth of the source ring."""
     rng = np.random.default_rng(seed)
     X, F, tags = perturbed_disk_mesh(4.0, seed, n_rings=5, dz=0.4)
-    loop, others = [0], list(np.flatnonzero(np.asarray(tags) == 1))
-    assert kernel(X, F, loop, others) == pytest.approx(N.narrowest_neck(X, F, loop, others), rel=1e-10, abs=1e-12)
+    loop, others = list(range(7, 19)), list(np.flatnonzero(np.asarray(tags) == 1))  # ring 2: 12 vertices
+    got = kernel(X, F, loop, others)
+    assert got == pytest.approx(N.narrowest_neck(X, F, loop, others), rel=1e-10, abs=1e-12)
+    assert got[0] > 0.1 * np.linalg.norm(np.roll(X[loop], -1, 0) - X[loop], axis=1).sum()
     n, m = 16, 7
     radii = rng.uniform(0.3, 1.5, m)
     heights = np.cumsum(rng.uniform(0.1, 0.5, m))
@@ -83,7 +86,7 @@ def test_kernel_matches_the_numpy_twin_on_random_meshes(seed):
     X += rng.normal(scale=0.02, size=X.shape)
     got = kernel(X, F, ring(0, n), ring(m - 1, n))
     assert got == pytest.approx(N.narrowest_neck(X, F, ring(0, n), ring(m - 1, n)), rel=1e-10, abs=1e-12)
-    assert got[0] <= np.linalg.norm(np.roll(X[ring(0, n)], -1, 0) - X[ring(0, n)], axis=1).sum() * (1 + 1e-12)
+    assert got[0] > 0.1 * n * 2 * radii.min() * math.sin(math.pi / n)
 
 
 def test_a_level_curve_separates_the_loop_from_the_other_boundary():

@@ -67,8 +67,9 @@ void merge_close_levels(std::vector<double>& d, double tol) {
   }
 }
 
-// A sum that keeps what rounding drops (Neumaier): slopes of ~1/tol enter and leave the running
-// slope of the level curve's length, which must come back to the small ones exactly.
+// A sum that keeps what rounding drops (Neumaier): slopes of up to ~1/tol enter and leave the
+// running slope of the level curve's length, which must come back to the small ones to their own
+// rounding, not to that of the large ones.
 struct CompensatedSum {
   double sum = 0.0, carry = 0.0;
   void add(double x) {

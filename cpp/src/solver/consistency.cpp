@@ -54,8 +54,8 @@ VecXd along(const RowMatX3d& G, const RowMatX3d& D) { return (G.array() * D.arra
 // along the current film's normal directions, here all with the base film's factorisation (a
 // chord method).  The directions matter at first order: the discrete area is not stationary
 // under tangential moves, so equilibria along the base film's directions and along the moved
-// film's own differ by O(step).  One step reproduces a full re-solve to ~5e-4 of the step, two
-// to 1e-5 (CorrectionOptions::response_steps).
+// film's own differ by O(step).  Two steps reproduce a full re-solve to 1e-5 of the step; one
+// gives corrections within 5e-4 of two steps' (CorrectionOptions::response_steps).
 RowMatX3d respond(const ResponseModel& m, Film moved, double dV, int steps) {
   RowMatX3d X = moved.X();
   for (int it = 0; it < steps; ++it) {
@@ -94,7 +94,8 @@ Correction consistency_correction(const Film& film, const CorrectionOptions& opt
   // set_object_pose): their strips from it are then as narrow as their moves, and as accurate
   // (a reference far from the loop would give each copy a wide strip whose quadrature error,
   // ~1e-11, the difference quotients below would amplify by 1/step).  The reference's own value
-  // enters every response alike and drops out of the differences.
+  // enters every response alike and drops out of the differences.  The film keeps the rebased
+  // reference (a cache: its value changes only at quadrature level).
   film.rebase_cone_reference();
   ResponseFactorisation& factorisation = thread_response_factorisation();
   ResponseModel m{factorisation.ldlt, film.pressure_jump()};

@@ -105,11 +105,12 @@ detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWo
       std::fprintf(stderr, "flow it=%d step=%.3e alpha=%.3g |t|=%.3e res=%.3e area=%.9f%s\n", it, step, alpha,
                    t.cwiseAbs().maxCoeff(), red.residual, red.area, face_limited ? " face-limited" : "");
     ++rep.iterations;
-    // The face guard cut the step: the mesh, not the flow, limits it (triangles squeezed where the
-    // film moves fastest, as next to a contact loop shrinking over the object).  Shrinking the
-    // step would only stall the flow until the sweep ends; the upkeep between sweeps mends the
-    // mesh now.
-    if (face_limited && alpha < 1.0) return SweepEnd::FaceLimited;
+    // The face guard cut the step it took: the mesh, not the flow, limits it (triangles squeezed
+    // where the film moves fastest, as next to a contact loop shrinking over the object).
+    // Shrinking the step would only slow the flow until the sweep ends; the upkeep between sweeps
+    // mends the mesh now.  (A step refused altogether shrinks as below, and a flow that cannot
+    // move at all ends Stalled.)
+    if (face_limited && alpha > 0.0 && alpha < 1.0) return SweepEnd::FaceLimited;
     if (alpha == 0.0) {
       step *= 0.1;
       if (step < 1e-12) return SweepEnd::Stalled;
@@ -348,7 +349,9 @@ SweepEnd newton_sweep(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solve
 
 SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, SolveReport& rep) {
   SolveStatus st = SolveStatus::MaxIterations;
-  for (int sweep = 0; sweep < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
+  // A gradient sweep cut short by the face guard took a step and asks for the upkeep: it counts
+  // against the iterations, not against max_sweeps (each one is one iteration).
+  for (int sweep = 0, cut = 0; sweep - cut < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
     rep.sweeps = sweep + 1;
     const int budget = std::min(o.sweep_iterations, o.max_iterations - rep.iterations);
     SweepEnd end;
@@ -357,6 +360,7 @@ SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solv
     } else {
       end = gradient_sweep(f, o, ws, rep);
       ws.film_moved();
+      if (end == SweepEnd::FaceLimited) ++cut;
     }
     if (end == SweepEnd::LoopCollapsed) return SolveStatus::LoopCollapsed;
     if (end == SweepEnd::Converged) {
@@ -521,9 +525,6 @@ SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const Sol
     SolverOptions flow = o;
     flow.method = Method::Gradient;
     flow.max_iterations = o.fallback.flow_max_iterations;
-    // Its budget is in iterations: a sweep ends at every step the face guard cuts (the upkeep
-    // then mends the mesh), so the sweeps are as many as the iterations may need.
-    flow.max_sweeps = std::max(o.max_sweeps, o.fallback.flow_max_iterations);
     detail::SolveWorkspace flow_ws;
     SolveReport flow_rep;
     st = detail::run_sweeps(f, flow, flow_ws, flow_rep);

@@ -362,16 +362,6 @@ class FilmTracker:
                     iterations += report.iterations
                     evaluations += report.gradient_evaluations
                     factorisations += report.factorisations
-            if report.status != C.SolveStatus.converged and self.spec.flat_below - obj.z_max() > cfg.d_c:
-                # A film that pinched off above its contact loop (an obtuse contact angle) closes
-                # with the neck still in it, in triangles finer than the mesh can mend, and the
-                # descent stalls there. With the object clear below the height of the flat film,
-                # that flat film is the free film's one equilibrium: start from it instead.
-                self.film = self._free_film(obj, below=True)
-                report = self.film.equilibrate(self.solver_options())
-                iterations += report.iterations
-                evaluations += report.gradient_evaluations
-                factorisations += report.factorisations
         area, forces, _ = equilibria.corrected_state(cfg, self.film, report)
         reason = report.reason
         if report.status == C.SolveStatus.converged:  # a failed step ends the run: its film is never resumed

@@ -127,7 +127,8 @@ def level_curve_length(X, F, d, s):
 
 def narrowest_neck(X, F, loop, others):
     """The shortest level curve of the edge distance from ``loop`` below the nearest vertex of
-    ``others`` (every level up to the largest distance if ``others`` is empty).
+    ``others`` (every level up to the largest distance if ``others`` is empty, where the curve
+    shrinks to nothing unless the farthest vertices form a whole ring).
 
     Parameters
     ----------

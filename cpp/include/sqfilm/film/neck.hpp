@@ -15,7 +15,7 @@
 // L(s) is linear between consecutive vertex distances (in each face the segment grows linearly
 // from the face's smallest d to its middle one and shrinks to its largest), so the smallest L is
 // one of those pieces' end values (limits from inside the piece); at s -> 0 it is the loop's own
-// length, at the top the length of the level through the other boundary's nearest vertex.
+// length, at the top the limit of the levels just below the other boundary's nearest vertex.
 #pragma once
 #include <limits>
 #include <vector>
@@ -30,8 +30,9 @@ struct Neck {
 };
 
 // Over a mesh: `loop` the vertices at distance 0, `others` the vertices of the boundary to be
-// separated from (empty: every level up to the largest distance).  Vertices out of reach of the
-// loop do not count.
+// separated from.  Empty `others`: every level up to the largest distance, where the level curve
+// shrinks to nothing unless the farthest vertices form a whole ring (a test's use, not a film's).
+// Vertices out of reach of the loop do not count.
 Neck narrowest_neck(const RowMatX3d& X, const RowMatX3i& F, const std::vector<int>& loop,
                     const std::vector<int>& others);
 

@@ -109,8 +109,8 @@ detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWo
     // where the film moves fastest, as next to a contact loop shrinking over the object).
     // Shrinking the step would only slow the flow until the sweep ends; the upkeep between sweeps
     // mends the mesh now.  (A step refused altogether shrinks as below, and a flow that cannot
-    // move at all ends Stalled.)
-    if (face_limited && alpha > 0.0 && alpha < 1.0) return SweepEnd::FaceLimited;
+    // move at all ends Stalled; on a fixed mesh a cut step is only a shorter one.)
+    if (o.upkeep && face_limited && alpha > 0.0 && alpha < 1.0) return SweepEnd::FaceLimited;
     if (alpha == 0.0) {
       step *= 0.1;
       if (step < 1e-12) return SweepEnd::Stalled;

@@ -25,7 +25,8 @@ struct CorrectionOptions {
   double volume_step = 1e-5;  // V_t step (world units^3)
   // Newton steps of each linear response (see consistency.cpp).  One leaves the chord step's
   // error, which moves the correction by under 5e-4 of itself (4.3e-4 at most along the lam = 10
-  // descent against two steps), far below its own accuracy, for 30 % less time than two.
+  // descent against two steps), far below its own accuracy, for a quarter less time than two
+  // (4.8 against 6.4 ms per pose there).
   int response_steps = 1;
 };
 

@@ -65,7 +65,9 @@ struct FallbackOptions {
   // collapses (the attached state is gone: detachment).
   bool descent_flow = true;
   // The flow past the fold to the loop's collapse is slow where the film is nearly critical: it
-  // took up to 2342 iterations on the stress set's descents (dz = 0.02); 5000 leaves room.
+  // took up to 2342 iterations on the stress set's descents (dz = 0.02), and about 4000 past the
+  // fold of a flat cube at an obtuse contact angle (the film pinching above the loop); 5000
+  // leaves some room.
   int flow_max_iterations = 5000;
 };
 

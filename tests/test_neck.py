@@ -38,6 +38,11 @@ def ring(k, n):
     return list(range(k * n, (k + 1) * n))
 
 
+def polygon_length(P):
+    """The length of the closed polygon through the points P (k, 3), in order."""
+    return float(np.linalg.norm(np.roll(P, -1, 0) - P, axis=1).sum())
+
+
 def kernel(X, F, loop, others):
     neck = C.narrowest_neck(np.asarray(X, float), np.asarray(F, np.int32), list(loop), list(others))
     return neck.length, neck.level
@@ -78,7 +83,7 @@ def test_kernel_matches_the_numpy_twin_on_random_meshes(seed):
     loop, others = list(range(7, 19)), list(np.flatnonzero(np.asarray(tags) == 1))  # ring 2: 12 vertices
     got = kernel(X, F, loop, others)
     assert got == pytest.approx(N.narrowest_neck(X, F, loop, others), rel=1e-10, abs=1e-12)
-    assert got[0] > 0.1 * np.linalg.norm(np.roll(X[loop], -1, 0) - X[loop], axis=1).sum()
+    assert got[0] > 0.1 * polygon_length(X[loop])
     n, m = 16, 7
     radii = rng.uniform(0.3, 1.5, m)
     heights = np.cumsum(rng.uniform(0.1, 0.5, m))
@@ -124,7 +129,7 @@ def test_a_right_angle_film_has_its_loop_as_neck():
     neck = C.film_neck(film)
     X, loop = np.asarray(film.vertices), list(film.object_loop)
     assert neck.level == 0.0
-    assert neck.length == pytest.approx(np.linalg.norm(np.roll(X[loop], -1, 0) - X[loop], axis=1).sum(), rel=1e-12)
+    assert neck.length == pytest.approx(polygon_length(X[loop]), rel=1e-12)
     others = list(film.wall_loop)
     assert (neck.length, neck.level) == pytest.approx(N.narrowest_neck(X, film.faces, loop, others), rel=1e-10)
 
@@ -141,7 +146,7 @@ def test_an_obtuse_contact_angle_puts_the_neck_above_the_loop():
     film = tr.film
     neck = C.film_neck(film)
     X, loop = np.asarray(film.vertices), list(film.object_loop)
-    loop_length = np.linalg.norm(np.roll(X[loop], -1, 0) - X[loop], axis=1).sum()
+    loop_length = polygon_length(X[loop])
     print(f"neck {neck.length:.4f} at level {neck.level:.4f}, loop {loop_length:.4f}")
     assert neck.level > cfg.edge
     assert neck.length < 0.98 * loop_length

@@ -161,10 +161,7 @@ Neck narrowest_neck(const RowMatX3d& X, const RowMatX3i& F, const std::vector<in
 
 Neck narrowest_neck(const Film& film) {
   if (!film.attached()) return Neck{};
-  std::vector<int> others;
-  for (int v = 0; v < film.n_vertices(); ++v)
-    if (film.tag(Vertex(v)) != VertexTag::Interior && film.tag(Vertex(v)) != VertexTag::Object) others.push_back(v);
-  return narrowest_neck(film.X(), film.faces(), film.object_loop(), others);
+  return narrowest_neck(film.X(), film.faces(), film.object_loop(), film.wall_loop());
 }
 
 }  // namespace sqfilm

@@ -1,6 +1,7 @@
 #include "sqfilm/solver/consistency.hpp"
 
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -30,12 +31,15 @@ struct ResponseFactorisation {
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
   std::vector<int> outer, inner;
   bool factorise(const Eigen::SparseMatrix<double>& H) {
-    const std::vector<int> o(H.outerIndexPtr(), H.outerIndexPtr() + H.outerSize() + 1);
-    const std::vector<int> i(H.innerIndexPtr(), H.innerIndexPtr() + H.nonZeros());
-    if (o != outer || i != inner) {
+    const int* o = H.outerIndexPtr();
+    const int* i = H.innerIndexPtr();
+    const bool same = outer.size() == static_cast<size_t>(H.outerSize()) + 1 &&
+                      inner.size() == static_cast<size_t>(H.nonZeros()) && std::equal(outer.begin(), outer.end(), o) &&
+                      std::equal(inner.begin(), inner.end(), i);
+    if (!same) {
       ldlt.analyzePattern(H);
-      outer = o;
-      inner = i;
+      outer.assign(o, o + H.outerSize() + 1);
+      inner.assign(i, i + H.nonZeros());
     }
     ldlt.factorize(H);
     return ldlt.info() == Eigen::Success;

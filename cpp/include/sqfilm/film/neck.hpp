@@ -36,8 +36,8 @@ struct Neck {
 Neck narrowest_neck(const RowMatX3d& X, const RowMatX3i& F, const std::vector<int>& loop,
                     const std::vector<int>& others);
 
-// Of an attached film, between its object loop and its other boundary vertices; a free film has
-// no neck (infinite length).
+// Of an attached film, between its object loop and its wall loop; a free film has no neck
+// (infinite length).
 Neck narrowest_neck(const Film& film);
 
 }  // namespace sqfilm

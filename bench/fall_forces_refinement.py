@@ -6,7 +6,12 @@ tracks that descent at the default edge and at finer ones (edge_far by Config's 
 compares the film's vertical force F_z = Fn_z + Fp_z at every pose where all are attached.
 
     PYTHONPATH=python python bench/fall_forces_refinement.py [--edges 0.08,0.06,0.04] [--dz 0.05]
-        [--lam 10] [--correction off|on]
+        [--lam 10] [--correction off|on] [--grading 0.267] [--far-factor 5] [--curvature-angle 0]
+
+The meshes are one family: the grading length is the same at every edge, edge_far is
+min(0.5, far-factor edge) (Config's rule at the default 5), and a curvature angle given for the
+first (coarsest) edge is scaled with the edge at the others, so that every length of the sizing
+field shrinks with the edge.
 
 Printed: faces per pose at each edge, how far the chord-midpoint force rule would move F_z, and for each coarser edge against the finest and against
 the next finer one, the largest |ΔF_z| relative to |F_z| at that pose (over the poses where |F_z|
@@ -50,12 +55,17 @@ def main() -> None:
     ap.add_argument("--dz", type=float, default=0.05)
     ap.add_argument("--lam", type=int, default=10)
     ap.add_argument("--correction", default="off", choices=("off", "on"))
+    ap.add_argument("--grading", type=float, default=sqfilm.Config().grading)
+    ap.add_argument("--far-factor", type=float, default=5.0)
+    ap.add_argument("--curvature-angle", type=float, default=0.0)
     args = ap.parse_args()
     edges = [float(e) for e in args.edges.split(",")]
     runs = {}
     for e in edges:
         t = time.perf_counter()
-        cfg = sqfilm.Config(lam=args.lam, edge=e, correction=args.correction == "on")
+        cfg = sqfilm.Config(lam=args.lam, edge=e, correction=args.correction == "on", grading=args.grading,
+                            edge_far=min(0.5, args.far_factor * e),
+                            curvature_angle=args.curvature_angle * e / edges[0])
         z, Fz, faces, Fz_mid = track(cfg, args.dz)
         runs[e] = (z, Fz, faces)
         att = faces > 0

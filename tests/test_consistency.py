@@ -204,3 +204,26 @@ def test_correction_does_not_depend_on_the_films_cone_volume_history():
     assert np.linalg.norm(np.subtract(kept.force, fresh.force)) <= 1e-7 * scale
     assert abs(kept.dp - fresh.dp) <= 1e-7 * abs(fresh.dp)
     assert np.linalg.norm(np.subtract(two.force, fresh.force)) <= 1e-3 * scale
+
+
+@pytest.mark.parametrize("z0", [3.5, 3.6])
+def test_corrected_force_on_a_rounded_edge_needs_the_curvature_sizing(z0):
+    """At z0 = 3.5 and 3.6 the flat lam = 10 cube holds the film on its rounded top edge, whose
+    radius of curvature across the contact line (0.15 r_s at its tightest) is under two default
+    edges: there the discrete force depends on how the mesh next to the contact line happens to
+    lie (docs/validation.md section 3.9) and the correction, which leaves out the faces on the
+    loop, overshoots. Refining where the film turns (curvature_angle 0.15) with a faster grading
+    (0.2) and a coarser far field (0.5) puts the corrected F_z within 3e-4 of the corrected film
+    at edge 0.04 (8.6k faces, itself within ~1.2e-4 of the same from a warm descent), with no more
+    faces than the default mesh (measured 1.1e-4 / 0.9e-4 at 1986 / 1738 faces, where the default
+    mesh's corrected force errs by 1.1e-3 / 1.4e-3 at 2187 / 2203 faces)."""
+    ref = sqfilm.equilibrium(sqfilm.Config(lam=10, edge=0.04, correction=True), centre=[0, 0, z0], attached=True)
+    F0 = (ref.Fn + ref.Fp)[2]
+    default = sqfilm.equilibrium(sqfilm.Config(lam=10, correction=True), centre=[0, 0, z0], attached=True)
+    refined = sqfilm.equilibrium(sqfilm.Config(lam=10, correction=True, grading=0.2, edge_far=0.5,
+                                               curvature_angle=0.15), centre=[0, 0, z0], attached=True)
+    err = {k: ((r.Fn + r.Fp)[2] - F0) / abs(F0) for k, r in (("default", default), ("refined", refined))}
+    print(f"z0 = {z0}: corrected F_z error default {err['default']:+.2e} ({default.n_faces} faces), "
+          f"curvature-refined {err['refined']:+.2e} ({refined.n_faces} faces)")
+    assert abs(err["refined"]) <= 3e-4 and abs(err["refined"]) <= abs(err["default"]) / 3
+    assert refined.n_faces <= default.n_faces

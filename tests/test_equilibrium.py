@@ -12,6 +12,7 @@ import pytest
 
 import sqfilm
 from sqfilm.core import equilibria
+from sqfilm.core.native import native
 
 
 def _film(cfg, z0, attached=None, x0=0.0):
@@ -124,6 +125,20 @@ def test_gradient_method_reaches_the_newton_area():
     assert report.area == pytest.approx(newton.area, rel=1e-5)
 
 
+
+
+@pytest.mark.parametrize("limit", [1, 37, 120])
+def test_gradient_method_stops_at_its_iteration_limit(limit):
+    """A gradient solve takes no more iterations than max_solver_iterations allows, whatever the
+    sweep it is in (a sweep of the flow may take up to 200 steps: the limit must cut it short).
+    The descent of the test above takes 165 steps to converge (all in its first sweep), so every
+    limit here is reached and the solve says so."""
+    cfg = sqfilm.Config(lam=2, edge=0.16)
+    film, _ = equilibria.build_film(cfg, equilibria.make_object(cfg, [0, 0, 4.6], np.eye(3)), attached=True)
+    film.set_object_pose(np.array([0.0, 0.0, 4.5]), np.eye(3))
+    report = equilibria.solve(cfg.replace(method="gradient", grad_tol=1e-5, max_solver_iterations=limit), film)
+    assert not report.converged and report.status == native().SolveStatus.max_iterations
+    assert report.iterations == limit
 @pytest.mark.parametrize("centre, field", [([3.5, 0, 4.5], "wall"), ([0, 0, 0.5], "tube"),
                                            ([float("nan"), 0, 5], "centre")])
 def test_pose_outside_the_tube_is_rejected(centre, field):

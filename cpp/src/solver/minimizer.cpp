@@ -62,12 +62,13 @@ double feasible_line_search(Film& f, const ReducedModel& red, const VecXd& t, do
   return 0.0;
 }
 
-detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWorkspace& ws, SolveReport& rep) {
+// At most max_iterations steps (taken or refused); a volume restore is not a step.
+detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWorkspace& ws, SolveReport& rep,
+                                int max_iterations) {
   using detail::SweepEnd;
   VecXd dir_prev, r_prev;
   double step = 1e-2;
-  const int max_it = 20 * o.sweep_iterations;
-  for (int it = 0; it < max_it; ++it) {
+  for (int it = 0; it < max_iterations; ++it) {
     // The neck (a search over the film) every few iterations: a neck narrows by a fraction of an
     // edge per iteration, so this ends the flow a few iterations late at most.
     if (detail::loop_collapsed(f, o) || (rep.iterations % 8 == 0 && detail::neck_pinched(f, o)))
@@ -353,12 +354,15 @@ SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solv
   // against the iterations, not against max_sweeps (each one is one iteration).
   for (int sweep = 0, cut = 0; sweep - cut < o.max_sweeps && rep.iterations < o.max_iterations; ++sweep) {
     rep.sweeps = sweep + 1;
-    const int budget = std::min(o.sweep_iterations, o.max_iterations - rep.iterations);
+    // A gradient flow takes many more, cheaper steps per sweep than Newton; neither may run past
+    // the solve's max_iterations.
+    const int per_sweep = o.method == Method::Newton ? o.sweep_iterations : 20 * o.sweep_iterations;
+    const int budget = std::min(per_sweep, o.max_iterations - rep.iterations);
     SweepEnd end;
     if (o.method == Method::Newton) {
       end = newton_sweep(f, o, ws, rep, budget);
     } else {
-      end = gradient_sweep(f, o, ws, rep);
+      end = gradient_sweep(f, o, ws, rep, budget);
       ws.film_moved();
       if (end == SweepEnd::FaceLimited) ++cut;
     }

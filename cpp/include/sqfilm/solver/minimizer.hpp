@@ -76,8 +76,8 @@ struct SolverOptions {
   double tol_area_rel = 1e-9;  // relative area change of the last step (and between sweeps)
   double tol_grad = 1e-7;  // max |projected gradient| / vertex area (a curvature residual)
   double tol_volume_rel = 1e-11;  // |V - V_t| / V_t at convergence
-  int max_iterations = 400;  // Newton iterations over all sweeps (x 20 for the gradient method)
-  int sweep_iterations = 10;  // Newton iterations on one mesh before upkeep is forced
+  int max_iterations = 400;  // iterations over all sweeps, Newton or gradient (a flow needs ~20x more: set it)
+  int sweep_iterations = 10;  // Newton iterations on one mesh before upkeep is forced (x 20 for a flow)
   int max_sweeps = 60;
   int stall_retries = 3;  // a failed line search is retried with a larger shift this many times
   // The Newton directions (the film's normals, projected onto the constraint surfaces at boundary

@@ -2,7 +2,7 @@
 
 The default object (Config(): the flat lam = 10 cube on the tube's axis) falls straight down by
 symmetry, so its fall visits the poses of the prescribed descent z0 = 6.2 -> 2.5; this script
-tracks that descent at the default edge and at finer ones (edge_far by Config's default rule) and
+tracks that descent at the default edge and at finer ones (one mesh family, below) and
 compares the film's vertical force F_z = Fn_z + Fp_z at every pose where all are attached.
 
     PYTHONPATH=python python bench/fall_forces_refinement.py [--edges 0.08,0.06,0.04] [--dz 0.05]
@@ -10,13 +10,13 @@ compares the film's vertical force F_z = Fn_z + Fp_z at every pose where all are
 
 The meshes are one family: the grading length is the same at every edge, edge_far is
 min(0.5, far-factor edge) (Config's rule at the default 5), and a curvature angle given for the
-first (coarsest) edge is scaled with the edge at the others, so that every length of the sizing
-field shrinks with the edge.
+first edge listed is scaled with the edge at the others, so that every length of the sizing field
+shrinks with the edge (edge_far only below its cap of 0.5).
 
 Printed: faces per pose at each edge, how far the chord-midpoint force rule would move F_z, and for each coarser edge against the finest and against
 the next finer one, the largest |ΔF_z| relative to |F_z| at that pose (over the poses where |F_z|
 exceeds 10 % of its maximum: F_z crosses zero at z0 = h/2), and relative to max |F_z| over the
-descent, with the z0 where each occurs. docs/validation.md section 3.4 quotes it.
+descent, with the z0 where each occurs. docs/validation.md sections 3.7 and 3.9 quote it.
 """
 
 import argparse

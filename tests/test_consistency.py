@@ -216,14 +216,22 @@ def test_corrected_force_on_a_rounded_edge_needs_the_curvature_sizing(z0):
     (0.2) and a coarser far field (0.5) puts the corrected F_z within 3e-4 of the corrected film
     at edge 0.04 (8.6k faces, itself within ~1.2e-4 of the same from a warm descent), with no more
     faces than the default mesh (measured 1.1e-4 / 0.9e-4 at 1986 / 1738 faces, where the default
-    mesh's corrected force errs by 1.1e-3 / 1.4e-3 at 2187 / 2203 faces)."""
+    mesh's corrected force errs by 1.1e-3 / 1.4e-3 at 2187 / 2203 faces, and the faster grading
+    and coarser far field without the curvature sizing by 1.2e-3 / 1.8e-3)."""
     ref = sqfilm.equilibrium(sqfilm.Config(lam=10, edge=0.04, correction=True), centre=[0, 0, z0], attached=True)
     F0 = (ref.Fn + ref.Fp)[2]
     default = sqfilm.equilibrium(sqfilm.Config(lam=10, correction=True), centre=[0, 0, z0], attached=True)
+    coarser = sqfilm.equilibrium(sqfilm.Config(lam=10, correction=True, grading=0.2, edge_far=0.5),
+                                 centre=[0, 0, z0], attached=True)
     refined = sqfilm.equilibrium(sqfilm.Config(lam=10, correction=True, grading=0.2, edge_far=0.5,
                                                curvature_angle=0.15), centre=[0, 0, z0], attached=True)
-    err = {k: ((r.Fn + r.Fp)[2] - F0) / abs(F0) for k, r in (("default", default), ("refined", refined))}
+    err = {k: ((r.Fn + r.Fp)[2] - F0) / abs(F0)
+           for k, r in (("default", default), ("coarser", coarser), ("refined", refined))}
     print(f"z0 = {z0}: corrected F_z error default {err['default']:+.2e} ({default.n_faces} faces), "
+          f"faster grading alone {err['coarser']:+.2e} ({coarser.n_faces} faces), "
           f"curvature-refined {err['refined']:+.2e} ({refined.n_faces} faces)")
     assert abs(err["refined"]) <= 3e-4 and abs(err["refined"]) <= abs(err["default"]) / 3
     assert refined.n_faces <= default.n_faces
+    # the curvature sizing is what does it: the same grading and far field without it err as the
+    # default mesh does (measured -1.2e-3 and -1.8e-3)
+    assert abs(err["coarser"]) > 3e-4

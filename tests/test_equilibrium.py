@@ -125,20 +125,33 @@ def test_gradient_method_reaches_the_newton_area():
     assert report.area == pytest.approx(newton.area, rel=1e-5)
 
 
-
-
-@pytest.mark.parametrize("limit", [1, 37, 120])
+@pytest.mark.parametrize("limit", [1, 37, 120, None])
 def test_gradient_method_stops_at_its_iteration_limit(limit):
     """A gradient solve takes no more iterations than max_solver_iterations allows, whatever the
-    sweep it is in (a sweep of the flow may take up to 200 steps: the limit must cut it short).
-    The descent of the test above takes 165 steps to converge (all in its first sweep), so every
-    limit here is reached and the solve says so."""
+    sweep it is in (a sweep of the flow may take up to 200 steps: the limit must cut it short),
+    and the film its last allowed step leaves is still tested: a limit of exactly the steps the
+    flow needs converges. The descent of test_gradient_method_reaches_the_newton_area takes 165
+    steps (all in its first sweep), so 1, 37 and 120 are reached and the solve says so; None
+    stands for that exact need, measured here without a limit."""
     cfg = sqfilm.Config(lam=2, edge=0.16)
-    film, _ = equilibria.build_film(cfg, equilibria.make_object(cfg, [0, 0, 4.6], np.eye(3)), attached=True)
-    film.set_object_pose(np.array([0.0, 0.0, 4.5]), np.eye(3))
-    report = equilibria.solve(cfg.replace(method="gradient", grad_tol=1e-5, max_solver_iterations=limit), film)
+
+    def solve(max_iterations):
+        film, _ = equilibria.build_film(cfg, equilibria.make_object(cfg, [0, 0, 4.6], np.eye(3)), attached=True)
+        film.set_object_pose(np.array([0.0, 0.0, 4.5]), np.eye(3))
+        flow = cfg.replace(method="gradient", grad_tol=1e-5, max_solver_iterations=max_iterations)
+        return equilibria.solve(flow, film)
+
+    if limit is None:
+        need = solve(5000)
+        assert need.converged and need.iterations > 120
+        exact = solve(need.iterations)
+        assert exact.converged and exact.iterations == need.iterations
+        return
+    report = solve(limit)
     assert not report.converged and report.status == native().SolveStatus.max_iterations
     assert report.iterations == limit
+
+
 @pytest.mark.parametrize("centre, field", [([3.5, 0, 4.5], "wall"), ([0, 0, 0.5], "tube"),
                                            ([float("nan"), 0, 5], "centre")])
 def test_pose_outside_the_tube_is_rejected(centre, field):

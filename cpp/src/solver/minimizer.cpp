@@ -62,13 +62,14 @@ double feasible_line_search(Film& f, const ReducedModel& red, const VecXd& t, do
   return 0.0;
 }
 
-// At most max_iterations steps (taken or refused); a volume restore is not a step.
+// At most max_iterations steps (taken or refused; a volume restore is not a step), and the film
+// the last one leaves is tested for convergence before the cap ends the sweep.
 detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWorkspace& ws, SolveReport& rep,
                                 int max_iterations) {
   using detail::SweepEnd;
   VecXd dir_prev, r_prev;
   double step = 1e-2;
-  for (int it = 0; it < max_iterations; ++it) {
+  for (int it = 0;; ++it) {
     // The neck (a search over the film) every few iterations: a neck narrows by a fraction of an
     // edge per iteration, so this ends the flow a few iterations late at most.
     if (detail::loop_collapsed(f, o) || (rep.iterations % 8 == 0 && detail::neck_pinched(f, o)))
@@ -84,6 +85,7 @@ detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWo
       continue;
     }
     if (red.residual < o.tol_grad) return SweepEnd::Converged;
+    if (it >= max_iterations) return SweepEnd::IterationCap;
     const VecXd r = red.g - red.mu_ls * red.b;
     const VecXd z = r.cwiseQuotient(red.M);  // area-normalised (mean-curvature) gradient
     VecXd dir = -z;
@@ -122,7 +124,6 @@ detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWo
     dir_prev = alpha * dir;
     r_prev = r;
   }
-  return SweepEnd::IterationCap;
 }
 
 // The mesh asks for upkeep: an edge longer than the trigger band above its target, an interior edge

@@ -50,7 +50,8 @@ enum class SolveStatus;
 
 // Follows the film's equilibrium from its object's current pose to (centre, R): the centre on a
 // straight line, the rotation on the geodesic, both at the same pace.  Each step's solve gets at
-// most min(opt.max_iterations, max_step_iterations) iterations.  Returns Converged at the
+// most min(opt.max_iterations, max_step_iterations) iterations (20 times max_step_iterations for
+// the gradient method, whose steps are many and cheap).  Returns Converged at the
 // target, or BranchEnded (LoopCollapsed when the last failure was a collapse) when the step had
 // to shrink below min_step (after the attempts of co.finish_attempts to go on):
 // the film is then the last converged one.  Adds its work to `rep`.

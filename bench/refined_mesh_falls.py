@@ -1,8 +1,9 @@
 """Falls with the consistency correction on the default mesh and on the curvature-refined mesh.
 
 The refined mesh (grading 0.2, edge_far 0.5, curvature_angle 0.15; docs/validation.md section
-3.9) puts the corrected forces within 0.1 % of the next finer mesh where the film holds on a
-rounded edge of the object, and remeshes at nearly every step while it does. This prints, for
+3.9) puts the corrected forces of the default fall within 0.1 % of the next finer mesh, also where
+the film holds on a rounded edge of the object, and remeshes at nearly every step while it does.
+Here the two meshes are compared on other falls by how they end. This prints, for
 each case and both meshes, how the fall ends and what it costs: wall time, steps, the detachment
 height, the largest upward force, and where the object ends (x0 and the R_33 of its rotation).
 
@@ -23,7 +24,8 @@ CASES = {
     "sphere": dict(lam=2),
     "lam4": dict(lam=4),
     "flat10": dict(lam=10),
-    "tilted": dict(lam=10, phi0=0.2 * math.pi, z0=6.4),  # started higher: the tilted cube reaches lower
+    # from the default z0 = 6.2 the tilted cube's lowest point would lie below the film (4.895 < 4.924)
+    "tilted": dict(lam=10, phi0=0.2 * math.pi, z0=6.4),
     "offcentre": dict(lam=10, x0=1.0),
 }
 
@@ -35,7 +37,7 @@ def fall(kw):
     df = trajectory.to_pandas()
     detach = [step for event, step in trajectory.events if event == "detach"]
     return dict(status=trajectory.status, seconds=seconds, steps=len(df),
-                detach_z0=df["centre_z"].iloc[detach[0]] if detach else float("nan"),
+                detach_z0=float(df.loc[detach[0], "centre_z"]) if detach else float("nan"),
                 max_Fz=float((df["Fn_z"] + df["Fp_z"]).max()),
                 x0=float(df["centre_x"].iloc[-1]), R33=float(df["R_33"].iloc[-1]))
 

@@ -129,10 +129,11 @@ def test_gradient_method_reaches_the_newton_area():
 def test_gradient_method_stops_at_its_iteration_limit(limit):
     """A gradient solve takes no more iterations than max_solver_iterations allows, whatever the
     sweep it is in (a sweep of the flow may take up to 200 steps: the limit must cut it short),
-    and the film its last allowed step leaves is still tested: a limit of exactly the steps the
-    flow needs converges. The descent of test_gradient_method_reaches_the_newton_area takes 165
-    steps (all in its first sweep), so 1, 37 and 120 are reached and the solve says so; None
-    stands for that exact need, measured here without a limit."""
+    and within a sweep the film its last allowed step leaves is still tested: a limit of exactly
+    the steps the flow needs converges, one fewer does not. The descent of
+    test_gradient_method_reaches_the_newton_area takes 165 steps, all in one sweep and without
+    upkeep, so 1, 37 and 120 are reached and the solve says so; None stands for that exact need,
+    measured here without a limit."""
     cfg = sqfilm.Config(lam=2, edge=0.16)
 
     def solve(max_iterations):
@@ -143,9 +144,11 @@ def test_gradient_method_stops_at_its_iteration_limit(limit):
 
     if limit is None:
         need = solve(5000)
-        assert need.converged and need.iterations > 120
+        assert need.converged and need.iterations > 120 and need.sweeps == 1 and need.upkeeps == 0
         exact = solve(need.iterations)
         assert exact.converged and exact.iterations == need.iterations
+        short = solve(need.iterations - 1)
+        assert not short.converged and short.iterations == need.iterations - 1
         return
     report = solve(limit)
     assert not report.converged and report.status == native().SolveStatus.max_iterations

@@ -63,12 +63,15 @@ double feasible_line_search(Film& f, const ReducedModel& red, const VecXd& t, do
 }
 
 // At most max_iterations steps (taken or refused; a volume restore is not a step), and the film
-// the last one leaves is tested for convergence before the cap ends the sweep.
+// the last one leaves is tested for convergence before the cap ends the sweep.  A film whose
+// volume a few restores in a row cannot bring back (no step in between) ends the sweep Stalled.
 detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWorkspace& ws, SolveReport& rep,
                                 int max_iterations) {
   using detail::SweepEnd;
+  constexpr int kMaxRestoresInARow = 3;
   VecXd dir_prev, r_prev;
   double step = 1e-2;
+  int restores = 0;
   for (int it = 0;; ++it) {
     // The neck (a search over the film) every few iterations: a neck narrows by a fraction of an
     // edge per iteration, so this ends the flow a few iterations late at most.
@@ -80,10 +83,12 @@ detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWo
     ws.mu = red.mu_ls;
     f.set_pressure_jump(ws.mu);
     if (std::abs(red.volume_error) > 1e-10 * f.target_volume()) {
+      if (++restores > kMaxRestoresInARow) return SweepEnd::Stalled;
       restore_volume(f, red.D, red.b, rep.gradient_evaluations);
       --it;
       continue;
     }
+    restores = 0;
     if (red.residual < o.tol_grad) return SweepEnd::Converged;
     if (it >= max_iterations) return SweepEnd::IterationCap;
     const VecXd r = red.g - red.mu_ls * red.b;
@@ -357,8 +362,8 @@ SolveStatus run_sweeps(Film& f, const SolverOptions& o, SolveWorkspace& ws, Solv
     rep.sweeps = sweep + 1;
     // A gradient flow takes many more, cheaper steps per sweep than Newton; neither may run past
     // the solve's max_iterations.
-    const int per_sweep = o.method == Method::Newton ? o.sweep_iterations : 20 * o.sweep_iterations;
-    const int budget = std::min(per_sweep, o.max_iterations - rep.iterations);
+    const long long per_sweep = o.method == Method::Newton ? o.sweep_iterations : 20LL * o.sweep_iterations;
+    const int budget = static_cast<int>(std::min<long long>(per_sweep, o.max_iterations - rep.iterations));
     SweepEnd end;
     if (o.method == Method::Newton) {
       end = newton_sweep(f, o, ws, rep, budget);

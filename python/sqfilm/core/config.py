@@ -384,8 +384,8 @@ PARAMETERS: Tuple[Param, ...] = (
           1e-12, 1e-3),
     Param("seed", "random seed of the jiggle", "", "int", 0, 2**63 - 1),
     Param("max_steps", "the most steps of a fall", "steps", "int", 1, 1_000_000),
-    Param("max_solver_iterations", "solver iteration limit per equilibrium (method gradient needs some 20 times "
-          "more, cheaper ones than newton)", "iterations", "int", 1, 100_000),
+    Param("max_solver_iterations", "solver iteration limit per equilibrium (the gradient method needs about 20 "
+          "times as many, cheaper, iterations as newton)", "iterations", "int", 1, 100_000),
     Param("jiggle", "random normal vertex displacement at the start of a solve", "local edges", "real", 0, 0.5),
     Param("method", "minimiser", "", "choice", choices=METHODS),
     Param("snapshot_every", "store the film mesh every N steps (0 = never)", "steps", "int", 0, 1_000_000),

@@ -9,6 +9,7 @@ import pytest
 
 import sqfilm
 from sqfilm.core import equilibria
+from sqfilm.core.native import native
 from sqfilm.io.h5io import load
 from sqfilm.engine.probe import descent_poses, probe
 from sqfilm.engine.tracker import FilmTracker
@@ -320,3 +321,42 @@ def test_remeshing_the_prediction_saves_a_factorisation():
             assert r_on.iterations == r_off.iterations - 1
         film = on
     assert seen >= 3
+
+
+def test_a_needle_on_the_contact_line_is_collapsed_not_asked_about_at_every_pose():
+    """On a mesh graded fast away from the object (grading 0.2, edge_far 0.5, curvature_angle
+    0.15: the corrected runs' mesh of docs/validation.md section 3.9), the λ = 10 descent leaves
+    tall triangles on contact-line chords shorter than the rest: an apex angle below the
+    solver's 20° bound (UpkeepPolicy.min_angle_deg) with every edge within its split and collapse
+    lengths, which no split removes. Without the needle collapse (needle_angle_deg = 0 in the
+    tracker's solves) the upkeep cannot lift it, so the mesh keeps asking and the poses pay
+    upkeeps and their extra Newton steps; measured (dz = 0.01, z0 6.2 to 3.0, 297 attached
+    poses): smallest angle 16.9°, 2.70 Newton iterations per attached pose. With it (the default,
+    the same 20°): 19.6° (a needle made by that pose's own collapses is left to the next upkeep)
+    and 2.20. Bounds, between the two: the smallest angle at least 19° with it and below 18°
+    without; the iterations at most 0.9 times those without (0.81 measured).
+    """
+    cfg = sqfilm.Config(lam=10, grading=0.2, edge_far=0.5, curvature_angle=0.15)
+
+    def descend(needle_angle_deg):
+        class Tracker(FilmTracker):
+            def solver_options(self, **kw):
+                o = super().solver_options(**kw)
+                o.upkeep_options.needle_angle_deg = needle_angle_deg
+                return o
+
+        tracker, iterations, poses, min_angle = Tracker(cfg), 0, 0, 180.0
+        for c, R in descent_poses(cfg, 6.2, 3.0, 0.01):
+            r = tracker.step(c, R)
+            assert r.converged, f"z0 = {c[2]:.3f}: {r.reason}"
+            if r.attached and r.event is None:
+                poses += 1
+                iterations += r.iterations
+                min_angle = min(min_angle, tracker.film.quality().min_angle_deg)
+        return iterations / poses, min_angle
+
+    assert native().UpkeepOptions().needle_angle_deg == 20.0
+    it_on, angle_on = descend(20.0)
+    it_off, angle_off = descend(0.0)
+    assert angle_on >= 19.0 and angle_off < 18.0, (angle_on, angle_off)
+    assert it_on <= 0.9 * it_off, (it_on, it_off)

@@ -40,7 +40,8 @@ void bind_film(py::module_& m) {
       .def_readwrite("smooth_passes", &UpkeepOptions::smooth_passes)
       .def_readwrite("smooth_relax", &UpkeepOptions::smooth_relax)
       .def_readwrite("split_ratio", &UpkeepOptions::split_ratio)
-      .def_readwrite("collapse_ratio", &UpkeepOptions::collapse_ratio);
+      .def_readwrite("collapse_ratio", &UpkeepOptions::collapse_ratio)
+      .def_readwrite("needle_angle_deg", &UpkeepOptions::needle_angle_deg);
 
   py::class_<UpkeepReport>(m, "UpkeepReport")
       .def_readonly("splits", &UpkeepReport::splits)
@@ -295,7 +296,7 @@ void bind_film(py::module_& m) {
                       std::to_string(X.rows()));
         f.set_positions(X);
       }, py::arg("vertices"), "vertices: (n, 3) float64, the same connectivity")
-      .def("forces", &Film::forces, "the film's force and torque on the object (zero when free)")
+      .def("forces", py::overload_cast<>(&Film::forces, py::const_), "the film's force and torque on the object (zero when free)")
       .def("set_object_pose", &Film::set_object_pose, py::arg("centre"), py::arg("R"))
       .def("project_boundary", &Film::project_boundary)
       .def("equilibrate", [](Film& f, const SolverOptions& o) {

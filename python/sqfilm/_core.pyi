@@ -187,6 +187,7 @@ class UpkeepOptions:
     smooth_relax: float
     split_ratio: float
     collapse_ratio: float
+    needle_angle_deg: float
     def __init__(self) -> None: ...
 
 class UpkeepReport:

@@ -291,9 +291,13 @@ FilmEval Film::evaluate(bool gradients, bool with_volume) const {
 }
 
 Forces Film::forces() const {
+  if (!attached()) return Forces();
+  return forces(loop_integrals(false, false));
+}
+
+Forces Film::forces(const LoopIntegrals& li) const {
   Forces f;
   if (!attached()) return f;
-  const LoopIntegrals li = loop_integrals(false, false);
   f.Fn = li.network_force;
   f.taun = li.network_torque;
   if (wetting_ != 0.0) {

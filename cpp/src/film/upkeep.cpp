@@ -80,7 +80,7 @@ int split_long_edges(Remesher& r, const UpkeepOptions& opt) {
 
 // True if moving the vertices a and b of an edge to `keep` folds no face around them (a face
 // normal turning by 60 degrees or more) and makes no edge longer than the split threshold.
-bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& keep, const UpkeepOptions& opt,
+bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& keep, double max_ratio,
                           std::vector<Halfedge>& ring) {
   const HalfedgeMesh& m = r.m;
   for (Vertex v : {a, b}) {
@@ -88,7 +88,7 @@ bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& kee
     for (Halfedge g : ring) {
       const Vertex x = m.head(g);
       if (x == a || x == b) continue;
-      if ((r.X[x] - keep).norm() > opt.split_ratio * std::min(r.target(x, keep), r.curv[a])) return false;
+      if ((r.X[x] - keep).norm() > max_ratio * std::min(r.target(x, keep), r.curv[a])) return false;
       if (m.is_boundary(g)) continue;
       const std::array<Vertex, 3> f = m.face_vertices(m.face(g));
       const bool has_a = f[0] == a || f[1] == a || f[2] == a;
@@ -117,10 +117,32 @@ bool joins_other_loop(const Remesher& r, Vertex a, Vertex b, std::vector<Halfedg
   return false;
 }
 
+// Collapses the edge e (h: one of its halfedges) if the rules allow it: the interior end goes
+// (boundary vertices stay on their surfaces); an edge of two boundary vertices collapses only
+// along its own loop, to its midpoint projected onto the surface; an edge of two interior
+// vertices collapses to its midpoint.  Returns whether it did.
+bool try_collapse(Remesher& r, Edge e, double max_ratio, std::vector<Halfedge>& ring) {
+  HalfedgeMesh& m = r.m;
+  Halfedge h = HalfedgeMesh::halfedge(e);
+  Vertex a = m.tail(h), b = m.head(h);
+  if (!r.interior(b) && r.interior(a)) {
+    h = HalfedgeMesh::twin(h);
+    std::swap(a, b);
+  }
+  if (!r.interior(a) && !r.interior(b) && (r.tags[a] != r.tags[b] || !m.is_boundary(e))) return false;
+  if (!m.collapse_ok(h)) return false;
+  if (!r.interior(a) && joins_other_loop(r, a, b, ring)) return false;
+  Vec3 keep = r.X[a];
+  if (r.interior(a)) keep = 0.5 * (r.X[a] + r.X[b]);
+  else if (!r.interior(b)) keep = r.project(r.tags[a], 0.5 * (r.X[a] + r.X[b]));
+  if (!collapse_keeps_shape(r, a, b, keep, max_ratio, ring)) return false;
+  m.collapse_edge(h);
+  r.X.set(a, keep);
+  r.curv[a] = std::min(r.curv[a], r.curv[b]);
+  return true;
+}
+
 // Collapses every edge shorter than collapse_ratio times its target, shortest (relative) first.
-// The interior end goes (boundary vertices stay on their surfaces); an edge of two boundary
-// vertices collapses only along its own loop, to its midpoint projected onto the surface; an edge
-// of two interior vertices collapses to its midpoint.
 int collapse_short_edges(Remesher& r, const UpkeepOptions& opt) {
   HalfedgeMesh& m = r.m;
   std::vector<std::pair<double, Edge>> cand;
@@ -136,25 +158,50 @@ int collapse_short_edges(Remesher& r, const UpkeepOptions& opt) {
   std::vector<Halfedge> ring;
   for (const auto& [ratio, e] : cand) {
     if (!m.is_alive(e)) continue;
-    Halfedge h = HalfedgeMesh::halfedge(e);
-    Vertex a = m.tail(h), b = m.head(h);
-    if ((r.X[a] - r.X[b]).norm() >= opt.collapse_ratio * r.target(a, b)) continue;
-    if (!r.interior(b) && r.interior(a)) {
-      h = HalfedgeMesh::twin(h);
-      std::swap(a, b);
-    }
-    if (!r.interior(a) && !r.interior(b) && (r.tags[a] != r.tags[b] || !m.is_boundary(e))) continue;
-    if (!m.collapse_ok(h)) continue;
-    if (!r.interior(a) && joins_other_loop(r, a, b, ring)) continue;
-    Vec3 keep = r.X[a];
-    if (r.interior(a)) keep = 0.5 * (r.X[a] + r.X[b]);
-    else if (!r.interior(b)) keep = r.project(r.tags[a], 0.5 * (r.X[a] + r.X[b]));
-    if (!collapse_keeps_shape(r, a, b, keep, opt, ring)) continue;
-    m.collapse_edge(h);
-    r.X.set(a, keep);
-    r.curv[a] = std::min(r.curv[a], r.curv[b]);
-    ++n;
+    const Halfedge h = HalfedgeMesh::halfedge(e);
+    if ((r.X[m.tail(h)] - r.X[m.head(h)]).norm() >= opt.collapse_ratio * r.target(m.tail(h), m.head(h))) continue;
+    n += try_collapse(r, e, opt.split_ratio, ring);
   }
+  return n;
+}
+
+// True if e is the base of a needle: in one of its faces the angle opposite e is that face's
+// smallest and below the bound (cos_bound its cosine).
+bool needle_base(const Remesher& r, Edge e, double cos_bound) {
+  const HalfedgeMesh& m = r.m;
+  for (int s = 0; s < 2; ++s) {
+    const Halfedge h = HalfedgeMesh::halfedge(e, s);
+    if (m.is_boundary(h)) continue;
+    const Vec3 a = r.X[m.tail(h)], b = r.X[m.head(h)], c = r.X[m.head(m.next(h))];
+    const double ab = (a - b).squaredNorm(), bc = (b - c).squaredNorm(), ca = (c - a).squaredNorm();
+    if (ab > bc || ab > ca) continue;  // the smallest angle faces the shortest edge
+    const Vec3 u = a - c, v = b - c;
+    const double d = u.dot(v);
+    if (d > 0 && d * d > cos_bound * cos_bound * ca * bc) return true;
+  }
+  return false;
+}
+
+// The bases of the mesh's needles (needle_angle_deg), shortest (relative) first.
+std::vector<std::pair<double, Edge>> needle_bases(const Remesher& r, double cos_bound) {
+  const HalfedgeMesh& m = r.m;
+  std::vector<std::pair<double, Edge>> cand;
+  for (Edge e : m.edges()) {
+    if (!needle_base(r, e, cos_bound)) continue;
+    const Halfedge h = HalfedgeMesh::halfedge(e);
+    const Vertex a = m.tail(h), b = m.head(h);
+    cand.emplace_back((r.X[a] - r.X[b]).norm() / r.target(a, b), e);
+  }
+  std::sort(cand.begin(), cand.end());
+  return cand;
+}
+
+// Collapses those of the candidates that are still needles' bases, under the same rules.
+int collapse_needles(Remesher& r, const std::vector<std::pair<double, Edge>>& cand, double cos_bound, double max_ratio) {
+  int n = 0;
+  std::vector<Halfedge> ring;
+  for (const auto& [ratio, e] : cand)
+    if (r.m.is_alive(e) && needle_base(r, e, cos_bound)) n += try_collapse(r, e, max_ratio, ring);
   return n;
 }
 
@@ -227,7 +274,15 @@ UpkeepReport upkeep(Film& film, const UpkeepOptions& opt) {
   film.edit_topology([&](Film::TopologyEdit& edit) {
     Remesher r(film, edit, std::move(curv));
     if (opt.split) rep.splits = split_long_edges(r, opt);
-    if (opt.collapse) rep.collapses = collapse_short_edges(r, opt);
+    if (opt.collapse) {
+      // The needles of the mesh the solver saw, collapsed after the short edges (which remove
+      // some of them); those the collapses make are left to the next upkeep, if they last.
+      const double cos_needle = std::cos(opt.needle_angle_deg * M_PI / 180.0);
+      std::vector<std::pair<double, Edge>> needles;
+      if (opt.needle_angle_deg > 0) needles = needle_bases(r, cos_needle);
+      rep.collapses = collapse_short_edges(r, opt);
+      rep.collapses += collapse_needles(r, needles, cos_needle, opt.split_ratio);
+    }
     if (opt.flip) rep.flips = flip_passes(r.m, r.X, r.tags, 6);
   });
   if (opt.smooth_passes > 0) {

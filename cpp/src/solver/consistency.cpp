@@ -53,29 +53,51 @@ ResponseFactorisation& thread_response_factorisation() {
 
 VecXd along(const RowMatX3d& G, const RowMatX3d& D) { return (G.array() * D.array()).rowwise().sum(); }
 
-// First-order equilibrium of `moved` (the base film after a pose change, or the base film itself
-// with target volume V_t + dV), reached the way the solver reaches it: constrained Newton steps
-// along the current film's normal directions, here all with the base film's factorisation (a
-// chord method).  The directions matter at first order: the discrete area is not stationary
-// under tangential moves, so equilibria along the base film's directions and along the moved
-// film's own differ by O(step).  Two steps reproduce a full re-solve to 1e-5 of the step; one
-// gives corrections within 5e-4 of two steps' (CorrectionOptions::response_steps).
-RowMatX3d respond(const ResponseModel& m, Film moved, double dV, int steps) {
-  RowMatX3d X = moved.X();
-  for (int it = 0; it < steps; ++it) {
-    moved.set_positions(X);
-    const RowMatX3d D = newton_directions(moved);
+// One constrained Newton step of `moved` along its normal directions with the base film's
+// factorisation, up to the volume error: t = -u + dmu w, with u = H^-1 r, w = H^-1 b and dmu
+// chosen so that the step meets the target volume V_t + dV to first order.  Taken apart so that
+// films at the same positions (the base film and its volume response) share the evaluation and
+// the two solves.
+struct ResponseStep {
+  RowMatX3d D;
+  VecXd b, u, w;
+  double target = 0.0, volume = 0.0;  // V_t and V at the step's film
+  ResponseStep(const ResponseModel& m, const Film& moved) : D(newton_directions(moved)) {
     const FilmEval e = moved.evaluate(true);
-    const VecXd b = along(e.grad_volume, D);
+    b = along(e.grad_volume, D);
     const VecXd r = along(e.grad_area, D) - m.mu * b;
-    const double verr = moved.target_volume() + dV - e.volume;
-    const VecXd u = m.ldlt.solve(r), w = m.ldlt.solve(b);
+    target = moved.target_volume();
+    volume = e.volume;
+    u = m.ldlt.solve(r);
+    w = m.ldlt.solve(b);
+  }
+  // The positions after the step, with the target volume raised by dV.
+  RowMatX3d apply(const Film& moved, double dV) const {
+    const double verr = target + dV - volume;
     const double dmu = (verr + b.dot(u)) / b.dot(w);
     const VecXd t = -u + dmu * w;
+    RowMatX3d X = moved.X();
     for (Vertex v : moved.mesh().vertices()) {
       const int i = v.idx();
       X.row(i) = moved.project(v, X.row(i).transpose() + t[i] * D.row(i).transpose()).transpose();
     }
+    return X;
+  }
+};
+
+// First-order equilibrium of `moved` (the base film after a pose change, or the base film itself
+// with target volume V_t + dV), reached the way the solver reaches it: constrained Newton steps
+// along the current film's normal directions, here all with the base film's factorisation (a
+// chord method), the first from `first` (that step computed for `moved` as it is).  The
+// directions matter at first order: the discrete area is not stationary under tangential moves,
+// so equilibria along the base film's directions and along the moved film's own differ by
+// O(step).  Two steps reproduce a full re-solve to 1e-5 of the step; one gives corrections within
+// 5e-4 of two steps' (CorrectionOptions::response_steps).
+RowMatX3d respond(const ResponseModel& m, Film moved, const ResponseStep& first, double dV, int steps) {
+  RowMatX3d X = first.apply(moved, dV);
+  for (int it = 1; it < steps; ++it) {
+    moved.set_positions(X);
+    X = ResponseStep(m, moved).apply(moved, dV);
   }
   return X;
 }
@@ -115,10 +137,12 @@ Correction consistency_correction(const Film& film, const CorrectionOptions& opt
   // Forward differences from the base film's own response (which carries its small residual
   // into every perturbed state alike); see CorrectionOptions::step for their error.
   const double h = opt.step;
-  auto excess_at = [&](Film moved, double dV) {
-    return interpolation_excess(respond(m, std::move(moved), dV, opt.response_steps), F, opp);
+  auto excess_from = [&](const Film& moved, const ResponseStep& first, double dV) {
+    return interpolation_excess(respond(m, moved, first, dV, opt.response_steps), F, opp);
   };
-  const double e_base = excess_at(film, 0.0);
+  auto excess_at = [&](const Film& moved) { return excess_from(moved, ResponseStep(m, moved), 0.0); };
+  const ResponseStep base_step(m, film);
+  const double e_base = excess_from(film, base_step, 0.0);
   const Vec3 centre = film.object().centre();
   const Mat3 R = film.object().rotation();
   // The object moves; its contact vertices are projected onto it from where they are instead of
@@ -133,19 +157,19 @@ Correction consistency_correction(const Film& film, const CorrectionOptions& opt
     return moved;
   };
   for (int k = 0; k < 3; ++k) {
-    c.force[k] = (excess_at(moved_to(centre + h * Vec3::Unit(k), R), 0.0) - e_base) / h;
-    c.torque[k] = (excess_at(moved_to(centre, axis_rotation(k, h) * R), 0.0) - e_base) / h;
+    c.force[k] = (excess_at(moved_to(centre + h * Vec3::Unit(k), R)) - e_base) / h;
+    c.torque[k] = (excess_at(moved_to(centre, axis_rotation(k, h) * R)) - e_base) / h;
   }
   const double dV = opt.volume_step;
-  c.dp = -(excess_at(film, dV) - e_base) / dV;
+  c.dp = -(excess_from(film, base_step, dV) - e_base) / dV;
   c.area = -c.excess;
   return c;
 }
 
 Forces corrected_forces(const Film& film, const Correction& c) {
-  Forces f = film.forces();
-  if (!film.attached()) return f;
+  if (!film.attached()) return film.forces();
   const LoopIntegrals li = film.loop_integrals(false, false);
+  Forces f = film.forces(li);
   const double dp = film.pressure_jump() + c.dp;
   const Vec3 F = f.Fn + f.Fp + c.force, T = f.taun + f.taup + c.torque;
   f.Fp = -dp * li.vector_area_lower;

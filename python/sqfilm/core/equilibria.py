@@ -379,13 +379,12 @@ def corrected_state(cfg: Config, film, report):
         The amounts the correction added, or None when it was not applied.
     """
     C = native()
-    plain = report.area, film_forces(cfg, film), None
     if not (cfg.correction and film.attached and report.status == C.SolveStatus.converged):
-        return plain
+        return report.area, film_forces(cfg, film), None
     try:
         c = C.consistency_correction(film)
     except RuntimeError:  # reduced Hessian not factorisable: no first-order response to use
-        return plain
+        return report.area, film_forces(cfg, film), None
     tension = 2.0 * cfg.gamma
     amounts = {"area": c.area, "dp": tension * c.dp, "force": tension * np.array(c.force),
                "torque": tension * np.array(c.torque), "excess": c.excess}

@@ -15,6 +15,10 @@ struct UpkeepOptions {
   double smooth_relax = 0.5;
   double split_ratio = 1.4;  // split edges longer than split_ratio * target
   double collapse_ratio = 0.55;  // collapse edges shorter than collapse_ratio * target
+  // Also collapse the edge opposite a triangle's smallest angle when that angle is below this
+  // (degrees; 0: off): a needle, which no split removes (the apex keeps its angle) and which the
+  // solver's UpkeepPolicy::min_angle_deg, the same bound, would otherwise ask about at every solve.
+  double needle_angle_deg = 20.0;
 };
 
 struct UpkeepReport {

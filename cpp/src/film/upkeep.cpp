@@ -80,7 +80,7 @@ int split_long_edges(Remesher& r, const UpkeepOptions& opt) {
 
 // True if moving the vertices a and b of an edge to `keep` folds no face around them (a face
 // normal turning by 60 degrees or more) and makes no edge longer than the split threshold.
-bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& keep, double max_ratio,
+bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& keep, const UpkeepOptions& opt,
                           std::vector<Halfedge>& ring) {
   const HalfedgeMesh& m = r.m;
   for (Vertex v : {a, b}) {
@@ -88,7 +88,7 @@ bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& kee
     for (Halfedge g : ring) {
       const Vertex x = m.head(g);
       if (x == a || x == b) continue;
-      if ((r.X[x] - keep).norm() > max_ratio * std::min(r.target(x, keep), r.curv[a])) return false;
+      if ((r.X[x] - keep).norm() > opt.split_ratio * std::min(r.target(x, keep), r.curv[a])) return false;
       if (m.is_boundary(g)) continue;
       const std::array<Vertex, 3> f = m.face_vertices(m.face(g));
       const bool has_a = f[0] == a || f[1] == a || f[2] == a;
@@ -117,11 +117,11 @@ bool joins_other_loop(const Remesher& r, Vertex a, Vertex b, std::vector<Halfedg
   return false;
 }
 
-// Collapses the edge e (h: one of its halfedges) if the rules allow it: the interior end goes
+// Collapses the edge e if the rules allow it: the interior end goes
 // (boundary vertices stay on their surfaces); an edge of two boundary vertices collapses only
 // along its own loop, to its midpoint projected onto the surface; an edge of two interior
 // vertices collapses to its midpoint.  Returns whether it did.
-bool try_collapse(Remesher& r, Edge e, double max_ratio, std::vector<Halfedge>& ring) {
+bool try_collapse(Remesher& r, Edge e, const UpkeepOptions& opt, std::vector<Halfedge>& ring) {
   HalfedgeMesh& m = r.m;
   Halfedge h = HalfedgeMesh::halfedge(e);
   Vertex a = m.tail(h), b = m.head(h);
@@ -135,7 +135,7 @@ bool try_collapse(Remesher& r, Edge e, double max_ratio, std::vector<Halfedge>& 
   Vec3 keep = r.X[a];
   if (r.interior(a)) keep = 0.5 * (r.X[a] + r.X[b]);
   else if (!r.interior(b)) keep = r.project(r.tags[a], 0.5 * (r.X[a] + r.X[b]));
-  if (!collapse_keeps_shape(r, a, b, keep, max_ratio, ring)) return false;
+  if (!collapse_keeps_shape(r, a, b, keep, opt, ring)) return false;
   m.collapse_edge(h);
   r.X.set(a, keep);
   r.curv[a] = std::min(r.curv[a], r.curv[b]);
@@ -160,15 +160,18 @@ int collapse_short_edges(Remesher& r, const UpkeepOptions& opt) {
     if (!m.is_alive(e)) continue;
     const Halfedge h = HalfedgeMesh::halfedge(e);
     if ((r.X[m.tail(h)] - r.X[m.head(h)]).norm() >= opt.collapse_ratio * r.target(m.tail(h), m.head(h))) continue;
-    n += try_collapse(r, e, opt.split_ratio, ring);
+    n += try_collapse(r, e, opt, ring);
   }
   return n;
 }
 
-// True if e is the base of a needle: in one of its faces the angle opposite e is that face's
-// smallest and below the bound (cos_bound its cosine).
+// True if e, a chord of a boundary loop, is the base of a needle: in its face the angle opposite
+// e is the face's smallest and below the bound (cos_bound its cosine).  Only chords: inside the
+// film the flips remove needles, and where the film runs between the object and the wall, closer
+// than an edge, its triangles are thin by nature and collapsing them would close the gap.
 bool needle_base(const Remesher& r, Edge e, double cos_bound) {
   const HalfedgeMesh& m = r.m;
+  if (!m.is_boundary(e)) return false;
   for (int s = 0; s < 2; ++s) {
     const Halfedge h = HalfedgeMesh::halfedge(e, s);
     if (m.is_boundary(h)) continue;
@@ -197,11 +200,12 @@ std::vector<std::pair<double, Edge>> needle_bases(const Remesher& r, double cos_
 }
 
 // Collapses those of the candidates that are still needles' bases, under the same rules.
-int collapse_needles(Remesher& r, const std::vector<std::pair<double, Edge>>& cand, double cos_bound, double max_ratio) {
+int collapse_needles(Remesher& r, const std::vector<std::pair<double, Edge>>& cand, double cos_bound,
+                     const UpkeepOptions& opt) {
   int n = 0;
   std::vector<Halfedge> ring;
   for (const auto& [ratio, e] : cand)
-    if (r.m.is_alive(e) && needle_base(r, e, cos_bound)) n += try_collapse(r, e, max_ratio, ring);
+    if (r.m.is_alive(e) && needle_base(r, e, cos_bound)) n += try_collapse(r, e, opt, ring);
   return n;
 }
 
@@ -275,13 +279,13 @@ UpkeepReport upkeep(Film& film, const UpkeepOptions& opt) {
     Remesher r(film, edit, std::move(curv));
     if (opt.split) rep.splits = split_long_edges(r, opt);
     if (opt.collapse) {
-      // The needles of the mesh the solver saw, collapsed after the short edges (which remove
-      // some of them); those the collapses make are left to the next upkeep, if they last.
+      // The needles the splits left, collapsed after the short edges (which remove some of
+      // them); a needle these collapses make is left to the next upkeep, if it lasts.
       const double cos_needle = std::cos(opt.needle_angle_deg * M_PI / 180.0);
       std::vector<std::pair<double, Edge>> needles;
       if (opt.needle_angle_deg > 0) needles = needle_bases(r, cos_needle);
       rep.collapses = collapse_short_edges(r, opt);
-      rep.collapses += collapse_needles(r, needles, cos_needle, opt.split_ratio);
+      rep.collapses += collapse_needles(r, needles, cos_needle, opt);
     }
     if (opt.flip) rep.flips = flip_passes(r.m, r.X, r.tags, 6);
   });

@@ -15,9 +15,10 @@ struct UpkeepOptions {
   double smooth_relax = 0.5;
   double split_ratio = 1.4;  // split edges longer than split_ratio * target
   double collapse_ratio = 0.55;  // collapse edges shorter than collapse_ratio * target
-  // Also collapse the edge opposite a triangle's smallest angle when that angle is below this
-  // (degrees; 0: off): a needle, which no split removes (the apex keeps its angle) and which the
-  // solver's UpkeepPolicy::min_angle_deg, the same bound, would otherwise ask about at every solve.
+  // Also collapse a chord of a boundary loop opposite a triangle's smallest angle when that angle
+  // is below this (degrees; 0: off): a needle on the contact line, which no split removes (the
+  // apex keeps its angle) and which the solver's UpkeepPolicy::min_angle_deg, the same bound,
+  // would otherwise ask about at every solve.
   double needle_angle_deg = 20.0;
 };
 
@@ -26,8 +27,9 @@ struct UpkeepReport {
   bool topology_changed() const { return splits + collapses + flips > 0; }
 };
 
-// In order: split the long edges (longest first), collapse the short ones (shortest first),
-// flip towards Delaunay, then, with smooth_passes > 0, average and flip again.
+// In order: split the long edges (longest first), collapse the short ones (shortest first) and
+// then the bases of needles, flip towards Delaunay, then, with smooth_passes > 0, average and
+// flip again.
 UpkeepReport upkeep(Film& film, const UpkeepOptions& opt);
 
 // Flips interior edges whose opposite angles sum beyond pi (up to max_passes passes, while any

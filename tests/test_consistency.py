@@ -204,6 +204,9 @@ def test_correction_does_not_depend_on_the_films_cone_volume_history():
     assert np.linalg.norm(np.subtract(kept.force, fresh.force)) <= 1e-7 * scale
     assert abs(kept.dp - fresh.dp) <= 1e-7 * abs(fresh.dp)
     assert np.linalg.norm(np.subtract(two.force, fresh.force)) <= 1e-3 * scale
+    # a response takes at least its one Newton step
+    with pytest.raises(RuntimeError, match="response_steps must be >= 1"):
+        C.consistency_correction(film, response_steps=0)
 
 
 @pytest.mark.parametrize("z0", [3.5, 3.6])

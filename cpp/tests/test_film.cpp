@@ -322,3 +322,17 @@ TEST_CASE("equiangulation tests again only the edges a flip can have changed, an
   REQUIRE_NOTHROW(f.validate(1e-12));
   check_in_step(f);
 }
+
+TEST_CASE("the upkeep refuses a needle bound outside [0, 60) degrees", "[film][upkeep]") {
+  // Every triangle has an angle of at most 60 degrees: from 60 on every loop chord opposite its
+  // face's smallest angle would count as a needle's base.
+  Film f = fixtures::attached_film(2, 16, 5);
+  for (double bad : {-1.0, 60.0, 90.0, std::nan("")}) {
+    UpkeepOptions o;
+    o.needle_angle_deg = bad;
+    CHECK_THROWS_AS(upkeep(f, o), Error);
+  }
+  UpkeepOptions off;
+  off.needle_angle_deg = 0.0;
+  CHECK_NOTHROW(upkeep(f, off));
+}

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "sqfilm/film/curvature_sizing.hpp"
 #include "sqfilm/film/vertex_average.hpp"
@@ -167,8 +168,9 @@ int collapse_short_edges(Remesher& r, const UpkeepOptions& opt) {
 
 // True if e, a chord of a boundary loop, is the base of a needle: in its face the angle opposite
 // e is the face's smallest and below the bound (cos_bound its cosine).  Only chords: inside the
-// film the flips remove needles, and where the film runs between the object and the wall, closer
-// than an edge, its triangles are thin by nature and collapsing them would close the gap.
+// film, with every edge between collapse_ratio and split_ratio times a slowly varying target, an
+// angle stays above ~22°; and where the film runs between the object and the wall, closer than
+// an edge, its triangles are thin by nature and collapsing them would close the gap.
 bool needle_base(const Remesher& r, Edge e, double cos_bound) {
   const HalfedgeMesh& m = r.m;
   if (!m.is_boundary(e)) return false;
@@ -273,6 +275,8 @@ int equiangulate(Film& film, int max_passes) {
 }
 
 UpkeepReport upkeep(Film& film, const UpkeepOptions& opt) {
+  if (!(opt.needle_angle_deg >= 0.0 && opt.needle_angle_deg < 60.0))
+    throw Error("upkeep: needle_angle_deg must be in [0, 60) degrees, got " + std::to_string(opt.needle_angle_deg));
   UpkeepReport rep;
   std::vector<double> curv = curvature_sizes(film);
   film.edit_topology([&](Film::TopologyEdit& edit) {

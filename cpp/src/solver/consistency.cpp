@@ -93,8 +93,10 @@ struct ResponseStep {
 // so equilibria along the base film's directions and along the moved film's own differ by
 // O(step).  Two steps reproduce a full re-solve to 1e-5 of the step; one gives corrections within
 // 5e-4 of two steps' (CorrectionOptions::response_steps).
-RowMatX3d respond(const ResponseModel& m, Film moved, const ResponseStep& first, double dV, int steps) {
-  RowMatX3d X = first.apply(moved, dV);
+RowMatX3d respond(const ResponseModel& m, const Film& film, const ResponseStep& first, double dV, int steps) {
+  RowMatX3d X = first.apply(film, dV);
+  if (steps < 2) return X;
+  Film moved = film;
   for (int it = 1; it < steps; ++it) {
     moved.set_positions(X);
     X = ResponseStep(m, moved).apply(moved, dV);
@@ -112,6 +114,7 @@ Correction consistency_correction(const Film& film, const CorrectionOptions& opt
   if (film.wetting() != 0.0)
     throw Error("consistency_correction: only for contact_angle = pi/2 (the film meets the object at a right angle)");
   if (!(opt.step > 0) || !(opt.volume_step > 0)) throw Error("consistency_correction: steps must be > 0");
+  if (opt.response_steps < 1) throw Error("consistency_correction: response_steps must be >= 1");
   const RowMatX3i& F = film.faces();
   const RowMatX3i opp = face_opposite_vertices(F, film.n_vertices());
   c.excess = interpolation_excess(film.X(), F, opp);

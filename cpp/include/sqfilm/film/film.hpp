@@ -113,7 +113,7 @@ class Film {
   LoopIntegrals loop_energy_terms(bool gradients, bool with_cone = true) const;  // see sqfilm::loop_energy_terms
   Forces forces() const;  // from the current film and pressure jump
   // The same from the film's loop integrals (loop_integrals(false, false)), for a caller that needs
-  // them too: they are the dear part.
+  // them too: they are the expensive part.
   Forces forces(const LoopIntegrals& li) const;
   // The minimiser evaluates the cone volume many times per solve with the loop barely moving, so
   // the film keeps one pole fan (its reference loop, in the object's body frame) and adds the

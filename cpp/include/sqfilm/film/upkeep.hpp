@@ -15,10 +15,11 @@ struct UpkeepOptions {
   double smooth_relax = 0.5;
   double split_ratio = 1.4;  // split edges longer than split_ratio * target
   double collapse_ratio = 0.55;  // collapse edges shorter than collapse_ratio * target
-  // Also collapse a chord of a boundary loop opposite a triangle's smallest angle when that angle
-  // is below this (degrees; 0: off): a needle on the contact line, which no split removes (the
-  // apex keeps its angle) and which the solver's UpkeepPolicy::min_angle_deg, the same bound,
-  // would otherwise ask about at every solve.
+  // Also collapse, where the collapse rules allow, a chord of a boundary loop (the object's or
+  // the wall's) opposite a triangle's smallest angle when that angle is below this (degrees, in
+  // [0, 60); 0: off): a needle on the loop, which no split removes (the apex keeps its angle) and
+  // which the solver would otherwise ask about at every solve.  It is the solver's
+  // UpkeepPolicy::min_angle_deg by default; change the two together.
   double needle_angle_deg = 20.0;
 };
 

@@ -35,7 +35,7 @@ enum class Strategy { Direct = 0, Warm = 1, Substeps = 2, DescentFlow = 3, Fixed
 // target (UpkeepOptions), an interior edge between two boundary vertices, or a triangle angle
 // below min_angle_deg.
 struct UpkeepPolicy {
-  double min_angle_deg = 20.0;
+  double min_angle_deg = 20.0;  // UpkeepOptions::needle_angle_deg is the same by default
   // A converged film whose mesh asks for upkeep is remeshed and solved again.  Off, it is
   // returned as it is unless an angle fell below hard_min_angle_deg: a continuation step or a
   // warm pose starts with the upkeep anyway, at no extra solve.

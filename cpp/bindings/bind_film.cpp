@@ -41,7 +41,8 @@ void bind_film(py::module_& m) {
       .def_readwrite("smooth_relax", &UpkeepOptions::smooth_relax)
       .def_readwrite("split_ratio", &UpkeepOptions::split_ratio)
       .def_readwrite("collapse_ratio", &UpkeepOptions::collapse_ratio)
-      .def_readwrite("needle_angle_deg", &UpkeepOptions::needle_angle_deg);
+      .def_readwrite("needle_angle_deg", &UpkeepOptions::needle_angle_deg)
+      .def_readwrite("needle_chord_ratio", &UpkeepOptions::needle_chord_ratio);
 
   py::class_<UpkeepReport>(m, "UpkeepReport")
       .def_readonly("splits", &UpkeepReport::splits)

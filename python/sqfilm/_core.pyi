@@ -188,6 +188,7 @@ class UpkeepOptions:
     split_ratio: float
     collapse_ratio: float
     needle_angle_deg: float
+    needle_chord_ratio: float
     def __init__(self) -> None: ...
 
 class UpkeepReport:

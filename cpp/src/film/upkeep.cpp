@@ -187,15 +187,17 @@ bool needle_base(const Remesher& r, Edge e, double cos_bound) {
   return false;
 }
 
-// The bases of the mesh's needles (needle_angle_deg), shortest (relative) first.
-std::vector<std::pair<double, Edge>> needle_bases(const Remesher& r, double cos_bound) {
+// The bases of the mesh's needles (needle_angle_deg) shorter than needle_chord_ratio times their
+// target, shortest (relative) first.
+std::vector<std::pair<double, Edge>> needle_bases(const Remesher& r, double cos_bound, const UpkeepOptions& opt) {
   const HalfedgeMesh& m = r.m;
   std::vector<std::pair<double, Edge>> cand;
   for (Edge e : m.edges()) {
     if (!needle_base(r, e, cos_bound)) continue;
     const Halfedge h = HalfedgeMesh::halfedge(e);
     const Vertex a = m.tail(h), b = m.head(h);
-    cand.emplace_back((r.X[a] - r.X[b]).norm() / r.target(a, b), e);
+    const double ratio = (r.X[a] - r.X[b]).norm() / r.target(a, b);
+    if (ratio < opt.needle_chord_ratio) cand.emplace_back(ratio, e);
   }
   std::sort(cand.begin(), cand.end());
   return cand;
@@ -287,7 +289,7 @@ UpkeepReport upkeep(Film& film, const UpkeepOptions& opt) {
       // them); a needle these collapses make is left to the next upkeep, if it lasts.
       const double cos_needle = std::cos(opt.needle_angle_deg * M_PI / 180.0);
       std::vector<std::pair<double, Edge>> needles;
-      if (opt.needle_angle_deg > 0) needles = needle_bases(r, cos_needle);
+      if (opt.needle_angle_deg > 0) needles = needle_bases(r, cos_needle, opt);
       rep.collapses = collapse_short_edges(r, opt);
       rep.collapses += collapse_needles(r, needles, cos_needle, opt);
     }

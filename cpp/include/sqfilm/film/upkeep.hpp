@@ -21,6 +21,10 @@ struct UpkeepOptions {
   // which the solver would otherwise ask about at every solve.  It is the solver's
   // UpkeepPolicy::min_angle_deg by default; change the two together.
   double needle_angle_deg = 20.0;
+  // ... if that chord is shorter than this times its target: a loop denser than its sizing asks.
+  // A chord at its target stays (near detachment on a rounded edge, where the curvature sizing
+  // wants the contact line fine, collapsing such chords moved the corrected force by 2.8e-3).
+  double needle_chord_ratio = 0.8;
 };
 
 struct UpkeepReport {

@@ -2,7 +2,7 @@
 
 The refined mesh (grading 0.2, edge_far 0.5, curvature_angle 0.15; docs/validation.md section
 3.9) puts the corrected forces of the default fall within 0.1 % of the next finer mesh, also where
-the film holds on a rounded edge of the object, and remeshes at nearly every step while it does.
+the film holds on a rounded edge of the object, and remeshes often while it does.
 Here the two meshes are compared on other falls by how they end. This prints, for
 each case and both meshes, how the fall ends and what it costs: wall time, steps, the detachment
 height, the largest upward force, and where the object ends (x0 and the R_33 of its rotation).

@@ -80,8 +80,8 @@ int split_long_edges(Remesher& r, const UpkeepOptions& opt) {
 }
 
 // True if moving the vertices a and b of an edge to `keep` folds no face around them (a face
-// normal turning by 60 degrees or more) and makes no edge longer than the split threshold.
-bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& keep, const UpkeepOptions& opt,
+// normal turning by 60 degrees or more) and makes no edge longer than max_ratio times its target.
+bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& keep, double max_ratio,
                           std::vector<Halfedge>& ring) {
   const HalfedgeMesh& m = r.m;
   for (Vertex v : {a, b}) {
@@ -89,7 +89,7 @@ bool collapse_keeps_shape(const Remesher& r, Vertex a, Vertex b, const Vec3& kee
     for (Halfedge g : ring) {
       const Vertex x = m.head(g);
       if (x == a || x == b) continue;
-      if ((r.X[x] - keep).norm() > opt.split_ratio * std::min(r.target(x, keep), r.curv[a])) return false;
+      if ((r.X[x] - keep).norm() > max_ratio * std::min(r.target(x, keep), r.curv[a])) return false;
       if (m.is_boundary(g)) continue;
       const std::array<Vertex, 3> f = m.face_vertices(m.face(g));
       const bool has_a = f[0] == a || f[1] == a || f[2] == a;
@@ -121,8 +121,9 @@ bool joins_other_loop(const Remesher& r, Vertex a, Vertex b, std::vector<Halfedg
 // Collapses the edge e if the rules allow it: the interior end goes
 // (boundary vertices stay on their surfaces); an edge of two boundary vertices collapses only
 // along its own loop, to its midpoint projected onto the surface; an edge of two interior
-// vertices collapses to its midpoint.  Returns whether it did.
-bool try_collapse(Remesher& r, Edge e, const UpkeepOptions& opt, std::vector<Halfedge>& ring) {
+// vertices collapses to its midpoint; no edge is left longer than max_ratio times its target.
+// Returns whether it did.
+bool try_collapse(Remesher& r, Edge e, double max_ratio, std::vector<Halfedge>& ring) {
   HalfedgeMesh& m = r.m;
   Halfedge h = HalfedgeMesh::halfedge(e);
   Vertex a = m.tail(h), b = m.head(h);
@@ -136,7 +137,7 @@ bool try_collapse(Remesher& r, Edge e, const UpkeepOptions& opt, std::vector<Hal
   Vec3 keep = r.X[a];
   if (r.interior(a)) keep = 0.5 * (r.X[a] + r.X[b]);
   else if (!r.interior(b)) keep = r.project(r.tags[a], 0.5 * (r.X[a] + r.X[b]));
-  if (!collapse_keeps_shape(r, a, b, keep, opt, ring)) return false;
+  if (!collapse_keeps_shape(r, a, b, keep, max_ratio, ring)) return false;
   m.collapse_edge(h);
   r.X.set(a, keep);
   r.curv[a] = std::min(r.curv[a], r.curv[b]);
@@ -161,7 +162,7 @@ int collapse_short_edges(Remesher& r, const UpkeepOptions& opt) {
     if (!m.is_alive(e)) continue;
     const Halfedge h = HalfedgeMesh::halfedge(e);
     if ((r.X[m.tail(h)] - r.X[m.head(h)]).norm() >= opt.collapse_ratio * r.target(m.tail(h), m.head(h))) continue;
-    n += try_collapse(r, e, opt, ring);
+    n += try_collapse(r, e, opt.split_ratio, ring);
   }
   return n;
 }
@@ -203,13 +204,14 @@ std::vector<std::pair<double, Edge>> needle_bases(const Remesher& r, double cos_
   return cand;
 }
 
-// Collapses those of the candidates that are still needles' bases, under the same rules.
+// Collapses those of the candidates that are still needles' bases, under the same rules but for
+// the longest edge they may leave (UpkeepOptions::needle_chord_ratio).
 int collapse_needles(Remesher& r, const std::vector<std::pair<double, Edge>>& cand, double cos_bound,
                      const UpkeepOptions& opt) {
   int n = 0;
   std::vector<Halfedge> ring;
   for (const auto& [ratio, e] : cand)
-    if (r.m.is_alive(e) && needle_base(r, e, cos_bound)) n += try_collapse(r, e, opt, ring);
+    if (r.m.is_alive(e) && needle_base(r, e, cos_bound)) n += try_collapse(r, e, kUpkeepAskSlack * opt.split_ratio, ring);
   return n;
 }
 

@@ -142,7 +142,7 @@ bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
   const HalfedgeMesh& m = f.mesh();
   const RowMatX3d& X = f.X();
   const UpkeepOptions& u = o.upkeep_options;
-  const double hi = u.split ? 1.1 * u.split_ratio : 1e300;
+  const double hi = u.split ? kUpkeepAskSlack * u.split_ratio : 1e300;
   const std::vector<double> curv = curvature_sizes(f);
   const int n = f.n_vertices();
   std::vector<double> target(n);

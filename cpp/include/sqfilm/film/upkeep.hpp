@@ -7,6 +7,10 @@
 
 namespace sqfilm {
 
+// The solver asks for an upkeep when an edge is longer than this times split_ratio times its
+// target: the slack keeps an edge just split from asking again as the film moves.
+constexpr double kUpkeepAskSlack = 1.1;
+
 struct UpkeepOptions {
   bool split = true;
   bool collapse = true;
@@ -24,6 +28,9 @@ struct UpkeepOptions {
   // ... if that chord is shorter than this times its target: a loop denser than its sizing asks.
   // A chord at its target stays (near detachment on a rounded edge, where the curvature sizing
   // wants the contact line fine, collapsing such chords moved the corrected force by 2.8e-3).
+  // Such a collapse may leave edges up to the length at which the solver asks for a split
+  // (kUpkeepAskSlack split_ratio), not only up to the split length: the needle comes from a first
+  // ring that far out, and the next upkeep splits what it then finds too long.
   double needle_chord_ratio = 0.8;
 };
 

@@ -332,9 +332,9 @@ def test_a_needle_on_the_contact_line_is_collapsed_not_asked_about_at_every_pose
     tracker's solves, not in the attachment's continuation) the upkeep cannot lift it, so the mesh keeps asking and the poses pay
     upkeeps and their extra Newton steps; measured (dz = 0.01, z0 6.2 to 3.0, 297 attached
     poses): smallest angle 16.9°, 2.70 Newton iterations per attached pose. With it (the default,
-    the same 20°): 20.04° and 2.15. Bounds, between the two: the smallest angle at least 19°
+    the same 20°): 20.06° and 2.12. Bounds, between the two: the smallest angle at least 19°
     with it (a needle made by a pose's own collapses is left to the next upkeep) and below 18°
-    without; the iterations at most 0.9 times those without (0.80 measured). Two descents, ~5 s.
+    without; the iterations at most 0.9 times those without (0.79 measured). Two descents, ~5 s.
     """
     cfg = sqfilm.Config(lam=10, grading=0.2, edge_far=0.5, curvature_angle=0.15)
 

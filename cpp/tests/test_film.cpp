@@ -2,6 +2,7 @@
 // topology edit, boundary vertices on their surfaces after the upkeep, copies independent.
 #include <catch2/catch.hpp>
 
+#include <limits>
 #include <random>
 
 #include "fixtures.hpp"
@@ -323,13 +324,18 @@ TEST_CASE("equiangulation tests again only the edges a flip can have changed, an
   check_in_step(f);
 }
 
-TEST_CASE("the upkeep refuses a needle bound outside [0, 60) degrees", "[film][upkeep]") {
+TEST_CASE("the upkeep refuses a needle bound outside [0, 60) degrees and a negative needle chord ratio", "[film][upkeep]") {
   // Every triangle has an angle of at most 60 degrees: from 60 on every loop chord opposite its
   // face's smallest angle would count as a needle's base.
   Film f = fixtures::attached_film(2, 16, 5);
   for (double bad : {-1.0, 60.0, 90.0, std::nan("")}) {
     UpkeepOptions o;
     o.needle_angle_deg = bad;
+    CHECK_THROWS_AS(upkeep(f, o), Error);
+  }
+  for (double bad : {-0.1, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    UpkeepOptions o;
+    o.needle_chord_ratio = bad;
     CHECK_THROWS_AS(upkeep(f, o), Error);
   }
   UpkeepOptions off;

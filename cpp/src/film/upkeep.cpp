@@ -205,7 +205,8 @@ std::vector<std::pair<double, Edge>> needle_bases(const Remesher& r, double cos_
 }
 
 // Collapses those of the candidates that are still needles' bases, under the same rules but for
-// the longest edge they may leave (UpkeepOptions::needle_chord_ratio).
+// the longest edge they may leave: kUpkeepAskSlack times split_ratio (see
+// UpkeepOptions::needle_chord_ratio).
 int collapse_needles(Remesher& r, const std::vector<std::pair<double, Edge>>& cand, double cos_bound,
                      const UpkeepOptions& opt) {
   int n = 0;
@@ -281,6 +282,8 @@ int equiangulate(Film& film, int max_passes) {
 UpkeepReport upkeep(Film& film, const UpkeepOptions& opt) {
   if (!(opt.needle_angle_deg >= 0.0 && opt.needle_angle_deg < 60.0))
     throw Error("upkeep: needle_angle_deg must be in [0, 60) degrees, got " + std::to_string(opt.needle_angle_deg));
+  if (!(opt.needle_chord_ratio >= 0.0 && std::isfinite(opt.needle_chord_ratio)))
+    throw Error("upkeep: needle_chord_ratio must be a finite number >= 0, got " + std::to_string(opt.needle_chord_ratio));
   UpkeepReport rep;
   std::vector<double> curv = curvature_sizes(film);
   film.edit_topology([&](Film::TopologyEdit& edit) {

@@ -133,7 +133,8 @@ detail::SweepEnd gradient_sweep(Film& f, const SolverOptions& o, detail::SolveWo
 
 // The mesh asks for upkeep: an edge longer than the trigger band above its target, an interior edge
 // between two boundary vertices (upkeep splits it), or a small angle.  The band is wider than the
-// upkeep's own split ratio, so that a freshly kept mesh is well inside it.  Short edges do not
+// upkeep's own split ratio, so that a freshly kept mesh is inside it (a needle's collapse may
+// leave edges up to the band itself, kUpkeepAskSlack).  Short edges do not
 // ask: a short edge harms neither accuracy nor the solve, and one that the upkeep's guards refuse
 // to collapse would ask again and again.  The target of an edge is the mean of its ends' (the
 // upkeep uses its midpoint's; the band's margin covers the difference): one sizing evaluation per

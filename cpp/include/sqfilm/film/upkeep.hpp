@@ -25,7 +25,8 @@ struct UpkeepOptions {
   // which the solver would otherwise ask about at every solve.  It is the solver's
   // UpkeepPolicy::min_angle_deg by default; change the two together.
   double needle_angle_deg = 20.0;
-  // ... if that chord is shorter than this times its target: a loop denser than its sizing asks.
+  // ... if that chord is shorter than this times its target (>= 0; 0: none): a loop denser than
+  // its sizing asks.
   // A chord at its target stays (near detachment on a rounded edge, where the curvature sizing
   // wants the contact line fine, collapsing such chords moved the corrected force by 2.8e-3).
   // Such a collapse may leave edges up to the length at which the solver asks for a split

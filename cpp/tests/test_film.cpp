@@ -324,7 +324,7 @@ TEST_CASE("equiangulation tests again only the edges a flip can have changed, an
   check_in_step(f);
 }
 
-TEST_CASE("the upkeep refuses a needle bound outside [0, 60) degrees and a negative needle chord ratio", "[film][upkeep]") {
+TEST_CASE("the upkeep refuses a needle bound below 0 or from 60 degrees on and a negative needle chord ratio", "[film][upkeep]") {
   // Every triangle has an angle of at most 60 degrees: from 60 on every loop chord opposite its
   // face's smallest angle would count as a needle's base.
   Film f = fixtures::attached_film(2, 16, 5);

@@ -142,3 +142,18 @@ def test_no_file_sends_a_reader_to_an_issue_or_outside_the_repository():
             if m:
                 offenders.append(f"{path.relative_to(ROOT)}:{k}: {line.strip()[:100]}")
     assert not offenders, "\n".join(offenders)
+
+
+def test_every_catch2_case_is_registered_with_ctest_under_its_own_name():
+    """ctest runs each Catch2 case by name (catch_discover_tests), which passes the names through
+    a CMake list: a square bracket there opens a bracket argument in which semicolons no longer
+    separate, so one case named '... [0, 60) ...' once swallowed every case after it into a single
+    test (30 registered instead of 32). No TEST_CASE name in cpp/tests has a square bracket, a
+    semicolon or a backslash, and no two are the same."""
+    names = []
+    for path in sorted((ROOT / "cpp" / "tests").glob("*.cpp")):
+        names += re.findall(r'TEST_CASE\(\s*"((?:[^"\\]|\\.)*)"', path.read_text())
+    assert len(names) >= 30
+    bad = [n for n in names if any(c in n for c in "[];\\")]
+    assert not bad, bad
+    assert len(names) == len(set(names))

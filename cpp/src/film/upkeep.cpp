@@ -6,6 +6,7 @@
 #include <string>
 
 #include "sqfilm/film/curvature_sizing.hpp"
+#include "sqfilm/film/quality.hpp"
 #include "sqfilm/film/vertex_average.hpp"
 
 namespace sqfilm {
@@ -179,11 +180,9 @@ bool needle_base(const Remesher& r, Edge e, double cos_bound) {
     const Halfedge h = HalfedgeMesh::halfedge(e, s);
     if (m.is_boundary(h)) continue;
     const Vec3 a = r.X[m.tail(h)], b = r.X[m.head(h)], c = r.X[m.head(m.next(h))];
-    const double ab = (a - b).squaredNorm(), bc = (b - c).squaredNorm(), ca = (c - a).squaredNorm();
-    if (ab > bc || ab > ca) continue;  // the smallest angle faces the shortest edge
-    const Vec3 u = a - c, v = b - c;
-    const double d = u.dot(v);
-    if (d > 0 && d * d > cos_bound * cos_bound * ca * bc) return true;
+    const double ab = (a - b).squaredNorm();
+    if (ab > (b - c).squaredNorm() || ab > (c - a).squaredNorm()) continue;  // the smallest angle faces the shortest edge
+    if (angle_below(a - c, b - c, cos_bound)) return true;
   }
   return false;
 }

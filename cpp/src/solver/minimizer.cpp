@@ -165,15 +165,12 @@ bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
       return true;
     }
   }
-  // An angle below the bound: cos(angle) above cos(bound), with no trigonometry per corner.
   const double c = std::cos(o.upkeep_policy.min_angle_deg * M_PI / 180.0);
   const RowMatX3i& F = f.faces();
   for (Eigen::Index k = 0; k < F.rows(); ++k)
     for (int j = 0; j < 3; ++j) {
       const Vec3 p = X.row(F(k, j)), q = X.row(F(k, (j + 1) % 3)), r = X.row(F(k, (j + 2) % 3));
-      const Vec3 u1 = q - p, u2 = r - p;
-      const double d = u1.dot(u2);
-      if (d > 0 && d * d > c * c * u1.squaredNorm() * u2.squaredNorm()) {
+      if (angle_below(q - p, r - p, c)) {
         if (debug_enabled()) std::fprintf(stderr, "upkeep asked: small angle at vertex %d of face %d\n", F(k, j), int(k));
         return true;
       }

@@ -323,40 +323,81 @@ def test_remeshing_the_prediction_saves_a_factorisation():
     assert seen >= 3
 
 
+# The corrected runs' mesh of docs/validation.md section 3.9: graded fast away from the object
+# (grading 0.2, edge_far 0.5) and refined where the film turns (curvature_angle 0.15).
+REFINED_MESH = dict(grading=0.2, edge_far=0.5, curvature_angle=0.15)
+
+
+def _refined_descent(set_options):
+    """The λ = 10 descent z0 6.2 -> 3.0 in steps of 0.01 on the refined mesh, with the tracker's
+    solver options changed by set_options (not the attachment's continuation): Newton iterations
+    per attached pose, the smallest angle after convergence, and F_z at each attached pose."""
+    cfg = sqfilm.Config(lam=10, **REFINED_MESH)
+
+    class Tracker(FilmTracker):
+        def solver_options(self, **kw):
+            o = super().solver_options(**kw)
+            set_options(o)
+            return o
+
+    tracker, iterations, min_angle, Fz = Tracker(cfg), 0, 180.0, []
+    for c, R in descent_poses(cfg, 6.2, 3.0, 0.01):
+        r = tracker.step(c, R)
+        assert r.converged, f"z0 = {c[2]:.3f}: {r.reason}"
+        if r.attached and r.event is None:
+            iterations += r.iterations
+            Fz.append(r.forces.force[2])
+            min_angle = min(min_angle, tracker.film.quality().min_angle_deg)
+    return iterations / len(Fz), min_angle, np.array(Fz)
+
+
 def test_a_needle_on_the_contact_line_is_collapsed_not_asked_about_at_every_pose():
-    """On a mesh graded fast away from the object (grading 0.2, edge_far 0.5, curvature_angle
-    0.15: the corrected runs' mesh of docs/validation.md section 3.9), the λ = 10 descent leaves
-    tall triangles on contact-line chords shorter than the rest: an apex angle below the
-    solver's 20° bound (UpkeepPolicy.min_angle_deg) with every edge within its split and collapse
-    lengths, which no split removes. Without the needle collapse (needle_angle_deg = 0 in the
-    tracker's solves, not in the attachment's continuation) the upkeep cannot lift it, so the mesh keeps asking and the poses pay
-    upkeeps and their extra Newton steps; measured (dz = 0.01, z0 6.2 to 3.0, 297 attached
-    poses): smallest angle 16.9°, 2.70 Newton iterations per attached pose. With it (the default,
-    the same 20°): 20.06° and 2.12. Bounds, between the two: the smallest angle at least 19°
-    with it (a needle made by a pose's own collapses is left to the next upkeep) and below 18°
-    without; the iterations at most 0.9 times those without (0.79 measured). Two descents, ~5 s.
+    """On the refined mesh the λ = 10 descent leaves tall triangles on contact-line chords shorter
+    than the rest: an apex angle below the solver's 20° bound (UpkeepPolicy.min_angle_deg) with
+    every edge within its split and collapse lengths, which no split removes. Without the needle
+    collapse (needle_angle_deg = 0) the upkeep cannot lift it, so the mesh keeps asking and the
+    poses pay upkeeps and their extra Newton steps; measured (297 attached poses): smallest angle
+    16.8°, 2.53 Newton iterations per attached pose. With it (the default, the same 20°): 20.02°
+    and 1.75. Bounds, between the two: the smallest angle at least 19° with it (a needle made by
+    a pose's own collapses is left to the next upkeep) and below 18° without; the iterations at
+    most 0.9 times those without (0.69 measured). Two descents, ~5 s.
     """
-    cfg = sqfilm.Config(lam=10, grading=0.2, edge_far=0.5, curvature_angle=0.15)
 
-    def descend(needle_angle_deg):
-        class Tracker(FilmTracker):
-            def solver_options(self, **kw):
-                o = super().solver_options(**kw)
-                o.upkeep_options.needle_angle_deg = needle_angle_deg
-                return o
+    def needle(angle):
+        def set_options(o):
+            o.upkeep_options.needle_angle_deg = angle
 
-        tracker, iterations, poses, min_angle = Tracker(cfg), 0, 0, 180.0
-        for c, R in descent_poses(cfg, 6.2, 3.0, 0.01):
-            r = tracker.step(c, R)
-            assert r.converged, f"z0 = {c[2]:.3f}: {r.reason}"
-            if r.attached and r.event is None:
-                poses += 1
-                iterations += r.iterations
-                min_angle = min(min_angle, tracker.film.quality().min_angle_deg)
-        return iterations / poses, min_angle
+        return set_options
 
     assert native().UpkeepOptions().needle_angle_deg == 20.0
-    it_on, angle_on = descend(20.0)
-    it_off, angle_off = descend(0.0)
+    it_on, angle_on, _ = _refined_descent(needle(20.0))
+    it_off, angle_off, _ = _refined_descent(needle(0.0))
     assert angle_on >= 19.0 and angle_off < 18.0, (angle_on, angle_off)
     assert it_on <= 0.9 * it_off, (it_on, it_off)
+
+
+def test_a_remeshed_film_does_not_ask_again_for_its_curvature_targets_at_once():
+    """Where the curvature sets the target edge, the mesh asks for upkeep at 1.3 times the length
+    it asks at elsewhere (UpkeepPolicy.curvature_slack): the curvature estimate (the turn between
+    neighbouring faces over their spacing, the largest over a vertex's edges) moves by 10-20 % as
+    the solve after an upkeep settles the new triangles, and asked at the split length of it a
+    remeshed film asked again at once, for another edge, up to four times in one pose. On the
+    refined mesh's descent (297 attached poses) that took 2.12 Newton iterations per attached pose
+    against 1.75 with the slack; bound: at most 0.9 times (0.82 measured). The two descents'
+    films are the same until the first such request and differ after it only by where they were
+    remeshed: F_z within 4.4e-4 of max |F_z| (measured), bound 1e-3, half the plain film's
+    difference from the next finer edge (2.1e-3, docs/validation.md section 3.7). Two descents,
+    ~5 s."""
+
+    def slack(value):
+        def set_options(o):
+            o.upkeep_policy.curvature_slack = value
+
+        return set_options
+
+    assert native().SolverOptions().upkeep_policy.curvature_slack == 1.3
+    it_on, _, Fz_on = _refined_descent(slack(1.3))
+    it_off, _, Fz_off = _refined_descent(slack(1.0))
+    assert it_on <= 0.9 * it_off, (it_on, it_off)
+    assert Fz_on.shape == Fz_off.shape
+    assert np.abs(Fz_on - Fz_off).max() <= 1e-3 * np.abs(Fz_off).max()

@@ -90,7 +90,8 @@ void bind_film(py::module_& m) {
       .def_readwrite("after_convergence", &UpkeepPolicy::after_convergence)
       .def_readwrite("on_prediction", &UpkeepPolicy::on_prediction)
       .def_readwrite("hard_min_angle_deg", &UpkeepPolicy::hard_min_angle_deg)
-      .def_readwrite("even_loops", &UpkeepPolicy::even_loops);
+      .def_readwrite("even_loops", &UpkeepPolicy::even_loops)
+      .def_readwrite("curvature_slack", &UpkeepPolicy::curvature_slack);
   py::class_<PredictorOptions>(m, "PredictorOptions", "first-order continuation of the equilibrium in the pose")
       .def(py::init<>())
       .def_readwrite("enabled", &PredictorOptions::enabled)

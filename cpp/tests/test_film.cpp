@@ -342,3 +342,22 @@ TEST_CASE("the upkeep refuses a needle bound below 0 or from 60 degrees on and a
   off.needle_angle_deg = 0.0;
   CHECK_NOTHROW(upkeep(f, off));
 }
+
+TEST_CASE("the solver refuses a curvature slack below 1 or not finite", "[solver][upkeep]") {
+  // Below 1 the mesh would ask for upkeep at edges the upkeep leaves as they are, at every solve.
+  const Cylinder wall{4.0, 10.0};
+  const SuperQuadric obj(10, 1.0, Vec3(0.0, 0.0, 4.5), Mat3::Identity());
+  Sizing sizing{0.16, 0.4, 0.3};
+  sizing.curvature_angle = 0.15;
+  const Film f0 = make_attached_film(wall, obj, 5.0, fixtures::target_volume(obj), sizing);
+  for (double bad : {0.99, 0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    Film f = f0;
+    SolverOptions o;
+    o.upkeep_policy.curvature_slack = bad;
+    CHECK_THROWS_AS(equilibrate(f, o), Error);
+  }
+  Film f = f0;
+  SolverOptions o;
+  o.upkeep_policy.curvature_slack = 1.0;
+  CHECK(equilibrate(f, o).status == SolveStatus::Converged);
+}

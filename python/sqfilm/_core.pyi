@@ -286,6 +286,7 @@ class UpkeepPolicy:
     on_prediction: bool
     hard_min_angle_deg: float
     even_loops: bool
+    curvature_slack: float
     def __init__(self) -> None: ...
 
 class PredictorOptions:

@@ -143,11 +143,14 @@ bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
   const HalfedgeMesh& m = f.mesh();
   const RowMatX3d& X = f.X();
   const UpkeepOptions& u = o.upkeep_options;
+  const double slack = o.upkeep_policy.curvature_slack;
+  if (!(slack >= 1.0 && std::isfinite(slack)))
+    throw Error("UpkeepPolicy.curvature_slack must be finite and >= 1, got " + std::to_string(slack));
   const double hi = u.split ? kUpkeepAskSlack * u.split_ratio : 1e300;
   const std::vector<double> curv = curvature_sizes(f);
   const int n = f.n_vertices();
   std::vector<double> target(n);
-  for (int v = 0; v < n; ++v) target[v] = std::min(f.sizing().at(X.row(v).transpose(), f.object()), curv[v]);
+  for (int v = 0; v < n; ++v) target[v] = std::min(f.sizing().at(X.row(v).transpose(), f.object()), slack * curv[v]);
   for (Edge e : m.edges()) {
     const Halfedge h = HalfedgeMesh::halfedge(e);
     const int a = m.tail(h).idx(), b = m.head(h).idx();

@@ -48,6 +48,14 @@ struct UpkeepPolicy {
   // across the loop only, and an unevenly spaced loop is the main source of the mesh's spurious
   // torques (1e-3 of the force when its chords vary by 20 %).
   bool even_loops = true;
+  // Where the curvature sets an edge's target (Sizing::curvature_angle), the mesh asks for upkeep
+  // only at curvature_slack times the length it asks at elsewhere.  The curvature is estimated
+  // from the turn between neighbouring faces, the largest over a vertex's edges, and that
+  // estimate moves by 10-20 % as the solve after an upkeep settles the new triangles: asked at
+  // the split length of it, a remeshed film would ask again at once, for another edge, and a pose
+  // would remesh up to four times in a row.  The upkeep itself, when it runs, still refines to the
+  // curvature's targets.  At least 1.
+  double curvature_slack = 1.3;
 };
 
 // The ladder equilibrate_at climbs when the warm solve of a pose fails.

@@ -12,7 +12,7 @@ from sqfilm.core import equilibria
 from sqfilm.core.native import native
 from sqfilm.io.h5io import load
 from sqfilm.engine.probe import descent_poses, probe
-from sqfilm.engine.tracker import FilmTracker
+from sqfilm.engine.tracker import FilmState, FilmTracker
 
 MIN_ANGLE_DEG = 15.0  # the stated bound on every triangle angle, at every pose
 
@@ -323,6 +323,38 @@ def test_remeshing_the_prediction_saves_a_factorisation():
     assert seen >= 3
 
 
+def test_a_tracker_subclass_options_reach_the_continuation_that_attaches_the_film():
+    """FilmTracker.solver_options is where every solve of a tracker takes its options from, the
+    continuation that attaches the film included. The λ = 10 descent attaches at z0 = 5.97, whose
+    continuation takes 33 Newton iterations; a subclass that caps the solver at 3
+    (SolverOptions.max_iterations) gets no attached film there: the step says it did not
+    converge and why, and records no attachment. With the tracker's own options the same pose
+    attaches."""
+    cfg = sqfilm.Config(lam=10)
+
+    def first_contact(cap):
+        class Tracker(FilmTracker):
+            def solver_options(self, **kw):
+                o = super().solver_options(**kw)
+                if cap is not None:
+                    o.max_iterations = cap
+                return o
+
+        tracker = Tracker(cfg)
+        for c, R in descent_poses(cfg, 6.2, 5.0, 0.01):
+            r = tracker.step(c, R)
+            if r.event == "attach" or not r.converged:
+                return c[2], r, tracker.state
+        raise AssertionError("the descent never reached the film")
+
+    z_default, r_default, _ = first_contact(None)
+    z_capped, r_capped, state = first_contact(3)
+    assert r_default.converged and r_default.event == "attach" and r_default.iterations > 3
+    assert z_capped == z_default
+    assert not r_capped.converged and r_capped.event is None and not r_capped.attached
+    assert "iteration cap" in r_capped.reason and state is FilmState.ABOVE
+
+
 # The corrected runs' mesh of docs/validation.md section 3.9: graded fast away from the object
 # (grading 0.2, edge_far 0.5) and refined where the film turns (curvature_angle 0.15).
 REFINED_MESH = dict(grading=0.2, edge_far=0.5, curvature_angle=0.15)
@@ -330,7 +362,7 @@ REFINED_MESH = dict(grading=0.2, edge_far=0.5, curvature_angle=0.15)
 
 def _refined_descent(set_options):
     """The λ = 10 descent z0 6.2 -> 3.0 in steps of 0.01 on the refined mesh, with the tracker's
-    solver options changed by set_options (not the attachment's continuation): Newton iterations
+    solver options (its steps' and its attachment's) changed by set_options: Newton iterations
     per attached pose, the smallest angle after convergence, and F_z at each attached pose."""
     cfg = sqfilm.Config(lam=10, **REFINED_MESH)
 

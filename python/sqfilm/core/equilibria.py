@@ -239,7 +239,8 @@ def pierces(cfg: Config, obj, margin: float = 0.0, film: Union[int, FilmSpec, No
     return obj.z_min() + margin < plane < obj.z_max() - margin
 
 
-def build_film(cfg: Config, obj, attached: Optional[bool] = None, film: Union[int, FilmSpec, None] = None):
+def build_film(cfg: Config, obj, attached: Optional[bool] = None, film: Union[int, FilmSpec, None] = None,
+               options=None):
     """An initial film for the pose of ``obj``.
 
     ``film``: which film of the tube (:func:`film_spec`). ``attached=None``: attached iff the
@@ -259,6 +260,8 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None, film: Union[in
         The contact state wanted (see above).
     film : int or FilmSpec, optional
         Which film of the tube (:func:`film_spec`).
+    options : sqfilm._core.SolverOptions, optional
+        The continuation's solver options (default: :func:`solver_options` of ``cfg``).
 
     Returns
     -------
@@ -294,7 +297,9 @@ def build_film(cfg: Config, obj, attached: Optional[bool] = None, film: Union[in
 
     # Attached: the core's continuation from the object centred on the rest plane with its axes on
     # the world's (the flat film is then an equilibrium), rotated and moved to the pose.
-    film, report = C.Film.attached_by_continuation(wall, obj, spec.target_volume, sizing(cfg), solver_options(cfg),
+    if options is None:
+        options = solver_options(cfg)
+    film, report = C.Film.attached_by_continuation(wall, obj, spec.target_volume, sizing(cfg), options,
                                                    rest_height=plane, contact_angle=cfg.contact_angle)
     if report.status in (C.SolveStatus.branch_ended, C.SolveStatus.loop_collapsed):
         reached = film.object.centre

@@ -150,8 +150,9 @@ class FilmTracker:
         self._C = native()
 
     def solver_options(self, warm: bool = False):
-        """The solver options of a step: those of the config (the core's warm path,
-        Film.equilibrate_at, carries its own predictor and fallback ladder).
+        """The solver options of a step, and of the continuation that attaches the film: those of
+        the config (the core's warm path, Film.equilibrate_at, carries its own predictor and
+        fallback ladder). A subclass that changes them changes both.
 
         Parameters
         ----------
@@ -221,7 +222,8 @@ class FilmTracker:
             raise ValueError(f"state must be a FilmState, got {state!r}")
         obj = equilibria.make_object(self.cfg, centre, R)
         if state is FilmState.ATTACHED:
-            self.film, _ = equilibria.build_film(self.cfg, obj, attached=True, film=self.spec)
+            self.film, _ = equilibria.build_film(self.cfg, obj, attached=True, film=self.spec,
+                                                 options=self.solver_options())
         else:
             self.film = self._free_film(obj, below=state is FilmState.BELOW)
         self.state = state
@@ -323,7 +325,8 @@ class FilmTracker:
             else:
                 self.film.set_object_pose(np.asarray(centre, float), np.asarray(R, float))
             if self.attach_due(obj):
-                film, cont = equilibria.build_film(cfg, obj, attached=True, film=self.spec)
+                film, cont = equilibria.build_film(cfg, obj, attached=True, film=self.spec,
+                                                   options=self.solver_options())
                 iterations += cont.iterations
                 if cont.status != C.SolveStatus.converged:
                     # The continuation stopped short of the pose (its budget): no attached film at

@@ -18,9 +18,18 @@ the attachment and the detachment of that pose's own descent. Each pose is solve
   (median 2.6e-3 over the set). docs/validation.md section 4 gives the set's errors and the old
   solver's failures on it.
 
+One height of every descent (the k-th descent's height k mod 4) is solved from scratch a second
+time, on the mesh that takes the corrected forces to 0.1 % (docs/validation.md section 3.9:
+grading 0.2, edge_far 0.5, curvature_angle 0.15), with the same checks. The continuation follows
+its path on the mesh without the curvature's refinement and refines at the pose; when it followed
+the path on the refined mesh, 10 of these 50 poses (38 of the 200) ended "no attached state"
+short of the pose.
+
 Ten chunks of five orientations each (one of each lam), so that pytest-xdist spreads the work
-(15-20 s of CPU per chunk: half the descents, half the from-scratch solves).
+(20-25 s of CPU per chunk: half the descents, half the from-scratch solves).
 """
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -32,22 +41,32 @@ import stress_set
 CHUNKS = 10
 
 
+REFINED_MESH = dict(grading=0.2, edge_far=0.5, curvature_angle=0.15)
+
+
+def check_from_scratch(cfg, pose, where):
+    obj = equilibria.make_object(cfg, pose.centre, pose.R)
+    film, cont = equilibria.build_film(cfg, obj, attached=True)
+    report = equilibria.solve(cfg, film)
+    assert cont.converged and report.converged, f"{where}: {report.reason}"
+    assert report.residual < cfg.grad_tol, where
+    film.validate(1e-12)
+    assert film.quality().min_angle_deg > 15.0, where
+    assert not film.self_intersects(), where
+    vw = equilibria.film_virtual_work(cfg, film)
+    scale = np.linalg.norm(np.concatenate([vw.force, vw.torque / cfg.r_s]))
+    assert np.linalg.norm(vw.force_difference) <= 0.01 * scale, where
+    assert np.linalg.norm(vw.torque_difference) / cfg.r_s <= 0.01 * scale, where
+
+
 @pytest.mark.parametrize("chunk", range(CHUNKS))
 def test_every_pose_of_the_stress_set_converges_from_scratch(chunk):
     per_chunk = stress_set.DESCENTS // CHUNKS
     for k in range(chunk * per_chunk, (chunk + 1) * per_chunk):
-        for pose in stress_set.poses_of_descent(k):
-            cfg = pose.config()
+        poses = stress_set.poses_of_descent(k)
+        for pose in poses:
             where = f"descent {k}: lam {pose.lam}, centre {np.round(pose.centre, 4).tolist()}"
-            obj = equilibria.make_object(cfg, pose.centre, pose.R)
-            film, cont = equilibria.build_film(cfg, obj, attached=True)
-            report = equilibria.solve(cfg, film)
-            assert cont.converged and report.converged, f"{where}: {report.reason}"
-            assert report.residual < cfg.grad_tol, where
-            film.validate(1e-12)
-            assert film.quality().min_angle_deg > 15.0, where
-            assert not film.self_intersects(), where
-            vw = equilibria.film_virtual_work(cfg, film)
-            scale = np.linalg.norm(np.concatenate([vw.force, vw.torque / cfg.r_s]))
-            assert np.linalg.norm(vw.force_difference) <= 0.01 * scale, where
-            assert np.linalg.norm(vw.torque_difference) / cfg.r_s <= 0.01 * scale, where
+            check_from_scratch(pose.config(), pose, where)
+        pose = poses[k % stress_set.HEIGHTS]
+        where = f"descent {k}, refined mesh: lam {pose.lam}, centre {np.round(pose.centre, 4).tolist()}"
+        check_from_scratch(dataclasses.replace(pose.config(), **REFINED_MESH), pose, where)

@@ -294,7 +294,13 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
   int levels = 0;
   if (opt.upkeep)
     while (sizing.edge_near * std::ldexp(1.0, levels + 1) <= co.coarse_edge * (1.0 + 1e-9)) ++levels;
-  Film f = make_attached_film(wall, start, mid, target_volume, coarser(sizing, levels));
+  // The path is followed without the curvature's refinement, which is added at the pose: along
+  // the path the contact line sweeps over the object's rounded edges and corners, where the
+  // refinement would remesh the film next to it at every step (and the continuation took the
+  // remeshing's failures for the branch's end).  With the upkeep off the mesh is the caller's.
+  Sizing path_sizing = sizing;
+  if (opt.upkeep) path_sizing.curvature_angle = 0.0;
+  Film f = make_attached_film(wall, start, mid, target_volume, coarser(path_sizing, levels));
   // The Delaunay mesher refines the hole's edges below the target and its triangles are only as
   // good as its angle bound: upkeep passes (collapses, flips, averaging) until the connectivity
   // settles make them as regular as the warm path keeps them.  The averaging's boundary sliding
@@ -333,20 +339,36 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
   SolveStatus st = continue_contact_angle(f, contact_angle, o, co, rep);
   if (st == SolveStatus::Converged) st = continue_to_pose(f, c_start, object.rotation(), o, co, rep);
   if (st == SolveStatus::Converged) st = continue_to_pose(f, object.centre(), object.rotation(), o, co, rep);
-  for (int level = levels - 1; level >= 0; --level) {
-    if (st != SolveStatus::Converged && st != SolveStatus::BranchEnded) break;
-    refine_to(f, coarser(sizing, level), o, rep);
+  // Each level (and then the curvature's refinement) solves at the pose on its mesh.  Where the
+  // coarser branch ended short of the pose (its fold is a little off the finer mesh's), the finer
+  // mesh goes on from there.
+  const auto settle_at_pose = [&]() {
     detail::SolveWorkspace ws;
     SolveReport step;
     const SolveStatus at = detail::run_sweeps(f, o, ws, step);
     add_work(rep, step);
-    if (at != SolveStatus::Converged) {
-      st = at;
-      break;
+    if (at != SolveStatus::Converged) return at;
+    if (st == SolveStatus::BranchEnded) return continue_to_pose(f, object.centre(), object.rotation(), o, co, rep);
+    return st;
+  };
+  for (int level = levels - 1; level >= 0; --level) {
+    if (st != SolveStatus::Converged && st != SolveStatus::BranchEnded) break;
+    refine_to(f, coarser(path_sizing, level), o, rep);
+    st = settle_at_pose();
+  }
+  if (path_sizing.curvature_angle != sizing.curvature_angle &&
+      (st == SolveStatus::Converged || st == SolveStatus::BranchEnded)) {
+    // The mesh asks for upkeep only well beyond the curvature's targets (UpkeepPolicy::
+    // curvature_slack): the refinement is made here, by upkeep passes until the connectivity
+    // settles, as for the start.
+    f.set_sizing(sizing);
+    for (int pass = 0; pass < 4; ++pass) {
+      ++rep.upkeeps;
+      if (!upkeep(f, opt.upkeep_options).topology_changed()) break;
     }
-    // Where the coarse branch ended short of the pose (its fold is a little off the fine mesh's),
-    // the finer mesh goes on from there.
-    if (st == SolveStatus::BranchEnded) st = continue_to_pose(f, object.centre(), object.rotation(), o, co, rep);
+    detail::even_out_loop(f, f.object_loop());
+    detail::even_out_loop(f, f.wall_loop());
+    st = settle_at_pose();
   }
   detail::finish_report(f, st, rep, t0);
   return f;

@@ -98,6 +98,40 @@ def test_excess_is_the_lagrangian_error_of_the_inscribed_sphere():
     assert abs(ratios[0] - 1) / abs(ratios[1] - 1) > 3.5 and abs(ratios[1] - 1) / abs(ratios[2] - 1) > 3.5
 
 
+def test_an_ill_conditioned_fit_is_faded_out_not_amplified():
+    """A face and the three vertices opposite its edges, from the curvature-refined film of a
+    tilted cube's rounded edge (coordinates rounded to 1e-5), where the quadratic through the six
+    points is nearly undetermined: rho = |det A| / (product of A's row sums) = 7e-4, against a
+    median of 0.15 over equilibrated films. The fit amplifies the heights' departure from a
+    quadratic as 1/rho: unfaded, the face's excess per unit area is 8.9, 2.6e4 times its film's
+    median (3.4e-4), and that one face made the film's force correction 6 times the force. The
+    kernel fades such a term out (weight (rho/0.02)^8 / (1 + (rho/0.02)^8)). Moving one opposite
+    vertex by up to 0.006 (0.2 of the face's edges) each way through the configuration (121
+    points), the unfaded term peaks at 305 per unit area; the faded one stays below 1e-2 (measured
+    6.7e-3: the fade lets through what a fit at rho ~ 0.02 still amplifies, ~20 times the median),
+    is below 1e-9 of the unfaded one at the pose itself, and C++ equals the twin to 1e-12
+    relative (2.3e-13 measured)."""
+    P = np.array([[0.0064, 0.01947, -0.003], [-0.0197, 0.00591, -0.00973], [0.0133, -0.02538, 0.01273],
+                  [-0.06015, -0.01775, -0.01679], [0.03844, 0.04003, 0.00475], [-0.01787, 0.04964, -0.02286]])
+    F = np.array([(0, 1, 2), (2, 1, 3), (0, 2, 4), (1, 0, 5)], dtype=np.int32)
+    opp = C.face_opposite_vertices(F, len(P))
+    assert np.array_equal(opp[0], [3, 4, 5]) and (opp[1:] < 0).any(axis=1).all()
+    area = 0.5 * np.linalg.norm(np.cross(P[1] - P[0], P[2] - P[0]))
+    _, faded = C.interpolation_excess(P, F, opp)
+    _, unfaded = ie.interpolation_excess(P, F, opp, fade=0.0)
+    assert unfaded[0] / area > 1.0 and faded[0] <= 1e-9 * unfaded[0]
+    peak_faded = peak_unfaded = 0.0
+    for s in np.linspace(-0.006, 0.006, 121):
+        Q = P.copy()
+        Q[3] += s * np.array([1.0, 1.0, 0.0])
+        _, per = C.interpolation_excess(Q, F, opp)
+        _, twin = ie.interpolation_excess(Q, F, opp)
+        assert abs(per[0] - twin[0]) <= 1e-12 * abs(twin[0])
+        peak_faded = max(peak_faded, per[0] / area)
+        peak_unfaded = max(peak_unfaded, ie.interpolation_excess(Q, F, opp, fade=0.0)[1][0] / area)
+    assert peak_unfaded > 100.0 and peak_faded < 1e-2
+
+
 def test_opposite_vertices_rejects_bad_indices():
     with pytest.raises(RuntimeError, match="out of range"):
         C.face_opposite_vertices(np.array([[0, 1, 5]], dtype=np.int32), 3)
@@ -218,9 +252,11 @@ def test_corrected_force_on_a_rounded_edge_needs_the_curvature_sizing(z0):
     loop, overshoots. Refining where the film turns (curvature_angle 0.15) with a faster grading
     (0.2) and a coarser far field (0.5) puts the corrected F_z within 3e-4 of the corrected film
     at edge 0.04 (8.6k faces, itself within ~1.2e-4 of the same from a warm descent), with no more
-    faces than the default mesh (measured 1.1e-4 / 0.9e-4 at 1986 / 1738 faces, where the default
-    mesh's corrected force errs by 1.1e-3 / 1.4e-3 at 2187 / 2203 faces, and the faster grading
-    and coarser far field without the curvature sizing by 1.2e-3 / 1.8e-3)."""
+    faces than the default mesh (measured -2.7e-4 / -1.3e-4 at 1633 / 1600 faces, where the
+    default mesh's corrected force errs by -1.1e-3 / -1.4e-3 at 2187 / 2203 faces, and the faster
+    grading and coarser far field without the curvature sizing by -1.2e-3 / -1.8e-3). From
+    scratch the continuation reaches the pose on the mesh without the curvature sizing and one
+    upkeep refines it there, as a warm pose's would."""
     ref = sqfilm.equilibrium(sqfilm.Config(lam=10, edge=0.04, correction=True), centre=[0, 0, z0], attached=True)
     F0 = (ref.Fn + ref.Fp)[2]
     default = sqfilm.equilibrium(sqfilm.Config(lam=10, correction=True), centre=[0, 0, z0], attached=True)

@@ -359,13 +359,10 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
   if (path_sizing.curvature_angle != sizing.curvature_angle &&
       (st == SolveStatus::Converged || st == SolveStatus::BranchEnded)) {
     // The mesh asks for upkeep only well beyond the curvature's targets (UpkeepPolicy::
-    // curvature_slack): the refinement is made here, by upkeep passes until the connectivity
-    // settles, as for the start.
+    // curvature_slack): one upkeep makes the refinement here, as the upkeep of a warm pose would.
     f.set_sizing(sizing);
-    for (int pass = 0; pass < 4; ++pass) {
-      ++rep.upkeeps;
-      if (!upkeep(f, opt.upkeep_options).topology_changed()) break;
-    }
+    ++rep.upkeeps;
+    upkeep(f, opt.upkeep_options);
     detail::even_out_loop(f, f.object_loop());
     detail::even_out_loop(f, f.wall_loop());
     st = settle_at_pose();

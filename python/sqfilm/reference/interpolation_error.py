@@ -72,10 +72,12 @@ def _grad_integral(P2, beta):
     return 0.125 * beta @ G @ beta
 
 
-def interpolation_excess(X, F, opposite=None, det_tol=1e-6):
+def interpolation_excess(X, F, opposite=None, det_tol=1e-6, fade=0.02):
     """(total, per_face): per face ``1/2 int_T |grad q_T|^2``, zero for faces with a boundary edge
-    and for faces whose 3 x 3 fit is ill-conditioned (``|det| < det_tol`` times the product of the
-    row sums of ``|A|``, the C++ rule).
+    and for faces whose 3 x 3 fit is singular (rho = ``|det A|`` over the product of the row sums of
+    ``|A|`` at most ``det_tol``), times ``rho^8 / (rho^8 + fade^8)`` (the C++ rule: an opposite
+    vertex near the line of an edge of T leaves the fit ill-conditioned and its term, which grows
+    as 1/rho^2, is faded out).
 
     Parameters
     ----------
@@ -86,7 +88,9 @@ def interpolation_excess(X, F, opposite=None, det_tol=1e-6):
     opposite : array_like, shape (m, 3), optional
         :func:`face_opposite_vertices` of F (computed when not given).
     det_tol : float, optional
-        The conditioning threshold of the fit.
+        The conditioning below which a face's term is zero.
+    fade : float, optional
+        The conditioning at which a face's term is halved.
 
     Returns
     -------
@@ -114,9 +118,11 @@ def interpolation_excess(X, F, opposite=None, det_tol=1e-6):
             for m, (i, j) in enumerate(PAIRS):
                 A[r, m] = -0.5 * lam[i] * lam[j]
             h[r] = d @ n
-        if not abs(np.linalg.det(A)) > det_tol * np.prod(np.abs(A).sum(axis=1)):
+        rho = abs(np.linalg.det(A)) / np.prod(np.abs(A).sum(axis=1))
+        if not rho > det_tol:
             continue
-        out[k] = _grad_integral(P2, np.linalg.solve(A, h))
+        r8 = (rho / fade) ** 8 if fade > 0 else np.inf
+        out[k] = _grad_integral(P2, np.linalg.solve(A, h)) * (1.0 if np.isinf(r8) else r8 / (r8 + 1.0))
     return out.sum(), out
 
 

@@ -105,12 +105,13 @@ def test_an_ill_conditioned_fit_is_faded_out_not_amplified():
     median of 0.15 over equilibrated films. The fit amplifies the heights' departure from a
     quadratic as 1/rho: unfaded, the face's excess per unit area is 8.9, 2.6e4 times its film's
     median (3.4e-4), and that one face made the film's force correction 6 times the force. The
-    kernel fades such a term out (weight (rho/0.02)^8 / (1 + (rho/0.02)^8)). Moving one opposite
-    vertex by up to 0.006 (0.2 of the face's edges) each way through the configuration (121
-    points), the unfaded term peaks at 305 per unit area; the faded one stays below 1e-2 (measured
-    6.7e-3: the fade lets through what a fit at rho ~ 0.02 still amplifies, ~20 times the median),
-    is below 1e-9 of the unfaded one at the pose itself, and C++ equals the twin to 1e-12
-    relative (2.3e-13 measured)."""
+    kernel fades such a term out (weight 1 / (1 + (0.02/rho)^8)). Moving one opposite vertex by up
+    to 0.0085 (0.17-0.28 of the face's edges) each way through the configuration (121 points),
+    the unfaded term peaks at 305 per unit area; the faded one stays below 1e-2 (measured 6.7e-3:
+    the fade lets through what a fit at rho ~ 0.02 still amplifies, ~20 times the median), is
+    below 1e-9 of the unfaded one at the pose itself, changes between neighbouring points by at
+    most a fifth of its peak (smooth: a cut would jump by the whole term), and C++ equals the twin
+    to 1e-12 relative (2.3e-13 measured)."""
     P = np.array([[0.0064, 0.01947, -0.003], [-0.0197, 0.00591, -0.00973], [0.0133, -0.02538, 0.01273],
                   [-0.06015, -0.01775, -0.01679], [0.03844, 0.04003, 0.00475], [-0.01787, 0.04964, -0.02286]])
     F = np.array([(0, 1, 2), (2, 1, 3), (0, 2, 4), (1, 0, 5)], dtype=np.int32)
@@ -121,6 +122,7 @@ def test_an_ill_conditioned_fit_is_faded_out_not_amplified():
     _, unfaded = ie.interpolation_excess(P, F, opp, fade=0.0)
     assert unfaded[0] / area > 1.0 and faded[0] <= 1e-9 * unfaded[0]
     peak_faded = peak_unfaded = 0.0
+    faded_along = []
     for s in np.linspace(-0.006, 0.006, 121):
         Q = P.copy()
         Q[3] += s * np.array([1.0, 1.0, 0.0])
@@ -128,8 +130,10 @@ def test_an_ill_conditioned_fit_is_faded_out_not_amplified():
         _, twin = ie.interpolation_excess(Q, F, opp)
         assert abs(per[0] - twin[0]) <= 1e-12 * abs(twin[0])
         peak_faded = max(peak_faded, per[0] / area)
+        faded_along.append(per[0] / area)
         peak_unfaded = max(peak_unfaded, ie.interpolation_excess(Q, F, opp, fade=0.0)[1][0] / area)
     assert peak_unfaded > 100.0 and peak_faded < 1e-2
+    assert np.abs(np.diff(faded_along)).max() <= 0.2 * peak_faded
 
 
 def test_opposite_vertices_rejects_bad_indices():

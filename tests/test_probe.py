@@ -413,8 +413,8 @@ def test_a_remeshed_film_does_not_ask_again_for_its_curvature_targets_at_once():
     it asks at elsewhere (UpkeepPolicy.curvature_slack): the curvature estimate (the turn between
     neighbouring faces over their spacing, the largest over a vertex's edges) moves by 10-20 % as
     the solve after an upkeep settles the new triangles, and asked at the split length of it a
-    remeshed film asked again at once, for another edge, up to four times in one pose. On the
-    refined mesh's descent (297 attached poses) that took 2.12 Newton iterations per attached pose
+    remeshed film asks again at once, for another edge, up to four times in one pose. On the
+    refined mesh's descent (297 attached poses) that costs 2.12 Newton iterations per attached pose
     against 1.75 with the slack; bound: at most 0.9 times (0.82 measured). The two descents'
     films are the same until the first such request and differ after it only by where they were
     remeshed: F_z within 4.4e-4 of max |F_z| (measured), bound 1e-3, half the plain film's

@@ -21,9 +21,9 @@ the attachment and the detachment of that pose's own descent. Each pose is solve
 One height of every descent (the k-th descent's height k mod 4) is solved from scratch a second
 time, on the mesh that takes the corrected forces to 0.1 % (docs/validation.md section 3.9:
 grading 0.2, edge_far 0.5, curvature_angle 0.15), with the same checks. The continuation follows
-its path on the mesh without the curvature's refinement and refines at the pose; when it followed
-the path on the refined mesh, 10 of these 50 poses (38 of the 200) ended "no attached state"
-short of the pose.
+its path on the mesh without the curvature's refinement and refines at the pose; following the
+whole path on the refined mesh instead leaves 10 of these 50 poses (38 of the 200) with "no
+attached state" short of the pose (docs/validation.md section 4).
 
 Ten chunks of five orientations each (one of each lam), so that pytest-xdist spreads the work
 (20-25 s of CPU per chunk: half the descents, half the from-scratch solves).

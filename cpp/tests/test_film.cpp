@@ -2,6 +2,7 @@
 // topology edit, boundary vertices on their surfaces after the upkeep, copies independent.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <limits>
 #include <random>
 
@@ -350,12 +351,15 @@ TEST_CASE("the solver refuses a curvature slack below 1 or not finite", "[solver
   Sizing sizing{0.16, 0.4, 0.3};
   sizing.curvature_angle = 0.15;
   const Film f0 = make_attached_film(wall, obj, 5.0, fixtures::target_volume(obj), sizing);
-  for (double bad : {0.99, 0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
-    Film f = f0;
-    SolverOptions o;
-    o.upkeep_policy.curvature_slack = bad;
-    CHECK_THROWS_AS(equilibrate(f, o), Error);
-  }
+  for (double bad : {0.99, 0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()})
+    for (bool upkeep : {true, false}) {
+      Film f = f0;
+      SolverOptions o;
+      o.upkeep = upkeep;
+      o.upkeep_policy.curvature_slack = bad;
+      CHECK_THROWS_AS(equilibrate(f, o), Error);
+      CHECK_THROWS_AS(equilibrate_at(f, obj.centre(), obj.rotation(), o), Error);
+    }
   Film f = f0;
   SolverOptions o;
   o.upkeep_policy.curvature_slack = 1.0;

@@ -40,16 +40,15 @@ namespace {
 constexpr int kPair[3][2] = {{1, 2}, {2, 0}, {0, 1}};
 
 // The fit's conditioning rho = |det A| / (product of A's row sums of |a|), at which a face's term
-// is faded out by the weight rho^8 / (rho^8 + kFitFade^8).  Where the three opposite vertices lie
+// is faded out by the weight 1 / (1 + (kFitFade / rho)^8).  Where the three opposite vertices lie
 // so that the quadratic through the six points is nearly undetermined, the heights' departure
 // from a quadratic is amplified: the term grows as 1/rho^2.  One such face (rho 7e-4, on the
-// curvature-refined film of a tilted cube's rounded edge) made the film's excess 40 times its sum
-// over the other 2000 faces, and its derivative along the pose a force correction 6 times the
-// force.  Over the equilibrated films of four descents (92k faces) rho is 0.153 at the median and
-// above 0.047 for all but 1e-4 of them, where the weight is 1 - 4e-7 and 1 - 1e-3: a well
-// determined fit keeps its term (an exact quadratic's to 1e-3).  A cut instead of the fade would
-// make the excess jump where a face crosses it, which the correction's difference quotients would
-// divide by their step.
+// curvature-refined film of a tilted cube's rounded edge) makes the film's excess 40 times its
+// sum over the other 2000 faces, and its derivative along the pose a force correction 6 times
+// the force.  Over the equilibrated films of four descents (92k faces) rho is 0.153 at the median
+// and above 0.047 for all but 1e-4 of them, where the weight is 1 - 9e-8 and 1 - 1e-3: a well
+// determined fit keeps its term.  A cut instead of the fade would make the excess jump where a
+// face crosses it, which the correction's difference quotients would divide by their step.
 constexpr double kFitFade = 0.02;
 
 }  // namespace
@@ -86,8 +85,8 @@ double interpolation_excess(const RowMatX3d& X, const RowMatX3i& F, const RowMat
     const double det = A[0][0] * c00 + A[0][1] * c01 + A[0][2] * c02;
     double scale = 1.0;
     for (int r = 0; r < 3; ++r) scale *= std::abs(A[r][0]) + std::abs(A[r][1]) + std::abs(A[r][2]);
+    if (!(std::abs(det) > 1e-6 * scale)) continue;
     const double rho = std::abs(det) / scale;
-    if (!(rho > 1e-6)) continue;
     const double c10 = A[0][2] * A[2][1] - A[0][1] * A[2][2];
     const double c11 = A[0][0] * A[2][2] - A[0][2] * A[2][0];
     const double c12 = A[0][1] * A[2][0] - A[0][0] * A[2][1];
@@ -112,8 +111,8 @@ double interpolation_excess(const RowMatX3d& X, const RowMatX3i& F, const RowMat
         sum += beta[p] * beta[q] *
                (I(i, u) * gg[j][w] + I(i, w) * gg[j][u] + I(j, u) * gg[i][w] + I(j, w) * gg[i][u]);
       }
-    const double r8 = std::pow(rho / kFitFade, 8);
-    const double t = 0.125 * sum * area / 12.0 * (r8 / (r8 + 1.0));
+    const double q = kFitFade / rho, q2 = q * q, q4 = q2 * q2;
+    const double t = 0.125 * sum * area / 12.0 / (1.0 + q4 * q4);
     total += t;
     if (per_face) (*per_face)[k] = t;
   }

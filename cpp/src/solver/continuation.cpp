@@ -296,10 +296,12 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
     while (sizing.edge_near * std::ldexp(1.0, levels + 1) <= co.coarse_edge * (1.0 + 1e-9)) ++levels;
   // The path is followed without the curvature's refinement, which is added at the pose: along
   // the path the contact line sweeps over the object's rounded edges and corners, where the
-  // refinement would remesh the film next to it at every step (and the continuation took the
-  // remeshing's failures for the branch's end).  With the upkeep off the mesh is the caller's.
+  // refinement would remesh the film next to it at every step (and the continuation would take
+  // the remeshing's failures for the branch's end).  With the upkeep off the mesh is the caller's.
+  validate(opt.upkeep_policy);
+  const bool refine_at_pose = opt.upkeep && sizing.curvature_angle > 0.0;
   Sizing path_sizing = sizing;
-  if (opt.upkeep) path_sizing.curvature_angle = 0.0;
+  if (refine_at_pose) path_sizing.curvature_angle = 0.0;
   Film f = make_attached_film(wall, start, mid, target_volume, coarser(path_sizing, levels));
   // The Delaunay mesher refines the hole's edges below the target and its triangles are only as
   // good as its angle bound: upkeep passes (collapses, flips, averaging) until the connectivity
@@ -332,6 +334,7 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
     const SolveStatus st = detail::run_sweeps(f, o, ws, settle);
     add_work(rep, settle);
     if (st != SolveStatus::Converged) {
+      f.set_sizing(sizing);  // a later solve of the returned film works to the caller's sizing
       detail::finish_report(f, st, rep, t0);
       return f;
     }
@@ -356,10 +359,11 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
     refine_to(f, coarser(path_sizing, level), o, rep);
     st = settle_at_pose();
   }
-  if (path_sizing.curvature_angle != sizing.curvature_angle &&
-      (st == SolveStatus::Converged || st == SolveStatus::BranchEnded)) {
+  if (refine_at_pose && (st == SolveStatus::Converged || st == SolveStatus::BranchEnded)) {
     // The mesh asks for upkeep only well beyond the curvature's targets (UpkeepPolicy::
-    // curvature_slack): one upkeep makes the refinement here, as the upkeep of a warm pose would.
+    // curvature_slack): one upkeep starts the refinement here, as a warm pose's would (it splits
+    // an edge once; the solve's upkeeps after convergence split what is still too long).  A
+    // branch that ended short of the pose on the path's mesh goes on from there on this one.
     f.set_sizing(sizing);
     ++rep.upkeeps;
     upkeep(f, opt.upkeep_options);
@@ -367,6 +371,7 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
     detail::even_out_loop(f, f.wall_loop());
     st = settle_at_pose();
   }
+  f.set_sizing(sizing);  // also where a level failed: a later solve works to the caller's sizing
   detail::finish_report(f, st, rep, t0);
   return f;
 }

@@ -144,8 +144,6 @@ bool mesh_asks_for_upkeep(const Film& f, const SolverOptions& o) {
   const RowMatX3d& X = f.X();
   const UpkeepOptions& u = o.upkeep_options;
   const double slack = o.upkeep_policy.curvature_slack;
-  if (!(slack >= 1.0 && std::isfinite(slack)))
-    throw Error("UpkeepPolicy.curvature_slack must be finite and >= 1, got " + std::to_string(slack));
   const double hi = u.split ? kUpkeepAskSlack * u.split_ratio : 1e300;
   const std::vector<double> curv = curvature_sizes(f);
   const int n = f.n_vertices();
@@ -459,7 +457,13 @@ Eigen::SparseMatrix<double> newton_hessian_sparse(const Film& film, double mu) {
 
 Eigen::MatrixXd newton_hessian(const Film& film, double mu) { return Eigen::MatrixXd(newton_hessian_sparse(film, mu)); }
 
+void validate(const UpkeepPolicy& p) {
+  if (!(p.curvature_slack >= 1.0 && std::isfinite(p.curvature_slack)))
+    throw Error("UpkeepPolicy.curvature_slack must be finite and >= 1, got " + std::to_string(p.curvature_slack));
+}
+
 SolveReport equilibrate(Film& f, const SolverOptions& o) {
+  validate(o.upkeep_policy);
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
   // The cone-volume reference a film brings from earlier evaluations must not enter the solve
@@ -484,6 +488,7 @@ SolveReport equilibrate(Film& f, const SolverOptions& o) {
 }
 
 SolveReport equilibrate_at(Film& f, const Vec3& centre, const Mat3& R, const SolverOptions& o) {
+  validate(o.upkeep_policy);
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
   rep.strategy = Strategy::Warm;

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Optional, Sequence, Union
+from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 
@@ -240,7 +240,7 @@ def pierces(cfg: Config, obj, margin: float = 0.0, film: Union[int, FilmSpec, No
 
 
 def build_film(cfg: Config, obj, attached: Optional[bool] = None, film: Union[int, FilmSpec, None] = None,
-               options=None):
+               options: Optional[Any] = None):
     """An initial film for the pose of ``obj``.
 
     ``film``: which film of the tube (:func:`film_spec`). ``attached=None``: attached iff the

@@ -75,7 +75,7 @@ def _grad_integral(P2, beta):
 def interpolation_excess(X, F, opposite=None, det_tol=1e-6, fade=0.02):
     """(total, per_face): per face ``1/2 int_T |grad q_T|^2``, zero for faces with a boundary edge
     and for faces whose 3 x 3 fit is singular (rho = ``|det A|`` over the product of the row sums of
-    ``|A|`` at most ``det_tol``), times ``rho^8 / (rho^8 + fade^8)`` (the C++ rule: an opposite
+    ``|A|`` at most ``det_tol``), times ``1 / (1 + (fade / rho)^8)`` (the C++ rule: an opposite
     vertex near the line of an edge of T leaves the fit ill-conditioned and its term, which grows
     as 1/rho^2, is faded out).
 
@@ -90,7 +90,7 @@ def interpolation_excess(X, F, opposite=None, det_tol=1e-6, fade=0.02):
     det_tol : float, optional
         The conditioning below which a face's term is zero.
     fade : float, optional
-        The conditioning at which a face's term is halved.
+        The conditioning at which a face's term is halved (0: no fade).
 
     Returns
     -------
@@ -99,6 +99,8 @@ def interpolation_excess(X, F, opposite=None, det_tol=1e-6, fade=0.02):
     per_face : ndarray, shape (m,)
         Its terms.
     """
+    if not (np.isfinite(fade) and fade >= 0):
+        raise ValueError(f"fade must be finite and >= 0, got {fade}")
     X = np.asarray(X, dtype=float)
     F = np.asarray(F)
     opp = face_opposite_vertices(F) if opposite is None else np.asarray(opposite)
@@ -118,11 +120,10 @@ def interpolation_excess(X, F, opposite=None, det_tol=1e-6, fade=0.02):
             for m, (i, j) in enumerate(PAIRS):
                 A[r, m] = -0.5 * lam[i] * lam[j]
             h[r] = d @ n
-        rho = abs(np.linalg.det(A)) / np.prod(np.abs(A).sum(axis=1))
-        if not rho > det_tol:
+        det, scale = abs(np.linalg.det(A)), np.prod(np.abs(A).sum(axis=1))
+        if not det > det_tol * scale:
             continue
-        r8 = (rho / fade) ** 8 if fade > 0 else np.inf
-        out[k] = _grad_integral(P2, np.linalg.solve(A, h)) * (1.0 if np.isinf(r8) else r8 / (r8 + 1.0))
+        out[k] = _grad_integral(P2, np.linalg.solve(A, h)) / (1.0 + (fade * scale / det) ** 8)
     return out.sum(), out
 
 

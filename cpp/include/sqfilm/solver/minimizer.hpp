@@ -32,8 +32,8 @@ enum class SolveStatus { Converged = 0, MaxIterations = 1, LoopCollapsed = 2, St
 enum class Strategy { Direct = 0, Warm = 1, Substeps = 2, DescentFlow = 3, FixedMesh = 4 };
 
 // When the mesh asks for upkeep between two sweeps: an edge longer than 1.1 split_ratio times its
-// target (UpkeepOptions), an interior edge between two boundary vertices, or a triangle angle
-// below min_angle_deg.
+// target (UpkeepOptions; curvature_slack times that where the curvature sets the target), an
+// interior edge between two boundary vertices, or a triangle angle below min_angle_deg.
 struct UpkeepPolicy {
   double min_angle_deg = 20.0;  // UpkeepOptions::needle_angle_deg is the same by default
   // A converged film whose mesh asks for upkeep is remeshed and solved again.  Off, it is
@@ -57,6 +57,10 @@ struct UpkeepPolicy {
   // curvature's targets.  At least 1.
   double curvature_slack = 1.3;
 };
+
+// Throws Error naming the field and its range unless the policy is one the solver can follow.
+void validate(const UpkeepPolicy& p);
+
 
 // The ladder equilibrate_at climbs when the warm solve of a pose fails.
 struct FallbackOptions {

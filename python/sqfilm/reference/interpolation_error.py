@@ -75,9 +75,8 @@ def _grad_integral(P2, beta):
 def interpolation_excess(X, F, opposite=None, det_tol=1e-6, fade=0.02):
     """(total, per_face): per face ``1/2 int_T |grad q_T|^2``, zero for faces with a boundary edge
     and for faces whose 3 x 3 fit is singular (rho = ``|det A|`` over the product of the row sums of
-    ``|A|`` at most ``det_tol``), times ``1 / (1 + (fade / rho)^8)`` (the C++ rule: an opposite
-    vertex near the line of an edge of T leaves the fit ill-conditioned and its term, which grows
-    as 1/rho^2, is faded out).
+    ``|A|`` at most ``det_tol``), times ``1 / (1 + (fade / rho)^8)`` (the C++ rule: where the six
+    points leave the quadratic nearly undetermined, the term grows as 1/rho^2 and is faded out).
 
     Parameters
     ----------

@@ -10,8 +10,8 @@
 // across its edges: q_T = -1/2 sum_k beta_k lambda_i lambda_j (lambda the barycentric
 // coordinates, beta_k = e_k^T K e_k the second difference along edge k), whose three betas
 // match the heights of the opposite vertices above T's plane.  Faces with a boundary edge (no
-// opposite vertex) contribute nothing, and a face whose fit is ill-conditioned (an opposite vertex
-// near the line of one of T's edges) has its term faded out smoothly as the fit degenerates.
+// opposite vertex) contribute nothing, and a face whose fit is ill-conditioned (its six points
+// leave the quadratic nearly undetermined) has its term faded out smoothly as the fit degenerates.
 #pragma once
 #include "sqfilm/types.hpp"
 

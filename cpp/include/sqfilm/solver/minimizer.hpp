@@ -61,7 +61,6 @@ struct UpkeepPolicy {
 // Throws Error naming the field and its range unless the policy is one the solver can follow.
 void validate(const UpkeepPolicy& p);
 
-
 // The ladder equilibrate_at climbs when the warm solve of a pose fails.
 struct FallbackOptions {
   // Sub-steps: continue from the previous pose to the new one with step control.

@@ -180,17 +180,24 @@ def test_probe_writes_the_run_layout(tmp_path):
     assert np.allclose(t["area"], [r["area"] for r in traj.rows])
 
 
-def _descent(cfg, second_order, z_from, z_to, dz=0.01):
-    """Attached warm poses of a prescribed descent: (area, dp, Fn, Fp, Newton iterations) each,
-    with or without the predictor's path term."""
+def _tracker(cfg, set_options):
+    """A FilmTracker whose solver options (its steps' and its attachment's) set_options changes in
+    place."""
 
     class Tracker(FilmTracker):
         def solver_options(self, **kw):
             o = super().solver_options(**kw)
-            o.predictor.second_order = second_order
+            set_options(o)
             return o
 
-    tracker, rows = Tracker(cfg), []
+    return Tracker(cfg)
+
+
+def _descent(cfg, second_order, z_from, z_to, dz=0.01):
+    """Attached warm poses of a prescribed descent: (area, dp, Fn, Fp, Newton iterations) each,
+    with or without the predictor's path term."""
+    tracker = _tracker(cfg, lambda o: setattr(o.predictor, "second_order", second_order))
+    rows = []
     for c, R in descent_poses(cfg, z_from, z_to, dz):
         r = tracker.step(c, R)
         if r.attached and r.event is None:
@@ -332,23 +339,16 @@ def test_a_tracker_subclass_options_reach_the_continuation_that_attaches_the_fil
     attaches."""
     cfg = sqfilm.Config(lam=10)
 
-    def first_contact(cap):
-        class Tracker(FilmTracker):
-            def solver_options(self, **kw):
-                o = super().solver_options(**kw)
-                if cap is not None:
-                    o.max_iterations = cap
-                return o
-
-        tracker = Tracker(cfg)
+    def first_contact(set_options):
+        tracker = _tracker(cfg, set_options)
         for c, R in descent_poses(cfg, 6.2, 5.0, 0.01):
             r = tracker.step(c, R)
             if r.event == "attach" or not r.converged:
                 return c[2], r, tracker.state
         raise AssertionError("the descent never reached the film")
 
-    z_default, r_default, _ = first_contact(None)
-    z_capped, r_capped, state = first_contact(3)
+    z_default, r_default, _ = first_contact(lambda o: None)
+    z_capped, r_capped, state = first_contact(lambda o: setattr(o, "max_iterations", 3))
     assert r_default.converged and r_default.event == "attach" and r_default.iterations > 3
     assert z_capped == z_default
     assert not r_capped.converged and r_capped.event is None and not r_capped.attached
@@ -365,14 +365,7 @@ def _refined_descent(set_options):
     solver options (its steps' and its attachment's) changed by set_options: Newton iterations
     per attached pose, the smallest angle after convergence, and F_z at each attached pose."""
     cfg = sqfilm.Config(lam=10, **REFINED_MESH)
-
-    class Tracker(FilmTracker):
-        def solver_options(self, **kw):
-            o = super().solver_options(**kw)
-            set_options(o)
-            return o
-
-    tracker, iterations, min_angle, Fz = Tracker(cfg), 0, 180.0, []
+    tracker, iterations, min_angle, Fz = _tracker(cfg, set_options), 0, 180.0, []
     for c, R in descent_poses(cfg, 6.2, 3.0, 0.01):
         r = tracker.step(c, R)
         assert r.converged, f"z0 = {c[2]:.3f}: {r.reason}"
@@ -396,10 +389,7 @@ def test_a_needle_on_the_contact_line_is_collapsed_not_asked_about_at_every_pose
     """
 
     def needle(angle):
-        def set_options(o):
-            o.upkeep_options.needle_angle_deg = angle
-
-        return set_options
+        return lambda o: setattr(o.upkeep_options, "needle_angle_deg", angle)
 
     assert native().UpkeepOptions().needle_angle_deg == 20.0
     it_on, angle_on, _ = _refined_descent(needle(20.0))
@@ -422,10 +412,7 @@ def test_a_remeshed_film_does_not_ask_again_for_its_curvature_targets_at_once():
     ~5 s."""
 
     def slack(value):
-        def set_options(o):
-            o.upkeep_policy.curvature_slack = value
-
-        return set_options
+        return lambda o: setattr(o.upkeep_policy, "curvature_slack", value)
 
     assert native().SolverOptions().upkeep_policy.curvature_slack == 1.3
     it_on, _, Fz_on = _refined_descent(slack(1.3))

@@ -237,21 +237,27 @@ Sizing coarser(const Sizing& s, int levels) {
   return c;
 }
 
+// The film remeshed to the sizing s by one upkeep with the options u, then its loops spaced
+// evenly again.
+void remesh_to(Film& f, const Sizing& s, const UpkeepOptions& u, SolveReport& rep) {
+  f.set_sizing(s);
+  ++rep.upkeeps;
+  upkeep(f, u);
+  detail::even_out_loop(f, f.object_loop());
+  detail::even_out_loop(f, f.wall_loop());
+}
+
 // One level finer: every edge split once (boundary midpoints on their surfaces), then flips and
 // averaging.  Splitting only the edges beyond the upkeep's threshold would leave the shorter
 // coarse edges whole: the refined film would be coarser than the mesher's at the same sizing (a
 // quarter fewer faces at edge 0.04), and a different mesh family at each level breaks the
 // convergence under refinement (the sphere's area at 0.08 / 0.04 / 0.02 then converges at order
-// 0.4 instead of 2.0).  Then the loops are spaced evenly again.
+// 0.4 instead of 2.0).
 void refine_to(Film& f, const Sizing& s, const SolverOptions& opt, SolveReport& rep) {
-  f.set_sizing(s);
-  ++rep.upkeeps;
   UpkeepOptions every_edge = opt.upkeep_options;
   every_edge.split_ratio = 0.0;
   every_edge.collapse = false;
-  upkeep(f, every_edge);
-  detail::even_out_loop(f, f.object_loop());
-  detail::even_out_loop(f, f.wall_loop());
+  remesh_to(f, s, every_edge, rep);
 }
 
 }  // namespace
@@ -364,11 +370,7 @@ Film attached_by_continuation(const Cylinder& wall, const SuperQuadric& object, 
     // curvature_slack): one upkeep starts the refinement here, as a warm pose's would (it splits
     // an edge once; the solve's upkeeps after convergence split what is still too long).  A
     // branch that ended short of the pose on the path's mesh goes on from there on this one.
-    f.set_sizing(sizing);
-    ++rep.upkeeps;
-    upkeep(f, opt.upkeep_options);
-    detail::even_out_loop(f, f.object_loop());
-    detail::even_out_loop(f, f.wall_loop());
+    remesh_to(f, sizing, opt.upkeep_options, rep);
     st = settle_at_pose();
   }
   f.set_sizing(sizing);  // also where a level failed: a later solve works to the caller's sizing

@@ -13,13 +13,20 @@ and with the mesh (docs/validation.md section 6), so closer to it "an attached s
 not a property of the pose alone. Nothing here is a measured result; the set is a function of the
 seed and of the solver's detection of detachment.
 
+The descents' ranges are stored in stress_set_ranges.json (the 50 descents take 2 min of CPU,
+half the stress test's time, and the poses depend on nothing else); ``python tests/stress_set.py``
+recomputes and rewrites it, and tests/test_stress.py checks two of them against fresh descents.
+
 Used by tests/test_stress.py and by bench/bench_scratch.py (which runs it on any core).
 """
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
 from typing import List, Tuple
 
 import numpy as np
@@ -36,6 +43,7 @@ R_XY_MAX = 1.5
 DESCENTS = 50  # orientations and positions; HEIGHTS poses each
 HEIGHTS = 4
 DESCENT_DZ = 0.02
+RANGES_FILE = Path(__file__).with_name("stress_set_ranges.json")
 
 
 @dataclass(frozen=True)
@@ -49,14 +57,19 @@ class Pose:
                              z0=float(self.centre[2]))
 
 
-def descents(seed: int = SEED, n: int = DESCENTS) -> List[Tuple[int, np.ndarray, float, float]]:
-    """(lam, R, x0, y0) of the n descents: lam in turn, R Haar, (x0, y0) uniform on the disk."""
+@lru_cache(maxsize=None)
+def _descents(seed: int, n: int):
     rng = np.random.default_rng(seed)
     rotations = uniform_rotations(n, seed + 1)
     r = R_XY_MAX * np.sqrt(rng.random(n))
     phi = 2 * math.pi * rng.random(n)
-    return [(LAMS[k % len(LAMS)], rotations[k], float(r[k] * math.cos(phi[k])), float(r[k] * math.sin(phi[k])))
-            for k in range(n)]
+    return tuple((LAMS[k % len(LAMS)], rotations[k], float(r[k] * math.cos(phi[k])), float(r[k] * math.sin(phi[k])))
+                 for k in range(n))
+
+
+def descents(seed: int = SEED, n: int = DESCENTS) -> List[Tuple[int, np.ndarray, float, float]]:
+    """(lam, R, x0, y0) of the n descents: lam in turn, R Haar, (x0, y0) uniform on the disk."""
+    return [(lam, R.copy(), x0, y0) for lam, R, x0, y0 in _descents(seed, n)]
 
 
 def attached_range(lam: int, R: np.ndarray, x0: float, y0: float, dz: float = DESCENT_DZ):
@@ -89,11 +102,39 @@ def descent_range(cfg: sqfilm.Config, R: np.ndarray, dz: float = DESCENT_DZ):
     return first, last
 
 
+def computed_ranges(seed: int = SEED, n: int = DESCENTS) -> List[Tuple[float, float]]:
+    """attached_range of each descent, by running it."""
+    return [attached_range(lam, R, x0, y0) for lam, R, x0, y0 in descents(seed, n)]
+
+
+def stored_ranges(seed: int = SEED) -> List[Tuple[float, float]]:
+    """The descents' attached ranges as RANGES_FILE holds them (for this seed, DESCENTS and
+    DESCENT_DZ; ValueError, saying how to rewrite it, if it was written for others)."""
+    doc = json.loads(RANGES_FILE.read_text(encoding="utf-8"))
+    if (doc["seed"], doc["descents"], doc["dz"]) != (seed, DESCENTS, DESCENT_DZ):
+        raise ValueError(f"{RANGES_FILE.name} holds seed {doc['seed']}, {doc['descents']} descents, dz {doc['dz']}; "
+                         f"the set is seed {seed}, {DESCENTS}, {DESCENT_DZ}: rewrite it with python tests/stress_set.py")
+    return [tuple(r) for r in doc["ranges"]]
+
+
+def write_ranges(path: Path = RANGES_FILE, seed: int = SEED) -> None:
+    """Run every descent and store its attached range (floats written exactly)."""
+    ranges = ",\n".join(f"  [{first!r}, {last!r}]" for first, last in computed_ranges(seed))
+    path.write_text(f'{{"seed": {seed}, "descents": {DESCENTS}, "dz": {DESCENT_DZ!r},\n'
+                    f' "ranges": [\n{ranges}\n ]}}\n', encoding="utf-8")
+
+
 def poses_of_descent(k: int, seed: int = SEED) -> List[Pose]:
-    """The HEIGHTS poses of descent k: heights uniform in [last + DESCENT_DZ, first]."""
+    """The HEIGHTS poses of descent k: heights uniform in [last + DESCENT_DZ, first], the range
+    as stored."""
     lam, R, x0, y0 = descents(seed)[k]
-    first, last = attached_range(lam, R, x0, y0)
+    first, last = stored_ranges(seed)[k]
     rng = np.random.default_rng([seed, k])
     lo = last + DESCENT_DZ
     zs = lo + (first - lo) * rng.random(HEIGHTS)
     return [Pose(lam, R, np.array([x0, y0, z])) for z in zs]
+
+
+if __name__ == "__main__":
+    write_ranges()
+    print(f"wrote {RANGES_FILE}")

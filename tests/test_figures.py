@@ -213,9 +213,23 @@ def _table(text: str):
     return rows
 
 
-def test_report_has_one_row_per_claim_with_a_rule_verdict_and_existing_images(root, tmp_path):
-    md = report.write_report(root, tmp_path / "docs" / "reproduction.md")
-    assert md == tmp_path / "docs" / "reproduction.md"
+@pytest.fixture(scope="module")
+def cli_report(root, tmp_path_factory):
+    """``sqfilm report study`` on a copy of the module's sweeps, run from a directory that holds a
+    docs/reproduction.md of its own (a source checkout's): (cwd, study, the command's output).
+    One report for the tests below, as drawing its figures takes most of its 20 s."""
+    cwd = tmp_path_factory.mktemp("report")
+    (cwd / "docs").mkdir()
+    (cwd / "docs" / "reproduction.md").write_text("the repository's report")
+    study = cwd / "study"
+    shutil.copytree(root, study)
+    return cwd, study, run_sqfilm(["report", str(study)], cwd)
+
+
+def test_report_has_one_row_per_claim_with_a_rule_verdict_and_existing_images(cli_report):
+    _, study, proc = cli_report
+    assert proc.returncode == 0, proc.stderr
+    md = study / "reproduction.md"
     text = md.read_text()
     rows = _table(text)
     assert [r[0] for r in rows] == [c.key for c in report.CLAIMS]
@@ -334,7 +348,7 @@ def test_report_on_a_subset_marks_the_rest_not_run(root, tmp_path):
 
 
 # ---------------------------------------------------------------------- the command line
-def test_sqfilm_plot_and_report(root, tmp_path):
+def test_sqfilm_plot_and_report(root, cli_report, tmp_path):
     proc = run_sqfilm(["plot", str(root / "shape" / "runs" / "lam02.h5"), "--out", str(tmp_path / "plots")], tmp_path)
     assert proc.returncode == 0, proc.stderr
     printed = proc.stdout.split()
@@ -343,23 +357,18 @@ def test_sqfilm_plot_and_report(root, tmp_path):
 
     # The default report goes into the sweeps' directory, never into a docs/ of the working directory
     # (which in a source checkout would be the repository's own report).
-    (tmp_path / "docs").mkdir()
-    sentinel = tmp_path / "docs" / "reproduction.md"
-    sentinel.write_text("the repository's report")
-    study = tmp_path / "study"
-    shutil.copytree(root, study)
-    proc = run_sqfilm(["report", str(study)], tmp_path)
+    cwd, study, proc = cli_report
     assert proc.returncode == 0, proc.stderr
     md = study / "reproduction.md"
     assert proc.stdout.strip() == str(md) and md.is_file()
-    assert sentinel.read_text() == "the repository's report"
+    assert (cwd / "docs" / "reproduction.md").read_text() == "the repository's report"
     pngs = sorted((study / "figures").glob("reproduction_*.png"))
     assert {p.stem[len("reproduction_"):] for p in pngs} == EXPECTED
     assert len(_table(md.read_text())) == len(report.CLAIMS)
     _check_links(md)
-    # moved elsewhere with its directory, the report's links still hold
+    # elsewhere with its directory, the report's links still hold
     moved = tmp_path / "elsewhere" / "study"
-    shutil.move(str(study), str(moved))
+    shutil.copytree(study, moved)
     _check_links(moved / "reproduction.md")
 
 
@@ -374,9 +383,10 @@ def _check_links(md: Path) -> None:
 
 
 def test_report_keeps_a_validation_md_it_did_not_write(root, tmp_path):
-    """A validation.md of the user's own next to the report is never overwritten."""
+    """A validation.md of the user's own next to the report is never overwritten. (One sweep is
+    enough: the copy does not depend on what was swept, and each report draws its figures.)"""
     study = tmp_path / "study"
-    shutil.copytree(root, study)
+    shutil.copytree(root / "position", study / "position")
     (study / "validation.md").write_text("my notes")
     report.write_report(study, study / "reproduction.md")
     assert (study / "validation.md").read_text() == "my notes"

@@ -8,12 +8,11 @@ is this interpreter's ``-m sqfilm`` and ``.venv/bin/python`` this interpreter: t
 the environment the README's ``scripts/install.sh`` builds.
 
 Where the README's default would take minutes, options are appended and nothing else changed;
-:data:`APPENDED` lists them with the reason. Two commands are not run here, for the reasons in
+:data:`APPENDED` lists them with the reason. Three commands are not run here, for the reasons in
 :data:`NOT_RUN`.
 """
 
 import os
-import re
 import shlex
 import signal
 import subprocess
@@ -61,6 +60,10 @@ NOT_RUN = {
     "bash scripts/install.sh": "installs the system packages and .venv; CI (.ci/run) runs it before this suite, "
                                "which cannot run without it",
     "bash scripts/test.sh": "the test suites themselves, this one among them (CI runs it)",
+    ".venv/bin/python -m sphinx -W -b html docs/api docs/_build/html":
+        "scripts/test.sh builds the API pages with this command after this suite (-q added, the same "
+        "warnings as errors): a second build here would double its 25 s; "
+        "test_the_api_pages_command_is_the_one_the_test_script_runs holds the two alike",
 }
 
 #: Commands the README says to interrupt with Ctrl-C: they get SIGINT once their file has rows.
@@ -146,14 +149,23 @@ def test_the_readme_lists_what_this_test_expects():
     assert len(commands) >= 20
 
 
+def test_the_api_pages_command_is_the_one_the_test_script_runs():
+    """The README's documentation build, not run by the test below, is the build scripts/test.sh
+    runs (CI's test command): the same words, up to the script's -q (quiet)."""
+    (build,) = [c for kind, c in readme_commands(README.read_text(encoding="utf-8"))
+                if kind == "shell" and "-m sphinx" in c]
+    assert build in NOT_RUN
+    script = (ROOT / "scripts" / "test.sh").read_text(encoding="utf-8")
+    runs = [" ".join(w for w in shlex.split(line) if w != "-q") for line in script.splitlines()
+            if "-m sphinx" in line and not line.lstrip().startswith("#")]
+    assert runs == [build], (runs, build)
+
+
 def test_every_readme_command_runs_as_written(tmp_path):
     """Each README command exits 0 (the interrupted one 130, with its file kept as status stopped,
     before its resume finishes it as detached); one failing command fails the test, naming it."""
     from sqfilm.io.h5io import load
 
-    # the documentation command reads docs/api relative to the repository: the same sources here
-    (tmp_path / "docs").mkdir()
-    (tmp_path / "docs" / "api").symlink_to(ROOT / "docs" / "api")
     failures, ran = [], []
     for kind, command in readme_commands(README.read_text(encoding="utf-8")):
         if kind == "python":
@@ -162,9 +174,6 @@ def test_every_readme_command_runs_as_written(tmp_path):
         elif command in NOT_RUN:
             continue
         else:
-            if "-m sphinx" in command:
-                pytest.importorskip("sphinx")
-                pytest.importorskip("numpydoc")
             argv = _argv(command) + APPENDED.get(command, [])
             label = command
         if command in INTERRUPTED:
@@ -181,4 +190,4 @@ def test_every_readme_command_runs_as_written(tmp_path):
             failures.append(f"{label}: exit {proc.returncode}; {proc.stderr.strip()[-500:]}")
     assert not failures, "\n".join(failures)
     assert load(tmp_path / "tilted.h5")["status"] == "detached"  # the resume finished the interrupted run
-    assert re.search(r"sphinx", " ".join(ran)) and len(ran) >= 18
+    assert len(ran) >= 18

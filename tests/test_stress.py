@@ -26,7 +26,10 @@ whole path on the refined mesh instead leaves 10 of these 50 poses (38 of the 20
 attached state" short of the pose (docs/validation.md section 4).
 
 Ten chunks of five orientations each (one of each lam), so that pytest-xdist spreads the work
-(20-25 s of CPU per chunk: half the descents, half the from-scratch solves).
+(about 12 s of CPU per chunk). The descents' ranges are stored (tests/stress_set_ranges.json);
+two of them are run again here and must give the stored range, so that a solver whose detection
+of attachment or detachment has moved shows it (rewrite the file with python tests/stress_set.py,
+then the set's poses follow the solver again).
 """
 
 import dataclasses
@@ -70,3 +73,11 @@ def test_every_pose_of_the_stress_set_converges_from_scratch(chunk):
         pose = poses[k % stress_set.HEIGHTS]
         where = f"descent {k}, refined mesh: lam {pose.lam}, centre {np.round(pose.centre, 4).tolist()}"
         check_from_scratch(dataclasses.replace(pose.config(), **REFINED_MESH), pose, where)
+
+
+@pytest.mark.parametrize("k", [0, 1])
+def test_the_stored_descent_ranges_are_what_the_descents_give(k):
+    """Descent k run now attaches and detaches at the stored heights, to the last bit: the descent
+    is deterministic (the same poses, the same solves), so any difference is a changed solver."""
+    lam, R, x0, y0 = stress_set.descents()[k]
+    assert stress_set.attached_range(lam, R, x0, y0) == stress_set.stored_ranges()[k]

@@ -11,7 +11,6 @@ import math
 import warnings
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 __all__ = ["rotation_x", "rotation_y", "rotation_z", "axis_rotation", "rotation_zyx", "euler_angles",
            "rotation_step", "orthonormalize", "orientation_angles", "uniform_rotations"]
@@ -20,6 +19,14 @@ __all__ = ["rotation_x", "rotation_y", "rotation_z", "axis_rotation", "rotation_
 _SEQUENCE = "ZYX"
 _EYE = np.eye(3)
 _POLAR_STEPS = 6
+
+
+def _scipy_rotation():
+    # Imported where it is used: scipy.spatial takes half a second to import, which every command
+    # line would pay, and most never need it.
+    from scipy.spatial.transform import Rotation
+
+    return Rotation
 
 
 def axis_rotation(axis: int, angle: float) -> np.ndarray:
@@ -37,9 +44,14 @@ def axis_rotation(axis: int, angle: float) -> np.ndarray:
     ndarray, shape (3, 3)
         The rotation matrix.
     """
-    rotvec = np.zeros(3)
-    rotvec[axis] = angle
-    return Rotation.from_rotvec(rotvec).as_matrix()
+    if axis not in (0, 1, 2):
+        raise ValueError(f"axis must be 0, 1 or 2 (x, y, z), got {axis!r}")
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    R = np.eye(3)
+    R[i, i] = R[j, j] = c
+    R[j, i], R[i, j] = s, -s
+    return R
 
 
 def rotation_x(angle: float) -> np.ndarray:
@@ -129,7 +141,7 @@ def euler_angles(R) -> tuple:
     """
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Gimbal lock detected")
-        psi, theta, phi = Rotation.from_matrix(np.asarray(R, dtype=float)).as_euler(_SEQUENCE)
+        psi, theta, phi = _scipy_rotation().from_matrix(np.asarray(R, dtype=float)).as_euler(_SEQUENCE)
     return float(phi), float(theta), float(psi)
 
 
@@ -221,4 +233,4 @@ def uniform_rotations(n: int, seed: int) -> np.ndarray:
     ndarray, shape (n, 3, 3)
         The rotation matrices.
     """
-    return Rotation.random(n, random_state=np.random.default_rng(seed)).as_matrix().reshape(n, 3, 3)
+    return _scipy_rotation().random(n, random_state=np.random.default_rng(seed)).as_matrix().reshape(n, 3, 3)

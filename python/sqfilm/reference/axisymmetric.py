@@ -422,15 +422,17 @@ class AxisymmetricFilm:
         return pr, pz, tr, tz, kr, kz
 
 
-def _rhs(y, dp, L):
-    r, z, psi = y[:, 0], y[:, 1], y[:, 2]
-    c, s = np.cos(psi), np.sin(psi)
+def _rhs(y, dp, L, L2pi, Lpi):
+    """d/du of the state (r, z, psi, area, W), one column per shot (rows are the variables: the
+    integration's 4 x 4096 evaluations are numpy calls on short rows, whose count sets its time)."""
+    r, psi = y[0], y[2]
+    s = np.sin(psi)
     out = np.empty_like(y)
-    out[:, 0] = L * c
-    out[:, 1] = L * s
-    out[:, 2] = L * (-dp - s / r)
-    out[:, 3] = L * 2.0 * math.pi * r
-    out[:, 4] = L * math.pi * r * r * s
+    np.multiply(L, np.cos(psi), out=out[0])
+    np.multiply(L, s, out=out[1])
+    np.multiply(L, -dp - s / r, out=out[2])
+    np.multiply(L2pi, r, out=out[3])
+    np.multiply(np.multiply(Lpi, r) * r, s, out=out[4])
     return out
 
 
@@ -438,23 +440,24 @@ def _shoot(obj: Meridian, theta: float, P: np.ndarray, steps: int, keep: bool = 
     """Integrate the meridian for each row (t_c, dp, L) of P.  State (r, z, psi, area, W) with
     W = int pi r^2 dz.  Returns the final states (and, with keep, every node of row 0)."""
     t_c, dp, L = P[:, 0], P[:, 1], P[:, 2]
+    L2pi, Lpi = L * 2.0 * math.pi, L * math.pi
     r0, z0 = obj.point(t_c)
     tr, tz = obj.down_tangent(t_c)
     nr, nz = obj.outward_normal(t_c)
     dr = math.cos(theta) * tr + math.sin(theta) * nr
     dz = math.cos(theta) * tz + math.sin(theta) * nz
-    y = np.stack([r0, z0, np.arctan2(dz, dr), np.zeros_like(t_c), np.zeros_like(t_c)], axis=1)
+    y = np.stack([r0, z0, np.arctan2(dz, dr), np.zeros_like(t_c), np.zeros_like(t_c)], axis=0)
     h = 1.0 / steps
-    nodes = [y[0].copy()] if keep else None
+    nodes = [y[:, 0].copy()] if keep else None
     for _ in range(steps):
-        k1 = _rhs(y, dp, L)
-        k2 = _rhs(y + 0.5 * h * k1, dp, L)
-        k3 = _rhs(y + 0.5 * h * k2, dp, L)
-        k4 = _rhs(y + h * k3, dp, L)
+        k1 = _rhs(y, dp, L, L2pi, Lpi)
+        k2 = _rhs(y + 0.5 * h * k1, dp, L, L2pi, Lpi)
+        k3 = _rhs(y + 0.5 * h * k2, dp, L, L2pi, Lpi)
+        k4 = _rhs(y + h * k3, dp, L, L2pi, Lpi)
         y = y + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
         if keep:
-            nodes.append(y[0].copy())
-    return y, (np.array(nodes) if keep else None)
+            nodes.append(y[:, 0].copy())
+    return y.T.copy(), (np.array(nodes) if keep else None)
 
 
 def _conditions(obj, r_c, V_t, P, yend):

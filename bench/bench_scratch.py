@@ -1,11 +1,12 @@
 """From-scratch equilibria over the stress set (tests/stress_set.py): time, status, virtual-work
 agreement and mesh quality per pose, and the median and worst time.
 
-    PYTHONPATH=python python bench/bench_scratch.py --write-poses poses.json     # heights from this core's descents
+    PYTHONPATH=python python bench/bench_scratch.py --write-poses poses.json     # the stress set's poses
     PYTHONPATH=python python bench/bench_scratch.py --poses poses.json [--csv out.csv] [--no-virtual-work]
 
-The first form runs the stress set's descents (the heights between attachment and detachment of
-each pose's own descent) and saves the poses; the second solves every pose from scratch with
+The first form saves the stress set's poses (the heights between attachment and detachment of
+each pose's own descent, from the ranges in tests/stress_set_ranges.json; `python
+tests/stress_set.py` first rewrites them from this core's descents); the second solves every pose from scratch with
 whatever core `sqfilm` imports, so two cores can be compared on the same poses in one session.
 It uses only `sqfilm.equilibrium` and `sqfilm.virtual_work`, which every core has. Times are wall
 times of one process on one core (this machine is shared: compare runs of one session).
@@ -66,7 +67,7 @@ def solve_pose(p: dict, check_virtual_work: bool = True) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write-poses", type=Path, help="run the descents and write the poses here")
+    ap.add_argument("--write-poses", type=Path, help="write the stress set's poses here")
     ap.add_argument("--descents", type=int, default=50)
     ap.add_argument("--poses", type=Path, help="solve the poses of this file")
     ap.add_argument("--csv", type=Path)

@@ -9,6 +9,8 @@ cmake -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DSQFILM_BUILD_PYTHON=OFF -DSQFILM_BUILD_BENCH=OFF -DSQFILM_BUILD_TESTS=ON > /dev/null
 cmake --build build/ctest -j "$(nproc)"
 ctest --test-dir build/ctest --output-on-failure
-.venv/bin/python -m pytest -q -p no:cacheprovider -n auto "$@"
+# worksteal: a worker that runs out of tests takes pending ones from the other (the suite has
+# tests of 1 ms and of 80 s; the default schedule can leave one worker alone at the end)
+.venv/bin/python -m pytest -q -p no:cacheprovider -n auto --dist worksteal "$@"
 # the API pages, warnings as errors
 .venv/bin/python -m sphinx -q -W -b html docs/api docs/_build/html

@@ -15,7 +15,8 @@ seed and of the solver's detection of detachment.
 
 The descents' ranges are stored in stress_set_ranges.json (the 50 descents take 2 min of CPU,
 half the stress test's time, and the poses depend on nothing else); ``python tests/stress_set.py``
-recomputes and rewrites it, and tests/test_stress.py checks two of them against fresh descents.
+recomputes and rewrites it, and tests/test_stress.py checks five of them (one of each lam) against
+fresh descents.
 
 Used by tests/test_stress.py and by bench/bench_scratch.py (which runs it on any core).
 """
@@ -111,24 +112,28 @@ def stored_ranges(seed: int = SEED) -> List[Tuple[float, float]]:
     """The descents' attached ranges as RANGES_FILE holds them (for this seed, DESCENTS and
     DESCENT_DZ; ValueError, saying how to rewrite it, if it was written for others)."""
     doc = json.loads(RANGES_FILE.read_text(encoding="utf-8"))
-    if (doc["seed"], doc["descents"], doc["dz"]) != (seed, DESCENTS, DESCENT_DZ):
-        raise ValueError(f"{RANGES_FILE.name} holds seed {doc['seed']}, {doc['descents']} descents, dz {doc['dz']}; "
-                         f"the set is seed {seed}, {DESCENTS}, {DESCENT_DZ}: rewrite it with python tests/stress_set.py")
+    if (doc["seed"], doc["descents"], doc["dz"], len(doc["ranges"])) != (seed, DESCENTS, DESCENT_DZ, DESCENTS):
+        raise ValueError(f"{RANGES_FILE.name} holds seed {doc['seed']}, {len(doc['ranges'])} of {doc['descents']} "
+                         f"descents, dz {doc['dz']}; the set is seed {seed}, {DESCENTS}, {DESCENT_DZ}: rewrite it "
+                         f"with python tests/stress_set.py")
     return [tuple(r) for r in doc["ranges"]]
 
 
 def write_ranges(path: Path = RANGES_FILE, seed: int = SEED) -> None:
     """Run every descent and store its attached range (floats written exactly)."""
-    ranges = ",\n".join(f"  [{first!r}, {last!r}]" for first, last in computed_ranges(seed))
+    computed = computed_ranges(seed)
+    if any(first is None or last is None for first, last in computed):
+        raise RuntimeError("a descent of the stress set never attached: the set has no heights for it")
+    ranges = ",\n".join(f"  [{float(first)!r}, {float(last)!r}]" for first, last in computed)
     path.write_text(f'{{"seed": {seed}, "descents": {DESCENTS}, "dz": {DESCENT_DZ!r},\n'
                     f' "ranges": [\n{ranges}\n ]}}\n', encoding="utf-8")
 
 
 def poses_of_descent(k: int, seed: int = SEED) -> List[Pose]:
     """The HEIGHTS poses of descent k: heights uniform in [last + DESCENT_DZ, first], the range
-    as stored."""
+    as stored (for another seed, from the descent itself)."""
     lam, R, x0, y0 = descents(seed)[k]
-    first, last = stored_ranges(seed)[k]
+    first, last = stored_ranges(seed)[k] if seed == SEED else attached_range(lam, R, x0, y0)
     rng = np.random.default_rng([seed, k])
     lo = last + DESCENT_DZ
     zs = lo + (first - lo) * rng.random(HEIGHTS)

@@ -382,6 +382,19 @@ def _check_links(md: Path) -> None:
         assert not rel.startswith("/") and (md.parent / rel).is_file(), rel
 
 
+def test_a_report_written_away_from_its_sweeps_keeps_its_figures_and_links_next_to_it(root, tmp_path):
+    """write_report with the report outside the sweeps' directory returns the path asked for, and
+    puts its figures (figures/ by default) and the validation document it cites next to the
+    report, not next to the sweeps. (One sweep: where the files go does not depend on what was
+    swept.)"""
+    out = tmp_path / "docs" / "reproduction.md"
+    assert report.write_report(root / "position", out) == out
+    pngs = sorted((out.parent / "figures").glob("reproduction_*.png"))
+    assert {p.stem[len("reproduction_"):] for p in pngs} == {"position_radial", "position_films"}
+    _check_links(out)
+    assert not list((root / "position").glob("*.md")) and not (root / "position" / "figures").exists()
+
+
 def test_report_keeps_a_validation_md_it_did_not_write(root, tmp_path):
     """A validation.md of the user's own next to the report is never overwritten. (One sweep is
     enough: the copy does not depend on what was swept, and each report draws its figures.)"""

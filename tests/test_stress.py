@@ -27,9 +27,9 @@ attached state" short of the pose (docs/validation.md section 4).
 
 Ten chunks of five orientations each (one of each lam), so that pytest-xdist spreads the work
 (about 12 s of CPU per chunk). The descents' ranges are stored (tests/stress_set_ranges.json);
-two of them are run again here and must give the stored range, so that a solver whose detection
-of attachment or detachment has moved shows it (rewrite the file with python tests/stress_set.py,
-then the set's poses follow the solver again).
+the first five (one of each lam) are run again here and must give the stored ranges, so that a
+solver whose detection of attachment or detachment has moved shows it (rewrite the file with
+python tests/stress_set.py, then the set's poses follow the solver again).
 """
 
 import dataclasses
@@ -75,7 +75,7 @@ def test_every_pose_of_the_stress_set_converges_from_scratch(chunk):
         check_from_scratch(dataclasses.replace(pose.config(), **REFINED_MESH), pose, where)
 
 
-@pytest.mark.parametrize("k", [0, 1])
+@pytest.mark.parametrize("k", range(len(stress_set.LAMS)))
 def test_the_stored_descent_ranges_are_what_the_descents_give(k):
     """Descent k run now attaches and detaches at the stored heights, to the last bit: the descent
     is deterministic (the same poses, the same solves), so any difference is a changed solver."""

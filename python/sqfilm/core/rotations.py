@@ -44,7 +44,7 @@ def axis_rotation(axis: int, angle: float) -> np.ndarray:
     ndarray, shape (3, 3)
         The rotation matrix.
     """
-    if axis not in (0, 1, 2):
+    if isinstance(axis, bool) or not isinstance(axis, (int, np.integer)) or axis not in (0, 1, 2):
         raise ValueError(f"axis must be 0, 1 or 2 (x, y, z), got {axis!r}")
     c, s = math.cos(angle), math.sin(angle)
     i, j = (axis + 1) % 3, (axis + 2) % 3

@@ -137,3 +137,14 @@ def test_figure_notes_go_to_the_stderr_of_the_moment(monkeypatch):
     notes_to_stderr()  # a second command: still one handler
     logging.getLogger("sqfilm.figures").info("note: a figure was skipped")
     assert second.getvalue() == "note: a figure was skipped\n"
+
+
+def test_a_command_line_starts_without_scipy_spatial():
+    """Loading the command line (every subcommand's module) and sqfilm does not import
+    scipy.spatial, whose import is half a second of every command's start; the rotation helpers
+    import it where they need it (Euler angles of a matrix, random rotations)."""
+    probe = "import sys, sqfilm, sqfilm.cli.commands; print(sorted(m for m in sys.modules if m.startswith('scipy.spatial')))"
+    env = dict(os.environ, PYTHONPATH=str(PYTHON_DIR))
+    proc = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]", proc.stdout

@@ -90,6 +90,23 @@ def test_rotation_zyx_convention():
     assert np.allclose(ref.rotation_z(math.pi / 2) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
 
 
+def test_axis_rotations_are_scipys():
+    """The rotations about the world axes, written out with cos and sin, equal scipy's rotation by
+    the rotation vector angle * e_axis (an implementation of their own), over angles of several
+    turns: 1e-15 (rounding; measured 3.3e-16). A non-integer or out-of-range axis is refused."""
+    from scipy.spatial.transform import Rotation
+
+    from sqfilm.core.rotations import axis_rotation
+    for axis in range(3):
+        for angle in np.linspace(-7.0, 7.0, 57):
+            rotvec = np.zeros(3)
+            rotvec[axis] = angle
+            assert np.abs(axis_rotation(axis, angle) - Rotation.from_rotvec(rotvec).as_matrix()).max() < 1e-15
+    for bad in (1.0, True, 3, -1):
+        with pytest.raises(ValueError, match="axis must be 0, 1 or 2"):
+            axis_rotation(bad, 0.1)
+
+
 def test_orthonormalize_is_the_nearest_rotation():
     """orthonormalize(M) is the polar factor U V^T of M's SVD, the rotation nearest M in the
     Frobenius norm: for M off a rotation by round-off (a fall's product of steps: no Newton-Schulz

@@ -27,9 +27,10 @@ attached state" short of the pose (docs/validation.md section 4).
 
 Ten chunks of five orientations each (one of each lam), so that pytest-xdist spreads the work
 (about 12 s of CPU per chunk). The descents' ranges are stored (tests/stress_set_ranges.json);
-the first five (one of each lam) are run again here and must give the stored ranges, so that a
-solver whose detection of attachment or detachment has moved shows it (rewrite the file with
-python tests/stress_set.py, then the set's poses follow the solver again).
+the first five (one of each lam) are run again here and must give the stored ranges (to 1e-9; a
+moved detection moves a range by a whole step), so that a solver whose detection of attachment
+or detachment has moved shows it (rewrite the file with python tests/stress_set.py, then the
+set's poses follow the solver again).
 """
 
 import dataclasses
@@ -77,7 +78,10 @@ def test_every_pose_of_the_stress_set_converges_from_scratch(chunk):
 
 @pytest.mark.parametrize("k", range(len(stress_set.LAMS)))
 def test_the_stored_descent_ranges_are_what_the_descents_give(k):
-    """Descent k run now attaches and detaches at the stored heights, to the last bit: the descent
-    is deterministic (the same poses, the same solves), so any difference is a changed solver."""
+    """Descent k run now attaches and detaches at the stored heights. Both are poses of the descent's
+    grid (z_start - j dz), so a moved attachment or detachment moves them by a whole step (0.02);
+    1e-9 leaves room only for the start's last bits, which the machine's libm may set (the
+    object's lowest point)."""
     lam, R, x0, y0 = stress_set.descents()[k]
-    assert stress_set.attached_range(lam, R, x0, y0) == stress_set.stored_ranges()[k]
+    now, stored = stress_set.attached_range(lam, R, x0, y0), stress_set.stored_ranges()[k]
+    assert np.allclose(now, stored, rtol=0.0, atol=1e-9), (now, stored)

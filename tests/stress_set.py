@@ -26,7 +26,6 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 from typing import List, Tuple
 
@@ -58,19 +57,14 @@ class Pose:
                              z0=float(self.centre[2]))
 
 
-@lru_cache(maxsize=None)
-def _descents(seed: int, n: int):
+def descents(seed: int = SEED, n: int = DESCENTS) -> List[Tuple[int, np.ndarray, float, float]]:
+    """(lam, R, x0, y0) of the n descents: lam in turn, R Haar, (x0, y0) uniform on the disk."""
     rng = np.random.default_rng(seed)
     rotations = uniform_rotations(n, seed + 1)
     r = R_XY_MAX * np.sqrt(rng.random(n))
     phi = 2 * math.pi * rng.random(n)
-    return tuple((LAMS[k % len(LAMS)], rotations[k], float(r[k] * math.cos(phi[k])), float(r[k] * math.sin(phi[k])))
-                 for k in range(n))
-
-
-def descents(seed: int = SEED, n: int = DESCENTS) -> List[Tuple[int, np.ndarray, float, float]]:
-    """(lam, R, x0, y0) of the n descents: lam in turn, R Haar, (x0, y0) uniform on the disk."""
-    return [(lam, R.copy(), x0, y0) for lam, R, x0, y0 in _descents(seed, n)]
+    return [(LAMS[k % len(LAMS)], rotations[k], float(r[k] * math.cos(phi[k])), float(r[k] * math.sin(phi[k])))
+            for k in range(n)]
 
 
 def attached_range(lam: int, R: np.ndarray, x0: float, y0: float, dz: float = DESCENT_DZ):

@@ -211,6 +211,36 @@ def test_off_centre_sphere_corrected_forces_converge_faster():
             assert dc <= dp / 3
 
 
+def test_a_correction_is_the_same_after_corrections_of_other_meshes():
+    """The correction keeps the last mesh's opposite-vertex table (a fall corrects pose after pose
+    on one connectivity): a film corrected, then a film of another mesh (another object and edge),
+    then the first again gives the first film's correction to the last bit, and the second film's
+    equals its own correction on a fresh thread's first call (no table left from another mesh)."""
+    import threading
+    from sqfilm.core import equilibria
+
+    def equilibrated(cfg, centre):
+        film, _ = equilibria.build_film(cfg, equilibria.make_object(cfg, np.array(centre), np.eye(3)), True)
+        assert equilibria.solve(cfg, film).converged
+        return film
+
+    film_a = equilibrated(sqfilm.Config(lam=10, edge=0.16), [0.0, 0.0, 4.2])
+    film_b = equilibrated(sqfilm.Config(lam=2, edge=0.12), [0.5, 0.0, 4.5])
+    assert film_a.n_faces != film_b.n_faces
+
+    def values(c):
+        return [*c.force, *c.torque, c.dp, c.excess]
+
+    first = values(C.consistency_correction(film_a))
+    other = values(C.consistency_correction(film_b))
+    assert values(C.consistency_correction(film_a)) == first
+    fresh = []
+    thread = threading.Thread(target=lambda: fresh.append(values(C.consistency_correction(film_b))))
+    thread.start()
+    thread.join()
+    assert fresh == [other]
+
+
 def test_free_film_is_not_corrected():
     """The free film is flat: no correction (and nothing to correct)."""
     res = sqfilm.equilibrium(sqfilm.Config(lam=2, edge=0.16, correction=True), centre=[0, 0, 6.5])

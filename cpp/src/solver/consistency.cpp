@@ -51,6 +51,19 @@ ResponseFactorisation& thread_response_factorisation() {
   return F;
 }
 
+// The opposite-vertex table of the last connectivity corrected on this thread: a fall corrects
+// pose after pose on one mesh, and building the table costs more than the excess it serves.
+const RowMatX3i& thread_opposite_vertices(const RowMatX3i& F, int n_vertices) {
+  thread_local RowMatX3i faces, opposite;
+  thread_local int vertices = -1;
+  if (vertices != n_vertices || faces.rows() != F.rows() || faces != F) {
+    opposite = face_opposite_vertices(F, n_vertices);
+    faces = F;
+    vertices = n_vertices;
+  }
+  return opposite;
+}
+
 VecXd along(const RowMatX3d& G, const RowMatX3d& D) { return (G.array() * D.array()).rowwise().sum(); }
 
 // One constrained Newton step of `moved` along its normal directions with the base film's
@@ -62,8 +75,10 @@ struct ResponseStep {
   RowMatX3d D;
   VecXd b, u, w;
   double target = 0.0, volume = 0.0;  // V_t and V at the step's film
-  ResponseStep(const ResponseModel& m, const Film& moved) : D(newton_directions(moved)) {
-    const FilmEval e = moved.evaluate(true);
+  ResponseStep(const ResponseModel& m, const Film& moved) : ResponseStep(m, moved, newton_directions(moved), moved.evaluate(true)) {}
+  // The same from the film's directions and evaluation where they are at hand.
+  ResponseStep(const ResponseModel& m, const Film& moved, RowMatX3d directions, const FilmEval& e)
+      : D(std::move(directions)) {
     b = along(e.grad_volume, D);
     const VecXd r = along(e.grad_area, D) - m.mu * b;
     target = moved.target_volume();
@@ -116,7 +131,7 @@ Correction consistency_correction(const Film& film, const CorrectionOptions& opt
   if (!(opt.step > 0) || !(opt.volume_step > 0)) throw Error("consistency_correction: steps must be > 0");
   if (opt.response_steps < 1) throw Error("consistency_correction: response_steps must be >= 1");
   const RowMatX3i& F = film.faces();
-  const RowMatX3i opp = face_opposite_vertices(F, film.n_vertices());
+  const RowMatX3i& opp = thread_opposite_vertices(F, film.n_vertices());
   c.excess = interpolation_excess(film.X(), F, opp);
 
   // The cone-volume reference rebased at this loop, which the perturbed copies carry along (Film::
@@ -128,11 +143,13 @@ Correction consistency_correction(const Film& film, const CorrectionOptions& opt
   film.rebase_cone_reference();
   ResponseFactorisation& factorisation = thread_response_factorisation();
   ResponseModel m{factorisation.ldlt, film.pressure_jump()};
+  // One evaluation and one set of directions serve the Hessian and the base film's own response.
+  const FilmEval base_eval = film.evaluate(true);
+  RowMatX3d base_directions = newton_directions(film);
   {
     // The solver's per-thread Hessian, whose pattern the film's connectivity already built.
     ReducedHessian& H = detail::thread_hessian();
-    const FilmEval e = film.evaluate(true);
-    H.assemble(film, e, reduce(film, e).D, m.mu);
+    H.assemble(film, base_eval, base_directions, m.mu);
     if (!factorisation.factorise(H.matrix()))
       throw Error("consistency_correction: the reduced Hessian is singular");
   }
@@ -144,7 +161,7 @@ Correction consistency_correction(const Film& film, const CorrectionOptions& opt
     return interpolation_excess(respond(m, moved, first, dV, opt.response_steps), F, opp);
   };
   auto excess_at = [&](const Film& moved) { return excess_from(moved, ResponseStep(m, moved), 0.0); };
-  const ResponseStep base_step(m, film);
+  const ResponseStep base_step(m, film, std::move(base_directions), base_eval);
   const double e_base = excess_from(film, base_step, 0.0);
   const Vec3 centre = film.object().centre();
   const Mat3 R = film.object().rotation();

@@ -19,7 +19,10 @@ import time
 
 import sqfilm
 
-REFINED = dict(grading=0.2, edge_far=0.5, curvature_angle=0.15)
+try:
+    from sqfilm.core.config import ACCURATE_MESH as REFINED
+except ImportError:  # pragma: no cover - cores before the accurate preset, for old/new comparisons
+    REFINED = dict(grading=0.2, edge_far=0.5, curvature_angle=0.15)
 CASES = {
     "sphere": dict(lam=2),
     "lam4": dict(lam=4),

@@ -43,6 +43,8 @@ BAD_ARGS = {
     "attached and free": (["--attached", "--free"], "--free"),
     "unknown option": (["--lambda", "4"], "--lambda"),
     "missing config file": (["--config", "no-such-file.toml"], "no-such-file.toml"),
+    "unknown preset": (["--preset", "fast"], "--preset"),
+    "preset's correction at another angle": (["--preset", "accurate", "--contact-angle", "2pi/3"], "correction"),
 }
 
 
@@ -174,6 +176,21 @@ def test_command_line_overrides_the_config_file(fake_core, capsys, tmp_path):
     cfg = fake_core.calls[-1]["cfg"]
     assert (cfg.lam, cfg.z0) == (4, 4.5)
     assert cfg.phi0 == pytest.approx(math.pi / 10)
+
+
+def test_a_preset_is_the_base_that_the_config_file_and_the_options_override(fake_core, capsys, tmp_path):
+    """--preset accurate gives the preset's fields (correction on the refined mesh); a --config
+    file's values override the preset's, and options override both."""
+    assert cli.main(["equilibrium", "--preset", "accurate"]) == 0
+    assert fake_core.calls[-1]["cfg"] == Config(correction=True, grading=0.2, edge_far=0.5, curvature_angle=0.15)
+    path = tmp_path / "run.toml"
+    path.write_text("grading = 0.3\ncurvature_angle = 0.2\n")
+    assert cli.main(["equilibrium", "--preset", "accurate", "--config", str(path), "--curvature-angle", "0.1",
+                     "--correction", "off"]) == 0
+    cfg = fake_core.calls[-1]["cfg"]
+    assert (cfg.correction, cfg.grading, cfg.edge_far, cfg.curvature_angle) == (False, 0.3, 0.5, 0.1)
+    assert cli.main(["equilibrium", "--preset", "default"]) == 0
+    assert fake_core.calls[-1]["cfg"] == Config()
 
 
 def test_solver_failure_is_one_line_exit_1(fake_core, capsys):

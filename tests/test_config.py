@@ -270,3 +270,20 @@ def test_replace_validates_and_parses_angles():
         cfg.replace(lam=5)
     with pytest.raises(ValueError, match="unknown config key"):
         cfg.replace(nope=1)
+
+
+def test_presets_set_their_fields_and_take_changes():
+    """Config.preset: 'default' is Config(); 'accurate' the correction on the refined mesh; changes
+    override the preset's fields and are validated (angle strings parsed, bad values refused);
+    an unknown name is refused naming the presets."""
+    assert Config.preset("default") == Config()
+    accurate = Config.preset("accurate")
+    assert (accurate.correction, accurate.grading, accurate.edge_far, accurate.curvature_angle) == (True, 0.2, 0.5, 0.15)
+    assert accurate == Config(correction=True, grading=0.2, edge_far=0.5, curvature_angle=0.15)
+    tilted = Config.preset("accurate", lam=4, phi0="pi/5", correction=False)
+    assert (tilted.lam, tilted.correction, tilted.curvature_angle) == (4, False, 0.15)
+    assert tilted.phi0 == pytest.approx(PI / 5)
+    with pytest.raises(ValueError, match="preset must be one of default, accurate, got 'fast'"):
+        Config.preset("fast")
+    with pytest.raises(ValueError, match="correction is only for contact_angle"):
+        Config.preset("accurate", contact_angle="2pi/3")

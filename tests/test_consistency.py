@@ -241,6 +241,29 @@ def test_a_correction_is_the_same_after_corrections_of_other_meshes():
     assert fresh == [other]
 
 
+def test_the_accurate_preset_corrects_and_says_so(capsys):
+    """`sqfilm equilibrium --preset accurate` equilibrates on the refined mesh and corrects: its
+    JSON carries the amounts, its text shows them on a line of their own, and the corrected force
+    is the plain one on the same mesh plus the correction (to 1e-9: the same film, solved twice);
+    the plain run has neither."""
+    import json
+
+    from sqfilm import cli
+    base = ["equilibrium", "--lam", "2", "--edge", "0.16", "--z0", "4.5", "--attached"]
+    assert cli.main([*base, "--preset", "accurate", "--json"]) == 0
+    corrected = json.loads(capsys.readouterr().out)
+    assert cli.main([*base, "--preset", "accurate", "--correction", "off", "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert "correction" not in plain and corrected["n_faces"] == plain["n_faces"]
+    total = np.add(corrected["Fn"], corrected["Fp"])
+    assert np.abs(total - np.add(plain["Fn"], plain["Fp"]) - corrected["correction"]["force"]).max() <= 1e-9
+    assert cli.main([*base, "--preset", "accurate"]) == 0
+    line = [x for x in capsys.readouterr().out.splitlines() if x.strip().startswith("correction")]
+    assert len(line) == 1 and f"{corrected['correction']['area']:+.2e}" in line[0]
+    assert cli.main(base) == 0
+    assert "correction" not in capsys.readouterr().out
+
+
 def test_free_film_is_not_corrected():
     """The free film is flat: no correction (and nothing to correct)."""
     res = sqfilm.equilibrium(sqfilm.Config(lam=2, edge=0.16, correction=True), centre=[0, 0, 6.5])

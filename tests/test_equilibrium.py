@@ -163,6 +163,28 @@ def test_pose_outside_the_tube_is_rejected(centre, field):
         sqfilm.equilibrium(sqfilm.Config(lam=2), centre=centre)
 
 
+def test_the_object_of_a_pose_is_made_once_and_bad_poses_are_still_refused():
+    """make_object keeps the last object it made (a fall step asks for it three times): the same
+    pose and config give the same object (also as lists of the same numbers); another config or
+    another pose give a new one, and a pose outside the tube, a NaN or a wrong shape after a good
+    pose is refused naming what is wrong."""
+    cfg = sqfilm.Config(lam=2)
+    centre, R = np.array([0.0, 0.0, 4.5]), np.eye(3)
+    obj = equilibria.make_object(cfg, centre, R)
+    assert equilibria.make_object(cfg, centre.copy(), R.copy()) is obj
+    assert equilibria.make_object(cfg, [0, 0, 4.5], R.tolist()) is obj
+    other = equilibria.make_object(sqfilm.Config(lam=4), centre, R)
+    assert other is not obj and other.lam == 4
+    moved = equilibria.make_object(cfg, [0.0, 0.0, 4.6], R)
+    assert moved.centre[2] == 4.6
+    for bad, field in (([3.5, 0, 4.5], "wall"), ([float("nan"), 0, 4.5], "centre"), ([0, 0, 4.5, 0], "centre")):
+        equilibria.make_object(cfg, centre, R)
+        with pytest.raises(ValueError, match=field):
+            equilibria.make_object(cfg, bad, R)
+    with pytest.raises(ValueError, match="rotation"):
+        equilibria.make_object(cfg, centre, 2 * R)
+
+
 def test_free_film_through_the_object_is_rejected():
     with pytest.raises(ValueError, match="attached=False"):
         sqfilm.equilibrium(sqfilm.Config(lam=2), centre=[0, 0, 5.0], attached=False)

@@ -9,6 +9,7 @@ import pytest
 
 import sqfilm
 from sqfilm.core import equilibria
+from sqfilm.core.config import ACCURATE_MESH
 from sqfilm.core.native import native
 from sqfilm.io.h5io import load
 from sqfilm.engine.probe import descent_poses, probe
@@ -355,9 +356,9 @@ def test_a_tracker_subclass_options_reach_the_continuation_that_attaches_the_fil
     assert "iteration cap" in r_capped.reason and state is FilmState.ABOVE
 
 
-# The corrected runs' mesh of docs/validation.md section 3.9: graded fast away from the object
-# (grading 0.2, edge_far 0.5) and refined where the film turns (curvature_angle 0.15).
-REFINED_MESH = dict(grading=0.2, edge_far=0.5, curvature_angle=0.15)
+# The corrected runs' mesh of docs/validation.md section 3.9 (the accurate preset's): graded fast
+# away from the object and refined where the film turns.
+REFINED_MESH = ACCURATE_MESH
 
 
 def _refined_descent(set_options):

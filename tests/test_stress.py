@@ -39,13 +39,15 @@ import numpy as np
 import pytest
 
 from sqfilm.core import equilibria
+from sqfilm.core.config import ACCURATE_MESH
 
 import stress_set
 
 CHUNKS = 10
 
 
-REFINED_MESH = dict(grading=0.2, edge_far=0.5, curvature_angle=0.15)
+# The accurate preset's mesh (refined where the film turns), whose upkeep the continuation must also survive.
+REFINED_MESH = ACCURATE_MESH
 
 
 def check_from_scratch(cfg, pose, where):

@@ -22,6 +22,10 @@ def _summary(result, cfg: Config) -> str:
 
     state = "attached" if result.attached else "free"
     status = "converged" if result.converged else f"NOT converged ({result.reason})"
+    corrected = []
+    if result.correction is not None:
+        c = result.correction
+        corrected = [f"  correction     area {c['area']:+.2e}, dp {c['dp']:+.2e}, F {vec(c['force'])} (included above)"]
     return "\n".join([
         f"equilibrium at centre ({cfg.x0:g}, {cfg.y0:g}, {cfg.z0:g}), lam = {cfg.lam}: {state} film, {status}",
         f"  area           {result.area:.8f}",
@@ -32,6 +36,7 @@ def _summary(result, cfg: Config) -> str:
         f"  Fp             {vec(result.Fp)}",
         f"  taun           {vec(result.taun)}",
         f"  taup           {vec(result.taup)}",
+        *corrected,
         f"  mesh           {result.n_vertices} vertices, {result.n_faces} faces",
         f"  solver         {result.iterations} iterations, {result.seconds:.3f} s",
     ])

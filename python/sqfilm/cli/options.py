@@ -7,7 +7,7 @@ import sys
 from typing import Callable
 
 from ..core.angles import parse_angle
-from ..core.config import METHODS, PARAMETERS, Config, check_field, read_toml
+from ..core.config import METHODS, PARAMETERS, PRESETS, Config, check_field, read_toml
 
 __all__ = ["InputError", "Parser", "parse_float", "parse_int", "parse_angle_text", "add_option",
            "add_config_options", "add_pose_options", "add_fall_options", "add_force_option", "config_help",
@@ -165,6 +165,11 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
     parser : argparse.ArgumentParser
         The subcommand's parser.
     """
+    parser.add_argument("--preset", choices=tuple(PRESETS), default=None,
+                        help="start from a named set of parameters, which --config and the options below "
+                             "override: 'default' (the defaults), 'accurate' (--correction on --grading 0.2 "
+                             "--edge-far 0.5 --curvature-angle 0.15: along the default fall the forces are "
+                             "within 0.06 %% of the next finer edge's, against 0.24 %%, for about twice the time)")
     parser.add_argument("--config", metavar="FILE.toml", default=None,
                         help="read parameters from a TOML file (options given here override it; every value in "
                              "it is checked all the same)")
@@ -243,8 +248,9 @@ def add_force_option(parser: argparse.ArgumentParser, what: str = "the files thi
 
 
 def config_values(args: argparse.Namespace) -> dict:
-    """The Config values of the parsed options: the ``--config`` file's values, each checked on its
-    own (even those an option overrides; an error names the file), overridden by given options.
+    """The Config values of the parsed options: the ``--preset``'s, overridden by the ``--config``
+    file's values, each checked on its own (even those an option overrides; an error names the
+    file), overridden by given options.
 
     Parameters
     ----------
@@ -256,7 +262,7 @@ def config_values(args: argparse.Namespace) -> dict:
     dict
         Field -> value.
     """
-    values: dict = {}
+    values: dict = dict(PRESETS[args.preset]) if getattr(args, "preset", None) is not None else {}
     path = getattr(args, "config", None)
     if path is not None:
         try:

@@ -37,7 +37,7 @@ else:  # pragma: no cover - exercised on Python < 3.11 only
 
 __all__ = ["Config", "Param", "PARAMETERS", "check_field", "require_config", "METHODS", "ANGLE_FIELDS", "MAX_FILMS",
            "read_toml", "default_epsilon", "default_edge_far", "estimated_faces", "DEFAULT_GRADING", "MAX_FACES",
-           "BYTES_PER_FACE", "MAX_CONFIG_BYTES", "parameter_table"]
+           "BYTES_PER_FACE", "MAX_CONFIG_BYTES", "ACCURATE_MESH", "PRESETS", "parameter_table"]
 
 #: Minimisation methods of the core.
 METHODS = ("newton", "gradient")
@@ -58,6 +58,18 @@ BYTES_PER_FACE = 1000
 _FACES_PER_AREA = 5.0
 #: A config file larger than this is not a config file.
 MAX_CONFIG_BYTES = 1 << 20
+#: The mesh on which corrected forces are most accurate per face: refined where the film turns
+#: by more than 0.15 rad across an edge (where it holds on an object's rounded edge, whose radius
+#: across the contact line is under two default edges), graded faster (0.2) and coarser far from
+#: the object (0.5). For corrected runs: the plain film on it is less accurate than on the default
+#: mesh (docs/validation.md §3.9, "A contact line on a rounded edge").
+ACCURATE_MESH = {"grading": 0.2, "edge_far": 0.5, "curvature_angle": 0.15}
+#: Named sets of parameters (:meth:`Config.preset`, ``--preset``), the base that other values
+#: override. ``default``: the defaults (the paper's model on the default mesh). ``accurate``: the
+#: consistency correction on :data:`ACCURATE_MESH`; along the default fall its forces are within
+#: 0.06 % of the next finer edge's (the default's: 0.24 %), for about twice the time
+#: (docs/validation.md §3.7, "The accuracy targets").
+PRESETS = {"default": {}, "accurate": {"correction": True, **ACCURATE_MESH}}
 
 _TWO_PI = 2.0 * math.pi
 
@@ -914,6 +926,26 @@ class Config:
                     all(math.isfinite(float(v)) for v in (h, lam, r_s)):
                 values["z0"] = default_start(films, float(h), float(r_s) * 3.0 ** (0.5 - 1.0 / float(lam)))
         return cls(**values)
+
+    @classmethod
+    def preset(cls, name: str, **changes: Any) -> "Config":
+        """The Config of a named preset (:data:`PRESETS`), with some fields changed.
+
+        Parameters
+        ----------
+        name : str
+            ``"default"`` or ``"accurate"``.
+        **changes
+            Field name -> value, over the preset's (as :meth:`from_dict` takes them).
+
+        Returns
+        -------
+        Config
+            The validated config.
+        """
+        if not isinstance(name, str) or name not in PRESETS:
+            raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {name!r}")
+        return cls.from_dict({**PRESETS[name], **changes})
 
     @classmethod
     def from_toml(cls, path: Union[str, Path]) -> "Config":

@@ -9,6 +9,7 @@ attached state is known exactly), runs the minimiser, and packs forces and mesh 
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 from typing import Any, Optional, Sequence, Union
@@ -148,7 +149,10 @@ def make_object(cfg: Config, centre, R):
     ValueError
         If the object at that pose does not fit in the tube.
     """
-    C = native()
+    key = _pose_key(cfg, centre, R)
+    last = getattr(_last_object, "entry", None)
+    if key is not None and last is not None and last[0] == key:
+        return last[1]
     centre = as_centre(centre)
     R = as_rotation(R)
     obj = cfg.make_object(centre, R)
@@ -157,7 +161,27 @@ def make_object(cfg: Config, centre, R):
                          f"(radius r_c = {cfg.r_c:g})")
     if obj.z_min() <= 0.0 or obj.z_max() >= cfg.h:
         raise ValueError(f"the object at z0 = {centre[2]:g} leaves the tube (0 < z < h = {cfg.h:g})")
+    if key is not None:
+        _last_object.entry = (key, obj)
     return obj
+
+
+# The last object each thread made: a step of a fall asks for the object at its pose three times
+# (the fall's check, the foam's and the film's tracker), each 0.2 ms of checks and of the
+# object's reach. The core's SuperQuadric is immutable, so sharing it changes nothing.
+_last_object = threading.local()
+
+
+def _pose_key(cfg: Config, centre, R) -> Optional[tuple]:
+    """The exact pose (the config and the bits of centre and R as float arrays), or None for input
+    that only :func:`as_centre` and :func:`as_rotation` can judge."""
+    try:
+        c, m = np.asarray(centre, dtype=float), np.asarray(R, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if c.shape != (3,) or m.shape != (3, 3):
+        return None
+    return cfg, c.tobytes(), m.tobytes()
 
 
 def sizing(cfg: Config):

@@ -273,14 +273,14 @@ def _contact(cfg: Config, c, R, res):
     return {"Fc": step.force, "tauc": step.torque, "wall_reaction": step.wall, "base_reaction": step.base}
 
 
-def _at_rest(cfg: Config, c, R, row) -> Optional[Status]:
-    """How the object has come to rest, if the step after ``row`` hardly moves it: RESTED on the
-    base, HELD off it by a film (whose force then balances the weight to REST_FRACTION); else None.
-    A step moves the object by epsilon times the total force, so a free object never rests."""
+def _at_rest(cfg: Config, c, R, row, c1, R1) -> Optional[Status]:
+    """How the object has come to rest, if the step after ``row`` (to ``c1``, ``R1``) hardly moves
+    it: RESTED on the base, HELD off it by a film (whose force then balances the weight to
+    REST_FRACTION); else None. A step moves the object by epsilon times the total force, so a free
+    object never rests."""
     on_base = row["base_reaction"] > 0.0
     if not (on_base or row["attached"]):
         return None
-    c1, R1 = next_pose(cfg, row)
     turn = np.linalg.norm(R1 - R) / np.sqrt(2.0)  # ~ the angle turned
     if not np.linalg.norm(c1 - c) + cfg.r_s * turn < REST_FRACTION * cfg.epsilon_value * cfg.weight:
         return None
@@ -318,9 +318,10 @@ def _fall(cfg: Config, tracker: FoamTracker, rec: Recorder, c, R, first_step: in
         if done:
             rec.traj.status = RunStatus(Status.DETACHED)
             return
-        rest = _at_rest(cfg, c, R, row)
+        c1, R1 = next_pose(cfg, row)
+        rest = _at_rest(cfg, c, R, row, c1, R1)
         if rest is not None:
             rec.traj.status = RunStatus(rest)
             return
-        c, R = next_pose(cfg, row)
+        c, R = c1, R1
     rec.traj.status = RunStatus(Status.COMPLETED)

@@ -169,7 +169,8 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
                         help="start from a named set of parameters, which --config and the options below "
                              "override: 'default' (the defaults), 'accurate' (--correction on --grading 0.2 "
                              "--edge-far 0.5 --curvature-angle 0.15: along the default fall the forces are "
-                             "within 0.06 %% of the next finer edge's, against 0.24 %%, for about twice the time)")
+                             "within 0.06 %% of the next finer edge's, against 0.24 %%, for 1.7-1.9 times the time; "
+                             "2.3-2.6 times for tilted cubes)")
     parser.add_argument("--config", metavar="FILE.toml", default=None,
                         help="read parameters from a TOML file (options given here override it; every value in "
                              "it is checked all the same)")

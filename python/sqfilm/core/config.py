@@ -67,8 +67,9 @@ ACCURATE_MESH = {"grading": 0.2, "edge_far": 0.5, "curvature_angle": 0.15}
 #: Named sets of parameters (:meth:`Config.preset`, ``--preset``), the base that other values
 #: override. ``default``: the defaults (the paper's model on the default mesh). ``accurate``: the
 #: consistency correction on :data:`ACCURATE_MESH`; along the default fall its forces are within
-#: 0.06 % of the next finer edge's (the default's: 0.24 %), for about twice the time
-#: (docs/validation.md §3.7, "The accuracy targets").
+#: 0.06 % of the next finer edge's (the default's: 0.24 %), for 1.7-1.9 times the default fall's
+#: time, 2.3-2.6 times for tilted cubes, whose contact lines cross more rounded edges
+#: (docs/validation.md §3.7, "The accuracy targets"; docs/benchmarks.md).
 PRESETS = {"default": {}, "accurate": {"correction": True, **ACCURATE_MESH}}
 
 _TWO_PI = 2.0 * math.pi

@@ -44,7 +44,10 @@ BAD_ARGS = {
     "unknown option": (["--lambda", "4"], "--lambda"),
     "missing config file": (["--config", "no-such-file.toml"], "no-such-file.toml"),
     "unknown preset": (["--preset", "fast"], "--preset"),
-    "preset's correction at another angle": (["--preset", "accurate", "--contact-angle", "2pi/3"], "correction"),
+    "preset's correction at another angle": (["--preset", "accurate", "--contact-angle", "2pi/3"],
+                                             "correction set by --preset accurate"),
+    "preset's edge_far in a narrow tube": (["--preset", "accurate", "--r-s", "0.4", "--r-c", "1"],
+                                           "edge_far set by --preset accurate"),
 }
 
 
@@ -191,6 +194,14 @@ def test_a_preset_is_the_base_that_the_config_file_and_the_options_override(fake
     assert (cfg.correction, cfg.grading, cfg.edge_far, cfg.curvature_angle) == (False, 0.3, 0.5, 0.1)
     assert cli.main(["equilibrium", "--preset", "default"]) == 0
     assert fake_core.calls[-1]["cfg"] == Config()
+
+
+def test_an_error_names_the_preset_only_for_the_values_it_set(capsys):
+    """A bad combination is blamed on --preset only where the preset supplied the value: with
+    --correction on typed, the same error names no preset."""
+    assert cli.main(["equilibrium", "--preset", "accurate", "--correction", "on", "--contact-angle", "1.0"]) == 2
+    err = capsys.readouterr().err
+    assert "correction is only for contact_angle" in err and "--preset" not in err
 
 
 def test_solver_failure_is_one_line_exit_1(fake_core, capsys):

@@ -287,3 +287,21 @@ def test_presets_set_their_fields_and_take_changes():
         Config.preset("fast")
     with pytest.raises(ValueError, match="correction is only for contact_angle"):
         Config.preset("accurate", contact_angle="2pi/3")
+
+
+def test_the_presets_are_read_only_and_their_help_is_their_values():
+    """The presets cannot be changed by a caller (the tests and the bench share their dicts), and
+    --preset's help lists the accurate preset's values as the options that give them."""
+    import argparse
+
+    from sqfilm.cli.options import add_config_options
+    from sqfilm.core.config import ACCURATE_MESH, PRESETS, preset_text
+    with pytest.raises(TypeError):
+        PRESETS["accurate"]["grading"] = 0.3
+    with pytest.raises(TypeError):
+        ACCURATE_MESH["edge_far"] = 0.4
+    assert preset_text("accurate") == "--correction on --grading 0.2 --edge-far 0.5 --curvature-angle 0.15"
+    parser = argparse.ArgumentParser()
+    add_config_options(parser)
+    (action,) = [a for a in parser._actions if a.dest == "preset"]
+    assert preset_text("accurate") in action.help and tuple(action.choices) == tuple(PRESETS)

@@ -215,7 +215,10 @@ def test_a_correction_is_the_same_after_corrections_of_other_meshes():
     """The correction keeps the last mesh's opposite-vertex table (a fall corrects pose after pose
     on one connectivity): a film corrected, then a film of another mesh (another object and edge),
     then the first again gives the first film's correction to the last bit, and the second film's
-    equals its own correction on a fresh thread's first call (no table left from another mesh)."""
+    equals its own correction on a fresh thread's first call (no table left from another mesh).
+    So does the first film rebuilt with each face's corners rotated: the same counts of vertices
+    and faces, another face array (the case of an upkeep that only flips edges), whose correction
+    is the first film's up to round-off (1e-9 of the largest component)."""
     import threading
     from sqfilm.core import equilibria
 
@@ -231,21 +234,34 @@ def test_a_correction_is_the_same_after_corrections_of_other_meshes():
     def values(c):
         return [*c.force, *c.torque, c.dp, c.excess]
 
+    def on_a_new_thread(film):
+        out = []
+        thread = threading.Thread(target=lambda: out.append(values(C.consistency_correction(film))))
+        thread.start()
+        thread.join()
+        return out[0]
+
     first = values(C.consistency_correction(film_a))
     other = values(C.consistency_correction(film_b))
     assert values(C.consistency_correction(film_a)) == first
-    fresh = []
-    thread = threading.Thread(target=lambda: fresh.append(values(C.consistency_correction(film_b))))
-    thread.start()
-    thread.join()
-    assert fresh == [other]
+    assert on_a_new_thread(film_b) == other
+    cfg_a = sqfilm.Config(lam=10, edge=0.16)
+    rotated = C.Film.from_arrays(C.Cylinder(cfg_a.r_c, cfg_a.h), film_a.object, film_a.vertices,
+                                 np.ascontiguousarray(film_a.faces[:, [1, 2, 0]]), film_a.tags,
+                                 film_a.target_volume, equilibria.sizing(cfg_a), film_a.object_below, film_a.dp,
+                                 film_a.cone_reference)
+    assert (rotated.n_vertices, rotated.n_faces) == (film_a.n_vertices, film_a.n_faces)
+    assert not np.array_equal(rotated.faces, film_a.faces)
+    turned = values(C.consistency_correction(rotated))
+    assert turned == on_a_new_thread(rotated)
+    assert np.abs(np.subtract(turned, first)).max() <= 1e-9 * np.abs(first).max()
 
 
 def test_the_accurate_preset_corrects_and_says_so(capsys):
-    """`sqfilm equilibrium --preset accurate` equilibrates on the refined mesh and corrects: its
-    JSON carries the amounts, its text shows them on a line of their own, and the corrected force
-    is the plain one on the same mesh plus the correction (to 1e-9: the same film, solved twice);
-    the plain run has neither."""
+    """`sqfilm equilibrium --preset accurate` equilibrates on the preset's mesh (other faces than
+    the default mesh's) and corrects: its JSON carries the amounts, its text shows area, dp and F
+    of them on a line of their own, and the corrected force is the plain one on the same mesh plus
+    the correction (to 1e-9: the same film, solved twice); the plain run has neither."""
     import json
 
     from sqfilm import cli
@@ -259,9 +275,12 @@ def test_the_accurate_preset_corrects_and_says_so(capsys):
     assert np.abs(total - np.add(plain["Fn"], plain["Fp"]) - corrected["correction"]["force"]).max() <= 1e-9
     assert cli.main([*base, "--preset", "accurate"]) == 0
     line = [x for x in capsys.readouterr().out.splitlines() if x.strip().startswith("correction")]
-    assert len(line) == 1 and f"{corrected['correction']['area']:+.2e}" in line[0]
-    assert cli.main(base) == 0
-    assert "correction" not in capsys.readouterr().out
+    amounts = corrected["correction"]
+    assert len(line) == 1 and f"area {amounts['area']:+.2e}, dp {amounts['dp']:+.2e}, F (" in line[0]
+    assert ", ".join(f"{x:+.6f}" for x in amounts["force"]) in line[0]
+    assert cli.main([*base, "--json"]) == 0
+    default = json.loads(capsys.readouterr().out)
+    assert "correction" not in default and default["n_faces"] != corrected["n_faces"]
 
 
 def test_free_film_is_not_corrected():

@@ -161,6 +161,7 @@ def test_solver_failure_ends_the_run_keeping_its_data(tmp_path):
 @pytest.mark.parametrize("extra, expected", [
     (["--lam", "4"], "--lam"),
     (["--out", "other.h5"], "--out"),
+    (["--preset", "accurate"], "--preset"),
 ])
 def test_resume_refuses_a_new_config(tmp_path, extra, expected, assert_one_line_error):
     """--resume continues with the stored config: other options are rejected before any work."""

@@ -57,6 +57,7 @@ const RowMatX3i& thread_opposite_vertices(const RowMatX3i& F, int n_vertices) {
   thread_local RowMatX3i faces, opposite;
   thread_local int vertices = -1;
   if (vertices != n_vertices || faces.rows() != F.rows() || faces != F) {
+    vertices = -1;  // no key until the table and its faces are both in place (a copy may throw)
     opposite = face_opposite_vertices(F, n_vertices);
     faces = F;
     vertices = n_vertices;

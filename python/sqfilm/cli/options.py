@@ -7,7 +7,7 @@ import sys
 from typing import Callable
 
 from ..core.angles import parse_angle
-from ..core.config import METHODS, PARAMETERS, PRESETS, Config, check_field, read_toml
+from ..core.config import METHODS, PARAMETERS, PRESETS, Config, check_field, preset_text, read_toml
 
 __all__ = ["InputError", "Parser", "parse_float", "parse_int", "parse_angle_text", "add_option",
            "add_config_options", "add_pose_options", "add_fall_options", "add_force_option", "config_help",
@@ -167,10 +167,9 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
     """
     parser.add_argument("--preset", choices=tuple(PRESETS), default=None,
                         help="start from a named set of parameters, which --config and the options below "
-                             "override: 'default' (the defaults), 'accurate' (--correction on --grading 0.2 "
-                             "--edge-far 0.5 --curvature-angle 0.15: along the default fall the forces are "
-                             "within 0.06 %% of the next finer edge's, against 0.24 %%, for 1.7-1.9 times the time; "
-                             "2.3-2.6 times for tilted cubes)")
+                             f"override: 'default' {preset_text('default')}, 'accurate' ({preset_text('accurate')}"
+                             ", tuned at the default edge 0.08 and r_s = 1: along the default fall the forces are "
+                             "within 0.06 %% of the next finer edge's, against 0.24 %%, for 2-3 times the time)")
     parser.add_argument("--config", metavar="FILE.toml", default=None,
                         help="read parameters from a TOML file (options given here override it; every value in "
                              "it is checked all the same)")
@@ -263,7 +262,13 @@ def config_values(args: argparse.Namespace) -> dict:
     dict
         Field -> value.
     """
+    return _sourced_values(args)[0]
+
+
+def _sourced_values(args: argparse.Namespace) -> tuple:
+    """:func:`config_values`, and the fields that the ``--config`` file or an option gave."""
     values: dict = dict(PRESETS[args.preset]) if getattr(args, "preset", None) is not None else {}
+    given: set = set()
     path = getattr(args, "config", None)
     if path is not None:
         try:
@@ -277,10 +282,12 @@ def config_values(args: argparse.Namespace) -> dict:
                 values[key] = check_field(key, value)
             except ValueError as exc:
                 raise InputError(f"{path}: {exc}") from None
+            given.add(key)
     for key, value in vars(args).items():
         if key.startswith("cfg_") and value is not None:
             values[key[4:]] = value
-    return values
+            given.add(key[4:])
+    return values, given
 
 
 def config_from_args(args: argparse.Namespace, **fixed) -> Config:
@@ -298,13 +305,20 @@ def config_from_args(args: argparse.Namespace, **fixed) -> Config:
     Config
         The validated config.
     """
-    values = config_values(args)
+    values, given = _sourced_values(args)
     values.update(fixed)
     try:
         return Config.from_dict(values)
     except ValueError as exc:
         prefix = f"{args.config}: " if getattr(args, "config", None) is not None else ""
-        raise InputError(prefix + str(exc)) from None
+        message = str(exc)
+        preset = getattr(args, "preset", None)
+        # A value the user never typed is named as the preset's, so that the error says where it came from.
+        supplied = [] if preset is None else [k for k in PRESETS[preset] if k not in given and k not in fixed]
+        named = [k for k in supplied if message.startswith((f"{k} ", f"{k}:"))]
+        if named:
+            message += f" ({named[0]} set by --preset {preset})"
+        raise InputError(prefix + message) from None
 
 
 def steps_text(events, kind: str) -> str:

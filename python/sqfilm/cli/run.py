@@ -56,8 +56,9 @@ def _resume_plan(args: argparse.Namespace):
     """The file to continue, its figure and the overrides, checked before any work."""
     given = sorted(k[4:] for k, v in vars(args).items() if k.startswith("cfg_") and v is not None
                    and k[4:] not in _RESUME_OVERRIDES)
-    if given or args.config is not None or args.out is not None:
+    if given or args.preset is not None or args.config is not None or args.out is not None:
         what = ", ".join(["--" + g.replace("_", "-") for g in given]
+                         + (["--preset"] if args.preset is not None else [])
                          + (["--config"] if args.config is not None else [])
                          + (["--out"] if args.out is not None else []))
         raise InputError(f"--resume continues the run with the config stored in its file; only "

@@ -19,6 +19,7 @@ import numbers
 import os
 import stat
 import sys
+from types import MappingProxyType
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping, Optional, Tuple, Union
@@ -37,7 +38,7 @@ else:  # pragma: no cover - exercised on Python < 3.11 only
 
 __all__ = ["Config", "Param", "PARAMETERS", "check_field", "require_config", "METHODS", "ANGLE_FIELDS", "MAX_FILMS",
            "read_toml", "default_epsilon", "default_edge_far", "estimated_faces", "DEFAULT_GRADING", "MAX_FACES",
-           "BYTES_PER_FACE", "MAX_CONFIG_BYTES", "ACCURATE_MESH", "PRESETS", "parameter_table"]
+           "BYTES_PER_FACE", "MAX_CONFIG_BYTES", "ACCURATE_MESH", "PRESETS", "preset_text", "parameter_table"]
 
 #: Minimisation methods of the core.
 METHODS = ("newton", "gradient")
@@ -63,14 +64,36 @@ MAX_CONFIG_BYTES = 1 << 20
 #: across the contact line is under two default edges), graded faster (0.2) and coarser far from
 #: the object (0.5). For corrected runs: the plain film on it is less accurate than on the default
 #: mesh (docs/validation.md §3.9, "A contact line on a rounded edge").
-ACCURATE_MESH = {"grading": 0.2, "edge_far": 0.5, "curvature_angle": 0.15}
+ACCURATE_MESH = MappingProxyType({"grading": 0.2, "edge_far": 0.5, "curvature_angle": 0.15})
 #: Named sets of parameters (:meth:`Config.preset`, ``--preset``), the base that other values
 #: override. ``default``: the defaults (the paper's model on the default mesh). ``accurate``: the
 #: consistency correction on :data:`ACCURATE_MESH`; along the default fall its forces are within
-#: 0.06 % of the next finer edge's (the default's: 0.24 %), for 1.7-1.9 times the default fall's
-#: time, 2.3-2.6 times for tilted cubes, whose contact lines cross more rounded edges
-#: (docs/validation.md §3.7, "The accuracy targets"; docs/benchmarks.md).
-PRESETS = {"default": {}, "accurate": {"correction": True, **ACCURATE_MESH}}
+#: 0.06 % of the next finer edge's (the default's: 0.24 %), for 2-3 times the time (the default
+#: fall and randomly tilted cubes alike; docs/validation.md §3.7, "The accuracy targets";
+#: docs/benchmarks.md). Its values are tuned at the default edge 0.08 and r_s = 1; the same mesh
+#: family at another edge has edge_far = min(0.5, 6.25 edge), curvature_angle = 0.15 edge / 0.08.
+PRESETS = MappingProxyType({"default": MappingProxyType({}),
+                            "accurate": MappingProxyType({"correction": True, **ACCURATE_MESH})})
+
+
+def preset_text(name: str) -> str:
+    """A preset's values as the options that give them (``--correction on --grading 0.2 ...``).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`PRESETS`.
+
+    Returns
+    -------
+    str
+        The options, or ``"(the defaults)"`` for a preset that sets nothing.
+    """
+    def value(v: object) -> str:
+        return ("on" if v else "off") if isinstance(v, bool) else _num(float(v))
+
+    words = [f"--{field.replace('_', '-')} {value(v)}" for field, v in PRESETS[name].items()]
+    return " ".join(words) if words else "(the defaults)"
 
 _TWO_PI = 2.0 * math.pi
 

@@ -130,6 +130,9 @@ def as_attached(attached) -> Optional[bool]:
 def make_object(cfg: Config, centre, R):
     """The super-quadric at ``centre`` (3,) with rotation ``R`` (3, 3), checked to fit the tube.
 
+    A thread asking again for the pose and config it asked for last gets the same (immutable)
+    object back.
+
     Parameters
     ----------
     cfg : Config

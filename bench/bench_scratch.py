@@ -2,13 +2,15 @@
 agreement and mesh quality per pose, and the median and worst time.
 
     PYTHONPATH=python python bench/bench_scratch.py --write-poses poses.json     # the stress set's poses
-    PYTHONPATH=python python bench/bench_scratch.py --poses poses.json [--csv out.csv] [--no-virtual-work]
+    PYTHONPATH=python python bench/bench_scratch.py --poses poses.json [--csv out.csv] [--no-virtual-work] [--preset accurate]
 
 The first form saves the stress set's poses (the heights between attachment and detachment of
 each pose's own descent, from the ranges in tests/stress_set_ranges.json; `python
 tests/stress_set.py` first rewrites them from this core's descents); the second solves every pose from scratch with
 whatever core `sqfilm` imports, so two cores can be compared on the same poses in one session.
-It uses only `sqfilm.equilibrium` and `sqfilm.virtual_work`, which every core has. Times are wall
+It uses only `sqfilm.equilibrium` and `sqfilm.virtual_work`, which every core has (and
+`Config.preset` for `--preset`, on cores that have presets; with the accurate preset's correction
+the virtual work differentiates the corrected energy). Times are wall
 times of one process on one core (this machine is shared: compare runs of one session).
 """
 
@@ -38,9 +40,10 @@ def write_poses(path: Path, descents: int) -> None:
     path.write_text(json.dumps(poses))
 
 
-def solve_pose(p: dict, check_virtual_work: bool = True) -> dict:
+def solve_pose(p: dict, check_virtual_work: bool = True, preset: str = "default") -> dict:
     centre, R = np.array(p["centre"]), np.array(p["R"])
-    cfg = sqfilm.Config(lam=p["lam"], x0=float(centre[0]), y0=float(centre[1]), z0=float(centre[2]))
+    fields = dict(lam=p["lam"], x0=float(centre[0]), y0=float(centre[1]), z0=float(centre[2]))
+    cfg = sqfilm.Config.preset(preset, **fields) if preset != "default" else sqfilm.Config(**fields)
     row = {"descent": p["descent"], "lam": p["lam"], "x0": centre[0], "y0": centre[1], "z0": centre[2]}
     t0 = time.perf_counter()
     try:
@@ -73,6 +76,7 @@ def main() -> None:
     ap.add_argument("--csv", type=Path)
     ap.add_argument("--no-virtual-work", action="store_true",
                     help="time and status only (virtual work costs a dozen more solves per pose)")
+    ap.add_argument("--preset", default="default", help="solve with this Config preset (default: the defaults)")
     args = ap.parse_args()
     if args.write_poses:
         write_poses(args.write_poses, args.descents)
@@ -80,7 +84,7 @@ def main() -> None:
     poses = json.loads(args.poses.read_text())
     rows = []
     for k, p in enumerate(poses):
-        row = solve_pose(p, not args.no_virtual_work)
+        row = solve_pose(p, not args.no_virtual_work, args.preset)
         rows.append(row)
         print(f"{k:3d} lam {row['lam']:2d} z0 {row['z0']:.4f} {row['seconds']:7.3f} s {row['status'][:60]}"
               f"  F err {row.get('force_error', math.nan):.1e}", flush=True)

@@ -33,6 +33,13 @@ def uninterrupted(tmp_path_factory):
     return load(path)
 
 
+def _attached_rows(out) -> int:
+    """The attached rows the file holds, read from that one dataset (a whole-file read takes long
+    enough to catch the writer mid-step on most tries: the run could end before one succeeds)."""
+    with h5py.File(out, "r", locking=False) as f:
+        return int(np.sum(f["trajectory"]["attached"][:]))
+
+
 def _interrupt(tmp_path, sig, after_rows):
     """Start `sqfilm run`, send `sig` once the file holds `after_rows` attached rows, wait for it."""
     out = tmp_path / "run.h5"
@@ -41,11 +48,11 @@ def _interrupt(tmp_path, sig, after_rows):
     deadline = time.monotonic() + 300
     try:
         while time.monotonic() < deadline:
-            time.sleep(0.2)
+            time.sleep(0.02)
             if proc.poll() is not None:
                 break
             try:
-                rows = load(out)["trajectory"]["attached"].sum()
+                rows = _attached_rows(out)
             except (OSError, ValueError, KeyError):  # not created yet, or caught mid-write
                 continue
             if rows >= after_rows:
